@@ -1,0 +1,79 @@
+//! Wheel–rail adhesion and what it allows the locomotive to do (SPEC §4): the adhesion curves
+//! (eq. 11), the locomotive's traction and braking characteristics, the resulting input limits
+//! U_min/U_max(μ, v) (eqs. 20–22), the saturation mismatch (eqs. 14–17) and the design
+//! disturbance bound η (eq. 18).
+
+pub mod characteristics;
+pub mod curve;
+pub mod disturbance_bound;
+pub mod limits;
+
+pub use characteristics::Characteristic;
+pub use curve::AdhesionCurve;
+pub use disturbance_bound::{eta, EtaSpeedRange};
+pub use limits::{InputLimits, Locomotive};
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// Rail-surface condition (Table 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum RailCondition {
+    Dry,
+    Wet,
+    /// Rain or snow.
+    Snow,
+}
+
+impl RailCondition {
+    pub const ALL: [RailCondition; 3] = [RailCondition::Dry, RailCondition::Wet, RailCondition::Snow];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            RailCondition::Dry => "dry",
+            RailCondition::Wet => "wet",
+            RailCondition::Snow => "snow",
+        }
+    }
+
+    /// Human label for tables and plots.
+    pub fn label(self) -> &'static str {
+        match self {
+            RailCondition::Dry => "Dry",
+            RailCondition::Wet => "Wet",
+            RailCondition::Snow => "Rainy or snowy",
+        }
+    }
+
+    /// Table 3 curve parameters.
+    pub fn default_curve(self) -> AdhesionCurve {
+        let (a, b, c, d) = match self {
+            RailCondition::Dry => (0.5, 3.0, 0.5, 0.5),
+            RailCondition::Wet => (2.0, 5.0, 0.5, 0.5),
+            RailCondition::Snow => (1.0, 3.0, 0.25, 0.25),
+        };
+        AdhesionCurve { a, b, c, d }
+    }
+}
+
+impl fmt::Display for RailCondition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for RailCondition {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "dry" => Ok(RailCondition::Dry),
+            "wet" => Ok(RailCondition::Wet),
+            "snow" | "rain" | "rain_snow" => Ok(RailCondition::Snow),
+            other => Err(format!(
+                "unknown rail condition `{other}`; allowed: dry, wet, snow"
+            )),
+        }
+    }
+}

@@ -1,0 +1,15 @@
+//! heavyhaul: cooperative control of heavy-haul group trains.
+//!
+//! The modules mirror the domain: [`track`] (the line), [`train`] (consist and resistance),
+//! [`adhesion`] (wheel–rail adhesion and input limits), [`plant`] (the simulated train),
+//! [`scenario`] (the configuration file), [`solver`] (the cone programs). See ARCHITECTURE.md.
+
+pub mod adhesion;
+pub mod error;
+pub mod plant;
+pub mod scenario;
+pub mod solver;
+pub mod text;
+pub mod track;
+pub mod train;
+pub mod units;

@@ -1,0 +1,216 @@
+//! The simulated "real" train (SPEC §3.5): the train-level nonlinear model (4),
+//! M·dv/dt = F − r(v) − F_g(s), ds/dt = v, with the full quadratic resistance and the per-vehicle
+//! gradient force, integrated by classical RK4 sub-steps under a zero-order-hold force.
+
+use crate::error::{Error, Result};
+use crate::track::TrackProfile;
+use crate::train::Train;
+use serde::Serialize;
+
+/// Position of the train head and its speed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrainState {
+    pub position_m: f64,
+    pub speed_mps: f64,
+}
+
+/// One classical RK4 step of a two-state ODE y' = f(y).
+pub fn rk4_step<F>(f: &mut F, y: [f64; 2], h: f64) -> Result<[f64; 2]>
+where
+    F: FnMut([f64; 2]) -> Result<[f64; 2]>,
+{
+    let add = |y: [f64; 2], k: [f64; 2], s: f64| [y[0] + s * k[0], y[1] + s * k[1]];
+    let k1 = f(y)?;
+    let k2 = f(add(y, k1, 0.5 * h))?;
+    let k3 = f(add(y, k2, 0.5 * h))?;
+    let k4 = f(add(y, k3, h))?;
+    Ok([
+        y[0] + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+        y[1] + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+    ])
+}
+
+/// The plant of one train on a track.
+#[derive(Debug, Clone)]
+pub struct Plant<'a> {
+    pub train: &'a Train,
+    pub track: &'a TrackProfile,
+    /// RK4 sub-step, s (≤ 0.1 s by SPEC).
+    pub substep_s: f64,
+}
+
+impl Plant<'_> {
+    /// d/dt [s, v] under a traction (+) or braking (−) force `force_n` plus an extra acceleration
+    /// `extra_mps2` (the equivalent disturbance w of eq. 6).
+    pub fn derivative(&self, y: [f64; 2], force_n: f64, extra_mps2: f64) -> Result<[f64; 2]> {
+        let m = self.train.mass_kg();
+        let v = y[1].max(0.0);
+        let resist = self.train.running_resistance_n(v);
+        let grade = self.train.grade_force_n(self.track, y[0])?;
+        Ok([v, (force_n - resist - grade) / m + extra_mps2])
+    }
+
+    /// Advances by `period_s` with the force held constant (zero-order hold), in equal sub-steps
+    /// no longer than `substep_s`. A train that would roll backwards is held at standstill: the
+    /// model has no reverse running, and the Davis c0 term is static friction at v = 0.
+    pub fn advance(
+        &self,
+        state: TrainState,
+        force_n: f64,
+        extra_mps2: f64,
+        period_s: f64,
+    ) -> Result<TrainState> {
+        if !(force_n.is_finite() && extra_mps2.is_finite() && period_s > 0.0) {
+            return Err(Error::Other(format!(
+                "plant step with non-finite input: force {force_n} N, extra {extra_mps2} m/s², period {period_s} s"
+            )));
+        }
+        let n = (period_s / self.substep_s).ceil().max(1.0) as usize;
+        let h = period_s / n as f64;
+        let mut y = [state.position_m, state.speed_mps];
+        let mut f = |y: [f64; 2]| self.derivative(y, force_n, extra_mps2);
+        for _ in 0..n {
+            y = rk4_step(&mut f, y, h)?;
+            if y[1] < 0.0 {
+                y[1] = 0.0;
+            }
+        }
+        Ok(TrainState {
+            position_m: y[0],
+            speed_mps: y[1],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::track::Segment;
+    use crate::train::{Consist, Davis};
+    use crate::units::G;
+
+    fn grade_track(g: f64) -> TrackProfile {
+        TrackProfile::new(
+            &[Segment {
+                start_m: 0.0,
+                gradient_permille: g,
+                curve_radius_m: None,
+                speed_limit_kmh: 80.0,
+            }],
+            200_000.0,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn constant_force_without_resistance_is_exact() {
+        let train = Train::new(
+            Consist::default(),
+            Davis {
+                c0: 0.0,
+                c1: 0.0,
+                c2: 0.0,
+            },
+        );
+        let track = grade_track(0.0);
+        let plant = Plant {
+            train: &train,
+            track: &track,
+            substep_s: 0.1,
+        };
+        let f = 300.0e3;
+        let a = f / train.mass_kg();
+        let mut s = TrainState {
+            position_m: 1000.0,
+            speed_mps: 15.0,
+        };
+        for _ in 0..100 {
+            s = plant.advance(s, f, 0.0, 0.5).unwrap();
+        }
+        let t = 50.0;
+        assert!((s.speed_mps - (15.0 + a * t)).abs() < 1e-10);
+        assert!((s.position_m - (1000.0 + 15.0 * t + 0.5 * a * t * t)).abs() < 1e-8);
+    }
+
+    /// Coasting on a constant grade with quadratic resistance: v' = −α((v + β/2)² + ω²), whose
+    /// solution is v + β/2 = ω·tan(θ0 − αωt), s = −βt/2 + ln(cos(θ0 − αωt)/cos θ0)/α.
+    fn coasting_exact(d: &Davis, grade: f64, v0: f64, t: f64) -> (f64, f64) {
+        let alpha = d.c2 * G / 1000.0;
+        let beta = d.c1 / d.c2;
+        let gamma = (d.c0 + grade) / d.c2;
+        let omega = (gamma - beta * beta / 4.0).sqrt();
+        let th0 = ((v0 + beta / 2.0) / omega).atan();
+        let th = th0 - alpha * omega * t;
+        let v = omega * th.tan() - beta / 2.0;
+        let s = -beta * t / 2.0 + (th.cos() / th0.cos()).ln() / alpha;
+        (s, v)
+    }
+
+    #[test]
+    fn coasting_matches_analytic_solution_with_fourth_order_convergence() {
+        let davis = Davis::default();
+        let train = Train::new(Consist::default(), davis);
+        let grade = 5.0;
+        let track = grade_track(grade);
+        let (v0, t_end) = (30.0, 240.0);
+        let (s_ex, v_ex) = coasting_exact(&davis, grade, v0, t_end);
+        assert!(v_ex > 5.0, "stays moving: {v_ex}");
+        let mut errors = Vec::new();
+        for h in [8.0, 4.0, 2.0] {
+            let plant = Plant {
+                train: &train,
+                track: &track,
+                substep_s: h,
+            };
+            let mut st = TrainState {
+                position_m: 1000.0,
+                speed_mps: v0,
+            };
+            let steps = (t_end / 8.0) as usize;
+            for _ in 0..steps {
+                st = plant.advance(st, 0.0, 0.0, 8.0).unwrap();
+            }
+            let err = (st.speed_mps - v_ex).abs() + (st.position_m - 1000.0 - s_ex).abs() / 100.0;
+            errors.push(err);
+        }
+        let fine = Plant {
+            train: &train,
+            track: &track,
+            substep_s: 0.1,
+        };
+        let mut st = TrainState {
+            position_m: 1000.0,
+            speed_mps: v0,
+        };
+        for _ in 0..(t_end / 0.5) as usize {
+            st = fine.advance(st, 0.0, 0.0, 0.5).unwrap();
+        }
+        assert!((st.speed_mps - v_ex).abs() < 1e-9, "{} vs {v_ex}", st.speed_mps);
+        assert!((st.position_m - 1000.0 - s_ex).abs() < 1e-6);
+        for w in errors.windows(2) {
+            let ratio = w[0] / w[1];
+            assert!(ratio > 12.0 && ratio < 20.0, "order-4 ratio expected ≈ 16, got {ratio} ({errors:?})");
+        }
+    }
+
+    #[test]
+    fn off_track_and_non_finite_inputs_are_errors() {
+        let train = Train::new(Consist::default(), Davis::default());
+        let track = grade_track(0.0);
+        let plant = Plant {
+            train: &train,
+            track: &track,
+            substep_s: 0.1,
+        };
+        let s = TrainState {
+            position_m: 199_999.0,
+            speed_mps: 20.0,
+        };
+        assert!(plant.advance(s, 0.0, 0.0, 0.5).is_err());
+        let s = TrainState {
+            position_m: 1000.0,
+            speed_mps: 20.0,
+        };
+        assert!(plant.advance(s, f64::NAN, 0.0, 0.5).is_err());
+    }
+}
