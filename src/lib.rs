@@ -5,11 +5,14 @@
 //! [`scenario`] (the configuration file), [`solver`] (the cone programs). See ARCHITECTURE.md.
 
 pub mod adhesion;
+pub mod control;
 pub mod error;
+pub mod output;
 pub mod plant;
 pub mod scenario;
 pub mod solver;
 pub mod text;
+pub mod cli;
 pub mod track;
 pub mod train;
 pub mod units;

@@ -7,6 +7,7 @@ pub mod characteristics;
 pub mod curve;
 pub mod disturbance_bound;
 pub mod limits;
+pub mod summary;
 
 pub use characteristics::Characteristic;
 pub use curve::AdhesionCurve;

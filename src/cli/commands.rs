@@ -1,0 +1,104 @@
+//! One function per subcommand.
+
+use super::Command;
+use crate::adhesion::summary::{summarise, SummaryInputs};
+use crate::adhesion::{EtaSpeedRange, Locomotive, RailCondition};
+use crate::output::write_atomic;
+use crate::scenario::{self, Scenario};
+use crate::track::{load::write_track_csv, synthetic};
+use crate::units::kmh_to_mps;
+use anyhow::{Context, Result};
+use std::path::Path;
+
+pub fn dispatch(cmd: Command) -> Result<()> {
+    match cmd {
+        Command::Adhesion { scenario, json } => adhesion(scenario.as_deref(), json),
+        Command::Check { file } => check(&file),
+        Command::MakeTrack { preset, out } => make_track(&preset, &out),
+    }
+}
+
+fn load(path: &Path) -> Result<Scenario> {
+    scenario::load(path).map_err(|e| anyhow::Error::new(crate::error::Error::Input(e)))
+}
+
+fn adhesion(scenario: Option<&Path>, json: bool) -> Result<()> {
+    let default_loco = Locomotive::ss4b(184.0e3);
+    let rows = match scenario {
+        Some(p) => {
+            let s = load(p)?;
+            summarise(&SummaryInputs {
+                loco: &s.locomotive,
+                mass_kg: s.train.mass_kg(),
+                curves: s.adhesion.curves,
+                actual_min_factor: s.adhesion.actual_min_factor,
+                eta_speed_range: s.adhesion.eta_speed_range,
+                cruise_speed_mps: s.leader.cruise_speed_mps,
+                global_bound: s.control.input_bound_mps2,
+            })
+        }
+        None => summarise(&SummaryInputs {
+            loco: &default_loco,
+            mass_kg: 5584.0e3,
+            curves: RailCondition::ALL.map(|c| c.default_curve()),
+            actual_min_factor: 0.8,
+            eta_speed_range: EtaSpeedRange::Full {
+                v_lim_mps: kmh_to_mps(80.0),
+            },
+            cruise_speed_mps: kmh_to_mps(68.0),
+            global_bound: 0.1,
+        }),
+    };
+    if json {
+        #[derive(serde::Serialize)]
+        struct Out<'a> {
+            conditions: &'a [crate::adhesion::summary::ConditionSummary],
+        }
+        println!("{}", serde_json::to_string(&Out { conditions: &rows })?);
+    } else {
+        println!(
+            "{:<6} {:>14} {:>8} {:>16} {:>12} {:>12} {:>10}",
+            "rail", "creep_at_peak", "mu0", "adhesion_force", "U_max", "U_min", "eta"
+        );
+        println!(
+            "{:<6} {:>14} {:>8} {:>16} {:>12} {:>12} {:>10}",
+            "", "m/s", "", "kN", "m/s²", "m/s²", "m/s²"
+        );
+        for r in &rows {
+            println!(
+                "{:<6} {:>14.4} {:>8.4} {:>16.2} {:>12.5} {:>12.5} {:>10.5}",
+                r.name, r.creep_speed_at_peak, r.mu0, r.adhesion_force_kn, r.u_max_mps2, r.u_min_mps2, r.eta_mps2
+            );
+        }
+        println!("(U at the cruise speed; η over the speed range [0, v_lim] unless the scenario says otherwise)");
+    }
+    Ok(())
+}
+
+fn check(file: &Path) -> Result<()> {
+    let s = load(file)?;
+    let report = crate::control::design::check_report(&s)
+        .map_err(|e| anyhow::Error::new(e))?;
+    println!("{}: ok", file.display());
+    print!("{report}");
+    Ok(())
+}
+
+fn make_track(preset: &str, out: &Path) -> Result<()> {
+    let preset = match preset {
+        "gentle" => synthetic::Preset::Gentle,
+        "harsh" => synthetic::Preset::Harsh,
+        other => anyhow::bail!("unknown preset `{other}`; allowed: gentle, harsh"),
+    };
+    let profile = synthetic::SyntheticSpec::preset(preset).build()?;
+    let mut buf = Vec::new();
+    write_track_csv(&profile, &mut buf)?;
+    write_atomic(out, &buf).with_context(|| format!("writing {}", out.display()))?;
+    println!(
+        "wrote {} ({} segments, {:.1} km)",
+        out.display(),
+        profile.segment_count(),
+        profile.length_m() / 1000.0
+    );
+    Ok(())
+}

@@ -1,0 +1,72 @@
+//! Command-line interface: argument parsing and printing only; the work is in the library.
+
+mod commands;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "heavyhaul",
+    version,
+    about = "Cooperative control of heavy-haul group trains: adhesion-dependent Tube-MPC, standard MPC and PID",
+    long_about = "heavyhaul simulates a platoon of virtually coupled ~5000 t freight trains over a gradient profile, \
+each follower under its own distributed controller, and reproduces the study of \"Robust Cooperative Control \
+for Heavy-Haul Group Trains via Tube-MPC Considering Wheel-Rail Adhesion\".\n\n\
+Start with `heavyhaul reproduce` (the whole study into results/), or `heavyhaul run scenarios/paper.toml \
+--controller tube-mpc --out out/` for one run. `heavyhaul check FILE` explains what is wrong with a scenario."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Print adhesion peaks, force limits, input limits at cruise speed and the disturbance bound η per rail condition.
+    Adhesion {
+        /// Use this scenario's consist, characteristics and adhesion curves instead of the defaults.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Check a scenario file: every problem with file, key, value and what is allowed.
+    Check {
+        /// The scenario file (TOML).
+        file: PathBuf,
+    },
+    /// Write a synthetic track profile as CSV (how data/tracks/*.csv were made).
+    MakeTrack {
+        /// gentle (the default profile) or harsh.
+        #[arg(long, default_value = "gentle")]
+        preset: String,
+        /// Output CSV file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// Runs the command line; returns the process exit code (0 ok, 1 failure, 2 bad input).
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match commands::dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let code = match e.downcast_ref::<crate::error::Error>() {
+                Some(crate::error::Error::Input(_)) => 2,
+                _ if e.downcast_ref::<crate::error::InputErrors>().is_some() => 2,
+                _ => 1,
+            };
+            let text = format!("{e:#}");
+            if text.starts_with("error:") {
+                eprintln!("{text}");
+            } else {
+                eprintln!("error: {text}");
+            }
+            ExitCode::from(code)
+        }
+    }
+}

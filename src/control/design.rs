@@ -1,0 +1,289 @@
+//! Offline design (Algorithm 1, "Controller Setup"): the prediction model, η for the rail
+//! condition, the tube and the tightened input margin, the terminal weight and gain, and the
+//! stability conditions (35) evaluated numerically and reported rather than assumed.
+
+use super::dare::{eigen_moduli, lqr_gain, solve_dare, sym_eigenvalues};
+use super::model::PredictionModel;
+use super::tube::Tube;
+use crate::adhesion::disturbance_bound::EtaProblem;
+use crate::adhesion::{eta, InputLimits, RailCondition};
+use crate::error::Error;
+use crate::scenario::{Scenario, TerminalWeight};
+use crate::solver::problem::{Mat2, Vec2};
+use serde::Serialize;
+use std::fmt::Write;
+
+/// Eigenvalue verdicts of one matrix of eq. (35).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct DefinitenessCheck {
+    pub eigenvalues: [f64; 2],
+    /// Strictly negative definite, as (35) asks.
+    pub negative_definite: bool,
+    /// Negative semi-definite (to 1e-9 relative).
+    pub negative_semidefinite: bool,
+}
+
+impl DefinitenessCheck {
+    fn of(m: &Mat2) -> Self {
+        let e = sym_eigenvalues(m);
+        let scale = m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs())).max(1e-12);
+        DefinitenessCheck {
+            eigenvalues: e,
+            negative_definite: e[1] < -1e-12 * scale,
+            negative_semidefinite: e[1] <= 1e-9 * scale,
+        }
+    }
+    fn verdict(&self) -> &'static str {
+        if self.negative_definite {
+            "holds (negative definite)"
+        } else if self.negative_semidefinite {
+            "holds only with equality (negative semi-definite, not strictly)"
+        } else {
+            "FAILS (an eigenvalue is positive)"
+        }
+    }
+}
+
+/// Everything the controllers of one run need that does not change during it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControlDesign {
+    pub condition: RailCondition,
+    pub mu0: f64,
+    pub eta_mps2: f64,
+    pub model: PredictionModel,
+    pub tube: Tube,
+    pub q: Mat2,
+    pub f: Mat2,
+    pub r: f64,
+    /// Terminal weight P (Riccati or the paper's).
+    pub p: Mat2,
+    pub terminal_weight: TerminalWeight,
+    /// K_f = −(R + BᵀPB)⁻¹BᵀPA.
+    pub k_f: Vec2,
+    /// Moduli of the eigenvalues of A + B·K_f.
+    pub terminal_eigen_moduli: [f64; 2],
+    pub terminal_schur_stable: bool,
+    /// Eq. (35), first and second matrix.
+    pub stability_35: [DefinitenessCheck; 2],
+    /// Nominal and tightened input limits at the cruise speed.
+    pub limits_at_cruise: InputLimits,
+    pub tightened_at_cruise: InputLimits,
+}
+
+fn diag(d: [f64; 2]) -> Mat2 {
+    [[d[0], 0.0], [0.0, d[1]]]
+}
+
+impl ControlDesign {
+    pub fn new(s: &Scenario, condition: RailCondition) -> Result<Self, Error> {
+        let c = &s.control;
+        let model = PredictionModel::new(&s.train.resistance, c.linearisation_speed_mps, c.sampling_time_s, c.discretisation);
+        let mu0 = s.adhesion.mu0(condition);
+        let eta_mps2 = eta(&EtaProblem {
+            loco: &s.locomotive,
+            mass_kg: s.train.mass_kg(),
+            mu0,
+            mu_min_factor: s.adhesion.actual_min_factor,
+            global_bound: c.input_bound_mps2,
+            speeds: s.adhesion.eta_speed_range,
+        });
+        let tube = Tube::new(&model, c.k_tube, eta_mps2, c.horizon_steps)?;
+        let (q, f) = (diag(c.q_diag), diag(c.f_diag));
+        let p = match c.terminal_weight {
+            TerminalWeight::Paper => diag(c.p_diag),
+            TerminalWeight::Riccati => solve_dare(&model.a, model.b, &q, c.r)?,
+        };
+        let k_f = lqr_gain(&model.a, model.b, c.r, &p);
+        let (a, b) = (model.a, model.b);
+        let a_f = [
+            [a[0][0] + b[0] * k_f[0], a[0][1] + b[0] * k_f[1]],
+            [a[1][0] + b[1] * k_f[0], a[1][1] + b[1] * k_f[1]],
+        ];
+        let moduli = eigen_moduli(&a_f);
+        // (35): M1 = Q + AᵀPA − AᵀPB(R+BᵀPB)⁻¹BᵀPA − P, M2 = F + AᵀPA − 2·AᵀPB(R+BᵀPB)⁻¹BᵀPA − P.
+        let atpa = quad(&a, &p);
+        let pb = mat_vec(&p, b);
+        let atpb = [a[0][0] * pb[0] + a[1][0] * pb[1], a[0][1] * pb[0] + a[1][1] * pb[1]];
+        let s_inv = 1.0 / (c.r + b[0] * pb[0] + b[1] * pb[1]);
+        let outer = |w: f64| -> Mat2 {
+            [
+                [w * atpb[0] * atpb[0] * s_inv, w * atpb[0] * atpb[1] * s_inv],
+                [w * atpb[1] * atpb[0] * s_inv, w * atpb[1] * atpb[1] * s_inv],
+            ]
+        };
+        let combine = |base: &Mat2, w: f64| -> Mat2 {
+            let o = outer(w);
+            let mut m = [[0.0; 2]; 2];
+            for i in 0..2 {
+                for j in 0..2 {
+                    m[i][j] = base[i][j] + atpa[i][j] - o[i][j] - p[i][j];
+                }
+            }
+            m
+        };
+        let m1 = combine(&q, 1.0);
+        let m2 = combine(&f, 2.0);
+        let v = s.leader.cruise_speed_mps;
+        let limits_at_cruise = InputLimits::new(&s.locomotive, mu0, v, s.train.mass_kg(), c.input_bound_mps2);
+        let tightened_at_cruise = limits_at_cruise.tightened(tube.input_margin_mps2);
+        if tightened_at_cruise.u_max <= 0.0 || tightened_at_cruise.u_min >= 0.0 {
+            return Err(Error::Inconsistent(format!(
+                "the tightened input set (33) is empty or excludes zero on {condition} rail at {:.1} km/h: U = [{:.4}, {:.4}] m/s², \
+                 the tube margin k_tube·η/(k_tube − h) = {:.4} m/s² (η = {eta_mps2:.4} m/s²) leaves [{:.4}, {:.4}]; \
+                 lower adhesion.actual_min_factor's spread, use adhesion.eta_speed_range = \"band\", or raise control.k_tube",
+                v * 3.6,
+                limits_at_cruise.u_min,
+                limits_at_cruise.u_max,
+                tube.input_margin_mps2,
+                tightened_at_cruise.u_min,
+                tightened_at_cruise.u_max
+            )));
+        }
+        Ok(ControlDesign {
+            condition,
+            mu0,
+            eta_mps2,
+            model,
+            tube,
+            q,
+            f,
+            r: c.r,
+            p,
+            terminal_weight: c.terminal_weight,
+            k_f,
+            terminal_eigen_moduli: moduli,
+            terminal_schur_stable: moduli[0] < 1.0 && moduli[1] < 1.0,
+            stability_35: [DefinitenessCheck::of(&m1), DefinitenessCheck::of(&m2)],
+            limits_at_cruise,
+            tightened_at_cruise,
+        })
+    }
+
+    /// A + B·K_f.
+    pub fn terminal_matrix(&self) -> Mat2 {
+        let (a, b, k) = (self.model.a, self.model.b, self.k_f);
+        [
+            [a[0][0] + b[0] * k[0], a[0][1] + b[0] * k[1]],
+            [a[1][0] + b[1] * k[0], a[1][1] + b[1] * k[1]],
+        ]
+    }
+}
+
+fn mat_vec(m: &Mat2, x: Vec2) -> Vec2 {
+    super::model::mat_vec(m, x)
+}
+
+/// AᵀPA.
+fn quad(a: &Mat2, p: &Mat2) -> Mat2 {
+    let mut out = [[0.0; 2]; 2];
+    for i in 0..2 {
+        for j in 0..2 {
+            let mut s = 0.0;
+            for k in 0..2 {
+                for l in 0..2 {
+                    s += a[k][i] * p[k][l] * a[l][j];
+                }
+            }
+            out[i][j] = s;
+        }
+    }
+    out
+}
+
+/// Checks the scenario's consistency beyond single values (Theorem 1, empty tightened sets, the
+/// initial spacing against the safety spacing, the Riccati equation) and describes the design.
+pub fn check_report(s: &Scenario) -> Result<String, Error> {
+    let mut out = String::new();
+    let pl = &s.platoon;
+    let _ = writeln!(
+        out,
+        "  consist: {} vehicles, {:.0} t, {:.1} m; M_mu = {:.0} t",
+        s.train.consist.vehicles.len(),
+        s.train.mass_kg() / 1000.0,
+        s.train.length_m(),
+        s.locomotive.adhesive_mass_kg / 1000.0
+    );
+    let _ = writeln!(
+        out,
+        "  track: {} ({} segments, {:.1} km); platoon of {} trains, leader starts at {:.0} m; {} steps of {} s",
+        s.track_file.display(),
+        s.track.segment_count(),
+        s.track.length_m() / 1000.0,
+        pl.trains,
+        pl.leader_start_m,
+        s.steps(),
+        s.control.sampling_time_s
+    );
+    let _ = writeln!(out, "  eta over the {}", s.adhesion.eta_speed_range.describe());
+    // Initial spacing vs the safety spacing of eq. (25).
+    let v1 = pl.initial_speed_mps;
+    for i in 2..=pl.trains {
+        let dv_prev = if i == 2 { 0.0 } else { pl.initial_speed_error_mps };
+        let ds_prev = if i == 2 { 0.0 } else { pl.initial_spacing_error_m };
+        let gap = pl.time_headway_s * v1 + pl.standstill_spacing_m - (pl.initial_spacing_error_m - ds_prev);
+        let (v_prev, v_i) = (v1 - dv_prev, v1 - pl.initial_speed_error_mps);
+        for cond in RailCondition::ALL {
+            let mu0 = s.adhesion.mu0(cond);
+            let u_min = InputLimits::new(&s.locomotive, mu0, v_i, s.train.mass_kg(), s.control.input_bound_mps2).u_min;
+            let safe = pl.safety_margin_m + ((v_prev * v_prev - v_i * v_i) / (2.0 * u_min)).max(0.0);
+            if gap < safe {
+                return Err(Error::Inconsistent(format!(
+                    "initial spacing of train {i} ({gap:.1} m) is below the safety spacing of eq. (25) on {cond} rail ({safe:.1} m): \
+                     raise platoon.standstill_spacing_m or reduce |platoon.initial_speed_error_mps| / platoon.initial_spacing_error_m"
+                )));
+            }
+        }
+    }
+    let _ = writeln!(
+        out,
+        "  {:<5} {:>7} {:>9} {:>9} {:>9} {:>9} {:>20} {:>16} {:>14}",
+        "rail", "mu0", "eta", "|v~|<=", "|s~|<=", "alpha", "U_bar at cruise", "K_f", "|eig(A+BK_f)|"
+    );
+    let mut notes = Vec::new();
+    for cond in RailCondition::ALL {
+        let d = ControlDesign::new(s, cond)?;
+        let _ = writeln!(
+            out,
+            "  {:<5} {:>7.4} {:>9.5} {:>9.5} {:>9.4} {:>9.4} {:>9.4},{:>9.4} {:>8.4},{:>7.4} {:>6.4},{:>6.4}",
+            cond.name(),
+            d.mu0,
+            d.eta_mps2,
+            d.tube.speed_bound_mps,
+            d.tube.spacing_bound_m,
+            d.tube.alpha,
+            d.tightened_at_cruise.u_min,
+            d.tightened_at_cruise.u_max,
+            d.k_f[0],
+            d.k_f[1],
+            d.terminal_eigen_moduli[0],
+            d.terminal_eigen_moduli[1]
+        );
+        if cond == RailCondition::Dry {
+            notes.push(format!(
+                "  terminal weight: {:?}, P = [[{:.3}, {:.3}], [{:.3}, {:.3}]], A+BK_f {}",
+                d.terminal_weight,
+                d.p[0][0],
+                d.p[0][1],
+                d.p[1][0],
+                d.p[1][1],
+                if d.terminal_schur_stable { "Schur stable" } else { "NOT Schur stable (an eigenvalue on or outside the unit circle)" }
+            ));
+            notes.push(format!(
+                "  stability condition (35) first: {} (eigenvalues {:.3e}, {:.3e})",
+                d.stability_35[0].verdict(),
+                d.stability_35[0].eigenvalues[0],
+                d.stability_35[0].eigenvalues[1]
+            ));
+            notes.push(format!(
+                "  stability condition (35) second: {} (eigenvalues {:.3e}, {:.3e})",
+                d.stability_35[1].verdict(),
+                d.stability_35[1].eigenvalues[0],
+                d.stability_35[1].eigenvalues[1]
+            ));
+        }
+    }
+    for n in notes {
+        let _ = writeln!(out, "{n}");
+    }
+    Ok(out)
+}
