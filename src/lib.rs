@@ -7,9 +7,11 @@
 pub mod adhesion;
 pub mod control;
 pub mod error;
+pub mod metrics;
 pub mod output;
 pub mod plant;
 pub mod scenario;
+pub mod sim;
 pub mod solver;
 pub mod text;
 pub mod cli;

@@ -15,6 +15,9 @@ pub fn dispatch(cmd: Command) -> Result<()> {
         Command::Adhesion { scenario, json } => adhesion(scenario.as_deref(), json),
         Command::Check { file } => check(&file),
         Command::MakeTrack { preset, out } => make_track(&preset, &out),
+        Command::Run { scenario, controller, condition, rho, seed, solver, out, no_timing } => {
+            run(&scenario, &controller, condition.as_deref(), rho, seed, solver.as_deref(), &out, no_timing)
+        }
     }
 }
 
@@ -100,5 +103,51 @@ fn make_track(preset: &str, out: &Path) -> Result<()> {
         profile.segment_count(),
         profile.length_m() / 1000.0
     );
+    Ok(())
+}
+
+fn bad_arg(flag: &str, msg: String) -> anyhow::Error {
+    anyhow::Error::new(crate::error::Error::Input(crate::error::InputErrors(vec![crate::error::InputError::new(
+        "command line",
+        crate::error::Location::Key(flag.to_string()),
+        "",
+        msg,
+    )])))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run(
+    path: &Path,
+    controller: &str,
+    condition: Option<&str>,
+    rho: Option<f64>,
+    seed: Option<u64>,
+    solver: Option<&str>,
+    out: &Path,
+    no_timing: bool,
+) -> Result<()> {
+    let mut s = load(path)?;
+    let controller: crate::control::ControllerKind = controller.parse().map_err(|e: String| bad_arg("--controller", e))?;
+    let condition = match condition {
+        Some(c) => c.parse().map_err(|e: String| bad_arg("--condition", e))?,
+        None => s.condition,
+    };
+    if let Some(r) = rho {
+        if !(r.is_finite() && (0.0..=100.0).contains(&r)) {
+            return Err(bad_arg("--rho", format!("value `{r}` must lie in [0, 100]")));
+        }
+    }
+    if let Some(b) = solver {
+        s.control.solver = b.parse().map_err(|e: crate::solver::ParseBackendError| bad_arg("--solver", e.to_string()))?;
+    }
+    let mut spec = crate::sim::RunSpec::new(controller, condition);
+    spec.rho = rho;
+    spec.seed = seed;
+    spec.record_timing = !no_timing;
+    let result = crate::sim::run(&s, spec)?;
+    let metrics = crate::metrics::compute(&result, s.metrics.steady_state_start_s);
+    crate::output::write_run(out, &result, &metrics)?;
+    print!("{}", crate::output::summary_table(&metrics));
+    println!("wrote {}/timeseries.csv and {}/metrics.json", out.display(), out.display());
     Ok(())
 }

@@ -38,6 +38,32 @@ pub enum Command {
         /// The scenario file (TOML).
         file: PathBuf,
     },
+    /// Run one closed-loop simulation and write timeseries.csv and metrics.json.
+    Run {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// tube-mpc, mpc or pid.
+        #[arg(long, default_value = "tube-mpc")]
+        controller: String,
+        /// dry, wet or snow (default: the scenario's).
+        #[arg(long)]
+        condition: Option<String>,
+        /// Actual-to-design disturbance ratio (default: the scenario's).
+        #[arg(long)]
+        rho: Option<f64>,
+        /// Seed (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Solver backend: fast or clarabel (default: the scenario's).
+        #[arg(long)]
+        solver: Option<String>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Write zero solve times, so that the same scenario and seed give byte-identical files.
+        #[arg(long)]
+        no_timing: bool,
+    },
     /// Write a synthetic track profile as CSV (how data/tracks/*.csv were made).
     MakeTrack {
         /// gentle (the default profile) or harsh.

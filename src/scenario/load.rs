@@ -148,6 +148,7 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
         speed_gain_per_s: ld.f64_in("speed_gain_per_s", 0.05, 0.0, 2.0, "1/s"),
         speed_limit_margin_mps: kmh_to_mps(ld.f64_in("speed_limit_margin_kmh", 2.0, 0.0, 50.0, "km/h")),
         string_feasibility: ld.bool_or("string_feasibility", true),
+        follower_reserve_mps2: ld.f64_in("follower_reserve_mps2", 0.004, 0.0, 1.0, "m/s²"),
     };
     ld.finish();
 

@@ -92,6 +92,9 @@ pub struct LeaderSettings {
     pub speed_limit_margin_mps: f64,
     /// Limit the leader's acceleration to what every train can follow (SPEC §5).
     pub string_feasibility: bool,
+    /// Input authority kept free for the followers' own corrections when the leader limits its
+    /// acceleration (on top of the tube margin), m/s².
+    pub follower_reserve_mps2: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -1,0 +1,147 @@
+//! The interface every follower controller implements: what it observes at a step, what it
+//! commands, and what it learns after the plant has moved. A new controller is one file that
+//! implements [`FollowerController`].
+
+use super::physics::Physics;
+use super::plan::{LeaderPlan, NominalTrajectory};
+use super::tube::Tube;
+use crate::error::Result;
+use crate::solver::problem::{SolveStatus, Vec2};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// The controllers the tool compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    Pid,
+    Mpc,
+    TubeMpc,
+}
+
+impl ControllerKind {
+    pub const ALL: [ControllerKind; 3] = [ControllerKind::Pid, ControllerKind::Mpc, ControllerKind::TubeMpc];
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Pid => "pid",
+            ControllerKind::Mpc => "mpc",
+            ControllerKind::TubeMpc => "tube-mpc",
+        }
+    }
+    pub fn label(self) -> &'static str {
+        match self {
+            ControllerKind::Pid => "PID",
+            ControllerKind::Mpc => "MPC",
+            ControllerKind::TubeMpc => "Tube-MPC",
+        }
+    }
+}
+
+impl fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for ControllerKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "pid" => Ok(ControllerKind::Pid),
+            "mpc" => Ok(ControllerKind::Mpc),
+            "tube-mpc" | "tube_mpc" | "tubempc" => Ok(ControllerKind::TubeMpc),
+            other => Err(format!("unknown controller `{other}`; allowed: tube-mpc, mpc, pid")),
+        }
+    }
+}
+
+/// What follower i sees at step k.
+pub struct FollowerObservation<'a> {
+    pub step: usize,
+    /// Train index i (1-based; followers are 2 ..= N).
+    pub index: usize,
+    /// Measured x_i = [Δs_i, Δv_i].
+    pub state: Vec2,
+    pub position_m: f64,
+    pub speed_mps: f64,
+    /// The leader's plan as this follower knows it, shifted to this step.
+    pub leader: &'a LeaderPlan,
+    /// The predecessor's estimated nominal trajectory for this step (eq. 37); `None` when the
+    /// predecessor is the leader (its x is zero by definition).
+    pub predecessor: Option<&'a NominalTrajectory>,
+    /// Tube half-widths (spacing, speed) of the predecessor's trajectory (zero for the leader).
+    pub predecessor_tube: (f64, f64),
+    /// Actual gap to the predecessor (tail to head) and the safety spacing (25), m.
+    pub gap_m: f64,
+    pub safety_spacing_m: f64,
+    /// Fault injection: this step's solve fails.
+    pub inject_solver_failure: bool,
+}
+
+/// How a controller recovered from a failed solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fallback {
+    /// The previous optimal plan, shifted one step.
+    ShiftedPlan,
+    /// The terminal controller ū = K_f x̄ + d_2/δ.
+    TerminalController,
+    /// Full service braking: the gap was short.
+    Brake,
+}
+
+impl Fallback {
+    pub fn name(self) -> &'static str {
+        match self {
+            Fallback::ShiftedPlan => "shifted_plan",
+            Fallback::TerminalController => "terminal_controller",
+            Fallback::Brake => "brake",
+        }
+    }
+}
+
+/// One solve, as recorded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveRecord {
+    pub status: SolveStatus,
+    pub time_s: f64,
+    pub iterations: u32,
+    /// Largest slack of a softened state/terminal constraint (0 when all hold).
+    pub max_slack: f64,
+}
+
+/// What a follower commands at step k.
+#[derive(Debug, Clone)]
+pub struct FollowerCommand {
+    /// Commanded input u^vc, m/s² (before the actual adhesion limits it).
+    pub u_commanded: f64,
+    /// The nominal input ū (equal to u for controllers without a tube).
+    pub u_nominal: f64,
+    /// The nominal state x̄_i(k) (equal to x_i for controllers without one).
+    pub nominal_state: Vec2,
+    /// The trajectory sent to the successor.
+    pub broadcast: Option<NominalTrajectory>,
+    pub solve: Option<SolveRecord>,
+    pub fallback: Option<Fallback>,
+}
+
+/// What happened over the step, for controllers that propagate a nominal model.
+#[derive(Debug, Clone, Copy)]
+pub struct Realized {
+    /// The leader's average acceleration over the step (communicated), m/s².
+    pub leader_accel_mps2: f64,
+    /// The leader's speed at the start of the step, m/s.
+    pub leader_speed_mps: f64,
+    /// The follower's own gradient acceleration at the start of the step, m/s².
+    pub grade_accel_mps2: f64,
+}
+
+pub trait FollowerController: Send {
+    fn kind(&self) -> ControllerKind;
+    /// The error tube this controller guarantees (zero for controllers without one).
+    fn tube(&self) -> Tube;
+    fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand>;
+    /// Called after the plant step with what was realised.
+    fn observe(&mut self, _phys: &Physics, _index: usize, _realized: &Realized) {}
+}

@@ -1,0 +1,132 @@
+//! Builds follower i's cone program (38)–(39) for one step: the known terms D_i over the horizon
+//! from the leader's plan and the track map at the predicted positions, the input set U(μ0, v)
+//! (tightened by the tube for Tube-MPC, eq. 33), the safety-spacing and speed constraints ϕ1–ϕ3
+//! of eq. (28) (tightened, eq. 34), softened by exact penalties, and the terminal set X_f.
+
+use super::follower::FollowerObservation;
+use super::physics::Physics;
+use super::tube::Tube;
+use crate::error::Result;
+use crate::solver::problem::{HorizonProblem, StateConstraint, Vec2};
+
+/// The program and the per-stage data the controller needs again (fallbacks, terminal law).
+pub struct HorizonBuild {
+    pub problem: HorizonProblem,
+    /// The continuous known term d^c_2 per stage: the input that holds Δv (terminal law).
+    pub hold_input: Vec<f64>,
+}
+
+/// Builds the program from the initial state `x0` (the nominal x̄ for Tube-MPC, the measured x
+/// for standard MPC); `tube` is the controller's own tube (zero for standard MPC).
+pub fn build(phys: &Physics, obs: &FollowerObservation, x0: Vec2, tube: &Tube) -> Result<HorizonBuild> {
+    let sc = phys.scenario;
+    let d = phys.design;
+    let n = phys.horizon();
+    let pl = &sc.platoon;
+    let i = obs.index;
+    let lead = obs.leader;
+    let k = (i - 1) as f64;
+    let model = &d.model;
+
+    let mut affine = Vec::with_capacity(n);
+    let mut u_lo = Vec::with_capacity(n);
+    let mut u_hi = Vec::with_capacity(n);
+    let mut hold_input = Vec::with_capacity(n + 1);
+    let mut soft = Vec::with_capacity(3 * n + 2);
+
+    let (pred_s, pred_v) = obs.predecessor_tube;
+    let reference: Vec<Vec2> = match obs.predecessor {
+        Some(t) => t.states.clone(),
+        None => vec![[0.0, 0.0]; n + 1],
+    };
+
+    for m in 0..=n {
+        let v1 = lead.speed_mps[m];
+        let s1 = lead.position_m[m];
+        let d_i = k * (pl.time_headway_s * v1 + pl.standstill_spacing_m + pl.train_length_m);
+        // Predicted head position and speed of this follower.
+        let s_i = (s1 - d_i - obs.state[0]).max(sc.track.start_m());
+        let v_i = (v1 - obs.state[1]).max(0.0);
+        let p_i = phys.grade_accel(s_i.min(sc.track.end_m()))?;
+        let a1 = if m < n { lead.accel_mps2[m] } else { 0.0 };
+        let dc = model.continuous_affine(i, pl.time_headway_s, a1, v1, p_i);
+        hold_input.push(dc[1]);
+        let lim = phys.nominal_limits(v_i).tightened(tube.input_margin_mps2);
+        if m < n {
+            affine.push(model.discrete_affine(dc));
+            let (lo, hi) = if lim.is_empty() {
+                let mid = 0.5 * (lim.u_min + lim.u_max);
+                (mid, mid)
+            } else {
+                (lim.u_min, lim.u_max)
+            };
+            u_lo.push(lo);
+            u_hi.push(hi);
+        }
+        if m == 0 {
+            continue;
+        }
+        // Safety-spacing constraints on x_m against the predecessor's estimate (28)/(34).
+        let r = reference[m];
+        let base = pl.time_headway_s * v1 + pl.standstill_spacing_m - pl.safety_margin_m;
+        let u_min = phys.nominal_limits(v_i).u_min.min(-1e-6);
+        let v_lim = phys.speed_limit(s_i);
+        let c = v_lim / u_min; // negative
+        let tight_s = tube.spacing_bound_m + pred_s;
+        let tight_v = tube.speed_bound_mps + pred_v;
+        // ϕ1: (Δs_i − Δs_{i−1}) + base − tight ≥ 0.
+        soft.push(StateConstraint {
+            stage: m,
+            g: [1.0, 0.0],
+            h: r[0] - base + tight_s,
+        });
+        // ϕ2: (Δs_i − Δs_{i−1}) − c(Δv_i − Δv_{i−1}) + base − tight ≥ 0 (Pontryagin difference of
+        // both tubes through both coefficients).
+        soft.push(StateConstraint {
+            stage: m,
+            g: [1.0, -c],
+            h: r[0] - c * r[1] - base + tight_s + c.abs() * tight_v,
+        });
+        // ϕ3: Δv_i − v_1 + v_lim − tube ≥ 0.
+        soft.push(StateConstraint {
+            stage: m,
+            g: [0.0, 1.0],
+            h: v1 - v_lim + tube.speed_bound_mps,
+        });
+        if m == n {
+            // Terminal set X_f: K_f x̄ + d_2/δ ∈ Ū.
+            let kf = d.k_f;
+            soft.push(StateConstraint {
+                stage: n,
+                g: kf,
+                h: lim.u_min - dc[1],
+            });
+            soft.push(StateConstraint {
+                stage: n,
+                g: [-kf[0], -kf[1]],
+                h: dc[1] - lim.u_max,
+            });
+        }
+    }
+
+    Ok(HorizonBuild {
+        problem: HorizonProblem {
+            horizon: n,
+            a: model.a,
+            b: model.b,
+            x0,
+            affine,
+            q: d.q,
+            f: d.f,
+            p: d.p,
+            r: d.r,
+            reference,
+            u_lo,
+            u_hi,
+            hard: Vec::new(),
+            soft,
+            slack_weight: sc.control.slack_weight,
+        },
+        hold_input,
+    })
+}

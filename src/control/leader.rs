@@ -1,0 +1,114 @@
+//! The leader's controller: it tracks the desired cruise (capped below the line limit) with a
+//! speed loop and gradient feed-forward, and — the string-feasibility rule of SPEC §5 — limits
+//! its acceleration to what every train of the platoon can produce at its own position within
+//! its tightened input set. It re-plans from its measured state every step and broadcasts the
+//! plan; it is the same leader for every follower controller in a comparison.
+
+use super::physics::Physics;
+use super::plan::LeaderPlan;
+use crate::error::Result;
+use crate::plant::TrainState;
+
+/// The interval of accelerations every listed train can produce, and whether it is empty.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AccelInterval {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl AccelInterval {
+    pub fn is_empty(&self) -> bool {
+        self.lo > self.hi
+    }
+}
+
+/// Accelerations a with u = a − passive ∈ U(μ0, v) ⊖ margin for every (position, speed) given.
+pub fn common_accel_interval(phys: &Physics, trains: &[(f64, f64)], margin: f64) -> Result<AccelInterval> {
+    let mut iv = AccelInterval {
+        lo: f64::NEG_INFINITY,
+        hi: f64::INFINITY,
+    };
+    for &(s, v) in trains {
+        let lim = phys.nominal_limits(v).tightened(margin);
+        let passive = phys.passive_accel(s, v)?;
+        iv.lo = iv.lo.max(lim.u_min + passive);
+        iv.hi = iv.hi.min(lim.u_max + passive);
+    }
+    Ok(iv)
+}
+
+/// Per-step facts about the leader's decision.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeaderStep {
+    /// The common interval at m = 0 was empty: no acceleration fits every train.
+    pub string_infeasible: bool,
+}
+
+pub struct LeaderController;
+
+impl LeaderController {
+    /// Plans n steps from the leader's measured state; `others` are the followers' current
+    /// (position, speed), which the leader knows through communication.
+    pub fn plan(&self, phys: &Physics, step: usize, leader: TrainState, others: &[(f64, f64)]) -> Result<(LeaderPlan, LeaderStep)> {
+        let sc = phys.scenario;
+        let ls = &sc.leader;
+        let n = phys.horizon();
+        let dt = phys.delta_s();
+        let margin = phys.design.tube.input_margin_mps2 + ls.follower_reserve_mps2;
+        let mut plan = LeaderPlan {
+            step,
+            position_m: Vec::with_capacity(n + 1),
+            speed_mps: Vec::with_capacity(n + 1),
+            accel_mps2: Vec::with_capacity(n),
+            input_mps2: Vec::with_capacity(n),
+        };
+        let (mut s, mut v) = (leader.position_m, leader.speed_mps);
+        let mut info = LeaderStep { string_infeasible: false };
+        let mut trains = Vec::with_capacity(others.len() + 1);
+        let track_end = sc.track.end_m();
+        for m in 0..n {
+            plan.position_m.push(s);
+            plan.speed_mps.push(v);
+            let lookahead_end = (s + 1000.0).min(track_end);
+            let v_lim = sc.track.min_speed_limit_mps(s.min(track_end), lookahead_end)?;
+            let v_ref = ls.cruise_speed_mps.min(v_lim - ls.speed_limit_margin_mps);
+            let a_des = ls.speed_gain_per_s * (v_ref - v);
+            let own_passive = phys.passive_accel(s, v)?;
+            let own = phys.nominal_limits(v);
+            let own_iv = AccelInterval {
+                lo: own.u_min + own_passive,
+                hi: own.u_max + own_passive,
+            };
+            let iv = if ls.string_feasibility {
+                trains.clear();
+                trains.push((s, v));
+                let shift = s - leader.position_m;
+                for &(sj, vj) in others {
+                    trains.push((sj + shift, vj + (v - leader.speed_mps)));
+                }
+                common_accel_interval(phys, &trains, margin)?
+            } else {
+                common_accel_interval(phys, &[(s, v)], margin)?
+            };
+            let a = if iv.is_empty() {
+                if m == 0 {
+                    info.string_infeasible = true;
+                }
+                // No acceleration fits every train: take the middle of the conflict, the least
+                // worst for the two trains that disagree.
+                0.5 * (iv.lo + iv.hi)
+            } else {
+                a_des.clamp(iv.lo, iv.hi)
+            }
+            .clamp(own_iv.lo, own_iv.hi);
+            let u = a - own_passive;
+            plan.accel_mps2.push(a);
+            plan.input_mps2.push(u);
+            s += v * dt + 0.5 * a * dt * dt;
+            v = (v + a * dt).max(0.0);
+        }
+        plan.position_m.push(s);
+        plan.speed_mps.push(v);
+        Ok((plan, info))
+    }
+}

@@ -1,0 +1,73 @@
+//! What every controller knows of the world and that does not change during a run: the train,
+//! the track map, the locomotive's limits under the nominal adhesion μ0, and the offline design.
+
+use super::design::ControlDesign;
+use crate::adhesion::InputLimits;
+use crate::error::Result;
+use crate::scenario::Scenario;
+
+#[derive(Clone, Copy)]
+pub struct Physics<'a> {
+    pub scenario: &'a Scenario,
+    pub design: &'a ControlDesign,
+}
+
+impl<'a> Physics<'a> {
+    pub fn new(scenario: &'a Scenario, design: &'a ControlDesign) -> Self {
+        Physics { scenario, design }
+    }
+
+    pub fn delta_s(&self) -> f64 {
+        self.scenario.control.sampling_time_s
+    }
+
+    pub fn horizon(&self) -> usize {
+        self.scenario.control.horizon_steps
+    }
+
+    /// U(μ0, v): the limits the controllers plan with.
+    pub fn nominal_limits(&self, v_mps: f64) -> InputLimits {
+        self.limits(self.design.mu0, v_mps)
+    }
+
+    /// U(μ, v) for any adhesion coefficient.
+    pub fn limits(&self, mu: f64, v_mps: f64) -> InputLimits {
+        InputLimits::new(
+            &self.scenario.locomotive,
+            mu,
+            v_mps.max(0.0),
+            self.scenario.train.mass_kg(),
+            self.scenario.control.input_bound_mps2,
+        )
+    }
+
+    /// Acceleration of the train without control input: −r(v)/M + p(s), m/s².
+    pub fn passive_accel(&self, position_m: f64, v_mps: f64) -> Result<f64> {
+        let t = &self.scenario.train;
+        Ok(-t.resistance.deceleration(v_mps.max(0.0)) + t.grade_acceleration(&self.scenario.track, position_m)?)
+    }
+
+    /// Gradient acceleration p = −F_g/M at a head position.
+    pub fn grade_accel(&self, position_m: f64) -> Result<f64> {
+        self.scenario.train.grade_acceleration(&self.scenario.track, position_m)
+    }
+
+    /// Desired head-to-head distance between adjacent trains: t_d·v_1 + S_d + S_l (eq. 7).
+    pub fn desired_gap(&self, v_leader: f64) -> f64 {
+        let p = &self.scenario.platoon;
+        p.time_headway_s * v_leader + p.standstill_spacing_m + p.train_length_m
+    }
+
+    /// Safety spacing of eq. (25) between a predecessor at `v_prev` and a follower at `v`.
+    pub fn safety_spacing(&self, v_prev: f64, v: f64) -> f64 {
+        let u_min = self.nominal_limits(v).u_min;
+        self.scenario.platoon.safety_margin_m + ((v_prev * v_prev - v * v) / (2.0 * u_min)).max(0.0)
+    }
+
+    /// Line speed limit at a position (the end of the track's limit beyond it).
+    pub fn speed_limit(&self, position_m: f64) -> f64 {
+        let t = &self.scenario.track;
+        t.speed_limit_mps_at(position_m.clamp(t.start_m(), t.end_m()))
+            .unwrap_or(0.0)
+    }
+}

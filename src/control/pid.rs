@@ -1,0 +1,62 @@
+//! PID baseline (SPEC §7.3) on the leader-referenced errors: e = Δs_i, de/dt ≈ Δv_i, with the same
+//! known feed-forward every controller gets through communication (the input that holds Δv
+//! given the leader's planned acceleration and the follower's own gradient, d_2/δ of eq. 9),
+//! output clamped to [−0.1, 0.1] m/s² and to the adhesion limits, with conditional integration
+//! against wind-up.
+
+use super::follower::{ControllerKind, FollowerCommand, FollowerController, FollowerObservation};
+use super::physics::Physics;
+use super::tube::Tube;
+use crate::error::Result;
+use crate::scenario::PidGains;
+
+pub struct Pid {
+    gains: PidGains,
+    integral: f64,
+    horizon: usize,
+}
+
+impl Pid {
+    pub fn new(gains: PidGains, horizon: usize) -> Self {
+        Pid {
+            gains,
+            integral: 0.0,
+            horizon,
+        }
+    }
+}
+
+impl FollowerController for Pid {
+    fn kind(&self) -> ControllerKind {
+        ControllerKind::Pid
+    }
+    fn tube(&self) -> Tube {
+        Tube::none(self.horizon)
+    }
+
+    fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand> {
+        let dt = phys.delta_s();
+        let m = &phys.design.model;
+        let p_i = phys.grade_accel(obs.position_m)?;
+        let v1 = obs.leader.speed_mps[0];
+        let feed_forward = m.continuous_affine(obs.index, phys.scenario.platoon.time_headway_s, obs.leader.accel_mps2[0], v1, p_i)[1];
+        let (e, de) = (obs.state[0], obs.state[1]);
+        let g = self.gains;
+        let raw = feed_forward + g.kp * e + g.ki * (self.integral + e * dt) + g.kd * de;
+        let lim = phys.nominal_limits(obs.speed_mps);
+        let u = lim.saturate(raw);
+        // Integrate unless saturated in the direction the error pushes.
+        let saturated = (raw > lim.u_max && e > 0.0) || (raw < lim.u_min && e < 0.0);
+        if !saturated {
+            self.integral += e * dt;
+        }
+        Ok(FollowerCommand {
+            u_commanded: u,
+            u_nominal: u,
+            nominal_state: obs.state,
+            broadcast: None,
+            solve: None,
+            fallback: None,
+        })
+    }
+}

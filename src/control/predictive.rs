@@ -1,0 +1,159 @@
+//! The receding-horizon engine shared by Tube-MPC and standard MPC: build the program, solve it
+//! with the train's own solver object, and recover safely when the solve fails (the shifted
+//! previous plan, then the terminal controller, braking when the gap is short) — never a NaN.
+
+use super::follower::{Fallback, FollowerObservation, SolveRecord};
+use super::horizon;
+use super::physics::Physics;
+use super::plan::NominalTrajectory;
+use super::tube::Tube;
+use crate::error::Result;
+use crate::solver::problem::{HorizonSolution, SolveStatus, Vec2};
+use crate::solver::{new_solver, Backend, HorizonSolver, SolverSettings};
+use std::time::Instant;
+
+/// Extra gap below which a fallback brakes instead of coasting on a stale plan, m.
+const BRAKE_GAP_MARGIN_M: f64 = 50.0;
+
+pub struct PredictiveEngine {
+    solver: Box<dyn HorizonSolver + Send>,
+    /// The last plan actually followed (optimal or fallback), for shifting.
+    last_plan: Option<NominalTrajectory>,
+    last_solution: Option<HorizonSolution>,
+    pub record_timing: bool,
+}
+
+/// One step's decision of the engine.
+pub struct EngineStep {
+    pub u_nominal: f64,
+    pub trajectory: NominalTrajectory,
+    pub solve: SolveRecord,
+    pub fallback: Option<Fallback>,
+}
+
+impl PredictiveEngine {
+    pub fn new(backend: Backend) -> Self {
+        PredictiveEngine {
+            solver: new_solver(backend, &SolverSettings::default()),
+            last_plan: None,
+            last_solution: None,
+            record_timing: true,
+        }
+    }
+
+    pub fn step(&mut self, phys: &Physics, obs: &FollowerObservation, x0: Vec2, tube: &Tube) -> Result<EngineStep> {
+        let build = horizon::build(phys, obs, x0, tube)?;
+        let p = &build.problem;
+        let warm = self.last_solution.as_ref().map(|s| shift_solution(s));
+        let t0 = Instant::now();
+        let sol = if obs.inject_solver_failure {
+            None
+        } else {
+            Some(self.solver.solve(p, warm.as_ref()))
+        };
+        let time_s = if self.record_timing { t0.elapsed().as_secs_f64() } else { 0.0 };
+        let (status, iterations) = sol.as_ref().map_or((SolveStatus::NumericalError, 0), |s| (s.status, s.iterations));
+        let usable = sol.as_ref().is_some_and(|s| {
+            s.status.is_usable()
+                && s.u.iter().all(|u| u.is_finite())
+                && s.x.iter().all(|x| x[0].is_finite() && x[1].is_finite())
+        });
+        if usable {
+            let s = sol.expect("usable");
+            let max_slack = s.slack.iter().copied().fold(0.0, f64::max);
+            let trajectory = NominalTrajectory {
+                step: obs.step,
+                states: s.x.clone(),
+                inputs: s.u.clone(),
+            };
+            // Clamp into the hard bounds against solver tolerance.
+            let u0 = s.u[0].clamp(p.u_lo[0], p.u_hi[0]);
+            self.last_plan = Some(trajectory.clone());
+            self.last_solution = Some(s);
+            return Ok(EngineStep {
+                u_nominal: u0,
+                trajectory,
+                solve: SolveRecord {
+                    status,
+                    time_s,
+                    iterations,
+                    max_slack,
+                },
+                fallback: None,
+            });
+        }
+        // Fallback.
+        self.last_solution = None;
+        let d = phys.design;
+        let a_f = d.terminal_matrix();
+        let short_gap = obs.gap_m < obs.safety_spacing_m + BRAKE_GAP_MARGIN_M;
+        let (u0, trajectory, fallback) = if short_gap {
+            let u = p.u_lo[0];
+            (u, rollout(phys, obs.step, x0, u, &build.problem), Fallback::Brake)
+        } else if let Some(prev) = self.last_plan.as_ref().filter(|t| obs.step - t.step < phys.horizon()) {
+            let shifted = prev.shifted(obs.step - prev.step, &a_f, d.k_f);
+            let u = shifted.inputs[0].clamp(p.u_lo[0], p.u_hi[0]);
+            // Re-anchor at the actual initial state so the broadcast stays consistent.
+            let mut t = shifted;
+            t.states[0] = x0;
+            (u, t, Fallback::ShiftedPlan)
+        } else {
+            let u = (d.k_f[0] * x0[0] + d.k_f[1] * x0[1] + build.hold_input[0]).clamp(p.u_lo[0], p.u_hi[0]);
+            (u, rollout(phys, obs.step, x0, u, &build.problem), Fallback::TerminalController)
+        };
+        if fallback == Fallback::ShiftedPlan {
+            // Keep the original plan's stamp so that repeated failures keep shifting it.
+        } else {
+            self.last_plan = None;
+        }
+        Ok(EngineStep {
+            u_nominal: u0,
+            trajectory,
+            solve: SolveRecord {
+                status,
+                time_s,
+                iterations,
+                max_slack: 0.0,
+            },
+            fallback: Some(fallback),
+        })
+    }
+}
+
+/// The previous solution moved one step on, as a warm start.
+fn shift_solution(s: &HorizonSolution) -> HorizonSolution {
+    let mut t = s.clone();
+    if t.u.len() > 1 {
+        t.u.rotate_left(1);
+        let last = t.u.len() - 1;
+        t.u[last] = t.u[last - 1];
+        t.x.rotate_left(1);
+        let lx = t.x.len() - 1;
+        t.x[lx] = t.x[lx - 1];
+    }
+    t
+}
+
+/// The nominal trajectory of holding `u` first and then the terminal controller.
+fn rollout(phys: &Physics, step: usize, x0: Vec2, u: f64, p: &crate::solver::problem::HorizonProblem) -> NominalTrajectory {
+    let d = phys.design;
+    let mut states = vec![x0];
+    let mut inputs = Vec::with_capacity(p.horizon);
+    let mut x = x0;
+    for m in 0..p.horizon {
+        let um = if m == 0 {
+            u
+        } else {
+            let hold = -p.affine[m][1] / p.b[1];
+            (d.k_f[0] * x[0] + d.k_f[1] * x[1] + hold).clamp(p.u_lo[m], p.u_hi[m])
+        };
+        x = d.model.step(x, um, p.affine[m]);
+        inputs.push(um);
+        states.push(x);
+    }
+    NominalTrajectory {
+        step,
+        states,
+        inputs,
+    }
+}

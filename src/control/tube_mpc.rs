@@ -1,0 +1,76 @@
+//! The adhesion-dependent Tube-MPC follower (Section 3, Algorithm 1): the nominal state is set
+//! to the measured one once and then propagated by the nominal model (10); the cone program is
+//! solved from it under the tightened sets (33)–(34); the applied input adds the ancillary
+//! feedback u = ū + K_tube·(x − x̄) (31), K_tube = [0, k_tube].
+
+use super::follower::{ControllerKind, FollowerCommand, FollowerController, FollowerObservation, Realized};
+use super::physics::Physics;
+use super::predictive::PredictiveEngine;
+use super::tube::Tube;
+use crate::error::Result;
+use crate::solver::problem::Vec2;
+use crate::solver::Backend;
+
+pub struct TubeMpc {
+    engine: PredictiveEngine,
+    tube: Tube,
+    /// x̄_i(k); `None` until the first step (Algorithm 1, step 1).
+    nominal: Option<Vec2>,
+    /// ū_i(k) applied to the nominal model.
+    last_nominal_input: f64,
+}
+
+impl TubeMpc {
+    pub fn new(backend: Backend, tube: Tube) -> Self {
+        TubeMpc {
+            engine: PredictiveEngine::new(backend),
+            tube,
+            nominal: None,
+            last_nominal_input: 0.0,
+        }
+    }
+    pub fn set_record_timing(&mut self, on: bool) {
+        self.engine.record_timing = on;
+    }
+}
+
+impl FollowerController for TubeMpc {
+    fn kind(&self) -> ControllerKind {
+        ControllerKind::TubeMpc
+    }
+    fn tube(&self) -> Tube {
+        self.tube
+    }
+
+    fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand> {
+        let x_bar = *self.nominal.get_or_insert(obs.state);
+        let step = self.engine.step(phys, obs, x_bar, &self.tube)?;
+        let v_err = obs.state[1] - x_bar[1];
+        let u = step.u_nominal + self.tube.k_tube * v_err;
+        self.last_nominal_input = step.u_nominal;
+        Ok(FollowerCommand {
+            u_commanded: u,
+            u_nominal: step.u_nominal,
+            nominal_state: x_bar,
+            broadcast: Some(step.trajectory),
+            solve: Some(step.solve),
+            fallback: step.fallback,
+        })
+    }
+
+    /// x̄(k+1) = A x̄(k) + B ū(k) + D_i(k), with D_i from the leader's realised motion
+    /// (communicated) and the follower's gradient at its own position (track map).
+    fn observe(&mut self, phys: &Physics, index: usize, r: &Realized) {
+        if let Some(x) = self.nominal {
+            let m = &phys.design.model;
+            let dc = m.continuous_affine(
+                index,
+                phys.scenario.platoon.time_headway_s,
+                r.leader_accel_mps2,
+                r.leader_speed_mps,
+                r.grade_accel_mps2,
+            );
+            self.nominal = Some(m.step(x, self.last_nominal_input, m.discrete_affine(dc)));
+        }
+    }
+}

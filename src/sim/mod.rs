@@ -1,0 +1,314 @@
+//! The closed loop of N trains (SPEC §5–§8, Algorithm 1): each step the leader plans and
+//! broadcasts, every follower observes its errors and the messages it has, commands an input,
+//! the actual adhesion limits what is applied (15), disturbances act, the nonlinear plants move,
+//! nominal models are propagated, and everything is recorded and checked by the safety monitor.
+
+pub mod comms;
+pub mod disturbance;
+pub mod record;
+pub mod safety;
+
+use crate::adhesion::RailCondition;
+use crate::control::design::ControlDesign;
+use crate::control::follower::{ControllerKind, FollowerObservation, Realized};
+use crate::control::leader::LeaderController;
+use crate::control::physics::Physics;
+use crate::control::plan::{LeaderPlan, NominalTrajectory};
+use crate::control::new_follower;
+use crate::error::{Error, Result};
+use crate::plant::{Plant, TrainState};
+use crate::scenario::Scenario;
+use comms::{Link, Network};
+use disturbance::{stream_seed, DisturbanceSequence};
+use record::Row;
+
+/// What to run.
+#[derive(Debug, Clone, Copy)]
+pub struct RunSpec {
+    pub controller: ControllerKind,
+    pub condition: RailCondition,
+    /// Actual-to-design disturbance ratio ρ (overrides the scenario's when set).
+    pub rho: Option<f64>,
+    /// Seed (overrides the scenario's when set).
+    pub seed: Option<u64>,
+    /// Record wall-clock solve times (machine-dependent); off gives byte-identical output.
+    pub record_timing: bool,
+    /// Stop after this many steps (defaults to the scenario's duration).
+    pub steps: Option<usize>,
+}
+
+impl RunSpec {
+    pub fn new(controller: ControllerKind, condition: RailCondition) -> Self {
+        RunSpec {
+            controller,
+            condition,
+            rho: None,
+            seed: None,
+            record_timing: true,
+            steps: None,
+        }
+    }
+}
+
+/// Counters of a run kept outside the rows.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct RunCounters {
+    /// Steps at which no acceleration fitted every train (SPEC §5 string feasibility).
+    pub string_infeasible_steps: usize,
+    pub messages_sent: u64,
+    pub messages_lost: u64,
+    pub injected_solver_failures: u64,
+    pub safe_mode_steps: u64,
+}
+
+/// A finished run.
+pub struct RunResult {
+    pub spec: RunSpec,
+    pub rho: f64,
+    pub seed: u64,
+    pub design: ControlDesign,
+    pub rows: Vec<Row>,
+    pub counters: RunCounters,
+    pub trains: usize,
+    pub disturbance: DisturbanceSequence,
+    /// μ0·M_μ·g of the rail condition, kN.
+    pub nominal_adhesion_force_kn: f64,
+}
+
+/// Deceleration a follower applies in safe-distance mode (no fresh messages), m/s² of its
+/// braking authority fraction.
+const SAFE_MODE_BRAKE_FRACTION: f64 = 0.5;
+
+/// Runs one closed-loop simulation.
+pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
+    let design = ControlDesign::new(scenario, spec.condition)?;
+    let phys = Physics::new(scenario, &design);
+    let sc = scenario;
+    let n_trains = sc.platoon.trains;
+    let steps = spec.steps.unwrap_or_else(|| sc.steps());
+    let dt = sc.control.sampling_time_s;
+    let rho = spec.rho.unwrap_or(sc.disturbance.rho);
+    let seed = spec.seed.unwrap_or(sc.seed);
+    let disturbance = DisturbanceSequence::draw(sc, design.eta_mps2, rho, seed, steps, n_trains).map_err(Error::Input)?;
+    let mut network = Network::new(&sc.faults, dt, stream_seed(seed, 3));
+    let mut fault_rng_state = stream_seed(seed, 4);
+
+    // Initial states: Δv_i = v_1 − v_i, Δs_i = s_1 − s_i − d_i.
+    let pl = &sc.platoon;
+    let v1 = pl.initial_speed_mps;
+    let mut states: Vec<TrainState> = (0..n_trains)
+        .map(|j| {
+            if j == 0 {
+                TrainState { position_m: pl.leader_start_m, speed_mps: v1 }
+            } else {
+                TrainState {
+                    position_m: pl.leader_start_m - j as f64 * phys.desired_gap(v1) - pl.initial_spacing_error_m,
+                    speed_mps: v1 - pl.initial_speed_error_mps,
+                }
+            }
+        })
+        .collect();
+    let mut followers: Vec<_> = (1..n_trains).map(|_| new_follower(spec.controller, sc, &design, spec.record_timing)).collect();
+    let tube = followers.first().map(|f| f.tube());
+    let leader = LeaderController;
+    let plant = Plant { train: &sc.train, track: &sc.track, substep_s: sc.plant.substep_s };
+    let mut leader_links: Vec<Link<LeaderPlan>> = (0..n_trains).map(|_| Link::default()).collect();
+    let mut traj_links: Vec<Link<NominalTrajectory>> = (0..n_trains).map(|_| Link::default()).collect();
+    let mut rows = Vec::with_capacity(steps * n_trains);
+    let mut counters = RunCounters::default();
+    let safe_after_steps = (sc.faults.safe_mode_after_s / dt).ceil() as usize;
+    let a_f = design.terminal_matrix();
+    let mu0 = design.mu0;
+    let mass = sc.train.mass_kg();
+
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let others: Vec<(f64, f64)> = states[1..].iter().map(|s| (s.position_m, s.speed_mps)).collect();
+        let (plan, info) = leader.plan(&phys, k, states[0], &others)?;
+        counters.string_infeasible_steps += usize::from(info.string_infeasible);
+        for link in leader_links.iter_mut().skip(1) {
+            network.send(link, k, 0, plan.clone());
+        }
+        let v1 = states[0].speed_mps;
+        let s1 = states[0].position_m;
+
+        // Followers decide.
+        let mut commands = Vec::with_capacity(n_trains);
+        commands.push(None);
+        let mut broadcasts: Vec<Option<NominalTrajectory>> = vec![None; n_trains];
+        let mut ages = vec![0usize; n_trains];
+        let mut safe_modes = vec![false; n_trains];
+        for i in 2..=n_trains {
+            let j = i - 1;
+            let st = states[j];
+            let d_i = (i - 1) as f64 * phys.desired_gap(v1);
+            let x = [s1 - st.position_m - d_i, v1 - st.speed_mps];
+            let leader_known = match leader_links[j].receive(k) {
+                Some(m) => m.payload.shifted(k - m.sent_step, dt),
+                None => plan.shifted(0, dt),
+            };
+            let leader_age = leader_links[j].receive(k).map_or(k, |m| k - m.sent_step);
+            let (pred, pred_age) = if i == 2 {
+                (None, leader_age)
+            } else {
+                match traj_links[j].receive(k) {
+                    Some(m) => (Some(m.payload.shifted(k - m.payload.step, &a_f, design.k_f)), k - m.sent_step),
+                    None => (None, k),
+                }
+            };
+            let age = pred_age.max(leader_age);
+            ages[j] = age;
+            let prev = states[j - 1];
+            let (gap, safe) = safety::spacing(&phys, (prev.position_m, prev.speed_mps), (st.position_m, st.speed_mps));
+            let inject = sc.faults.solver_failure_steps.contains(&(k as u64)) || {
+                fault_rng_state = stream_seed(fault_rng_state, 5);
+                sc.faults.solver_failure_rate > 0.0 && (fault_rng_state >> 11) as f64 / (1u64 << 53) as f64 <= sc.faults.solver_failure_rate
+            };
+            counters.injected_solver_failures += u64::from(inject && spec.controller != ControllerKind::Pid);
+            let pred_tube = match (&pred, tube) {
+                (Some(_), Some(t)) => (t.spacing_bound_m, t.speed_bound_mps),
+                _ => (0.0, 0.0),
+            };
+            // Without a predecessor's trajectory for i > 2 the follower references zero error.
+            let obs = FollowerObservation {
+                step: k,
+                index: i,
+                state: x,
+                position_m: st.position_m,
+                speed_mps: st.speed_mps,
+                leader: &leader_known,
+                predecessor: pred.as_ref(),
+                predecessor_tube: pred_tube,
+                gap_m: gap,
+                safety_spacing_m: safe,
+                inject_solver_failure: inject,
+            };
+            let mut cmd = followers[j - 1].command(&phys, &obs)?;
+            if k >= safe_after_steps.max(1) && age > safe_after_steps {
+                // Safe-distance mode: no fresh information; brake moderately to open the gap.
+                safe_modes[j] = true;
+                counters.safe_mode_steps += 1;
+                let lim = phys.nominal_limits(st.speed_mps);
+                let passive = phys.passive_accel(st.position_m, st.speed_mps)?;
+                let target = SAFE_MODE_BRAKE_FRACTION * (lim.u_min + passive).min(0.0);
+                cmd.u_commanded = lim.saturate(target - passive);
+            }
+            // Every follower reports to its successor; controllers without a plan send their
+            // current state as a constant trajectory.
+            let n_h = sc.control.horizon_steps;
+            broadcasts[j] = cmd.broadcast.take().or_else(|| {
+                Some(NominalTrajectory { step: k, states: vec![x; n_h + 1], inputs: vec![cmd.u_commanded; n_h] })
+            });
+            commands.push(Some((cmd, x)));
+        }
+
+        // Plants move.
+        let mut next = states.clone();
+        for j in 0..n_trains {
+            let st = states[j];
+            let (u_cmd, u_nom, x, x_bar, solve, fallback) = match &commands[j] {
+                None => (plan.input_mps2[0], plan.input_mps2[0], [0.0, 0.0], [0.0, 0.0], None, None),
+                Some((c, x)) => (c.u_commanded, c.u_nominal, *x, c.nominal_state, c.solve, c.fallback),
+            };
+            let mu_act = mu0 * disturbance.mu_factor[k][j];
+            let act = phys.limits(mu_act, st.speed_mps);
+            let nominal = phys.nominal_limits(st.speed_mps);
+            let u_app = act.saturate(u_cmd);
+            let w = disturbance.w_mps2[k][j];
+            let w_mu = u_app - nominal.saturate(u_cmd);
+            let force = u_app * mass;
+            next[j] = plant.advance(st, force, w, dt).map_err(|e| Error::Other(format!("train {} at step {k}: {e}", j + 1)))?;
+            let (speed_v, act_v) = safety::check_train(&phys, st.position_m, st.speed_mps, u_cmd, force, mu_act);
+            let (gap, safe) = if j == 0 {
+                (0.0, 0.0)
+            } else {
+                safety::spacing(&phys, (states[j - 1].position_m, states[j - 1].speed_mps), (st.position_m, st.speed_mps))
+            };
+            let tb = if j > 0 { tube.unwrap_or(design.tube) } else { design.tube };
+            let has_tube = j > 0 && spec.controller == ControllerKind::TubeMpc;
+            rows.push(Row {
+                time_s: t,
+                step: k,
+                train: j + 1,
+                position_m: st.position_m,
+                speed_mps: st.speed_mps,
+                delta_s_m: x[0],
+                delta_v_mps: x[1],
+                nominal_delta_s_m: x_bar[0],
+                nominal_delta_v_mps: x_bar[1],
+                tube_error_s_m: x[0] - x_bar[0],
+                tube_error_v_mps: x[1] - x_bar[1],
+                tube_bound_s_m: if has_tube { tb.spacing_bound_m } else { 0.0 },
+                tube_bound_v_mps: if has_tube { tb.speed_bound_mps } else { 0.0 },
+                u_nominal_mps2: u_nom,
+                u_commanded_mps2: u_cmd,
+                u_applied_mps2: u_app,
+                force_kn: force / 1000.0,
+                traction_kn: force.max(0.0) / 1000.0,
+                braking_kn: (-force).max(0.0) / 1000.0,
+                mu_actual: mu_act,
+                adhesion_limit_kn: sc.locomotive.adhesion_force_n(mu_act) / 1000.0,
+                disturbance_mps2: w + w_mu,
+                gap_m: gap,
+                safety_spacing_m: safe,
+                speed_limit_mps: phys.speed_limit(st.position_m),
+                solve_time_s: solve.map_or(0.0, |s| s.time_s),
+                solve_iterations: solve.map_or(0, |s| s.iterations),
+                solver_status: solve.map_or(String::new(), |s| status_name(s.status).to_string()),
+                fallback: fallback.map_or(String::new(), |f| f.name().to_string()),
+                max_slack: solve.map_or(0.0, |s| s.max_slack),
+                message_age_steps: ages[j],
+                safe_mode: safe_modes[j],
+                safety_violation: j > 0 && gap < safe,
+                speed_limit_violation: speed_v,
+                actuator_violation: act_v,
+            });
+        }
+        // Nominal models learn what happened; trajectories go out for the next step.
+        let a1 = (next[0].speed_mps - states[0].speed_mps) / dt;
+        for j in 1..n_trains {
+            let realized = Realized {
+                leader_accel_mps2: a1,
+                leader_speed_mps: states[0].speed_mps,
+                grade_accel_mps2: phys.grade_accel(states[j].position_m)?,
+            };
+            followers[j - 1].observe(&phys, j + 1, &realized);
+            if let Some(b) = broadcasts[j].take() {
+                if j + 1 < n_trains {
+                    network.send(&mut traj_links[j + 1], k, 1, b);
+                }
+            }
+        }
+        states = next;
+    }
+    for l in leader_links.iter().chain(std::iter::empty()) {
+        counters.messages_sent += l.sent;
+        counters.messages_lost += l.lost;
+    }
+    for l in &traj_links {
+        counters.messages_sent += l.sent;
+        counters.messages_lost += l.lost;
+    }
+    Ok(RunResult {
+        spec,
+        rho,
+        seed,
+        design,
+        rows,
+        counters,
+        trains: n_trains,
+        disturbance,
+        nominal_adhesion_force_kn: sc.locomotive.adhesion_force_n(mu0) / 1000.0,
+    })
+}
+
+pub fn status_name(s: crate::solver::problem::SolveStatus) -> &'static str {
+    use crate::solver::problem::SolveStatus::*;
+    match s {
+        Solved => "solved",
+        AlmostSolved => "almost_solved",
+        Infeasible => "infeasible",
+        MaxIterations => "max_iterations",
+        NumericalError => "numerical_error",
+    }
+}

@@ -1,0 +1,64 @@
+//! The recorded state history: one row per train per step (ALTRIOS-style), written as
+//! `timeseries.csv`. Units are in the column names.
+
+use serde::Serialize;
+
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Row {
+    pub time_s: f64,
+    pub step: usize,
+    pub train: usize,
+    pub position_m: f64,
+    pub speed_mps: f64,
+    /// Leader-referenced errors Δs_i, Δv_i (0 for the leader).
+    pub delta_s_m: f64,
+    pub delta_v_mps: f64,
+    /// Nominal Δs̄_i, Δv̄_i.
+    pub nominal_delta_s_m: f64,
+    pub nominal_delta_v_mps: f64,
+    /// Tube errors s̃ = Δs − Δs̄, ṽ = Δv − Δv̄ and their bounds (0 without a tube).
+    pub tube_error_s_m: f64,
+    pub tube_error_v_mps: f64,
+    pub tube_bound_s_m: f64,
+    pub tube_bound_v_mps: f64,
+    pub u_nominal_mps2: f64,
+    pub u_commanded_mps2: f64,
+    pub u_applied_mps2: f64,
+    /// Applied locomotive force: traction > 0, braking < 0.
+    pub force_kn: f64,
+    pub traction_kn: f64,
+    pub braking_kn: f64,
+    /// Actual adhesion μ' and the adhesion force limit it gives.
+    pub mu_actual: f64,
+    pub adhesion_limit_kn: f64,
+    /// Equivalent disturbance acting: additive w plus the adhesion mismatch w_μ (17).
+    pub disturbance_mps2: f64,
+    /// Tail of the predecessor to head of this train, and the safety spacing (25) (0 for leader).
+    pub gap_m: f64,
+    pub safety_spacing_m: f64,
+    pub speed_limit_mps: f64,
+    /// Wall-clock time of this train's solve; machine-dependent (0 with timing off).
+    pub solve_time_s: f64,
+    pub solve_iterations: u32,
+    /// Solver status (`solved`, `max_iterations`, ...), empty where no solver runs.
+    pub solver_status: String,
+    /// Fallback taken after a failed solve, or the communication mode, empty when normal.
+    pub fallback: String,
+    pub max_slack: f64,
+    /// Steps since the last message from the predecessor was received.
+    pub message_age_steps: usize,
+    pub safe_mode: bool,
+    pub safety_violation: bool,
+    pub speed_limit_violation: bool,
+    pub actuator_violation: bool,
+}
+
+/// Writes rows as CSV.
+pub fn write_csv(rows: &[Row]) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::with_capacity(rows.len() * 400));
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    Ok(w.into_inner().map_err(|e| e.into_error())?)
+}

@@ -1,0 +1,38 @@
+//! The safety monitor, checked at every step of every run: spacing against the safety spacing of
+//! eq. (25), speed against the line limit (24), and the applied force against the actual adhesion
+//! and the characteristics. Violations are counted and reported, never hidden.
+
+use crate::control::physics::Physics;
+
+/// Tolerances: a violation is a real excess, not rounding.
+pub const SPEED_TOLERANCE_MPS: f64 = 1e-6;
+pub const FORCE_TOLERANCE_N: f64 = 1e-3;
+pub const INPUT_TOLERANCE_MPS2: f64 = 1e-9;
+
+/// Checks of one train at one step.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SafetyCheck {
+    pub gap_m: f64,
+    pub safety_spacing_m: f64,
+    pub spacing_violation: bool,
+    pub speed_limit_violation: bool,
+    /// The commanded input left U(μ0, v), or the applied force exceeded the actual limits.
+    pub actuator_violation: bool,
+}
+
+/// Spacing of a follower against its predecessor (head positions, speeds).
+pub fn spacing(phys: &Physics, prev: (f64, f64), own: (f64, f64)) -> (f64, f64) {
+    let gap = prev.0 - own.0 - phys.scenario.train.length_m();
+    (gap, phys.safety_spacing(prev.1, own.1))
+}
+
+/// Speed and actuator checks of one train.
+pub fn check_train(phys: &Physics, position_m: f64, speed_mps: f64, u_commanded: f64, applied_force_n: f64, mu_actual: f64) -> (bool, bool) {
+    let speed_violation = speed_mps > phys.speed_limit(position_m) + SPEED_TOLERANCE_MPS;
+    let nominal = phys.nominal_limits(speed_mps);
+    let loco = &phys.scenario.locomotive;
+    let over_force = applied_force_n > loco.max_traction_n(mu_actual, speed_mps) + FORCE_TOLERANCE_N
+        || -applied_force_n > loco.max_braking_n(mu_actual, speed_mps) + FORCE_TOLERANCE_N;
+    let over_input = u_commanded > nominal.u_max + INPUT_TOLERANCE_MPS2 || u_commanded < nominal.u_min - INPUT_TOLERANCE_MPS2;
+    (speed_violation, over_force || over_input)
+}
