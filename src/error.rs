@@ -64,7 +64,10 @@ impl InputError {
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.file.display(), self.location)?;
+        write!(f, "{}", self.file.display())?;
+        if self.location != Location::File {
+            write!(f, ": {}", self.location)?;
+        }
         if !self.value.is_empty() {
             write!(f, ": value `{}`", self.value)?;
         }
@@ -101,9 +104,11 @@ impl From<InputError> for InputErrors {
 /// Errors of the library's operations.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    #[error("{0}")]
+    #[error(transparent)]
     Input(#[from] InputErrors),
-    #[error("position {position_m:.1} m is outside the track profile [{start_m:.1}, {end_m:.1}] m")]
+    #[error(
+        "position {position_m:.1} m is outside the track profile [{start_m:.1}, {end_m:.1}] m"
+    )]
     OffTrack {
         position_m: f64,
         start_m: f64,

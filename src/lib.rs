@@ -5,6 +5,7 @@
 //! [`scenario`] (the configuration file), [`solver`] (the cone programs). See ARCHITECTURE.md.
 
 pub mod adhesion;
+pub mod cli;
 pub mod control;
 pub mod error;
 pub mod metrics;
@@ -14,7 +15,6 @@ pub mod scenario;
 pub mod sim;
 pub mod solver;
 pub mod text;
-pub mod cli;
 pub mod track;
 pub mod train;
 pub mod units;

@@ -24,7 +24,11 @@ impl MinMaxMean {
             hi = hi.max(x);
             sum += x;
         }
-        MinMaxMean { min: lo, max: hi, mean: sum / xs.len() as f64 }
+        MinMaxMean {
+            min: lo,
+            max: hi,
+            mean: sum / xs.len() as f64,
+        }
     }
 }
 
@@ -110,7 +114,12 @@ fn accumulate(errs: &mut (f64, f64, f64, f64, usize), ds: f64, dv: f64) {
 
 fn finish(e: (f64, f64, f64, f64, usize)) -> TrackingErrors {
     let n = e.4.max(1) as f64;
-    TrackingErrors { max_speed_error_mps: e.0, mean_speed_error_mps: e.1 / n, max_spacing_error_m: e.2, mean_spacing_error_m: e.3 / n }
+    TrackingErrors {
+        max_speed_error_mps: e.0,
+        mean_speed_error_mps: e.1 / n,
+        max_spacing_error_m: e.2,
+        mean_spacing_error_m: e.3 / n,
+    }
 }
 
 /// Computes the metrics of a run.
@@ -131,9 +140,11 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
     let mut all_solve = Vec::new();
     for j in 1..n {
         let mut lr = (0.0, 0.0, 0.0, 0.0, 0);
-        let (mut s_viol, mut v_viol, mut s_ratio, mut v_ratio, mut win_ratio) = (0usize, 0usize, 0.0f64, 0.0f64, 0.0f64);
+        let (mut s_viol, mut v_viol, mut s_ratio, mut v_ratio, mut win_ratio) =
+            (0usize, 0usize, 0.0f64, 0.0f64, 0.0f64);
         let mut solve = Vec::new();
-        let (mut min_gap, mut max_t, mut max_b, mut safety, mut fallbacks) = (f64::INFINITY, 0.0f64, 0.0f64, 0usize, 0usize);
+        let (mut min_gap, mut max_t, mut max_b, mut safety, mut fallbacks) =
+            (f64::INFINITY, 0.0f64, 0.0f64, 0usize, 0usize);
         for k in 0..steps {
             let r = by(k, j);
             min_gap = min_gap.min(r.gap_m);
@@ -150,7 +161,11 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
             accumulate(&mut lr, r.delta_s_m, r.delta_v_mps);
             accumulate(&mut all_lr, r.delta_s_m, r.delta_v_mps);
             let p = by(k, j - 1);
-            let (pds, pdv) = if j == 1 { (0.0, 0.0) } else { (p.delta_s_m, p.delta_v_mps) };
+            let (pds, pdv) = if j == 1 {
+                (0.0, 0.0)
+            } else {
+                (p.delta_s_m, p.delta_v_mps)
+            };
             accumulate(&mut all_adj, r.delta_s_m - pds, r.delta_v_mps - pdv);
             if has_tube {
                 let rs = r.tube_error_s_m.abs() / tube.spacing_bound_m.max(1e-300);
@@ -190,7 +205,11 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
         .filter(|&k| (1..n).any(|j| !by(k, j).solver_status.is_empty()))
         .map(|k| (1..n).map(|j| by(k, j).solve_time_s).sum())
         .collect();
-    let iters: Vec<f64> = rows.iter().filter(|r| !r.solver_status.is_empty()).map(|r| r.solve_iterations as f64).collect();
+    let iters: Vec<f64> = rows
+        .iter()
+        .filter(|r| !r.solver_status.is_empty())
+        .map(|r| r.solve_iterations as f64)
+        .collect();
     let f = &followers;
     Metrics {
         controller: run.spec.controller.name().to_string(),
@@ -211,16 +230,33 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
         solve_time_s: SolveTimes {
             per_train: MinMaxMean::of(&all_solve),
             per_group_step: MinMaxMean::of(&group),
-            mean_iterations: if iters.is_empty() { 0.0 } else { iters.iter().sum::<f64>() / iters.len() as f64 },
+            mean_iterations: if iters.is_empty() {
+                0.0
+            } else {
+                iters.iter().sum::<f64>() / iters.len() as f64
+            },
         },
-        min_spacing_m: f.iter().map(|x| x.min_spacing_m).fold(f64::INFINITY, f64::min),
+        min_spacing_m: f
+            .iter()
+            .map(|x| x.min_spacing_m)
+            .fold(f64::INFINITY, f64::min),
         max_traction_kn: f.iter().map(|x| x.max_traction_kn).fold(0.0, f64::max),
         max_braking_kn: f.iter().map(|x| x.max_braking_kn).fold(0.0, f64::max),
         safety_violations: rows.iter().filter(|r| r.safety_violation).count(),
         speed_limit_violations: rows.iter().filter(|r| r.speed_limit_violation).count(),
         actuator_violations: rows.iter().filter(|r| r.actuator_violation).count(),
-        solver_fallbacks: rows.iter().filter(|r| !r.fallback.is_empty() && r.fallback != "safe_mode").count(),
-        solver_failures: rows.iter().filter(|r| !r.solver_status.is_empty() && r.solver_status != "solved" && r.solver_status != "almost_solved").count(),
+        solver_fallbacks: rows
+            .iter()
+            .filter(|r| !r.fallback.is_empty() && r.fallback != "safe_mode")
+            .count(),
+        solver_failures: rows
+            .iter()
+            .filter(|r| {
+                !r.solver_status.is_empty()
+                    && r.solver_status != "solved"
+                    && r.solver_status != "almost_solved"
+            })
+            .count(),
         softened_constraint_steps: rows.iter().filter(|r| r.max_slack > SLACK_TOL).count(),
         counters: run.counters.clone(),
         followers,

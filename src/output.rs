@@ -6,9 +6,15 @@ use std::path::Path;
 
 /// Writes `bytes` to `path` atomically (temporary file + rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     {
         let mut f = std::fs::File::create(&tmp)?;
@@ -21,7 +27,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 }
 
 /// Writes a run's `timeseries.csv` and `metrics.json` into `dir` (each atomically).
-pub fn write_run(dir: &Path, run: &crate::sim::RunResult, metrics: &crate::metrics::Metrics) -> anyhow::Result<()> {
+pub fn write_run(
+    dir: &Path,
+    run: &crate::sim::RunResult,
+    metrics: &crate::metrics::Metrics,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir)?;
     let csv = crate::sim::record::write_csv(&run.rows)?;
     write_atomic(&dir.join("timeseries.csv"), &csv)?;
@@ -47,7 +57,16 @@ pub fn summary_table(m: &crate::metrics::Metrics) -> String {
     let _ = writeln!(
         s,
         "{:<7} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>10}",
-        "train", "max|dv|", "mean|dv|", "max|ds|", "mean|ds|", "s-tube%", "v-tube%", "min gap", "max trac", "max brake"
+        "train",
+        "max|dv|",
+        "mean|dv|",
+        "max|ds|",
+        "mean|ds|",
+        "s-tube%",
+        "v-tube%",
+        "min gap",
+        "max trac",
+        "max brake"
     );
     let _ = writeln!(
         s,
@@ -71,11 +90,17 @@ pub fn summary_table(m: &crate::metrics::Metrics) -> String {
             f.max_braking_kn
         );
     }
-    for (name, e) in [("leader-referenced", &m.leader_referenced), ("adjacent", &m.adjacent)] {
+    for (name, e) in [
+        ("leader-referenced", &m.leader_referenced),
+        ("adjacent", &m.adjacent),
+    ] {
         let _ = writeln!(
             s,
             "{name:<18} max|dv| {:.4} m/s, mean|dv| {:.4} m/s, max|ds| {:.4} m, mean|ds| {:.4} m",
-            e.max_speed_error_mps, e.mean_speed_error_mps, e.max_spacing_error_m, e.mean_spacing_error_m
+            e.max_speed_error_mps,
+            e.mean_speed_error_mps,
+            e.max_spacing_error_m,
+            e.mean_spacing_error_m
         );
     }
     let st = &m.solve_time_s;

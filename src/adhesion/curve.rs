@@ -18,14 +18,17 @@ impl AdhesionCurve {
 
     /// dμ/dv_s.
     pub fn slope(&self, creep_mps: f64) -> f64 {
-        -self.a * self.c * (-self.a * creep_mps).exp() + self.b * self.d * (-self.b * creep_mps).exp()
+        -self.a * self.c * (-self.a * creep_mps).exp()
+            + self.b * self.d * (-self.b * creep_mps).exp()
     }
 
     /// Why the curve cannot define a peak, if it cannot: a single interior maximum needs
     /// b > a > 0, c > 0, d > 0 and b·d > a·c (so that the peak creep speed is positive), and the
     /// peak μ must be positive.
     pub fn check(&self) -> Result<(), String> {
-        let finite = [self.a, self.b, self.c, self.d].iter().all(|x| x.is_finite());
+        let finite = [self.a, self.b, self.c, self.d]
+            .iter()
+            .all(|x| x.is_finite());
         if !finite {
             return Err("adhesion parameters must be finite numbers".into());
         }
@@ -36,7 +39,10 @@ impl AdhesionCurve {
             ));
         }
         if !(self.c > 0.0 && self.d > 0.0) {
-            return Err(format!("need c > 0 and d > 0 (c = {}, d = {})", self.c, self.d));
+            return Err(format!(
+                "need c > 0 and d > 0 (c = {}, d = {})",
+                self.c, self.d
+            ));
         }
         if self.b * self.d <= self.a * self.c {
             return Err(format!(
@@ -94,10 +100,30 @@ mod tests {
     #[test]
     fn bad_curves_are_refused() {
         let bad = [
-            AdhesionCurve { a: 3.0, b: 0.5, c: 0.5, d: 0.5 },
-            AdhesionCurve { a: 0.5, b: 3.0, c: -0.5, d: 0.5 },
-            AdhesionCurve { a: 1.0, b: 2.0, c: 1.0, d: 0.1 },
-            AdhesionCurve { a: f64::NAN, b: 2.0, c: 1.0, d: 1.0 },
+            AdhesionCurve {
+                a: 3.0,
+                b: 0.5,
+                c: 0.5,
+                d: 0.5,
+            },
+            AdhesionCurve {
+                a: 0.5,
+                b: 3.0,
+                c: -0.5,
+                d: 0.5,
+            },
+            AdhesionCurve {
+                a: 1.0,
+                b: 2.0,
+                c: 1.0,
+                d: 0.1,
+            },
+            AdhesionCurve {
+                a: f64::NAN,
+                b: 2.0,
+                c: 1.0,
+                d: 1.0,
+            },
         ];
         for c in bad {
             assert!(c.check().is_err(), "{c:?}");

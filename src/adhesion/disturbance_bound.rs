@@ -138,7 +138,10 @@ mod tests {
                 }
             }
             let e = eta(&p);
-            assert!(e >= brute - 1e-12, "{cond}: grid {e} below brute force {brute}");
+            assert!(
+                e >= brute - 1e-12,
+                "{cond}: grid {e} below brute force {brute}"
+            );
             assert!((e - brute).abs() < 1e-3 * e, "{cond}: {e} vs {brute}");
         }
     }
@@ -164,7 +167,10 @@ mod tests {
         let loco = Locomotive::ss4b(184.0e3);
         let mu0 = RailCondition::Snow.default_curve().peak().1;
         let v = kmh_to_mps(68.0);
-        assert_eq!(adhesion_disturbance(&loco, 0.01, v, 5584e3, 0.8 * mu0, mu0, 0.1), 0.0);
+        assert_eq!(
+            adhesion_disturbance(&loco, 0.01, v, 5584e3, 0.8 * mu0, mu0, 0.1),
+            0.0
+        );
         let w = adhesion_disturbance(&loco, 0.1, v, 5584e3, 0.8 * mu0, mu0, 0.1);
         assert!(w < 0.0 && (w + 0.2 * mu0 * 184e3 * 9.81 / 5584e3).abs() < 1e-12);
     }

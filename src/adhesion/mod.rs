@@ -29,7 +29,8 @@ pub enum RailCondition {
 }
 
 impl RailCondition {
-    pub const ALL: [RailCondition; 3] = [RailCondition::Dry, RailCondition::Wet, RailCondition::Snow];
+    pub const ALL: [RailCondition; 3] =
+        [RailCondition::Dry, RailCondition::Wet, RailCondition::Snow];
 
     pub fn name(self) -> &'static str {
         match self {

@@ -1,7 +1,10 @@
 //! The per-condition adhesion figures that `heavyhaul adhesion` prints: peak creep speed, μ0,
 //! adhesion force limit, U_max/U_min at the cruise speed and the design bound η.
 
-use super::{disturbance_bound::EtaProblem, eta, AdhesionCurve, EtaSpeedRange, InputLimits, Locomotive, RailCondition};
+use super::{
+    disturbance_bound::EtaProblem, eta, AdhesionCurve, EtaSpeedRange, InputLimits, Locomotive,
+    RailCondition,
+};
 use crate::units::n_to_kn;
 use serde::Serialize;
 
@@ -34,7 +37,13 @@ pub fn summarise(inp: &SummaryInputs) -> Vec<ConditionSummary> {
         .map(|cond| {
             let curve = inp.curves[cond as usize];
             let (vs, mu0) = curve.peak();
-            let lim = InputLimits::new(inp.loco, mu0, inp.cruise_speed_mps, inp.mass_kg, inp.global_bound);
+            let lim = InputLimits::new(
+                inp.loco,
+                mu0,
+                inp.cruise_speed_mps,
+                inp.mass_kg,
+                inp.global_bound,
+            );
             ConditionSummary {
                 name: cond.name(),
                 creep_speed_at_peak: vs,

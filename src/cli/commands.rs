@@ -15,14 +15,47 @@ pub fn dispatch(cmd: Command) -> Result<()> {
         Command::Adhesion { scenario, json } => adhesion(scenario.as_deref(), json),
         Command::Check { file } => check(&file),
         Command::MakeTrack { preset, out } => make_track(&preset, &out),
-        Command::Run { scenario, controller, condition, rho, seed, solver, out, no_timing } => {
-            run(&scenario, &controller, condition.as_deref(), rho, seed, solver.as_deref(), &out, no_timing)
-        }
+        Command::Run {
+            scenario,
+            controller,
+            condition,
+            rho,
+            seed,
+            solver,
+            out,
+            no_timing,
+        } => run(
+            &scenario,
+            &controller,
+            condition.as_deref(),
+            rho,
+            seed,
+            solver.as_deref(),
+            &out,
+            no_timing,
+        ),
     }
 }
 
 fn load(path: &Path) -> Result<Scenario> {
     scenario::load(path).map_err(|e| anyhow::Error::new(crate::error::Error::Input(e)))
+}
+
+/// The scenario's cross-field consistency (Theorem 1, tightened sets, initial spacing), as an
+/// input error naming the file.
+fn check_consistency(path: &Path, s: &Scenario) -> Result<String> {
+    crate::control::design::check_report(s).map_err(|e| match e {
+        crate::error::Error::Inconsistent(msg) => anyhow::Error::new(crate::error::Error::Input(
+            crate::error::InputError::new(
+                path,
+                crate::error::Location::File,
+                "",
+                format!("inconsistent settings: {msg}"),
+            )
+            .into(),
+        )),
+        other => anyhow::Error::new(other),
+    })
 }
 
 fn adhesion(scenario: Option<&Path>, json: bool) -> Result<()> {
@@ -70,7 +103,13 @@ fn adhesion(scenario: Option<&Path>, json: bool) -> Result<()> {
         for r in &rows {
             println!(
                 "{:<6} {:>14.4} {:>8.4} {:>16.2} {:>12.5} {:>12.5} {:>10.5}",
-                r.name, r.creep_speed_at_peak, r.mu0, r.adhesion_force_kn, r.u_max_mps2, r.u_min_mps2, r.eta_mps2
+                r.name,
+                r.creep_speed_at_peak,
+                r.mu0,
+                r.adhesion_force_kn,
+                r.u_max_mps2,
+                r.u_min_mps2,
+                r.eta_mps2
             );
         }
         println!("(U at the cruise speed; η over the speed range [0, v_lim] unless the scenario says otherwise)");
@@ -80,8 +119,7 @@ fn adhesion(scenario: Option<&Path>, json: bool) -> Result<()> {
 
 fn check(file: &Path) -> Result<()> {
     let s = load(file)?;
-    let report = crate::control::design::check_report(&s)
-        .map_err(|e| anyhow::Error::new(e))?;
+    let report = check_consistency(file, &s)?;
     println!("{}: ok", file.display());
     print!("{report}");
     Ok(())
@@ -107,12 +145,14 @@ fn make_track(preset: &str, out: &Path) -> Result<()> {
 }
 
 fn bad_arg(flag: &str, msg: String) -> anyhow::Error {
-    anyhow::Error::new(crate::error::Error::Input(crate::error::InputErrors(vec![crate::error::InputError::new(
-        "command line",
-        crate::error::Location::Key(flag.to_string()),
-        "",
-        msg,
-    )])))
+    anyhow::Error::new(crate::error::Error::Input(crate::error::InputErrors(vec![
+        crate::error::InputError::new(
+            "command line",
+            crate::error::Location::Key(flag.to_string()),
+            "",
+            msg,
+        ),
+    ])))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -127,19 +167,27 @@ fn run(
     no_timing: bool,
 ) -> Result<()> {
     let mut s = load(path)?;
-    let controller: crate::control::ControllerKind = controller.parse().map_err(|e: String| bad_arg("--controller", e))?;
+    let controller: crate::control::ControllerKind = controller
+        .parse()
+        .map_err(|e: String| bad_arg("--controller", e))?;
     let condition = match condition {
         Some(c) => c.parse().map_err(|e: String| bad_arg("--condition", e))?,
         None => s.condition,
     };
     if let Some(r) = rho {
         if !(r.is_finite() && (0.0..=100.0).contains(&r)) {
-            return Err(bad_arg("--rho", format!("value `{r}` must lie in [0, 100]")));
+            return Err(bad_arg(
+                "--rho",
+                format!("value `{r}` must lie in [0, 100]"),
+            ));
         }
     }
     if let Some(b) = solver {
-        s.control.solver = b.parse().map_err(|e: crate::solver::ParseBackendError| bad_arg("--solver", e.to_string()))?;
+        s.control.solver = b
+            .parse()
+            .map_err(|e: crate::solver::ParseBackendError| bad_arg("--solver", e.to_string()))?;
     }
+    check_consistency(path, &s)?;
     let mut spec = crate::sim::RunSpec::new(controller, condition);
     spec.rho = rho;
     spec.seed = seed;
@@ -148,6 +196,10 @@ fn run(
     let metrics = crate::metrics::compute(&result, s.metrics.steady_state_start_s);
     crate::output::write_run(out, &result, &metrics)?;
     print!("{}", crate::output::summary_table(&metrics));
-    println!("wrote {}/timeseries.csv and {}/metrics.json", out.display(), out.display());
+    println!(
+        "wrote {}/timeseries.csv and {}/metrics.json",
+        out.display(),
+        out.display()
+    );
     Ok(())
 }

@@ -126,7 +126,10 @@ mod tests {
         let slow = riccati_recursion(&a, b, &q, 50.0, 200_000);
         for i in 0..2 {
             for j in 0..2 {
-                assert!((p[i][j] - slow[i][j]).abs() < 1e-6 * p[i][j].abs().max(1.0), "{p:?} {slow:?}");
+                assert!(
+                    (p[i][j] - slow[i][j]).abs() < 1e-6 * p[i][j].abs().max(1.0),
+                    "{p:?} {slow:?}"
+                );
             }
         }
         let k = lqr_gain(&a, b, 50.0, &p);

@@ -26,7 +26,11 @@ pub struct DefinitenessCheck {
 impl DefinitenessCheck {
     fn of(m: &Mat2) -> Self {
         let e = sym_eigenvalues(m);
-        let scale = m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs())).max(1e-12);
+        let scale = m
+            .iter()
+            .flatten()
+            .fold(0.0f64, |a, x| a.max(x.abs()))
+            .max(1e-12);
         DefinitenessCheck {
             eigenvalues: e,
             negative_definite: e[1] < -1e-12 * scale,
@@ -77,7 +81,12 @@ fn diag(d: [f64; 2]) -> Mat2 {
 impl ControlDesign {
     pub fn new(s: &Scenario, condition: RailCondition) -> Result<Self, Error> {
         let c = &s.control;
-        let model = PredictionModel::new(&s.train.resistance, c.linearisation_speed_mps, c.sampling_time_s, c.discretisation);
+        let model = PredictionModel::new(
+            &s.train.resistance,
+            c.linearisation_speed_mps,
+            c.sampling_time_s,
+            c.discretisation,
+        );
         let mu0 = s.adhesion.mu0(condition);
         let eta_mps2 = eta(&EtaProblem {
             loco: &s.locomotive,
@@ -103,7 +112,10 @@ impl ControlDesign {
         // (35): M1 = Q + AᵀPA − AᵀPB(R+BᵀPB)⁻¹BᵀPA − P, M2 = F + AᵀPA − 2·AᵀPB(R+BᵀPB)⁻¹BᵀPA − P.
         let atpa = quad(&a, &p);
         let pb = mat_vec(&p, b);
-        let atpb = [a[0][0] * pb[0] + a[1][0] * pb[1], a[0][1] * pb[0] + a[1][1] * pb[1]];
+        let atpb = [
+            a[0][0] * pb[0] + a[1][0] * pb[1],
+            a[0][1] * pb[0] + a[1][1] * pb[1],
+        ];
         let s_inv = 1.0 / (c.r + b[0] * pb[0] + b[1] * pb[1]);
         let outer = |w: f64| -> Mat2 {
             [
@@ -124,7 +136,8 @@ impl ControlDesign {
         let m1 = combine(&q, 1.0);
         let m2 = combine(&f, 2.0);
         let v = s.leader.cruise_speed_mps;
-        let limits_at_cruise = InputLimits::new(&s.locomotive, mu0, v, s.train.mass_kg(), c.input_bound_mps2);
+        let limits_at_cruise =
+            InputLimits::new(&s.locomotive, mu0, v, s.train.mass_kg(), c.input_bound_mps2);
         let tightened_at_cruise = limits_at_cruise.tightened(tube.input_margin_mps2);
         if tightened_at_cruise.u_max <= 0.0 || tightened_at_cruise.u_min >= 0.0 {
             return Err(Error::Inconsistent(format!(
@@ -214,18 +227,39 @@ pub fn check_report(s: &Scenario) -> Result<String, Error> {
         s.steps(),
         s.control.sampling_time_s
     );
-    let _ = writeln!(out, "  eta over the {}", s.adhesion.eta_speed_range.describe());
+    let _ = writeln!(
+        out,
+        "  eta over the {}",
+        s.adhesion.eta_speed_range.describe()
+    );
     // Initial spacing vs the safety spacing of eq. (25).
     let v1 = pl.initial_speed_mps;
     for i in 2..=pl.trains {
-        let dv_prev = if i == 2 { 0.0 } else { pl.initial_speed_error_mps };
-        let ds_prev = if i == 2 { 0.0 } else { pl.initial_spacing_error_m };
-        let gap = pl.time_headway_s * v1 + pl.standstill_spacing_m - (pl.initial_spacing_error_m - ds_prev);
+        let dv_prev = if i == 2 {
+            0.0
+        } else {
+            pl.initial_speed_error_mps
+        };
+        let ds_prev = if i == 2 {
+            0.0
+        } else {
+            pl.initial_spacing_error_m
+        };
+        let gap = pl.time_headway_s * v1 + pl.standstill_spacing_m
+            - (pl.initial_spacing_error_m - ds_prev);
         let (v_prev, v_i) = (v1 - dv_prev, v1 - pl.initial_speed_error_mps);
         for cond in RailCondition::ALL {
             let mu0 = s.adhesion.mu0(cond);
-            let u_min = InputLimits::new(&s.locomotive, mu0, v_i, s.train.mass_kg(), s.control.input_bound_mps2).u_min;
-            let safe = pl.safety_margin_m + ((v_prev * v_prev - v_i * v_i) / (2.0 * u_min)).max(0.0);
+            let u_min = InputLimits::new(
+                &s.locomotive,
+                mu0,
+                v_i,
+                s.train.mass_kg(),
+                s.control.input_bound_mps2,
+            )
+            .u_min;
+            let safe =
+                pl.safety_margin_m + ((v_prev * v_prev - v_i * v_i) / (2.0 * u_min)).max(0.0);
             if gap < safe {
                 return Err(Error::Inconsistent(format!(
                     "initial spacing of train {i} ({gap:.1} m) is below the safety spacing of eq. (25) on {cond} rail ({safe:.1} m): \
@@ -237,7 +271,15 @@ pub fn check_report(s: &Scenario) -> Result<String, Error> {
     let _ = writeln!(
         out,
         "  {:<5} {:>7} {:>9} {:>9} {:>9} {:>9} {:>20} {:>16} {:>14}",
-        "rail", "mu0", "eta", "|v~|<=", "|s~|<=", "alpha", "U_bar at cruise", "K_f", "|eig(A+BK_f)|"
+        "rail",
+        "mu0",
+        "eta",
+        "|v~|<=",
+        "|s~|<=",
+        "alpha",
+        "U_bar at cruise",
+        "K_f",
+        "|eig(A+BK_f)|"
     );
     let mut notes = Vec::new();
     for cond in RailCondition::ALL {
@@ -266,7 +308,11 @@ pub fn check_report(s: &Scenario) -> Result<String, Error> {
                 d.p[0][1],
                 d.p[1][0],
                 d.p[1][1],
-                if d.terminal_schur_stable { "Schur stable" } else { "NOT Schur stable (an eigenvalue on or outside the unit circle)" }
+                if d.terminal_schur_stable {
+                    "Schur stable"
+                } else {
+                    "NOT Schur stable (an eigenvalue on or outside the unit circle)"
+                }
             ));
             notes.push(format!(
                 "  stability condition (35) first: {} (eigenvalues {:.3e}, {:.3e})",

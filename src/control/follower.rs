@@ -21,7 +21,11 @@ pub enum ControllerKind {
 }
 
 impl ControllerKind {
-    pub const ALL: [ControllerKind; 3] = [ControllerKind::Pid, ControllerKind::Mpc, ControllerKind::TubeMpc];
+    pub const ALL: [ControllerKind; 3] = [
+        ControllerKind::Pid,
+        ControllerKind::Mpc,
+        ControllerKind::TubeMpc,
+    ];
     pub fn name(self) -> &'static str {
         match self {
             ControllerKind::Pid => "pid",
@@ -51,7 +55,9 @@ impl FromStr for ControllerKind {
             "pid" => Ok(ControllerKind::Pid),
             "mpc" => Ok(ControllerKind::Mpc),
             "tube-mpc" | "tube_mpc" | "tubempc" => Ok(ControllerKind::TubeMpc),
-            other => Err(format!("unknown controller `{other}`; allowed: tube-mpc, mpc, pid")),
+            other => Err(format!(
+                "unknown controller `{other}`; allowed: tube-mpc, mpc, pid"
+            )),
         }
     }
 }

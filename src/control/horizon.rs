@@ -2,6 +2,15 @@
 //! from the leader's plan and the track map at the predicted positions, the input set U(μ0, v)
 //! (tightened by the tube for Tube-MPC, eq. 33), the safety-spacing and speed constraints ϕ1–ϕ3
 //! of eq. (28) (tightened, eq. 34), softened by exact penalties, and the terminal set X_f.
+//!
+//! The input is written as a deviation from the *holding input* u_hold = d_2/δ (the input that
+//! keeps Δv constant given the leader's plan and the gradients, eq. 9): ū = u_hold + v, and the
+//! cost penalises ‖R·v‖. This is how the paper's own stability proof reads the cost — in (A24)
+//! the terminal stage costs ‖R·K_f·z‖, i.e. the terminal input K_f·z + d_2/δ minus its d_2/δ part.
+//! Taken literally, ‖R·ū‖ with R = 50 against ‖Q·x‖ with Q = 0.5 prices the traction needed to
+//! climb a gradient a hundred times above a metre of spacing error: the optimiser then lets the
+//! followers fall behind on every climb. In the deviation variable the program keeps exactly the
+//! [`HorizonProblem`] form: x⁺ = A x + B v + (D + B·u_hold), bounds shifted by u_hold.
 
 use super::follower::FollowerObservation;
 use super::physics::Physics;
@@ -11,14 +20,27 @@ use crate::solver::problem::{HorizonProblem, StateConstraint, Vec2};
 
 /// The program and the per-stage data the controller needs again (fallbacks, terminal law).
 pub struct HorizonBuild {
+    /// The program in the deviation input v = ū − u_hold.
     pub problem: HorizonProblem,
-    /// The continuous known term d^c_2 per stage: the input that holds Δv (terminal law).
+    /// u_hold per stage m = 0 ..= n (d^c_2: the input that holds Δv).
     pub hold_input: Vec<f64>,
+}
+
+impl HorizonBuild {
+    /// The actual input ū at stage m from the program's deviation v.
+    pub fn input(&self, m: usize, v: f64) -> f64 {
+        v + self.hold_input[m]
+    }
 }
 
 /// Builds the program from the initial state `x0` (the nominal x̄ for Tube-MPC, the measured x
 /// for standard MPC); `tube` is the controller's own tube (zero for standard MPC).
-pub fn build(phys: &Physics, obs: &FollowerObservation, x0: Vec2, tube: &Tube) -> Result<HorizonBuild> {
+pub fn build(
+    phys: &Physics,
+    obs: &FollowerObservation,
+    x0: Vec2,
+    tube: &Tube,
+) -> Result<HorizonBuild> {
     let sc = phys.scenario;
     let d = phys.design;
     let n = phys.horizon();
@@ -53,15 +75,17 @@ pub fn build(phys: &Physics, obs: &FollowerObservation, x0: Vec2, tube: &Tube) -
         hold_input.push(dc[1]);
         let lim = phys.nominal_limits(v_i).tightened(tube.input_margin_mps2);
         if m < n {
-            affine.push(model.discrete_affine(dc));
+            let d_m = model.discrete_affine(dc);
+            let hold = dc[1];
+            affine.push([d_m[0] + model.b[0] * hold, d_m[1] + model.b[1] * hold]);
             let (lo, hi) = if lim.is_empty() {
                 let mid = 0.5 * (lim.u_min + lim.u_max);
                 (mid, mid)
             } else {
                 (lim.u_min, lim.u_max)
             };
-            u_lo.push(lo);
-            u_hi.push(hi);
+            u_lo.push(lo - hold);
+            u_hi.push(hi - hold);
         }
         if m == 0 {
             continue;

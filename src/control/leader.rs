@@ -23,7 +23,11 @@ impl AccelInterval {
 }
 
 /// Accelerations a with u = a − passive ∈ U(μ0, v) ⊖ margin for every (position, speed) given.
-pub fn common_accel_interval(phys: &Physics, trains: &[(f64, f64)], margin: f64) -> Result<AccelInterval> {
+pub fn common_accel_interval(
+    phys: &Physics,
+    trains: &[(f64, f64)],
+    margin: f64,
+) -> Result<AccelInterval> {
     let mut iv = AccelInterval {
         lo: f64::NEG_INFINITY,
         hi: f64::INFINITY,
@@ -49,7 +53,13 @@ pub struct LeaderController;
 impl LeaderController {
     /// Plans n steps from the leader's measured state; `others` are the followers' current
     /// (position, speed), which the leader knows through communication.
-    pub fn plan(&self, phys: &Physics, step: usize, leader: TrainState, others: &[(f64, f64)]) -> Result<(LeaderPlan, LeaderStep)> {
+    pub fn plan(
+        &self,
+        phys: &Physics,
+        step: usize,
+        leader: TrainState,
+        others: &[(f64, f64)],
+    ) -> Result<(LeaderPlan, LeaderStep)> {
         let sc = phys.scenario;
         let ls = &sc.leader;
         let n = phys.horizon();
@@ -63,14 +73,18 @@ impl LeaderController {
             input_mps2: Vec::with_capacity(n),
         };
         let (mut s, mut v) = (leader.position_m, leader.speed_mps);
-        let mut info = LeaderStep { string_infeasible: false };
+        let mut info = LeaderStep {
+            string_infeasible: false,
+        };
         let mut trains = Vec::with_capacity(others.len() + 1);
         let track_end = sc.track.end_m();
         for m in 0..n {
             plan.position_m.push(s);
             plan.speed_mps.push(v);
             let lookahead_end = (s + 1000.0).min(track_end);
-            let v_lim = sc.track.min_speed_limit_mps(s.min(track_end), lookahead_end)?;
+            let v_lim = sc
+                .track
+                .min_speed_limit_mps(s.min(track_end), lookahead_end)?;
             let v_ref = ls.cruise_speed_mps.min(v_lim - ls.speed_limit_margin_mps);
             let a_des = ls.speed_gain_per_s * (v_ref - v);
             let own_passive = phys.passive_accel(s, v)?;

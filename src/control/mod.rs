@@ -21,7 +21,12 @@ pub use follower::{ControllerKind, FollowerController};
 use crate::scenario::Scenario;
 
 /// A fresh follower controller of the given kind.
-pub fn new_follower(kind: ControllerKind, scenario: &Scenario, design: &design::ControlDesign, record_timing: bool) -> Box<dyn FollowerController> {
+pub fn new_follower(
+    kind: ControllerKind,
+    scenario: &Scenario,
+    design: &design::ControlDesign,
+    record_timing: bool,
+) -> Box<dyn FollowerController> {
     let backend = scenario.control.solver;
     let n = scenario.control.horizon_steps;
     match kind {

@@ -1,7 +1,11 @@
 //! The controllers' prediction model (eqs. 5–10). The continuous error dynamics of follower i are
 //! ẋ = A^c x + B^c u + d^c with x = [Δs, Δv], A^c = [[0, 1], [0, h]], B^c = [0, −1] and the known
-//! term d^c = [−(i−1)·t_d·a_1, a_1 − l − h·v_1 − p_i] (a_1 the leader's acceleration, p_i the
-//! follower's gradient acceleration, (h, l) the linearised resistance). Discretised over δ as
+//! term d^c = [−(i−1)·t_d·a_1, a_1 + r(v_1)/M − p_i] (a_1 the leader's acceleration, p_i the
+//! follower's gradient acceleration, r(v_1)/M the running resistance at the leader's speed, h the
+//! slope of the resistance linearised at v_r as in eq. 6). Expanding the follower's resistance
+//! around the leader's speed, which it knows through communication, rather than around the fixed
+//! v_r leaves only an O(Δv·(v_1 − v_r)) residual: with the tangent at v_r the residual grows as
+//! (v − v_r)² and at low speed it alone would exceed the snow disturbance bound. Discretised over δ as
 //! x⁺ = Φ x + Γ (B^c u + d^c): forward Euler (Φ = I + δA^c, Γ = δI — the paper's model 9, where
 //! D_2 = δ(u_1 + p_1 − p_i)), or the exact zero-order hold, which also carries the δ²/2 term of the
 //! spacing channel that the continuous plant has.
@@ -22,6 +26,7 @@ pub struct PredictionModel {
     /// Γ: maps a constant continuous-time term over one step into the discrete one.
     pub gamma: Mat2,
     pub discretisation: Discretisation,
+    pub davis: Davis,
 }
 
 impl PredictionModel {
@@ -49,14 +54,22 @@ impl PredictionModel {
             b: [-gamma[0][1], -gamma[1][1]],
             gamma,
             discretisation,
+            davis: *davis,
         }
     }
 
     /// The continuous known term d^c for follower `i` (1-based; i ≥ 2).
-    pub fn continuous_affine(&self, i: usize, time_headway_s: f64, a_leader: f64, v_leader: f64, p_follower: f64) -> Vec2 {
+    pub fn continuous_affine(
+        &self,
+        i: usize,
+        time_headway_s: f64,
+        a_leader: f64,
+        v_leader: f64,
+        p_follower: f64,
+    ) -> Vec2 {
         [
             -((i - 1) as f64) * time_headway_s * a_leader,
-            a_leader - self.l - self.h * v_leader - p_follower,
+            a_leader + self.davis.deceleration(v_leader.max(0.0)) - p_follower,
         ]
     }
 
@@ -78,7 +91,10 @@ impl PredictionModel {
 }
 
 pub fn mat_vec(m: &Mat2, x: Vec2) -> Vec2 {
-    [m[0][0] * x[0] + m[0][1] * x[1], m[1][0] * x[0] + m[1][1] * x[1]]
+    [
+        m[0][0] * x[0] + m[0][1] * x[1],
+        m[1][0] * x[0] + m[1][1] * x[1],
+    ]
 }
 
 #[cfg(test)]
@@ -90,9 +106,9 @@ mod tests {
         let m = PredictionModel::new(&Davis::default(), 68.0 / 3.6, 0.5, Discretisation::Euler);
         assert_eq!(m.a, [[1.0, 0.5], [0.0, 1.0 + 0.5 * m.h]]);
         assert_eq!(m.b, [0.0, -0.5]);
-        // D_2 = δ(u_1 + p_1 − p_i) when the leader's acceleration is u_1 + l + h v_1 + p_1.
+        // D_2 = δ(u_1 + p_1 − p_i) when the leader's acceleration is u_1 − r(v_1)/M + p_1.
         let (u1, p1, pi, v1) = (0.01, -0.02, 0.015, 18.9);
-        let a1 = u1 + m.l + m.h * v1 + p1;
+        let a1 = u1 - Davis::default().deceleration(v1) + p1;
         let d = m.discrete_affine(m.continuous_affine(3, 1.0, a1, v1, pi));
         assert!((d[1] - 0.5 * (u1 + p1 - pi)).abs() < 1e-15);
         assert!((d[0] + 0.5 * 2.0 * a1).abs() < 1e-15);
@@ -115,6 +131,9 @@ mod tests {
             x = [x[0] + dt * k2[0], x[1] + dt * k2[1]];
         }
         let y = m.step(x0, u, m.discrete_affine(dc));
-        assert!((x[0] - y[0]).abs() < 1e-9 && (x[1] - y[1]).abs() < 1e-12, "{x:?} {y:?}");
+        assert!(
+            (x[0] - y[0]).abs() < 1e-9 && (x[1] - y[1]).abs() < 1e-12,
+            "{x:?} {y:?}"
+        );
     }
 }

@@ -35,7 +35,9 @@ impl FollowerController for StandardMpc {
     }
 
     fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand> {
-        let step = self.engine.step(phys, obs, obs.state, &Tube::none(self.horizon))?;
+        let step = self
+            .engine
+            .step(phys, obs, obs.state, &Tube::none(self.horizon))?;
         Ok(FollowerCommand {
             u_commanded: step.u_nominal,
             u_nominal: step.u_nominal,

@@ -44,12 +44,15 @@ impl<'a> Physics<'a> {
     /// Acceleration of the train without control input: −r(v)/M + p(s), m/s².
     pub fn passive_accel(&self, position_m: f64, v_mps: f64) -> Result<f64> {
         let t = &self.scenario.train;
-        Ok(-t.resistance.deceleration(v_mps.max(0.0)) + t.grade_acceleration(&self.scenario.track, position_m)?)
+        Ok(-t.resistance.deceleration(v_mps.max(0.0))
+            + t.grade_acceleration(&self.scenario.track, position_m)?)
     }
 
     /// Gradient acceleration p = −F_g/M at a head position.
     pub fn grade_accel(&self, position_m: f64) -> Result<f64> {
-        self.scenario.train.grade_acceleration(&self.scenario.track, position_m)
+        self.scenario
+            .train
+            .grade_acceleration(&self.scenario.track, position_m)
     }
 
     /// Desired head-to-head distance between adjacent trains: t_d·v_1 + S_d + S_l (eq. 7).

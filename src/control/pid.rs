@@ -39,7 +39,13 @@ impl FollowerController for Pid {
         let m = &phys.design.model;
         let p_i = phys.grade_accel(obs.position_m)?;
         let v1 = obs.leader.speed_mps[0];
-        let feed_forward = m.continuous_affine(obs.index, phys.scenario.platoon.time_headway_s, obs.leader.accel_mps2[0], v1, p_i)[1];
+        let feed_forward = m.continuous_affine(
+            obs.index,
+            phys.scenario.platoon.time_headway_s,
+            obs.leader.accel_mps2[0],
+            v1,
+            p_i,
+        )[1];
         let (e, de) = (obs.state[0], obs.state[1]);
         let g = self.gains;
         let raw = feed_forward + g.kp * e + g.ki * (self.integral + e * dt) + g.kd * de;

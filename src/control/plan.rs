@@ -35,7 +35,8 @@ impl LeaderPlan {
                 p.speed_mps.push(self.speed_mps[j]);
             } else {
                 let v = self.speed_mps[n];
-                p.position_m.push(self.position_m[n] + v * delta_s * (j - n) as f64);
+                p.position_m
+                    .push(self.position_m[n] + v * delta_s * (j - n) as f64);
                 p.speed_mps.push(v);
             }
             if m < n {

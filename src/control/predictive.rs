@@ -41,9 +41,19 @@ impl PredictiveEngine {
         }
     }
 
-    pub fn step(&mut self, phys: &Physics, obs: &FollowerObservation, x0: Vec2, tube: &Tube) -> Result<EngineStep> {
+    pub fn step(
+        &mut self,
+        phys: &Physics,
+        obs: &FollowerObservation,
+        x0: Vec2,
+        tube: &Tube,
+    ) -> Result<EngineStep> {
         let build = horizon::build(phys, obs, x0, tube)?;
         let p = &build.problem;
+        if std::env::var("HH_DEBUG").ok().as_deref() == Some(&format!("{}-{}", obs.step, obs.index))
+        {
+            eprintln!("{}", serde_json::to_string(p).unwrap());
+        }
         let warm = self.last_solution.as_ref().map(|s| shift_solution(s));
         let t0 = Instant::now();
         let sol = if obs.inject_solver_failure {
@@ -51,8 +61,14 @@ impl PredictiveEngine {
         } else {
             Some(self.solver.solve(p, warm.as_ref()))
         };
-        let time_s = if self.record_timing { t0.elapsed().as_secs_f64() } else { 0.0 };
-        let (status, iterations) = sol.as_ref().map_or((SolveStatus::NumericalError, 0), |s| (s.status, s.iterations));
+        let time_s = if self.record_timing {
+            t0.elapsed().as_secs_f64()
+        } else {
+            0.0
+        };
+        let (status, iterations) = sol.as_ref().map_or((SolveStatus::NumericalError, 0), |s| {
+            (s.status, s.iterations)
+        });
         let usable = sol.as_ref().is_some_and(|s| {
             s.status.is_usable()
                 && s.u.iter().all(|u| u.is_finite())
@@ -61,13 +77,19 @@ impl PredictiveEngine {
         if usable {
             let s = sol.expect("usable");
             let max_slack = s.slack.iter().copied().fold(0.0, f64::max);
+            // Back from the deviation input v to ū = u_hold + v (clamped into the hard bounds
+            // against solver tolerance).
+            let inputs: Vec<f64> =
+                s.u.iter()
+                    .enumerate()
+                    .map(|(m, &v)| build.input(m, v.clamp(p.u_lo[m], p.u_hi[m])))
+                    .collect();
             let trajectory = NominalTrajectory {
                 step: obs.step,
                 states: s.x.clone(),
-                inputs: s.u.clone(),
+                inputs,
             };
-            // Clamp into the hard bounds against solver tolerance.
-            let u0 = s.u[0].clamp(p.u_lo[0], p.u_hi[0]);
+            let u0 = trajectory.inputs[0];
             self.last_plan = Some(trajectory.clone());
             self.last_solution = Some(s);
             return Ok(EngineStep {
@@ -87,23 +109,32 @@ impl PredictiveEngine {
         let d = phys.design;
         let a_f = d.terminal_matrix();
         let short_gap = obs.gap_m < obs.safety_spacing_m + BRAKE_GAP_MARGIN_M;
+        let stale = self
+            .last_plan
+            .as_ref()
+            .filter(|t| obs.step - t.step < phys.horizon());
         let (u0, trajectory, fallback) = if short_gap {
-            let u = p.u_lo[0];
-            (u, rollout(phys, obs.step, x0, u, &build.problem), Fallback::Brake)
-        } else if let Some(prev) = self.last_plan.as_ref().filter(|t| obs.step - t.step < phys.horizon()) {
-            let shifted = prev.shifted(obs.step - prev.step, &a_f, d.k_f);
-            let u = shifted.inputs[0].clamp(p.u_lo[0], p.u_hi[0]);
+            (
+                build.input(0, p.u_lo[0]),
+                rollout(phys, obs.step, x0, Some(p.u_lo[0]), &build),
+                Fallback::Brake,
+            )
+        } else if let Some(prev) = stale {
+            let mut t = prev.shifted(obs.step - prev.step, &a_f, d.k_f);
+            let u = build.input(
+                0,
+                (t.inputs[0] - build.hold_input[0]).clamp(p.u_lo[0], p.u_hi[0]),
+            );
+            t.inputs[0] = u;
             // Re-anchor at the actual initial state so the broadcast stays consistent.
-            let mut t = shifted;
             t.states[0] = x0;
             (u, t, Fallback::ShiftedPlan)
         } else {
-            let u = (d.k_f[0] * x0[0] + d.k_f[1] * x0[1] + build.hold_input[0]).clamp(p.u_lo[0], p.u_hi[0]);
-            (u, rollout(phys, obs.step, x0, u, &build.problem), Fallback::TerminalController)
+            let t = rollout(phys, obs.step, x0, None, &build);
+            (t.inputs[0], t, Fallback::TerminalController)
         };
-        if fallback == Fallback::ShiftedPlan {
-            // Keep the original plan's stamp so that repeated failures keep shifting it.
-        } else {
+        if fallback != Fallback::ShiftedPlan {
+            // Repeated failures keep shifting the original plan; other fallbacks start afresh.
             self.last_plan = None;
         }
         Ok(EngineStep {
@@ -134,21 +165,27 @@ fn shift_solution(s: &HorizonSolution) -> HorizonSolution {
     t
 }
 
-/// The nominal trajectory of holding `u` first and then the terminal controller.
-fn rollout(phys: &Physics, step: usize, x0: Vec2, u: f64, p: &crate::solver::problem::HorizonProblem) -> NominalTrajectory {
+/// The nominal trajectory of the terminal controller v = K_f·x (ū = u_hold + K_f·x, eq. 36),
+/// optionally with a fixed first deviation `first` (braking).
+fn rollout(
+    phys: &Physics,
+    step: usize,
+    x0: Vec2,
+    first: Option<f64>,
+    build: &horizon::HorizonBuild,
+) -> NominalTrajectory {
     let d = phys.design;
+    let p = &build.problem;
     let mut states = vec![x0];
     let mut inputs = Vec::with_capacity(p.horizon);
     let mut x = x0;
     for m in 0..p.horizon {
-        let um = if m == 0 {
-            u
-        } else {
-            let hold = -p.affine[m][1] / p.b[1];
-            (d.k_f[0] * x[0] + d.k_f[1] * x[1] + hold).clamp(p.u_lo[m], p.u_hi[m])
+        let v = match (m, first) {
+            (0, Some(v)) => v,
+            _ => (d.k_f[0] * x[0] + d.k_f[1] * x[1]).clamp(p.u_lo[m], p.u_hi[m]),
         };
-        x = d.model.step(x, um, p.affine[m]);
-        inputs.push(um);
+        x = d.model.step(x, v, p.affine[m]);
+        inputs.push(build.input(m, v));
         states.push(x);
     }
     NominalTrajectory {

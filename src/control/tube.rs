@@ -27,8 +27,18 @@ pub struct Tube {
 
 impl Tube {
     /// Builds the tube, refusing a gain that breaks Theorem 1 (0 ≤ α < 1).
-    pub fn new(model: &PredictionModel, k_tube: f64, eta: f64, horizon_steps: usize) -> Result<Self, Error> {
-        let (phi22, g22, phi12, g12) = (model.a[1][1], model.gamma[1][1], model.a[0][1], model.gamma[0][1]);
+    pub fn new(
+        model: &PredictionModel,
+        k_tube: f64,
+        eta: f64,
+        horizon_steps: usize,
+    ) -> Result<Self, Error> {
+        let (phi22, g22, phi12, g12) = (
+            model.a[1][1],
+            model.gamma[1][1],
+            model.a[0][1],
+            model.gamma[0][1],
+        );
         let alpha = phi22 - k_tube * g22;
         if !(0.0..1.0).contains(&alpha) {
             let lo = model.h;

@@ -3,7 +3,9 @@
 //! solved from it under the tightened sets (33)–(34); the applied input adds the ancillary
 //! feedback u = ū + K_tube·(x − x̄) (31), K_tube = [0, k_tube].
 
-use super::follower::{ControllerKind, FollowerCommand, FollowerController, FollowerObservation, Realized};
+use super::follower::{
+    ControllerKind, FollowerCommand, FollowerController, FollowerObservation, Realized,
+};
 use super::physics::Physics;
 use super::predictive::PredictiveEngine;
 use super::tube::Tube;

@@ -185,11 +185,18 @@ mod tests {
         for _ in 0..(t_end / 0.5) as usize {
             st = fine.advance(st, 0.0, 0.0, 0.5).unwrap();
         }
-        assert!((st.speed_mps - v_ex).abs() < 1e-9, "{} vs {v_ex}", st.speed_mps);
+        assert!(
+            (st.speed_mps - v_ex).abs() < 1e-9,
+            "{} vs {v_ex}",
+            st.speed_mps
+        );
         assert!((st.position_m - 1000.0 - s_ex).abs() < 1e-6);
         for w in errors.windows(2) {
             let ratio = w[0] / w[1];
-            assert!(ratio > 12.0 && ratio < 20.0, "order-4 ratio expected ≈ 16, got {ratio} ({errors:?})");
+            assert!(
+                ratio > 12.0 && ratio < 20.0,
+                "order-4 ratio expected ≈ 16, got {ratio} ({errors:?})"
+            );
         }
     }
 

@@ -12,7 +12,12 @@ use std::path::Path;
 /// Reads, parses and checks a scenario file (and the track file it names).
 pub fn load(path: &Path) -> Result<Scenario, InputErrors> {
     let text = std::fs::read_to_string(path).map_err(|e| {
-        InputError::new(path, Location::File, "", format!("cannot read the scenario file: {e}"))
+        InputError::new(
+            path,
+            Location::File,
+            "",
+            format!("cannot read the scenario file: {e}"),
+        )
     })?;
     parse(&text, path)
 }
@@ -23,7 +28,12 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario, InputErrors> {
         let loc = e
             .span()
             .map_or(Location::File, |s| Location::Line(line_of(text, s.start)));
-        InputError::new(path, loc, "", format!("malformed TOML: {}", e.message().trim()))
+        InputError::new(
+            path,
+            loc,
+            "",
+            format!("malformed TOML: {}", e.message().trim()),
+        )
     })?;
     let reader = Reader::new(path);
     let scenario = read(&reader, &table, path);
@@ -51,7 +61,10 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
             ("snow", RailCondition::Snow),
         ],
     );
-    let track_name = sc.string_required("track_file", "the path of a track CSV, relative to this file");
+    let track_name = sc.string_required(
+        "track_file",
+        "the path of a track CSV, relative to this file",
+    );
     sc.finish();
 
     // Consist.
@@ -83,13 +96,31 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
     let davis = Davis {
         c0: rs.f64_in("c0_n_per_kn", 0.9163, 0.0, 20.0, "N/kN"),
         c1: rs.f64_in("c1_n_per_kn_per_mps", 0.01721, 0.0, 1.0, "N/kN per m/s"),
-        c2: rs.f64_in("c2_n_per_kn_per_mps2", 0.001614, 0.0, 0.1, "N/kN per (m/s)²"),
+        c2: rs.f64_in(
+            "c2_n_per_kn_per_mps2",
+            0.001614,
+            0.0,
+            0.1,
+            "N/kN per (m/s)²",
+        ),
     };
     rs.finish();
     let train = Train::new(consist, davis);
 
-    let traction = characteristic(&root.section("traction"), Characteristic::ss4b_traction(), &[0.0, 51.5], &[627.8, 447.0], 6400.0);
-    let braking = characteristic(&root.section("braking"), Characteristic::ss4b_braking(), &[0.0, 10.0], &[0.0, 400.0], 5570.0);
+    let traction = characteristic(
+        &root.section("traction"),
+        Characteristic::ss4b_traction(),
+        &[0.0, 51.5],
+        &[627.8, 447.0],
+        6400.0,
+    );
+    let braking = characteristic(
+        &root.section("braking"),
+        Characteristic::ss4b_braking(),
+        &[0.0, 10.0],
+        &[0.0, 400.0],
+        5570.0,
+    );
     let locomotive = Locomotive {
         traction,
         braking,
@@ -100,7 +131,14 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
     let ad = root.section("adhesion");
     let actual_min_factor = ad.f64_in("actual_min_factor", 0.8, 0.05, 1.0, "(fraction of μ0)");
     let range_kind = ad.choice("eta_speed_range", 0u8, &[("full", 0), ("band", 1)]);
-    let band = ad.f64_array("operating_band_kmh", &[60.0, 80.0], (2, 2), 0.0, 400.0, "km/h");
+    let band = ad.f64_array(
+        "operating_band_kmh",
+        &[60.0, 80.0],
+        (2, 2),
+        0.0,
+        400.0,
+        "km/h",
+    );
     let mut curves = RailCondition::ALL.map(|c| c.default_curve());
     for (k, cond) in RailCondition::ALL.into_iter().enumerate() {
         let key: &'static str = cond.name();
@@ -114,12 +152,20 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
         };
         s.finish();
         if let Err(msg) = curves[k].check() {
-            s.error("a", format!("{:?}", curves[k]), format!("adhesion curve for {cond} has no positive peak: {msg}"));
+            s.error(
+                "a",
+                format!("{:?}", curves[k]),
+                format!("adhesion curve for {cond} has no positive peak: {msg}"),
+            );
         }
     }
     ad.finish();
     if band[0] >= band[1] {
-        ad.error("operating_band_kmh", format!("{band:?}"), "must be [low, high] with low < high");
+        ad.error(
+            "operating_band_kmh",
+            format!("{band:?}"),
+            "must be [low, high] with low < high",
+        );
     }
 
     // Platoon geometry.
@@ -146,7 +192,13 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
     let leader = LeaderSettings {
         cruise_speed_mps: kmh_to_mps(ld.f64_in("cruise_speed_kmh", 68.0, 1.0, 300.0, "km/h")),
         speed_gain_per_s: ld.f64_in("speed_gain_per_s", 0.05, 0.0, 2.0, "1/s"),
-        speed_limit_margin_mps: kmh_to_mps(ld.f64_in("speed_limit_margin_kmh", 2.0, 0.0, 50.0, "km/h")),
+        speed_limit_margin_mps: kmh_to_mps(ld.f64_in(
+            "speed_limit_margin_kmh",
+            2.0,
+            0.0,
+            50.0,
+            "km/h",
+        )),
         string_feasibility: ld.bool_or("string_feasibility", true),
         follower_reserve_mps2: ld.f64_in("follower_reserve_mps2", 0.004, 0.0, 1.0, "m/s²"),
     };
@@ -166,7 +218,14 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
     }
     let q = ct.f64_array("q", &[0.5, 0.5], (2, 2), 0.0, 1e6, "(diagonal of Q)");
     let f = ct.f64_array("f", &[0.5, 0.5], (2, 2), 0.0, 1e6, "(diagonal of F)");
-    let p = ct.f64_array("p", &[4.0, 4.0], (2, 2), 0.0, 1e6, "(diagonal of the paper's P)");
+    let p = ct.f64_array(
+        "p",
+        &[4.0, 4.0],
+        (2, 2),
+        0.0,
+        1e6,
+        "(diagonal of the paper's P)",
+    );
     let control = ControlSettings {
         sampling_time_s,
         horizon_steps,
@@ -177,7 +236,10 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
         terminal_weight: ct.choice(
             "terminal_weight",
             TerminalWeight::Riccati,
-            &[("riccati", TerminalWeight::Riccati), ("paper", TerminalWeight::Paper)],
+            &[
+                ("riccati", TerminalWeight::Riccati),
+                ("paper", TerminalWeight::Paper),
+            ],
         ),
         k_tube: ct.f64_in("k_tube", 1.0, -1e3, 1e3, "1/s"),
         input_bound_mps2: ct.f64_in("input_bound_mps2", 0.1, 1e-4, 10.0, "m/s²"),
@@ -190,13 +252,26 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
         discretisation: ct.choice(
             "discretisation",
             Discretisation::Zoh,
-            &[("euler", Discretisation::Euler), ("zoh", Discretisation::Zoh)],
+            &[
+                ("euler", Discretisation::Euler),
+                ("zoh", Discretisation::Zoh),
+            ],
         ),
-        linearisation_speed_mps: kmh_to_mps(ct.f64_in("linearisation_speed_kmh", 68.0, 0.0, 400.0, "km/h")),
+        linearisation_speed_mps: kmh_to_mps(ct.f64_in(
+            "linearisation_speed_kmh",
+            68.0,
+            0.0,
+            400.0,
+            "km/h",
+        )),
     };
     ct.finish();
     if q.iter().chain(&p).all(|&x| x == 0.0) {
-        ct.error("q", format!("{q:?}"), "Q and P cannot both be zero: nothing would be regulated");
+        ct.error(
+            "q",
+            format!("{q:?}"),
+            "Q and P cannot both be zero: nothing would be regulated",
+        );
     }
 
     let pd = root.section("pid");
@@ -211,11 +286,20 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
     let kind_word = ds.choice(
         "kind",
         "uniform",
-        &[("none", "none"), ("uniform", "uniform"), ("adhesion", "adhesion"), ("replay", "replay")],
+        &[
+            ("none", "none"),
+            ("uniform", "uniform"),
+            ("adhesion", "adhesion"),
+            ("replay", "replay"),
+        ],
     );
     let rho = ds.f64_in("rho", 1.0, 0.0, 100.0, "(actual/design bound)");
     let correlation_s = ds.f64_in("adhesion_correlation_s", 20.0, 0.01, 1.0e5, "s");
-    let replay = if ds.has("replay_file") { Some(ds.string_or("replay_file", "")) } else { None };
+    let replay = if ds.has("replay_file") {
+        Some(ds.string_or("replay_file", ""))
+    } else {
+        None
+    };
     let disturb_leader = ds.bool_or("disturb_leader", true);
     let kind = match kind_word {
         "none" => DisturbanceKind::None,
@@ -224,29 +308,51 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
             Some(f) => {
                 let file = resolve(path, f);
                 if !file.is_file() {
-                    ds.error("replay_file", format!("\"{f}\""), format!("no such file ({})", file.display()));
+                    ds.error(
+                        "replay_file",
+                        format!("\"{f}\""),
+                        format!("no such file ({})", file.display()),
+                    );
                 }
                 DisturbanceKind::Replay { file }
             }
             None => {
-                ds.error("replay_file", "", "is missing: kind = \"replay\" needs a CSV file of w per step and train");
+                ds.error(
+                    "replay_file",
+                    "",
+                    "is missing: kind = \"replay\" needs a CSV file of w per step and train",
+                );
                 DisturbanceKind::None
             }
         },
         _ => DisturbanceKind::Uniform,
     };
     ds.finish();
-    let disturbance = DisturbanceSettings { kind, rho, disturb_leader };
+    let disturbance = DisturbanceSettings {
+        kind,
+        rho,
+        disturb_leader,
+    };
 
     let fl = root.section("faults");
-    let steps = fl.f64_array("solver_failure_steps", &[], (0, 100_000), 0.0, 1e9, "(step numbers)");
+    let steps = fl.f64_array(
+        "solver_failure_steps",
+        &[],
+        (0, 100_000),
+        0.0,
+        1e9,
+        "(step numbers)",
+    );
     let starts = fl.f64_array("blackout_start_s", &[], (0, 1000), 0.0, 1e7, "s");
     let lengths = fl.f64_array("blackout_duration_s", &[], (0, 1000), 0.0, 1e7, "s");
     if starts.len() != lengths.len() {
         fl.error(
             "blackout_duration_s",
             format!("{lengths:?}"),
-            format!("must have one entry per blackout_start_s ({} given)", starts.len()),
+            format!(
+                "must have one entry per blackout_start_s ({} given)",
+                starts.len()
+            ),
         );
     }
     let drop_start = fl.f64_opt("adhesion_drop_start_s", 0.0, 1e7, "s");
@@ -257,13 +363,21 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
         solver_failure_rate: fl.f64_in("solver_failure_rate", 0.0, 0.0, 1.0, "(probability)"),
         message_loss_rate: fl.f64_in("message_loss_rate", 0.0, 0.0, 1.0, "(probability)"),
         message_delay_steps: fl.u64_in("message_delay_steps", 0, 0, 1000),
-        blackouts_s: starts.iter().copied().zip(lengths.iter().copied()).collect(),
+        blackouts_s: starts
+            .iter()
+            .copied()
+            .zip(lengths.iter().copied())
+            .collect(),
         safe_mode_after_s: fl.f64_in("safe_mode_after_s", 5.0, 0.0, 1e6, "s"),
         adhesion_drop: drop_start.map(|s| (s, drop_len, drop_factor)),
     };
     fl.finish();
     if steps.iter().any(|s| s.fract() != 0.0) {
-        fl.error("solver_failure_steps", format!("{steps:?}"), "must hold whole step numbers");
+        fl.error(
+            "solver_failure_steps",
+            format!("{steps:?}"),
+            "must hold whole step numbers",
+        );
     }
 
     let pt = root.section("plant");
@@ -295,7 +409,10 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
             sc.error(
                 "track_file",
                 format!("\"{track_name}\""),
-                format!("the track file could not be loaded:\n  {}", errs.to_string().replace('\n', "\n  ")),
+                format!(
+                    "the track file could not be loaded:\n  {}",
+                    errs.to_string().replace('\n', "\n  ")
+                ),
             );
             return None;
         }
@@ -307,14 +424,20 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
         .map(|s| kmh_to_mps(s.speed_limit_kmh))
         .fold(0.0, f64::max);
     let eta_speed_range = if range_kind == 0 {
-        EtaSpeedRange::Full { v_lim_mps: v_lim_max }
+        EtaSpeedRange::Full {
+            v_lim_mps: v_lim_max,
+        }
     } else {
-        EtaSpeedRange::Band { lo_mps: kmh_to_mps(band[0]), hi_mps: kmh_to_mps(band[1]) }
+        EtaSpeedRange::Band {
+            lo_mps: kmh_to_mps(band[0]),
+            hi_mps: kmh_to_mps(band[1]),
+        }
     };
 
     // Geometry against the track.
     let gap = time_headway_s * initial_speed_mps + standstill_spacing_m + train_length_m;
-    let needed_behind = train.length_m() + (trains as f64 - 1.0) * gap + initial_spacing_error_m.abs() + 10.0;
+    let needed_behind =
+        train.length_m() + (trains as f64 - 1.0) * gap + initial_spacing_error_m.abs() + 10.0;
     let leader_start_m = leader_start.unwrap_or(track.start_m() + needed_behind + 100.0);
     if leader_start_m - needed_behind < track.start_m() {
         pl.error(
@@ -354,7 +477,11 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
         condition,
         train,
         locomotive,
-        adhesion: AdhesionSettings { curves, actual_min_factor, eta_speed_range },
+        adhesion: AdhesionSettings {
+            curves,
+            actual_min_factor,
+            eta_speed_range,
+        },
         platoon: PlatoonSettings {
             trains,
             initial_speed_mps,
@@ -377,12 +504,22 @@ fn read(r: &Reader, table: &toml::Table, path: &Path) -> Option<Scenario> {
 }
 
 /// A traction or braking table section.
-fn characteristic(s: &Section, default: Characteristic, v: &[f64], f: &[f64], p: f64) -> Characteristic {
+fn characteristic(
+    s: &Section,
+    default: Characteristic,
+    v: &[f64],
+    f: &[f64],
+    p: f64,
+) -> Characteristic {
     let speeds = s.f64_array("speed_kmh", v, (1, 1000), 0.0, 1000.0, "km/h");
     let forces = s.f64_array("force_kn", f, (1, 1000), 0.0, 1.0e5, "kN");
     let power = s.f64_in("power_kw", p, 0.0, 1.0e6, "kW");
     s.finish();
-    let c = Characteristic::from_table(&speeds, &forces, if power > 0.0 { Some(power) } else { None });
+    let c = Characteristic::from_table(
+        &speeds,
+        &forces,
+        if power > 0.0 { Some(power) } else { None },
+    );
     match c.check() {
         Ok(()) => c,
         Err(msg) => {

@@ -152,9 +152,13 @@ pub enum DisturbanceKind {
     Uniform,
     /// The actual μ' wanders in [factor·μ0, μ0] (an Ornstein–Uhlenbeck process with this
     /// correlation time) and w arises through saturation (15)–(17).
-    Adhesion { correlation_s: f64 },
+    Adhesion {
+        correlation_s: f64,
+    },
     /// w per train and step from a CSV file (`step, train, w_mps2`).
-    Replay { file: PathBuf },
+    Replay {
+        file: PathBuf,
+    },
 }
 
 #[derive(Debug, Clone, Serialize)]

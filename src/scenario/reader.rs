@@ -115,7 +115,11 @@ impl<'t, 'f> Section<'t, 'f> {
     /// A required number in `[lo, hi]`.
     pub fn f64_required(&self, key: &'static str, lo: f64, hi: f64, unit: &str) -> f64 {
         if !self.has(key) {
-            self.error(key, "", format!("is missing: a number in [{lo}, {hi}] {unit} is required"));
+            self.error(
+                key,
+                "",
+                format!("is missing: a number in [{lo}, {hi}] {unit} is required"),
+            );
             return lo.max(0.0).min(hi);
         }
         self.f64_in(key, lo, lo, hi, unit)
@@ -135,7 +139,11 @@ impl<'t, 'f> Section<'t, 'f> {
             None => default,
             Some(Value::Integer(i)) if *i >= lo as i64 && (*i as u64) <= hi => *i as u64,
             Some(v) => {
-                self.error(key, describe(v), format!("must be a whole number in [{lo}, {hi}]"));
+                self.error(
+                    key,
+                    describe(v),
+                    format!("must be a whole number in [{lo}, {hi}]"),
+                );
                 default
             }
         }
@@ -171,7 +179,11 @@ impl<'t, 'f> Section<'t, 'f> {
             }
             Some(Value::String(s)) if !s.trim().is_empty() => Some(s.clone()),
             Some(v) => {
-                self.error(key, describe(v), format!("must be a non-empty string: {what}"));
+                self.error(
+                    key,
+                    describe(v),
+                    format!("must be a non-empty string: {what}"),
+                );
                 None
             }
         }
@@ -188,13 +200,21 @@ impl<'t, 'f> Section<'t, 'f> {
                     self.error(
                         key,
                         format!("\"{s}\""),
-                        format!("must be one of {}{}", names.join(", "), did_you_mean(s, &names)),
+                        format!(
+                            "must be one of {}{}",
+                            names.join(", "),
+                            did_you_mean(s, &names)
+                        ),
                     );
                     default
                 }
             },
             Some(v) => {
-                self.error(key, describe(v), format!("must be one of {}", names.join(", ")));
+                self.error(
+                    key,
+                    describe(v),
+                    format!("must be one of {}", names.join(", ")),
+                );
                 default
             }
         }
@@ -244,7 +264,11 @@ impl<'t, 'f> Section<'t, 'f> {
                 out
             }
             Some(v) => {
-                self.error(key, describe(v), format!("must be an array of numbers ({unit})"));
+                self.error(
+                    key,
+                    describe(v),
+                    format!("must be an array of numbers ({unit})"),
+                );
                 default.to_vec()
             }
         }

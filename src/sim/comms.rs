@@ -42,7 +42,11 @@ impl<T: Clone> Link<T> {
                 break;
             }
             let (_, msg) = self.in_flight.pop_front().expect("front exists");
-            if self.last.as_ref().is_none_or(|l| l.sent_step <= msg.sent_step) {
+            if self
+                .last
+                .as_ref()
+                .is_none_or(|l| l.sent_step <= msg.sent_step)
+            {
                 self.last = Some(msg);
             }
         }
@@ -68,12 +72,21 @@ impl Network {
 
     pub fn in_blackout(&self, step: usize) -> bool {
         let t = step as f64 * self.delta_s;
-        self.faults.blackouts_s.iter().any(|&(s, d)| t >= s && t < s + d)
+        self.faults
+            .blackouts_s
+            .iter()
+            .any(|&(s, d)| t >= s && t < s + d)
     }
 
     /// Sends `payload` at `step` on `link`, to arrive `min_delay` steps later plus the configured
     /// delay, unless lost or in a blackout.
-    pub fn send<T: Clone>(&mut self, link: &mut Link<T>, step: usize, min_delay: usize, payload: T) {
+    pub fn send<T: Clone>(
+        &mut self,
+        link: &mut Link<T>,
+        step: usize,
+        min_delay: usize,
+        payload: T,
+    ) {
         link.sent += 1;
         // Always draw, so that the loss pattern does not depend on blackouts.
         let r: f64 = self.rng.random_range(0.0..1.0);
@@ -82,7 +95,13 @@ impl Network {
             return;
         }
         let due = step + min_delay + self.faults.message_delay_steps as usize;
-        link.in_flight.push_back((due, Stamped { sent_step: step, payload }));
+        link.in_flight.push_back((
+            due,
+            Stamped {
+                sent_step: step,
+                payload,
+            },
+        ));
     }
 }
 

@@ -31,7 +31,14 @@ pub fn stream_seed(seed: u64, stream: u64) -> u64 {
 
 impl DisturbanceSequence {
     /// Draws the sequence for `steps` steps of `trains` trains.
-    pub fn draw(s: &Scenario, eta: f64, rho: f64, seed: u64, steps: usize, trains: usize) -> Result<Self, InputErrors> {
+    pub fn draw(
+        s: &Scenario,
+        eta: f64,
+        rho: f64,
+        seed: u64,
+        steps: usize,
+        trains: usize,
+    ) -> Result<Self, InputErrors> {
         let mut w = vec![vec![0.0; trains]; steps];
         let mut mu = vec![vec![1.0; trains]; steps];
         let leader_on = s.disturbance.disturb_leader;
@@ -84,20 +91,49 @@ impl DisturbanceSequence {
                 }
             }
         }
-        Ok(DisturbanceSequence { w_mps2: w, mu_factor: mu })
+        Ok(DisturbanceSequence {
+            w_mps2: w,
+            mu_factor: mu,
+        })
     }
 }
 
 /// Reads `step, train, w_mps2` (train 1 = leader) into rows per step.
 pub fn load_replay(path: &Path, trains: usize) -> Result<Vec<Vec<f64>>, InputErrors> {
     let err = |loc, v: &str, m: String| InputError::new(path, loc, v, m);
-    let text = std::fs::read(path).map_err(|e| err(Location::File, "", format!("cannot read the replay file: {e}")))?;
-    let mut rd = csv::ReaderBuilder::new().trim(csv::Trim::All).flexible(true).from_reader(&text[..]);
-    let headers = rd.headers().map_err(|e| err(Location::Line(1), "", format!("cannot read the header: {e}")))?.clone();
+    let text = std::fs::read(path).map_err(|e| {
+        err(
+            Location::File,
+            "",
+            format!("cannot read the replay file: {e}"),
+        )
+    })?;
+    let mut rd = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(&text[..]);
+    let headers = rd
+        .headers()
+        .map_err(|e| {
+            err(
+                Location::Line(1),
+                "",
+                format!("cannot read the header: {e}"),
+            )
+        })?
+        .clone();
     let want = ["step", "train", "w_mps2"];
-    let cols: Vec<Option<usize>> = want.iter().map(|c| headers.iter().position(|h| h == *c)).collect();
+    let cols: Vec<Option<usize>> = want
+        .iter()
+        .map(|c| headers.iter().position(|h| h == *c))
+        .collect();
     if cols.iter().any(|c| c.is_none()) {
-        return Err(err(Location::Line(1), &headers.iter().collect::<Vec<_>>().join(","), "the header must have the columns step, train, w_mps2".into()).into());
+        return Err(err(
+            Location::Line(1),
+            &headers.iter().collect::<Vec<_>>().join(","),
+            "the header must have the columns step, train, w_mps2".into(),
+        )
+        .into());
     }
     let mut out: Vec<Vec<f64>> = Vec::new();
     let mut errors = Vec::new();
@@ -105,7 +141,11 @@ pub fn load_replay(path: &Path, trains: usize) -> Result<Vec<Vec<f64>>, InputErr
         let rec = match rec {
             Ok(r) => r,
             Err(e) => {
-                errors.push(err(Location::Line(e.position().map_or(0, |p| p.line() as usize)), "", format!("malformed CSV: {e}")));
+                errors.push(err(
+                    Location::Line(e.position().map_or(0, |p| p.line() as usize)),
+                    "",
+                    format!("malformed CSV: {e}"),
+                ));
                 continue;
             }
         };
@@ -124,7 +164,9 @@ pub fn load_replay(path: &Path, trains: usize) -> Result<Vec<Vec<f64>>, InputErr
             _ => errors.push(err(
                 Location::Line(line),
                 &rec.iter().collect::<Vec<_>>().join(","),
-                format!("need a step ≥ 0, a train in 1..={trains} and a finite w_mps2 with |w| < 10"),
+                format!(
+                    "need a step ≥ 0, a train in 1..={trains} and a finite w_mps2 with |w| < 10"
+                ),
             )),
         }
     }

@@ -12,9 +12,9 @@ use crate::adhesion::RailCondition;
 use crate::control::design::ControlDesign;
 use crate::control::follower::{ControllerKind, FollowerObservation, Realized};
 use crate::control::leader::LeaderController;
+use crate::control::new_follower;
 use crate::control::physics::Physics;
 use crate::control::plan::{LeaderPlan, NominalTrajectory};
-use crate::control::new_follower;
 use crate::error::{Error, Result};
 use crate::plant::{Plant, TrainState};
 use crate::scenario::Scenario;
@@ -89,7 +89,8 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
     let dt = sc.control.sampling_time_s;
     let rho = spec.rho.unwrap_or(sc.disturbance.rho);
     let seed = spec.seed.unwrap_or(sc.seed);
-    let disturbance = DisturbanceSequence::draw(sc, design.eta_mps2, rho, seed, steps, n_trains).map_err(Error::Input)?;
+    let disturbance = DisturbanceSequence::draw(sc, design.eta_mps2, rho, seed, steps, n_trains)
+        .map_err(Error::Input)?;
     let mut network = Network::new(&sc.faults, dt, stream_seed(seed, 3));
     let mut fault_rng_state = stream_seed(seed, 4);
 
@@ -99,21 +100,33 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
     let mut states: Vec<TrainState> = (0..n_trains)
         .map(|j| {
             if j == 0 {
-                TrainState { position_m: pl.leader_start_m, speed_mps: v1 }
+                TrainState {
+                    position_m: pl.leader_start_m,
+                    speed_mps: v1,
+                }
             } else {
                 TrainState {
-                    position_m: pl.leader_start_m - j as f64 * phys.desired_gap(v1) - pl.initial_spacing_error_m,
+                    position_m: pl.leader_start_m
+                        - j as f64 * phys.desired_gap(v1)
+                        - pl.initial_spacing_error_m,
                     speed_mps: v1 - pl.initial_speed_error_mps,
                 }
             }
         })
         .collect();
-    let mut followers: Vec<_> = (1..n_trains).map(|_| new_follower(spec.controller, sc, &design, spec.record_timing)).collect();
+    let mut followers: Vec<_> = (1..n_trains)
+        .map(|_| new_follower(spec.controller, sc, &design, spec.record_timing))
+        .collect();
     let tube = followers.first().map(|f| f.tube());
     let leader = LeaderController;
-    let plant = Plant { train: &sc.train, track: &sc.track, substep_s: sc.plant.substep_s };
+    let plant = Plant {
+        train: &sc.train,
+        track: &sc.track,
+        substep_s: sc.plant.substep_s,
+    };
     let mut leader_links: Vec<Link<LeaderPlan>> = (0..n_trains).map(|_| Link::default()).collect();
-    let mut traj_links: Vec<Link<NominalTrajectory>> = (0..n_trains).map(|_| Link::default()).collect();
+    let mut traj_links: Vec<Link<NominalTrajectory>> =
+        (0..n_trains).map(|_| Link::default()).collect();
     let mut rows = Vec::with_capacity(steps * n_trains);
     let mut counters = RunCounters::default();
     let safe_after_steps = (sc.faults.safe_mode_after_s / dt).ceil() as usize;
@@ -123,7 +136,10 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
 
     for k in 0..steps {
         let t = k as f64 * dt;
-        let others: Vec<(f64, f64)> = states[1..].iter().map(|s| (s.position_m, s.speed_mps)).collect();
+        let others: Vec<(f64, f64)> = states[1..]
+            .iter()
+            .map(|s| (s.position_m, s.speed_mps))
+            .collect();
         let (plan, info) = leader.plan(&phys, k, states[0], &others)?;
         counters.string_infeasible_steps += usize::from(info.string_infeasible);
         for link in leader_links.iter_mut().skip(1) {
@@ -152,19 +168,29 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
                 (None, leader_age)
             } else {
                 match traj_links[j].receive(k) {
-                    Some(m) => (Some(m.payload.shifted(k - m.payload.step, &a_f, design.k_f)), k - m.sent_step),
+                    Some(m) => (
+                        Some(m.payload.shifted(k - m.payload.step, &a_f, design.k_f)),
+                        k - m.sent_step,
+                    ),
                     None => (None, k),
                 }
             };
             let age = pred_age.max(leader_age);
             ages[j] = age;
             let prev = states[j - 1];
-            let (gap, safe) = safety::spacing(&phys, (prev.position_m, prev.speed_mps), (st.position_m, st.speed_mps));
+            let (gap, safe) = safety::spacing(
+                &phys,
+                (prev.position_m, prev.speed_mps),
+                (st.position_m, st.speed_mps),
+            );
             let inject = sc.faults.solver_failure_steps.contains(&(k as u64)) || {
                 fault_rng_state = stream_seed(fault_rng_state, 5);
-                sc.faults.solver_failure_rate > 0.0 && (fault_rng_state >> 11) as f64 / (1u64 << 53) as f64 <= sc.faults.solver_failure_rate
+                sc.faults.solver_failure_rate > 0.0
+                    && (fault_rng_state >> 11) as f64 / (1u64 << 53) as f64
+                        <= sc.faults.solver_failure_rate
             };
-            counters.injected_solver_failures += u64::from(inject && spec.controller != ControllerKind::Pid);
+            counters.injected_solver_failures +=
+                u64::from(inject && spec.controller != ControllerKind::Pid);
             let pred_tube = match (&pred, tube) {
                 (Some(_), Some(t)) => (t.spacing_bound_m, t.speed_bound_mps),
                 _ => (0.0, 0.0),
@@ -197,7 +223,11 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
             // current state as a constant trajectory.
             let n_h = sc.control.horizon_steps;
             broadcasts[j] = cmd.broadcast.take().or_else(|| {
-                Some(NominalTrajectory { step: k, states: vec![x; n_h + 1], inputs: vec![cmd.u_commanded; n_h] })
+                Some(NominalTrajectory {
+                    step: k,
+                    states: vec![x; n_h + 1],
+                    inputs: vec![cmd.u_commanded; n_h],
+                })
             });
             commands.push(Some((cmd, x)));
         }
@@ -207,8 +237,22 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
         for j in 0..n_trains {
             let st = states[j];
             let (u_cmd, u_nom, x, x_bar, solve, fallback) = match &commands[j] {
-                None => (plan.input_mps2[0], plan.input_mps2[0], [0.0, 0.0], [0.0, 0.0], None, None),
-                Some((c, x)) => (c.u_commanded, c.u_nominal, *x, c.nominal_state, c.solve, c.fallback),
+                None => (
+                    plan.input_mps2[0],
+                    plan.input_mps2[0],
+                    [0.0, 0.0],
+                    [0.0, 0.0],
+                    None,
+                    None,
+                ),
+                Some((c, x)) => (
+                    c.u_commanded,
+                    c.u_nominal,
+                    *x,
+                    c.nominal_state,
+                    c.solve,
+                    c.fallback,
+                ),
             };
             let mu_act = mu0 * disturbance.mu_factor[k][j];
             let act = phys.limits(mu_act, st.speed_mps);
@@ -217,14 +261,25 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
             let w = disturbance.w_mps2[k][j];
             let w_mu = u_app - nominal.saturate(u_cmd);
             let force = u_app * mass;
-            next[j] = plant.advance(st, force, w, dt).map_err(|e| Error::Other(format!("train {} at step {k}: {e}", j + 1)))?;
-            let (speed_v, act_v) = safety::check_train(&phys, st.position_m, st.speed_mps, u_cmd, force, mu_act);
+            next[j] = plant
+                .advance(st, force, w, dt)
+                .map_err(|e| Error::Other(format!("train {} at step {k}: {e}", j + 1)))?;
+            let (speed_v, act_v) =
+                safety::check_train(&phys, st.position_m, st.speed_mps, u_cmd, force, mu_act);
             let (gap, safe) = if j == 0 {
                 (0.0, 0.0)
             } else {
-                safety::spacing(&phys, (states[j - 1].position_m, states[j - 1].speed_mps), (st.position_m, st.speed_mps))
+                safety::spacing(
+                    &phys,
+                    (states[j - 1].position_m, states[j - 1].speed_mps),
+                    (st.position_m, st.speed_mps),
+                )
             };
-            let tb = if j > 0 { tube.unwrap_or(design.tube) } else { design.tube };
+            let tb = if j > 0 {
+                tube.unwrap_or(design.tube)
+            } else {
+                design.tube
+            };
             let has_tube = j > 0 && spec.controller == ControllerKind::TubeMpc;
             rows.push(Row {
                 time_s: t,

@@ -27,12 +27,21 @@ pub fn spacing(phys: &Physics, prev: (f64, f64), own: (f64, f64)) -> (f64, f64) 
 }
 
 /// Speed and actuator checks of one train.
-pub fn check_train(phys: &Physics, position_m: f64, speed_mps: f64, u_commanded: f64, applied_force_n: f64, mu_actual: f64) -> (bool, bool) {
+pub fn check_train(
+    phys: &Physics,
+    position_m: f64,
+    speed_mps: f64,
+    u_commanded: f64,
+    applied_force_n: f64,
+    mu_actual: f64,
+) -> (bool, bool) {
     let speed_violation = speed_mps > phys.speed_limit(position_m) + SPEED_TOLERANCE_MPS;
     let nominal = phys.nominal_limits(speed_mps);
     let loco = &phys.scenario.locomotive;
-    let over_force = applied_force_n > loco.max_traction_n(mu_actual, speed_mps) + FORCE_TOLERANCE_N
+    let over_force = applied_force_n
+        > loco.max_traction_n(mu_actual, speed_mps) + FORCE_TOLERANCE_N
         || -applied_force_n > loco.max_braking_n(mu_actual, speed_mps) + FORCE_TOLERANCE_N;
-    let over_input = u_commanded > nominal.u_max + INPUT_TOLERANCE_MPS2 || u_commanded < nominal.u_min - INPUT_TOLERANCE_MPS2;
+    let over_input = u_commanded > nominal.u_max + INPUT_TOLERANCE_MPS2
+        || u_commanded < nominal.u_min - INPUT_TOLERANCE_MPS2;
     (speed_violation, over_force || over_input)
 }

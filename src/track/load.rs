@@ -43,7 +43,13 @@ pub fn parse_track_csv(bytes: &[u8], origin: &Path) -> Result<TrackProfile, Inpu
         .from_reader(bytes);
     let headers = reader
         .headers()
-        .map_err(|e| err(Location::Line(1), "", format!("cannot read the header: {e}")))?
+        .map_err(|e| {
+            err(
+                Location::Line(1),
+                "",
+                format!("cannot read the header: {e}"),
+            )
+        })?
         .clone();
     if headers.is_empty() || (headers.len() == 1 && headers[0].is_empty()) {
         return Err(err(
@@ -60,11 +66,9 @@ pub fn parse_track_csv(bytes: &[u8], origin: &Path) -> Result<TrackProfile, Inpu
     let mut errors = Vec::new();
     for (i, name) in headers.iter().enumerate() {
         match COLUMNS.iter().position(|c| *c == name) {
-            Some(k) if col[k].is_some() => errors.push(err(
-                Location::Line(1),
-                name,
-                "column appears twice".into(),
-            )),
+            Some(k) if col[k].is_some() => {
+                errors.push(err(Location::Line(1), name, "column appears twice".into()))
+            }
             Some(k) => col[k] = Some(i),
             None => errors.push(err(
                 Location::Line(1),
@@ -142,9 +146,12 @@ pub fn parse_track_csv(bytes: &[u8], origin: &Path) -> Result<TrackProfile, Inpu
                 }
             }
         };
-        let (Some(pos), Some(grad), Some(radius), Some(limit)) =
-            (field(0, true), field(1, true), field(2, false), field(3, false))
-        else {
+        let (Some(pos), Some(grad), Some(radius), Some(limit)) = (
+            field(0, true),
+            field(1, true),
+            field(2, false),
+            field(3, false),
+        ) else {
             continue;
         };
         let (pos, grad) = (pos.expect("required"), grad.expect("required"));
@@ -164,7 +171,9 @@ pub fn parse_track_csv(bytes: &[u8], origin: &Path) -> Result<TrackProfile, Inpu
                 errors.push(err(
                     Location::Line(line),
                     &r.to_string(),
-                    format!("`curve_radius_m` must be 0 (straight) or at least {MIN_CURVE_RADIUS_M} m"),
+                    format!(
+                        "`curve_radius_m` must be 0 (straight) or at least {MIN_CURVE_RADIUS_M} m"
+                    ),
                 ));
                 None
             }
@@ -221,13 +230,18 @@ pub fn parse_track_csv(bytes: &[u8], origin: &Path) -> Result<TrackProfile, Inpu
     }
     let end = rows.pop().expect("two rows").1.start_m;
     let segments: Vec<Segment> = rows.into_iter().map(|(_, s)| s).collect();
-    TrackProfile::new(&segments, end)
-        .map_err(|e| err(Location::File, "", e.to_string()).into())
+    TrackProfile::new(&segments, end).map_err(|e| err(Location::File, "", e.to_string()).into())
 }
 
 /// Writes a profile as CSV (the same format the loader reads), closing row included.
-pub fn write_track_csv(profile: &TrackProfile, out: &mut impl std::io::Write) -> std::io::Result<()> {
-    writeln!(out, "position_m,gradient_permille,curve_radius_m,speed_limit_kmh")?;
+pub fn write_track_csv(
+    profile: &TrackProfile,
+    out: &mut impl std::io::Write,
+) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "position_m,gradient_permille,curve_radius_m,speed_limit_kmh"
+    )?;
     let segs = profile.segments();
     for s in &segs {
         writeln!(
@@ -235,7 +249,8 @@ pub fn write_track_csv(profile: &TrackProfile, out: &mut impl std::io::Write) ->
             "{:.1},{:.4},{},{:.1}",
             s.start_m,
             s.gradient_permille,
-            s.curve_radius_m.map_or("0".to_string(), |r| format!("{r:.0}")),
+            s.curve_radius_m
+                .map_or("0".to_string(), |r| format!("{r:.0}")),
             s.speed_limit_kmh
         )?;
     }
@@ -282,8 +297,9 @@ mod tests {
 
     #[test]
     fn round_trip_through_writer() {
-        let p = parse("position_m,gradient_permille,curve_radius_m\n0,1.5,0\n100,-2,1000\n200,0,0\n")
-            .unwrap();
+        let p =
+            parse("position_m,gradient_permille,curve_radius_m\n0,1.5,0\n100,-2,1000\n200,0,0\n")
+                .unwrap();
         let mut buf = Vec::new();
         write_track_csv(&p, &mut buf).unwrap();
         let q = parse(std::str::from_utf8(&buf).unwrap()).unwrap();
@@ -295,21 +311,48 @@ mod tests {
         let cases: &[(&str, &str)] = &[
             ("", "empty"),
             ("position_m,gradient_permille\n", "at least 2 data rows"),
-            ("position_m\n0\n1\n", "missing required column `gradient_permille`"),
-            ("position_m,gradient\n0,1\n", "did you mean `gradient_permille`"),
+            (
+                "position_m\n0\n1\n",
+                "missing required column `gradient_permille`",
+            ),
+            (
+                "position_m,gradient\n0,1\n",
+                "did you mean `gradient_permille`",
+            ),
             ("position_m,gradient_permille\n0,1\n0,2\n", "line 3"),
-            ("position_m,gradient_permille\n0,1\n10,NaN\n", "line 3: value `NaN`"),
-            ("position_m,gradient_permille\n0,abc\n10,1\n", "line 2: value `abc`"),
-            ("position_m,gradient_permille\n0,1\n10\n", "expected 2 fields"),
+            (
+                "position_m,gradient_permille\n0,1\n10,NaN\n",
+                "line 3: value `NaN`",
+            ),
+            (
+                "position_m,gradient_permille\n0,abc\n10,1\n",
+                "line 2: value `abc`",
+            ),
+            (
+                "position_m,gradient_permille\n0,1\n10\n",
+                "expected 2 fields",
+            ),
             ("position_m,gradient_permille\n0,40000\n10,1\n", "per mille"),
-            ("position_m,gradient_permille,curve_radius_m\n0,1,-5\n10,1,0\n", "curve_radius_m"),
-            ("position_m,gradient_permille,speed_limit_kmh\n0,1,0\n10,1,80\n", "speed_limit_kmh"),
-            ("position_m,gradient_permille\n5,1\n,1\n", "`position_m` is empty"),
+            (
+                "position_m,gradient_permille,curve_radius_m\n0,1,-5\n10,1,0\n",
+                "curve_radius_m",
+            ),
+            (
+                "position_m,gradient_permille,speed_limit_kmh\n0,1,0\n10,1,80\n",
+                "speed_limit_kmh",
+            ),
+            (
+                "position_m,gradient_permille\n5,1\n,1\n",
+                "`position_m` is empty",
+            ),
         ];
         for (input, needle) in cases {
             let msg = first_message(input);
             assert!(msg.contains("t.csv"), "{msg}");
-            assert!(msg.contains(needle), "input {input:?}: message {msg:?} lacks {needle:?}");
+            assert!(
+                msg.contains(needle),
+                "input {input:?}: message {msg:?} lacks {needle:?}"
+            );
         }
     }
 }

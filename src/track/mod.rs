@@ -40,7 +40,9 @@ impl TrackProfile {
     /// input first; this checks the invariants again so that a profile can never be ill-formed.
     pub fn new(segments: &[Segment], end_m: f64) -> Result<Self> {
         if segments.is_empty() {
-            return Err(Error::Other("a track profile needs at least one segment".into()));
+            return Err(Error::Other(
+                "a track profile needs at least one segment".into(),
+            ));
         }
         let mut boundaries_m: Vec<f64> = segments.iter().map(|s| s.start_m).collect();
         boundaries_m.push(end_m);
@@ -208,7 +210,9 @@ mod tests {
         ));
         assert!(p.gradient_permille_at(400.1).is_err());
         assert!(p.gradient_permille_at(f64::NAN).is_err());
-        assert!(p.weighted_grade_sum(50.0, &[(0.0, 1.0), (60.0, 1.0)]).is_err());
+        assert!(p
+            .weighted_grade_sum(50.0, &[(0.0, 1.0), (60.0, 1.0)])
+            .is_err());
     }
 
     #[test]

@@ -1,9 +1,10 @@
 //! Synthetic gradient profiles. The paper's line (its Fig. 5) is not public, so the default profile
-//! is generated here, deterministically, from a sum of long-wavelength sinusoids: gradients vary
-//! continuously within ±4 ‰ (sampled in short constant steps), with a few curves. The `gentle`
-//! preset keeps the gradient difference across the 4.5 km platoon small enough that the formation
-//! stays string-feasible (SPEC §5) in all three rail conditions most of the time; the `harsh`
-//! preset (±4 ‰ over a 6 km period, SPEC's reference) shows what happens beyond.
+//! is generated here, deterministically, from long-wavelength sinusoids plus short Gaussian humps
+//! and dips: gradients vary continuously within ±4 ‰ (sampled in short constant steps), with a few
+//! curves. The `gentle` preset keeps the gradient difference across the 4.5 km platoon small
+//! enough that the formation stays string-feasible (SPEC §5) in all three rail conditions most of
+//! the time (its steep parts are shorter than the train spacing, so one train at a time stands on
+//! them); the `harsh` preset (±4 ‰ over a 6 km period, SPEC's reference) shows what happens beyond.
 
 use super::{Segment, TrackProfile};
 use crate::error::Result;
@@ -26,6 +27,14 @@ pub struct Wave {
     pub phase_rad: f64,
 }
 
+/// A short hump (positive) or dip (negative): amplitude · exp(−((s − centre)/width)²/2).
+#[derive(Debug, Clone, Copy)]
+pub struct Hump {
+    pub amplitude_permille: f64,
+    pub centre_m: f64,
+    pub width_m: f64,
+}
+
 /// A curve: a stretch of constant radius, with its own speed limit.
 #[derive(Debug, Clone, Copy)]
 pub struct Curve {
@@ -41,6 +50,7 @@ pub struct SyntheticSpec {
     pub length_m: f64,
     pub step_m: f64,
     pub waves: Vec<Wave>,
+    pub humps: Vec<Hump>,
     /// The gradient is clipped to ±this, ‰.
     pub clip_permille: f64,
     pub curves: Vec<Curve>,
@@ -54,6 +64,11 @@ impl SyntheticSpec {
             wavelength_m: l,
             phase_rad: p,
         };
+        let h = |a, c, w| Hump {
+            amplitude_permille: a,
+            centre_m: c,
+            width_m: w,
+        };
         let c = |s, l, r, v| Curve {
             start_m: s,
             length_m: l,
@@ -64,10 +79,14 @@ impl SyntheticSpec {
             Preset::Gentle => SyntheticSpec {
                 length_m: 40_000.0,
                 step_m: 50.0,
-                waves: vec![
-                    w(2.6, 26_000.0, 0.3),
-                    w(1.0, 11_000.0, 1.9),
-                    w(0.4, 4_700.0, 4.1),
+                waves: vec![w(0.8, 14_000.0, 0.3), w(0.4, 4_700.0, 1.9)],
+                humps: vec![
+                    h(3.4, 7_000.0, 300.0),
+                    h(-3.5, 11_500.0, 300.0),
+                    h(3.2, 17_500.0, 250.0),
+                    h(-3.4, 23_000.0, 300.0),
+                    h(3.5, 28_500.0, 300.0),
+                    h(-3.2, 34_000.0, 250.0),
                 ],
                 clip_permille: 4.0,
                 curves: vec![
@@ -82,6 +101,7 @@ impl SyntheticSpec {
                 length_m: 40_000.0,
                 step_m: 50.0,
                 waves: vec![w(4.0, 6_000.0, 0.0)],
+                humps: Vec::new(),
                 clip_permille: 4.0,
                 curves: vec![
                     c(9_000.0, 800.0, 800.0, 75.0),
@@ -98,7 +118,14 @@ impl SyntheticSpec {
             .waves
             .iter()
             .map(|w| w.amplitude_permille * (2.0 * PI * s / w.wavelength_m + w.phase_rad).sin())
-            .sum();
+            .sum::<f64>()
+            + self
+                .humps
+                .iter()
+                .map(|h| {
+                    h.amplitude_permille * (-0.5 * ((s - h.centre_m) / h.width_m).powi(2)).exp()
+                })
+                .sum::<f64>();
         raw.clamp(-self.clip_permille, self.clip_permille)
     }
 
@@ -135,12 +162,20 @@ mod tests {
             let p = SyntheticSpec::preset(preset).build().unwrap();
             assert!(p.length_m() >= 20_000.0);
             let g: Vec<f64> = p.gradient_steps().iter().map(|x| x.1).collect();
-            let (lo, hi) = g.iter().fold((f64::MAX, f64::MIN), |a, &x| (a.0.min(x), a.1.max(x)));
+            let (lo, hi) = g
+                .iter()
+                .fold((f64::MAX, f64::MIN), |a, &x| (a.0.min(x), a.1.max(x)));
             assert!(lo >= -4.0 && hi <= 4.0, "{lo} {hi}");
-            assert!(hi - lo > 5.0, "profile should use most of the range: {lo} {hi}");
+            assert!(
+                hi - lo > 5.0,
+                "profile should use most of the range: {lo} {hi}"
+            );
             // Continuously varying: neighbouring steps differ little.
-            let max_jump = g.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
-            assert!(max_jump < 0.3, "jump {max_jump}");
+            let max_jump = g
+                .windows(2)
+                .map(|w| (w[1] - w[0]).abs())
+                .fold(0.0, f64::max);
+            assert!(max_jump < 0.4, "jump {max_jump}");
         }
     }
 }
