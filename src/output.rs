@@ -36,6 +36,14 @@ pub fn write_run(
     let csv = crate::sim::record::write_csv(&run.rows)?;
     write_atomic(&dir.join("timeseries.csv"), &csv)?;
     let json = serde_json::to_vec_pretty(metrics)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for e in &run.events {
+        w.serialize(e)?;
+    }
+    if run.events.is_empty() {
+        w.write_record(["time_s", "step", "train", "kind", "detail"])?;
+    }
+    write_atomic(&dir.join("events.csv"), &w.into_inner()?)?;
     write_atomic(&dir.join("metrics.json"), &json)?;
     Ok(())
 }

@@ -4,22 +4,27 @@
 //! Clarabel directly — to 1e-6. The built constraints are also checked against ϕ1–ϕ3 of eq. (28).
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::design::ControlDesign;
 use heavyhaul::control::follower::FollowerObservation;
+use heavyhaul::control::horizon;
 use heavyhaul::control::leader::LeaderController;
 use heavyhaul::control::physics::Physics;
 use heavyhaul::control::plan::NominalTrajectory;
 use heavyhaul::control::tube::Tube;
-use heavyhaul::control::horizon;
 use heavyhaul::plant::TrainState;
 use heavyhaul::solver::problem::{HorizonProblem, Mat2};
 use heavyhaul::solver::{max_constraint_violation, new_solver, Backend, SolverSettings};
 use std::path::Path;
 
 fn mat_vec(m: &Mat2, x: [f64; 2]) -> [f64; 2] {
-    [m[0][0] * x[0] + m[0][1] * x[1], m[1][0] * x[0] + m[1][1] * x[1]]
+    [
+        m[0][0] * x[0] + m[0][1] * x[1],
+        m[1][0] * x[0] + m[1][1] * x[1],
+    ]
 }
 
 /// Minimises the same objective with x_m = c_m + G_m·v substituted; returns the optimum.
@@ -55,7 +60,11 @@ fn condensed_objective(p: &HorizonProblem) -> f64 {
         let y = mat_vec(m, x);
         (y[0] * y[0] + y[1] * y[1]).sqrt()
     };
-    constant += norm(&p.q, p.x0) + norm(&p.f, [p.x0[0] - p.reference[0][0], p.x0[1] - p.reference[0][1]]);
+    constant += norm(&p.q, p.x0)
+        + norm(
+            &p.f,
+            [p.x0[0] - p.reference[0][0], p.x0[1] - p.reference[0][1]],
+        );
     // Second-order cones: (t, W·(c_m − r + G_m v)) with s = b − A z.
     let mut k = 0;
     for m in 1..=n {
@@ -115,7 +124,12 @@ fn condensed_objective(p: &HorizonProblem) -> f64 {
             row[iv + l] = -(sc.g[0] * g[sc.stage][0][l] + sc.g[1] * g[sc.stage][1][l]);
         }
         row[isig + j] = -1.0;
-        push(row, sc.g[0] * c[sc.stage][0] + sc.g[1] * c[sc.stage][1] - sc.h, &mut rows, &mut b);
+        push(
+            row,
+            sc.g[0] * c[sc.stage][0] + sc.g[1] * c[sc.stage][1] - sc.h,
+            &mut rows,
+            &mut b,
+        );
         let mut row = vec![0.0; nv];
         row[isig + j] = -1.0;
         push(row, 0.0, &mut rows, &mut b);
@@ -125,7 +139,12 @@ fn condensed_objective(p: &HorizonProblem) -> f64 {
         for l in 0..n {
             row[iv + l] = -(sc.g[0] * g[sc.stage][0][l] + sc.g[1] * g[sc.stage][1][l]);
         }
-        push(row, sc.g[0] * c[sc.stage][0] + sc.g[1] * c[sc.stage][1] - sc.h, &mut rows, &mut b);
+        push(
+            row,
+            sc.g[0] * c[sc.stage][0] + sc.g[1] * c[sc.stage][1] - sc.h,
+            &mut rows,
+            &mut b,
+        );
     }
     cones.push(SupportedConeT::NonnegativeConeT(nonneg));
     let a = CscMatrix::from(rows.iter().map(|r| r.iter()));
@@ -149,27 +168,55 @@ struct Instance {
 }
 
 fn instances() -> Vec<Instance> {
-    let s = heavyhaul::scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml")).unwrap();
+    let s = heavyhaul::scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml"),
+    )
+    .unwrap();
     let mut out = Vec::new();
     for cond in RailCondition::ALL {
         let design = ControlDesign::new(&s, cond).unwrap();
         let phys = Physics::new(&s, &design);
         let v1 = s.platoon.initial_speed_mps;
-        let lead = TrainState { position_m: s.platoon.leader_start_m, speed_mps: v1 };
+        let lead = TrainState {
+            position_m: s.platoon.leader_start_m,
+            speed_mps: v1,
+        };
         let gap = phys.desired_gap(v1);
-        let others: Vec<(f64, f64)> = (1..4).map(|j| (lead.position_m - j as f64 * gap, v1)).collect();
+        let others: Vec<(f64, f64)> = (1..4)
+            .map(|j| (lead.position_m - j as f64 * gap, v1))
+            .collect();
         let (plan, _) = LeaderController.plan(&phys, 0, lead, &others).unwrap();
         let n = s.control.horizon_steps;
         let pred = NominalTrajectory {
             step: 0,
-            states: (0..=n).map(|m| [2.0 - 0.04 * m as f64, -0.1 + 0.002 * m as f64]).collect(),
+            states: (0..=n)
+                .map(|m| [2.0 - 0.04 * m as f64, -0.1 + 0.002 * m as f64])
+                .collect(),
             inputs: vec![0.0; n],
         };
         let cases: [(&'static str, usize, [f64; 2], bool, bool); 4] = [
             ("initial transient, train 2", 2, [5.0, -0.5], false, true),
-            ("train 3 against a moving predecessor", 3, [1.0, 0.05], true, true),
-            ("too close: spacing constraint active", 3, [-735.0, 0.0], true, true),
-            ("standard MPC, large speed error", 4, [0.0, -2.5], true, false),
+            (
+                "train 3 against a moving predecessor",
+                3,
+                [1.0, 0.05],
+                true,
+                true,
+            ),
+            (
+                "too close: spacing constraint active",
+                3,
+                [-735.0, 0.0],
+                true,
+                true,
+            ),
+            (
+                "standard MPC, large speed error",
+                4,
+                [0.0, -2.5],
+                true,
+                false,
+            ),
         ];
         for (name, i, x0, with_pred, tube) in cases {
             let t = if tube { design.tube } else { Tube::none(n) };
@@ -181,12 +228,19 @@ fn instances() -> Vec<Instance> {
                 speed_mps: v1 - x0[1],
                 leader: &plan,
                 predecessor: if with_pred { Some(&pred) } else { None },
-                predecessor_tube: if with_pred && tube { (design.tube.spacing_bound_m, design.tube.speed_bound_mps) } else { (0.0, 0.0) },
+                predecessor_tube: if with_pred && tube {
+                    (design.tube.spacing_bound_m, design.tube.speed_bound_mps)
+                } else {
+                    (0.0, 0.0)
+                },
                 gap_m: 800.0,
                 safety_spacing_m: 110.0,
                 inject_solver_failure: false,
             };
-            out.push(Instance { name, problem: horizon::build(&phys, &obs, x0, &t).unwrap().problem });
+            out.push(Instance {
+                name,
+                problem: horizon::build(&phys, &obs, x0, &t).unwrap().problem,
+            });
         }
     }
     out
@@ -200,28 +254,51 @@ fn backends_match_an_independent_condensed_formulation() {
         for backend in [Backend::Clarabel, Backend::Fast] {
             let mut solver = new_solver(backend, &SolverSettings::default());
             let sol = solver.solve(&inst.problem, None);
-            assert!(sol.status.is_usable(), "{} ({backend}): {:?}", inst.name, sol.status);
+            assert!(
+                sol.status.is_usable(),
+                "{} ({backend}): {:?}",
+                inst.name,
+                sol.status
+            );
             let viol = max_constraint_violation(&inst.problem, &sol);
-            assert!(viol < 1e-7, "{} ({backend}): constraint violation {viol}", inst.name);
+            assert!(
+                viol < 1e-7,
+                "{} ({backend}): constraint violation {viol}",
+                inst.name
+            );
             let rel = (sol.objective - reference).abs() / reference.abs().max(1.0);
-            assert!(rel < 1e-6, "{} ({backend}): objective {} vs condensed {reference} (rel {rel:.2e})", inst.name, sol.objective);
+            assert!(
+                rel < 1e-6,
+                "{} ({backend}): objective {} vs condensed {reference} (rel {rel:.2e})",
+                inst.name,
+                sol.objective
+            );
             if sol.slack.iter().any(|&s| s > 1e-6) {
                 active_slack += 1;
             }
         }
     }
-    assert!(active_slack >= 2, "some instance must exercise the softened constraints");
+    assert!(
+        active_slack >= 2,
+        "some instance must exercise the softened constraints"
+    );
 }
 
 /// The built soft constraints are ϕ1–ϕ3 of eq. (28): at x_i = x_{i−1} = 0 and the leader's speed,
 /// ϕ1 = t_d·v_1 + S_d − S_m minus the tightening, and so on.
 #[test]
 fn built_constraints_are_the_papers_phi() {
-    let s = heavyhaul::scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml")).unwrap();
+    let s = heavyhaul::scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml"),
+    )
+    .unwrap();
     let design = ControlDesign::new(&s, RailCondition::Dry).unwrap();
     let phys = Physics::new(&s, &design);
     let v1 = s.platoon.initial_speed_mps;
-    let lead = TrainState { position_m: s.platoon.leader_start_m, speed_mps: v1 };
+    let lead = TrainState {
+        position_m: s.platoon.leader_start_m,
+        speed_mps: v1,
+    };
     let (plan, _) = LeaderController.plan(&phys, 0, lead, &[]).unwrap();
     let obs = FollowerObservation {
         step: 0,
@@ -241,7 +318,9 @@ fn built_constraints_are_the_papers_phi() {
     let c1 = &p.soft[0];
     assert_eq!(c1.stage, 1);
     let v = plan.speed_mps[1];
-    let phi1 = s.platoon.time_headway_s * v + s.platoon.standstill_spacing_m - s.platoon.safety_margin_m - t.spacing_bound_m;
+    let phi1 = s.platoon.time_headway_s * v + s.platoon.standstill_spacing_m
+        - s.platoon.safety_margin_m
+        - t.spacing_bound_m;
     // g·0 − h is the constraint's value at zero error.
     assert!((-c1.h - phi1).abs() < 1e-9, "{} vs {phi1}", -c1.h);
     let c3 = &p.soft[2];
@@ -249,5 +328,9 @@ fn built_constraints_are_the_papers_phi() {
     let phi3 = -v + 80.0 / 3.6 - t.speed_bound_mps;
     assert!((-c3.h - phi3).abs() < 1e-9);
     let c2 = &p.soft[1];
-    assert!(c2.g[1] > 100.0, "ϕ2 weighs Δv by −v_lim/U_min > 0: {:?}", c2.g);
+    assert!(
+        c2.g[1] > 100.0,
+        "ϕ2 weighs Δv by −v_lim/U_min > 0: {:?}",
+        c2.g
+    );
 }

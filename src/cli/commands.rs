@@ -15,6 +15,32 @@ pub fn dispatch(cmd: Command) -> Result<()> {
         Command::Adhesion { scenario, json } => adhesion(scenario.as_deref(), json),
         Command::Check { file } => check(&file),
         Command::MakeTrack { preset, out } => make_track(&preset, &out),
+        Command::Reproduce {
+            out,
+            scenario,
+            jobs,
+            conditions,
+            steps,
+        } => reproduce(&out, &scenario, jobs, conditions, steps),
+        Command::Montecarlo {
+            scenario,
+            runs,
+            rho,
+            controller,
+            condition,
+            jobs,
+            steps,
+            out,
+        } => montecarlo(
+            &scenario,
+            runs,
+            rho,
+            &controller,
+            condition.as_deref(),
+            jobs,
+            steps,
+            out.as_deref(),
+        ),
         Command::Run {
             scenario,
             controller,
@@ -196,10 +222,174 @@ fn run(
     let metrics = crate::metrics::compute(&result, s.metrics.steady_state_start_s);
     crate::output::write_run(out, &result, &metrics)?;
     print!("{}", crate::output::summary_table(&metrics));
+    if !result.events.is_empty() {
+        let mut kinds: std::collections::BTreeMap<&str, usize> = std::collections::BTreeMap::new();
+        for e in &result.events {
+            *kinds.entry(e.kind.as_str()).or_default() += 1;
+        }
+        let list: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} ×{n}")).collect();
+        eprintln!(
+            "events: {} (see {}/events.csv)",
+            list.join(", "),
+            out.display()
+        );
+    }
     println!(
-        "wrote {}/timeseries.csv and {}/metrics.json",
+        "wrote {}/timeseries.csv, events.csv and {}/metrics.json",
         out.display(),
         out.display()
     );
+    Ok(())
+}
+
+fn parse_condition(flag: &str, c: &str) -> Result<crate::adhesion::RailCondition> {
+    c.parse().map_err(|e: String| bad_arg(flag, e))
+}
+
+fn check_jobs_steps(jobs: Option<usize>, steps: Option<usize>) -> Result<()> {
+    if jobs == Some(0) {
+        return Err(bad_arg("--jobs", "value `0` must be at least 1".into()));
+    }
+    if steps == Some(0) {
+        return Err(bad_arg("--steps", "value `0` must be at least 1".into()));
+    }
+    Ok(())
+}
+
+fn reproduce(
+    out: &Path,
+    scenario: &Path,
+    jobs: Option<usize>,
+    conditions: Option<Vec<String>>,
+    steps: Option<usize>,
+) -> Result<()> {
+    check_jobs_steps(jobs, steps)?;
+    let s = load(scenario)?;
+    check_consistency(scenario, &s)?;
+    if let Some(n) = steps {
+        if n > s.steps() {
+            return Err(bad_arg(
+                "--steps",
+                format!(
+                    "value `{n}` exceeds the scenario's {} steps (scenario.duration_s)",
+                    s.steps()
+                ),
+            ));
+        }
+    }
+    let mut cfg = crate::experiments::study::StudyConfig {
+        jobs,
+        steps,
+        ..Default::default()
+    };
+    if let Some(list) = conditions {
+        cfg.conditions = list
+            .iter()
+            .map(|c| parse_condition("--conditions", c))
+            .collect::<Result<Vec<_>>>()?;
+    }
+    let study = crate::experiments::study::run_study(&s, cfg)?;
+    let files = crate::report::write_report(&study, &s, out)?;
+    println!(
+        "{} runs in {:.1} s; wrote {} ({} figures, tables as CSV, results.json)",
+        study.runs.len(),
+        study.wall_time_s,
+        files.report.display(),
+        files.figures.len()
+    );
+    for r in files
+        .tables
+        .table5
+        .iter()
+        .filter(|r| r.error_type == "adjacent")
+    {
+        println!(
+            "  {:<5} {:<9} adjacent: max |dv| {:.4} m/s (paper {:.4}), max |ds| {:.4} m (paper {:.4})",
+            r.condition, r.controller, r.ours.max_speed_error_mps, r.paper.max_speed_error_mps, r.ours.max_spacing_error_m, r.paper.max_spacing_error_m
+        );
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn montecarlo(
+    path: &Path,
+    runs: usize,
+    rho: Option<f64>,
+    controller: &str,
+    condition: Option<&str>,
+    jobs: Option<usize>,
+    steps: Option<usize>,
+    out: Option<&Path>,
+) -> Result<()> {
+    check_jobs_steps(jobs, steps)?;
+    if runs == 0 {
+        return Err(bad_arg("--runs", "value `0` must be at least 1".into()));
+    }
+    let s = load(path)?;
+    check_consistency(path, &s)?;
+    let controller: crate::control::ControllerKind = controller
+        .parse()
+        .map_err(|e: String| bad_arg("--controller", e))?;
+    let condition = match condition {
+        Some(c) => parse_condition("--condition", c)?,
+        None => s.condition,
+    };
+    let rho = rho.unwrap_or(s.disturbance.rho);
+    if !(rho.is_finite() && (0.0..=100.0).contains(&rho)) {
+        return Err(bad_arg(
+            "--rho",
+            format!("value `{rho}` must lie in [0, 100]"),
+        ));
+    }
+    let cfg = crate::experiments::montecarlo::CampaignConfig {
+        runs,
+        controller,
+        condition,
+        rho,
+        steps,
+        jobs,
+        progress: true,
+    };
+    let c = crate::experiments::montecarlo::run_campaign(&s, &cfg)?;
+    print!("{}", crate::experiments::montecarlo::campaign_table(&c));
+    if let Some(dir) = out {
+        write_atomic(
+            &dir.join("montecarlo.json"),
+            &serde_json::to_vec_pretty(&c)?,
+        )?;
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record([
+            "seed",
+            "max_speed_error_mps",
+            "max_spacing_error_m",
+            "min_spacing_m",
+            "max_speed_tube_ratio",
+            "safety_violations",
+            "solver_fallbacks",
+        ])?;
+        for (seed, m) in c.seeds.iter().zip(&c.metrics) {
+            let ratio = m
+                .followers
+                .iter()
+                .map(|f| f.max_speed_tube_ratio)
+                .fold(0.0, f64::max);
+            w.write_record([
+                seed.to_string(),
+                m.leader_referenced.max_speed_error_mps.to_string(),
+                m.leader_referenced.max_spacing_error_m.to_string(),
+                m.min_spacing_m.to_string(),
+                ratio.to_string(),
+                m.safety_violations.to_string(),
+                m.solver_fallbacks.to_string(),
+            ])?;
+        }
+        write_atomic(&dir.join("runs.csv"), &w.into_inner()?)?;
+        println!(
+            "wrote {}/montecarlo.json and {}/runs.csv",
+            dir.display(),
+            dir.display()
+        );
+    }
     Ok(())
 }

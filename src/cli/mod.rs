@@ -64,6 +64,50 @@ pub enum Command {
         #[arg(long)]
         no_timing: bool,
     },
+    /// Reproduce the paper's study: every rail condition × ρ = 1, 1.5 × PID, MPC, Tube-MPC; report, figures, tables.
+    Reproduce {
+        /// Output folder.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Scenario file.
+        #[arg(long, default_value = "scenarios/paper.toml")]
+        scenario: PathBuf,
+        /// Parallel runs (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Only these rail conditions (comma-separated: dry,wet,snow).
+        #[arg(long, value_delimiter = ',')]
+        conditions: Option<Vec<String>>,
+        /// Shorter runs: this many steps instead of the scenario's duration.
+        #[arg(long)]
+        steps: Option<usize>,
+    },
+    /// Run N seeded simulations in parallel and print the distribution of every metric.
+    Montecarlo {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// Number of runs.
+        #[arg(long)]
+        runs: usize,
+        /// Actual-to-design disturbance ratio (default: the scenario's).
+        #[arg(long)]
+        rho: Option<f64>,
+        /// tube-mpc, mpc or pid.
+        #[arg(long, default_value = "tube-mpc")]
+        controller: String,
+        /// dry, wet or snow (default: the scenario's).
+        #[arg(long)]
+        condition: Option<String>,
+        /// Parallel runs (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Shorter runs: this many steps instead of the scenario's duration.
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Also write montecarlo.json (distributions) and runs.csv (per-run metrics) here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Write a synthetic track profile as CSV (how data/tracks/*.csv were made).
     MakeTrack {
         /// gentle (the default profile) or harsh.

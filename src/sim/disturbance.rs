@@ -30,12 +30,15 @@ pub fn stream_seed(seed: u64, stream: u64) -> u64 {
 }
 
 impl DisturbanceSequence {
-    /// Draws the sequence for `steps` steps of `trains` trains.
+    /// Draws the sequence for `steps` steps of `trains` trains. `stream` separates experiments
+    /// that should not share draws (the rail condition): every controller of one comparison uses
+    /// the same `(seed, stream)` and so the same sequence.
     pub fn draw(
         s: &Scenario,
         eta: f64,
         rho: f64,
         seed: u64,
+        stream: u64,
         steps: usize,
         trains: usize,
     ) -> Result<Self, InputErrors> {
@@ -45,7 +48,7 @@ impl DisturbanceSequence {
         match &s.disturbance.kind {
             DisturbanceKind::None => {}
             DisturbanceKind::Uniform => {
-                let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, 1));
+                let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, 16 * stream + 1));
                 for row in w.iter_mut() {
                     for (j, x) in row.iter_mut().enumerate() {
                         let xi: f64 = rng.random_range(-1.0..=1.0);
@@ -56,7 +59,7 @@ impl DisturbanceSequence {
                 }
             }
             DisturbanceKind::Adhesion { correlation_s } => {
-                let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, 2));
+                let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, 16 * stream + 2));
                 let phi = (-s.control.sampling_time_s / correlation_s).exp();
                 let spread = (rho * (1.0 - s.adhesion.actual_min_factor)).min(1.0);
                 let mut z = vec![0.0f64; trains];

@@ -59,6 +59,18 @@ pub struct RunCounters {
     pub messages_lost: u64,
     pub injected_solver_failures: u64,
     pub safe_mode_steps: u64,
+    /// Train-steps with the actual adhesion below the design range [factor·μ0, μ0].
+    pub adhesion_below_design_steps: u64,
+}
+
+/// A logged event: what happened, when, to which train.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Event {
+    pub time_s: f64,
+    pub step: usize,
+    pub train: usize,
+    pub kind: String,
+    pub detail: String,
 }
 
 /// A finished run.
@@ -69,6 +81,8 @@ pub struct RunResult {
     pub design: ControlDesign,
     pub rows: Vec<Row>,
     pub counters: RunCounters,
+    /// Faults, fallbacks and mode changes, in order.
+    pub events: Vec<Event>,
     pub trains: usize,
     pub disturbance: DisturbanceSequence,
     /// μ0·M_μ·g of the rail condition, kN.
@@ -89,8 +103,16 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
     let dt = sc.control.sampling_time_s;
     let rho = spec.rho.unwrap_or(sc.disturbance.rho);
     let seed = spec.seed.unwrap_or(sc.seed);
-    let disturbance = DisturbanceSequence::draw(sc, design.eta_mps2, rho, seed, steps, n_trains)
-        .map_err(Error::Input)?;
+    let disturbance = DisturbanceSequence::draw(
+        sc,
+        design.eta_mps2,
+        rho,
+        seed,
+        spec.condition as u64,
+        steps,
+        n_trains,
+    )
+    .map_err(Error::Input)?;
     let mut network = Network::new(&sc.faults, dt, stream_seed(seed, 3));
     let mut fault_rng_state = stream_seed(seed, 4);
 
@@ -129,6 +151,11 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
         (0..n_trains).map(|_| Link::default()).collect();
     let mut rows = Vec::with_capacity(steps * n_trains);
     let mut counters = RunCounters::default();
+    let mut events: Vec<Event> = Vec::new();
+    let mut was_safe = vec![false; n_trains];
+    let mut was_infeasible = false;
+    let mut was_low_adhesion = false;
+    let design_min_factor = sc.adhesion.actual_min_factor;
     let safe_after_steps = (sc.faults.safe_mode_after_s / dt).ceil() as usize;
     let a_f = design.terminal_matrix();
     let mu0 = design.mu0;
@@ -142,6 +169,39 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
             .collect();
         let (plan, info) = leader.plan(&phys, k, states[0], &others)?;
         counters.string_infeasible_steps += usize::from(info.string_infeasible);
+        if info.string_infeasible != was_infeasible {
+            events.push(Event {
+                time_s: t,
+                step: k,
+                train: 1,
+                kind: if info.string_infeasible {
+                    "string_infeasible_start"
+                } else {
+                    "string_infeasible_end"
+                }
+                .into(),
+                detail: "no acceleration fits every train of the platoon".into(),
+            });
+            was_infeasible = info.string_infeasible;
+        }
+        let low = disturbance.mu_factor[k]
+            .iter()
+            .any(|&f| f < design_min_factor - 1e-12);
+        if low != was_low_adhesion {
+            events.push(Event {
+                time_s: t,
+                step: k,
+                train: 0,
+                kind: if low {
+                    "adhesion_below_design_start"
+                } else {
+                    "adhesion_below_design_end"
+                }
+                .into(),
+                detail: format!("actual adhesion below {design_min_factor}·mu0"),
+            });
+            was_low_adhesion = low;
+        }
         for link in leader_links.iter_mut().skip(1) {
             network.send(link, k, 0, plan.clone());
         }
@@ -222,6 +282,35 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
             // Every follower reports to its successor; controllers without a plan send their
             // current state as a constant trajectory.
             let n_h = sc.control.horizon_steps;
+            if safe_modes[j] != was_safe[j] {
+                events.push(Event {
+                    time_s: t,
+                    step: k,
+                    train: i,
+                    kind: if safe_modes[j] {
+                        "safe_mode_start"
+                    } else {
+                        "safe_mode_end"
+                    }
+                    .into(),
+                    detail: format!("last message {age} steps old (limit {safe_after_steps})"),
+                });
+                was_safe[j] = safe_modes[j];
+            }
+            if let Some(f) = cmd.fallback {
+                events.push(Event {
+                    time_s: t,
+                    step: k,
+                    train: i,
+                    kind: "solver_fallback".into(),
+                    detail: format!(
+                        "solve {} ({}), used {}",
+                        cmd.solve.map_or("skipped", |s| status_name(s.status)),
+                        if inject { "injected fault" } else { "solver" },
+                        f.name()
+                    ),
+                });
+            }
             broadcasts[j] = cmd.broadcast.take().or_else(|| {
                 Some(NominalTrajectory {
                     step: k,
@@ -255,6 +344,8 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
                 ),
             };
             let mu_act = mu0 * disturbance.mu_factor[k][j];
+            counters.adhesion_below_design_steps +=
+                u64::from(disturbance.mu_factor[k][j] < design_min_factor - 1e-12);
             let act = phys.limits(mu_act, st.speed_mps);
             let nominal = phys.nominal_limits(st.speed_mps);
             let u_app = act.saturate(u_cmd);
@@ -281,6 +372,15 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
                 design.tube
             };
             let has_tube = j > 0 && spec.controller == ControllerKind::TubeMpc;
+            if j > 0 && gap < safe {
+                events.push(Event {
+                    time_s: t,
+                    step: k,
+                    train: j + 1,
+                    kind: "safety_violation".into(),
+                    detail: format!("gap {gap:.1} m below the safety spacing {safe:.1} m"),
+                });
+            }
             rows.push(Row {
                 time_s: t,
                 step: k,
@@ -351,6 +451,7 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
         design,
         rows,
         counters,
+        events,
         trains: n_trains,
         disturbance,
         nominal_adhesion_force_kn: sc.locomotive.adhesion_force_n(mu0) / 1000.0,

@@ -1,31 +1,363 @@
-//! Cone-program backends (placeholder until the solver module lands).
+//! Solvers for the per-train horizon cone program ([`HorizonProblem`]).
+//!
+//! Two interchangeable backends behind [`HorizonSolver`]:
+//!
+//! * [`Backend::Clarabel`]: the general-purpose Clarabel interior-point solver on a sparse
+//!   epigraph formulation — the reference.
+//! * [`Backend::Fast`]: a primal-dual interior-point method written for this structure (Riccati
+//!   factorisation of the KKT system, O(n) per iteration, no allocation in the loop).
+//!
+//! Both return the same post-processed point: the inputs clamped into their bounds, the states
+//! rolled out exactly from them, and each slack set to its optimal value `max(0, h − g·x)`, so the
+//! dynamics and soft constraints hold exactly and the reported objective is the true objective
+//! of the returned plan.
+
+pub mod clarabel_backend;
+pub mod fast;
+pub mod instances;
 pub mod problem;
+
+pub use clarabel_backend::ClarabelSolver;
+pub use fast::FastSolver;
+pub use problem::*;
+
 use serde::{Deserialize, Serialize};
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+use std::fmt;
+use std::str::FromStr;
+
+/// Which solver implementation to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Backend {
+    /// Clarabel (reference, general sparse IPM).
     Clarabel,
+    /// The structure-exploiting interior-point method of [`fast`].
+    #[default]
     Fast,
 }
-// Interface placeholder matching the solver module under construction.
-use problem::{HorizonProblem, HorizonSolution};
-#[derive(Debug, Clone, Default)]
-pub struct SolverSettings {}
-pub trait HorizonSolver {
-    fn solve(&mut self, problem: &HorizonProblem, warm_start: Option<&HorizonSolution>) -> HorizonSolution;
-    fn backend(&self) -> Backend;
-}
-pub fn new_solver(_backend: Backend, _settings: &SolverSettings) -> Box<dyn HorizonSolver + Send> {
-    unimplemented!("solver module not yet merged")
-}
-#[derive(Debug, Clone)]
-pub struct ParseBackendError(pub String);
-impl std::str::FromStr for Backend {
-    type Err = ParseBackendError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s { "fast" => Ok(Backend::Fast), "clarabel" => Ok(Backend::Clarabel), o => Err(ParseBackendError(format!("unknown solver `{o}`; allowed: fast, clarabel"))) }
+
+impl fmt::Display for Backend {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Backend::Clarabel => "clarabel",
+            Backend::Fast => "fast",
+        })
     }
 }
-impl std::fmt::Display for ParseBackendError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result { f.write_str(&self.0) }
+
+/// Error of [`Backend::from_str`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParseBackendError(pub String);
+
+impl fmt::Display for ParseBackendError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "unknown solver backend {:?} (expected \"clarabel\" or \"fast\")",
+            self.0
+        )
+    }
+}
+
+impl std::error::Error for ParseBackendError {}
+
+impl FromStr for Backend {
+    type Err = ParseBackendError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "clarabel" => Ok(Backend::Clarabel),
+            "fast" => Ok(Backend::Fast),
+            _ => Err(ParseBackendError(s.to_string())),
+        }
+    }
+}
+
+/// Interior-point settings shared by both backends.
+///
+/// Tolerances are relative (see each backend); the defaults are tight enough that the two
+/// backends agree to ~1e-7 on the inputs, which a receding-horizon loop needs to be reproducible
+/// across backends.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SolverSettings {
+    pub max_iterations: u32,
+    /// Absolute duality-gap tolerance (objective units).
+    pub tol_gap_abs: f64,
+    /// Relative duality-gap tolerance.
+    pub tol_gap_rel: f64,
+    /// Relative primal/dual residual tolerance.
+    pub tol_feas: f64,
+    /// Infeasibility-certificate tolerances.
+    pub tol_infeas_abs: f64,
+    pub tol_infeas_rel: f64,
+    /// Reduced tolerances for [`SolveStatus::AlmostSolved`] when the iteration limit or a
+    /// numerical problem stops the solver early.
+    pub reduced_tol_gap: f64,
+    pub reduced_tol_feas: f64,
+    /// Use the warm start handed to [`HorizonSolver::solve`] (fast backend only; Clarabel has no
+    /// warm start).
+    pub warm_start: bool,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            max_iterations: 100,
+            tol_gap_abs: 1e-9,
+            tol_gap_rel: 1e-9,
+            tol_feas: 1e-9,
+            tol_infeas_abs: 1e-9,
+            tol_infeas_rel: 1e-9,
+            reduced_tol_gap: 5e-5,
+            reduced_tol_feas: 1e-4,
+            warm_start: false,
+        }
+    }
+}
+
+/// A reusable solver for [`HorizonProblem`]s.
+pub trait HorizonSolver {
+    /// Solves `problem`. `warm_start` (e.g. the previous plan shifted by one stage) may be used
+    /// as a starting guess; it is ignored when its dimensions do not match. Never panics on bad
+    /// data: invalid problems give [`SolveStatus::NumericalError`] with a finite (zero) input.
+    fn solve(
+        &mut self,
+        problem: &HorizonProblem,
+        warm_start: Option<&HorizonSolution>,
+    ) -> HorizonSolution;
+
+    fn backend(&self) -> Backend;
+}
+
+/// Creates a solver of the given backend.
+pub fn new_solver(backend: Backend, settings: &SolverSettings) -> Box<dyn HorizonSolver + Send> {
+    match backend {
+        Backend::Clarabel => Box::new(ClarabelSolver::new(settings.clone())),
+        Backend::Fast => Box::new(FastSolver::new(settings.clone())),
+    }
+}
+
+/// Checks dimensions and finiteness of a problem. Empty input intervals (`u_lo > u_hi`) are
+/// *not* an error: they make the problem infeasible, which the solvers report.
+pub fn validate(p: &HorizonProblem) -> Result<(), String> {
+    let n = p.horizon;
+    if n == 0 {
+        return Err("horizon must be at least 1".into());
+    }
+    let len = |name: &str, got: usize, want: usize| {
+        if got == want {
+            Ok(())
+        } else {
+            Err(format!("{name} has length {got}, expected {want}"))
+        }
+    };
+    len("affine", p.affine.len(), n)?;
+    len("reference", p.reference.len(), n + 1)?;
+    len("u_lo", p.u_lo.len(), n)?;
+    len("u_hi", p.u_hi.len(), n)?;
+    let finite2 = |m: &Mat2| m.iter().flatten().all(|v| v.is_finite());
+    let finitev = |v: &Vec2| v.iter().all(|x| x.is_finite());
+    for (name, m) in [("a", &p.a), ("q", &p.q), ("f", &p.f), ("p", &p.p)] {
+        if !finite2(m) {
+            return Err(format!("matrix {name} is not finite"));
+        }
+    }
+    if !finitev(&p.b) || !finitev(&p.x0) {
+        return Err("b or x0 is not finite".into());
+    }
+    if !p.affine.iter().all(finitev) || !p.reference.iter().all(finitev) {
+        return Err("affine term or reference is not finite".into());
+    }
+    if !p.u_lo.iter().chain(&p.u_hi).all(|v| v.is_finite()) {
+        return Err("input bounds must be finite".into());
+    }
+    if !p.r.is_finite() {
+        return Err("input weight r is not finite".into());
+    }
+    if !(p.slack_weight.is_finite() && p.slack_weight >= 0.0) {
+        return Err("slack_weight must be finite and ≥ 0".into());
+    }
+    for (kind, list) in [("hard", &p.hard), ("soft", &p.soft)] {
+        for (j, c) in list.iter().enumerate() {
+            if c.stage == 0 || c.stage > n {
+                return Err(format!(
+                    "{kind} constraint {j} has stage {}, expected 1..={n}",
+                    c.stage
+                ));
+            }
+            if !finitev(&c.g) || !c.h.is_finite() {
+                return Err(format!("{kind} constraint {j} is not finite"));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// States x_0..x_n of the dynamics driven by `u` (which must have length `horizon`).
+pub fn rollout(p: &HorizonProblem, u: &[f64]) -> Vec<Vec2> {
+    let mut x = Vec::with_capacity(u.len() + 1);
+    x.push(p.x0);
+    for (k, &uk) in u.iter().enumerate() {
+        let xk = x[k];
+        let d = p.affine.get(k).copied().unwrap_or([0.0; 2]);
+        x.push([
+            p.a[0][0] * xk[0] + p.a[0][1] * xk[1] + p.b[0] * uk + d[0],
+            p.a[1][0] * xk[0] + p.a[1][1] * xk[1] + p.b[1] * uk + d[1],
+        ]);
+    }
+    x
+}
+
+fn norm_mv(m: &Mat2, v: [f64; 2]) -> f64 {
+    let a = m[0][0] * v[0] + m[0][1] * v[1];
+    let b = m[1][0] * v[0] + m[1][1] * v[1];
+    a.hypot(b)
+}
+
+fn stage_cost(p: &HorizonProblem, x: &[Vec2], u: &[f64]) -> f64 {
+    let n = p.horizon;
+    let mut j = 0.0;
+    for m in 0..n {
+        let r = p.reference[m];
+        j += norm_mv(&p.q, x[m]) + norm_mv(&p.f, [x[m][0] - r[0], x[m][1] - r[1]]);
+        j += (p.r * u[m]).abs();
+    }
+    let r = p.reference[n];
+    j + norm_mv(&p.p, x[n]) + norm_mv(&p.p, [x[n][0] - r[0], x[n][1] - r[1]])
+}
+
+/// The objective of [`HorizonProblem`] at inputs `u` (states rolled out from them) and the given
+/// slacks. Returns +∞ if the lengths do not match the problem.
+pub fn evaluate_objective(p: &HorizonProblem, u: &[f64], slack: &[f64]) -> f64 {
+    if u.len() != p.horizon
+        || slack.len() != p.soft.len()
+        || p.affine.len() != p.horizon
+        || p.reference.len() != p.horizon + 1
+    {
+        return f64::INFINITY;
+    }
+    let x = rollout(p, u);
+    stage_cost(p, &x, u) + p.slack_weight * slack.iter().sum::<f64>()
+}
+
+/// The largest violation of any constraint by `sol`, with the states rolled out from `sol.u`
+/// (so the dynamics hold by construction): input bounds, hard constraints, soft constraints with
+/// their slacks and `σ ≥ 0`. 0 if all hold; +∞ on mismatched lengths or non-finite values.
+pub fn max_constraint_violation(p: &HorizonProblem, sol: &HorizonSolution) -> f64 {
+    let n = p.horizon;
+    if sol.u.len() != n
+        || sol.slack.len() != p.soft.len()
+        || p.u_lo.len() != n
+        || p.u_hi.len() != n
+        || p.affine.len() != n
+        || !sol.u.iter().chain(&sol.slack).all(|v| v.is_finite())
+    {
+        return f64::INFINITY;
+    }
+    let x = rollout(p, &sol.u);
+    let mut v: f64 = 0.0;
+    for k in 0..n {
+        v = v.max(p.u_lo[k] - sol.u[k]).max(sol.u[k] - p.u_hi[k]);
+    }
+    let gx = |c: &StateConstraint| -> Option<f64> {
+        x.get(c.stage).map(|xs| c.g[0] * xs[0] + c.g[1] * xs[1])
+    };
+    for c in &p.hard {
+        match gx(c) {
+            Some(g) => v = v.max(c.h - g),
+            None => return f64::INFINITY,
+        }
+    }
+    for (c, &s) in p.soft.iter().zip(&sol.slack) {
+        match gx(c) {
+            Some(g) => v = v.max(c.h - g - s).max(-s),
+            None => return f64::INFINITY,
+        }
+    }
+    if v.is_nan() {
+        f64::INFINITY
+    } else {
+        v
+    }
+}
+
+/// A finite input to return when there is no usable solution: 0 clamped into the bounds
+/// (the midpoint for an empty interval, 0 for non-finite bounds).
+fn fallback_input(lo: f64, hi: f64) -> f64 {
+    let v = if lo <= hi {
+        0.0f64.clamp(lo, hi)
+    } else {
+        0.5 * (lo + hi)
+    };
+    if v.is_finite() {
+        v
+    } else {
+        0.0
+    }
+}
+
+/// Builds the reported solution from raw solver inputs: clamp into the bounds (removing the
+/// interior-point residual), roll out, set each slack to `max(0, h − g·x)`, evaluate.
+/// `raw_u = None` (or a non-finite value) yields the fallback input. The problem must be valid.
+pub(crate) fn finish(
+    p: &HorizonProblem,
+    raw_u: Option<&[f64]>,
+    status: SolveStatus,
+    iterations: u32,
+) -> HorizonSolution {
+    let n = p.horizon;
+    let mut u: Vec<f64> = (0..n)
+        .map(|k| {
+            let (lo, hi) = (p.u_lo[k], p.u_hi[k]);
+            match raw_u.and_then(|r| r.get(k)) {
+                Some(&v) if v.is_finite() && lo <= hi => v.clamp(lo, hi),
+                _ => fallback_input(lo, hi),
+            }
+        })
+        .collect();
+    if u.len() != n {
+        u.resize(n, 0.0);
+    }
+    let x = rollout(p, &u);
+    let slack: Vec<f64> = p
+        .soft
+        .iter()
+        .map(|c| {
+            let xs = x[c.stage];
+            (c.h - c.g[0] * xs[0] - c.g[1] * xs[1]).max(0.0)
+        })
+        .collect();
+    let objective = stage_cost(p, &x, &u) + p.slack_weight * slack.iter().sum::<f64>();
+    HorizonSolution {
+        status,
+        u,
+        x,
+        slack,
+        objective,
+        iterations,
+    }
+}
+
+/// The answer to an invalid problem: a finite, dimension-safe placeholder.
+pub(crate) fn invalid_solution(p: &HorizonProblem) -> HorizonSolution {
+    let n = p.horizon;
+    let u: Vec<f64> = (0..n)
+        .map(|k| match (p.u_lo.get(k), p.u_hi.get(k)) {
+            (Some(&lo), Some(&hi)) => fallback_input(lo, hi),
+            _ => 0.0,
+        })
+        .collect();
+    let x0 = if p.x0.iter().all(|v| v.is_finite()) {
+        p.x0
+    } else {
+        [0.0; 2]
+    };
+    HorizonSolution {
+        status: SolveStatus::NumericalError,
+        u,
+        x: vec![x0; n + 1],
+        slack: vec![0.0; p.soft.len()],
+        objective: f64::INFINITY,
+        iterations: 0,
+    }
 }

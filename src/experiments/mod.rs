@@ -1,0 +1,6 @@
+//! Experiments: the paper's study ([`study`]: every rail condition × disturbance level ×
+//! controller, with identical disturbance draws) and Monte Carlo campaigns ([`montecarlo`]).
+
+pub mod montecarlo;
+pub mod study;
+pub mod tables;

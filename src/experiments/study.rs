@@ -1,0 +1,154 @@
+//! The study of the paper (SPEC §10): three rail conditions × the actual-to-design disturbance
+//! levels ρ = 1 and 1.5 × PID, MPC and Tube-MPC, every controller of a (condition, ρ) pair seeing
+//! the same disturbance draws. Runs go in parallel over a rayon pool, with a progress bar on a
+//! terminal.
+
+use crate::adhesion::summary::{summarise, ConditionSummary, SummaryInputs};
+use crate::adhesion::RailCondition;
+use crate::control::ControllerKind;
+use crate::error::{Error, Result};
+use crate::metrics::{compute, Metrics};
+use crate::scenario::Scenario;
+use crate::sim::{run, RunResult, RunSpec};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use std::io::IsTerminal;
+use std::time::Instant;
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct StudyConfig {
+    pub conditions: Vec<RailCondition>,
+    pub rhos: Vec<f64>,
+    pub controllers: Vec<ControllerKind>,
+    /// Shorter runs than the scenario's duration (tests, quick looks).
+    pub steps: Option<usize>,
+    /// Worker threads (default: rayon's, i.e. one per core).
+    pub jobs: Option<usize>,
+    pub record_timing: bool,
+    /// Show a progress bar (only drawn on a terminal).
+    pub progress: bool,
+}
+
+impl Default for StudyConfig {
+    fn default() -> Self {
+        StudyConfig {
+            conditions: RailCondition::ALL.to_vec(),
+            rhos: vec![1.0, 1.5],
+            controllers: ControllerKind::ALL.to_vec(),
+            steps: None,
+            jobs: None,
+            record_timing: true,
+            progress: true,
+        }
+    }
+}
+
+/// One run of the study.
+pub struct StudyRun {
+    pub controller: ControllerKind,
+    pub condition: RailCondition,
+    pub rho: f64,
+    pub metrics: Metrics,
+    pub result: RunResult,
+}
+
+/// The finished study.
+pub struct Study {
+    pub config: StudyConfig,
+    pub runs: Vec<StudyRun>,
+    pub adhesion: Vec<ConditionSummary>,
+    pub wall_time_s: f64,
+    pub steps: usize,
+}
+
+impl Study {
+    pub fn get(
+        &self,
+        controller: ControllerKind,
+        condition: RailCondition,
+        rho: f64,
+    ) -> Option<&StudyRun> {
+        self.runs.iter().find(|r| {
+            r.controller == controller && r.condition == condition && (r.rho - rho).abs() < 1e-12
+        })
+    }
+}
+
+/// Runs the study on a scenario.
+pub fn run_study(scenario: &Scenario, config: StudyConfig) -> Result<Study> {
+    let t0 = Instant::now();
+    let mut jobs = Vec::new();
+    for &condition in &config.conditions {
+        for &rho in &config.rhos {
+            for &controller in &config.controllers {
+                jobs.push((controller, condition, rho));
+            }
+        }
+    }
+    let bar = if config.progress && std::io::stderr().is_terminal() {
+        let b =
+            ProgressBar::with_draw_target(Some(jobs.len() as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} runs  {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let steps = config.steps.unwrap_or_else(|| scenario.steps());
+    let work = || -> Vec<Result<StudyRun>> {
+        jobs.par_iter()
+            .map(|&(controller, condition, rho)| {
+                let mut spec = RunSpec::new(controller, condition);
+                spec.rho = Some(rho);
+                spec.steps = Some(steps);
+                spec.record_timing = config.record_timing;
+                let result = run(scenario, spec)?;
+                let metrics = compute(&result, scenario.metrics.steady_state_start_s);
+                bar.inc(1);
+                bar.set_message(format!(
+                    "{} {} rho={rho}",
+                    controller.label(),
+                    condition.name()
+                ));
+                Ok(StudyRun {
+                    controller,
+                    condition,
+                    rho,
+                    metrics,
+                    result,
+                })
+            })
+            .collect()
+    };
+    let results = match config.jobs {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| Error::Other(format!("cannot start {n} worker threads: {e}")))?
+            .install(work),
+        None => work(),
+    };
+    bar.finish_and_clear();
+    let runs = results.into_iter().collect::<Result<Vec<_>>>()?;
+    let adhesion = summarise(&SummaryInputs {
+        loco: &scenario.locomotive,
+        mass_kg: scenario.train.mass_kg(),
+        curves: scenario.adhesion.curves,
+        actual_min_factor: scenario.adhesion.actual_min_factor,
+        eta_speed_range: scenario.adhesion.eta_speed_range,
+        cruise_speed_mps: scenario.leader.cruise_speed_mps,
+        global_bound: scenario.control.input_bound_mps2,
+    });
+    Ok(Study {
+        config,
+        runs,
+        adhesion,
+        wall_time_s: t0.elapsed().as_secs_f64(),
+        steps,
+    })
+}
