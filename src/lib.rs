@@ -5,6 +5,7 @@
 //! [`scenario`] (the configuration file), [`solver`] (the cone programs). See ARCHITECTURE.md.
 
 pub mod adhesion;
+pub mod bench;
 pub mod cli;
 pub mod control;
 pub mod error;

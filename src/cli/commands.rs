@@ -41,6 +41,7 @@ pub fn dispatch(cmd: Command) -> Result<()> {
             steps,
             out.as_deref(),
         ),
+        Command::Bench { scenario, json, quick } => bench(&scenario, json, quick),
         Command::Run {
             scenario,
             controller,
@@ -390,6 +391,18 @@ fn montecarlo(
             dir.display(),
             dir.display()
         );
+    }
+    Ok(())
+}
+
+fn bench(path: &Path, json: bool, quick: bool) -> Result<()> {
+    let s = load(path)?;
+    check_consistency(path, &s)?;
+    let report = crate::bench::run_benchmarks(&s, crate::bench::BenchOptions { quick })?;
+    if json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print!("{}", crate::bench::table(&report));
     }
     Ok(())
 }

@@ -108,6 +108,18 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Benchmarks: per-train solves of both backends on real instances, closed-loop steps, scaling with the platoon size, the whole reproduction.
+    Bench {
+        /// Scenario file.
+        #[arg(long, default_value = "scenarios/paper.toml")]
+        scenario: PathBuf,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Skip the whole-reproduction row and the Clarabel closed loop.
+        #[arg(long)]
+        quick: bool,
+    },
     /// Write a synthetic track profile as CSV (how data/tracks/*.csv were made).
     MakeTrack {
         /// gentle (the default profile) or harsh.

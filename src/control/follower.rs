@@ -148,6 +148,19 @@ pub trait FollowerController: Send {
     /// The error tube this controller guarantees (zero for controllers without one).
     fn tube(&self) -> Tube;
     fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand>;
+    /// The programs kept for benchmarking (see [`FollowerOptions::capture_every`]).
+    fn take_captured(&mut self) -> Vec<crate::solver::problem::HorizonProblem> {
+        Vec::new()
+    }
     /// Called after the plant step with what was realised.
     fn observe(&mut self, _phys: &Physics, _index: usize, _realized: &Realized) {}
+}
+
+/// How a follower controller is instrumented.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FollowerOptions {
+    /// Record wall-clock solve times.
+    pub record_timing: bool,
+    /// Keep every k-th cone program built (benchmarks on real instances).
+    pub capture_every: Option<usize>,
 }

@@ -25,19 +25,22 @@ pub fn new_follower(
     kind: ControllerKind,
     scenario: &Scenario,
     design: &design::ControlDesign,
-    record_timing: bool,
+    options: follower::FollowerOptions,
 ) -> Box<dyn FollowerController> {
+    let record_timing = options.record_timing;
     let backend = scenario.control.solver;
     let n = scenario.control.horizon_steps;
     match kind {
         ControllerKind::TubeMpc => {
             let mut c = tube_mpc::TubeMpc::new(backend, design.tube);
             c.set_record_timing(record_timing);
+            c.set_capture(options.capture_every);
             Box::new(c)
         }
         ControllerKind::Mpc => {
             let mut c = mpc::StandardMpc::new(backend, n);
             c.set_record_timing(record_timing);
+            c.set_capture(options.capture_every);
             Box::new(c)
         }
         ControllerKind::Pid => Box::new(pid::Pid::new(scenario.pid, n)),

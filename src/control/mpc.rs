@@ -24,6 +24,9 @@ impl StandardMpc {
     pub fn set_record_timing(&mut self, on: bool) {
         self.engine.record_timing = on;
     }
+    pub fn set_capture(&mut self, every: Option<usize>) {
+        self.engine.capture_every = every;
+    }
 }
 
 impl FollowerController for StandardMpc {
@@ -32,6 +35,10 @@ impl FollowerController for StandardMpc {
     }
     fn tube(&self) -> Tube {
         Tube::none(self.horizon)
+    }
+
+    fn take_captured(&mut self) -> Vec<crate::solver::problem::HorizonProblem> {
+        std::mem::take(&mut self.engine.captured)
     }
 
     fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand> {

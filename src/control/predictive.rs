@@ -21,6 +21,9 @@ pub struct PredictiveEngine {
     last_plan: Option<NominalTrajectory>,
     last_solution: Option<HorizonSolution>,
     pub record_timing: bool,
+    /// Keep every k-th program built (for benchmarks on real instances).
+    pub capture_every: Option<usize>,
+    pub captured: Vec<crate::solver::problem::HorizonProblem>,
 }
 
 /// One step's decision of the engine.
@@ -38,6 +41,8 @@ impl PredictiveEngine {
             last_plan: None,
             last_solution: None,
             record_timing: true,
+            capture_every: None,
+            captured: Vec::new(),
         }
     }
 
@@ -50,6 +55,11 @@ impl PredictiveEngine {
     ) -> Result<EngineStep> {
         let build = horizon::build(phys, obs, x0, tube)?;
         let p = &build.problem;
+        if let Some(every) = self.capture_every {
+            if every > 0 && obs.step % every == 0 {
+                self.captured.push(p.clone());
+            }
+        }
         if std::env::var("HH_DEBUG").ok().as_deref() == Some(&format!("{}-{}", obs.step, obs.index))
         {
             eprintln!("{}", serde_json::to_string(p).unwrap());

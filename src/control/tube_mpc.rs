@@ -34,6 +34,9 @@ impl TubeMpc {
     pub fn set_record_timing(&mut self, on: bool) {
         self.engine.record_timing = on;
     }
+    pub fn set_capture(&mut self, every: Option<usize>) {
+        self.engine.capture_every = every;
+    }
 }
 
 impl FollowerController for TubeMpc {
@@ -42,6 +45,10 @@ impl FollowerController for TubeMpc {
     }
     fn tube(&self) -> Tube {
         self.tube
+    }
+
+    fn take_captured(&mut self) -> Vec<crate::solver::problem::HorizonProblem> {
+        std::mem::take(&mut self.engine.captured)
     }
 
     fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand> {

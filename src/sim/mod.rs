@@ -35,6 +35,8 @@ pub struct RunSpec {
     pub record_timing: bool,
     /// Stop after this many steps (defaults to the scenario's duration).
     pub steps: Option<usize>,
+    /// Keep every k-th cone program built by the followers (benchmarks).
+    pub capture_problems_every: Option<usize>,
 }
 
 impl RunSpec {
@@ -46,6 +48,7 @@ impl RunSpec {
             seed: None,
             record_timing: true,
             steps: None,
+            capture_problems_every: None,
         }
     }
 }
@@ -87,6 +90,10 @@ pub struct RunResult {
     pub disturbance: DisturbanceSequence,
     /// μ0·M_μ·g of the rail condition, kN.
     pub nominal_adhesion_force_kn: f64,
+    /// Wall-clock time of each whole control step (all trains), s; empty with timing off.
+    pub step_times_s: Vec<f64>,
+    /// The cone programs kept with [`RunSpec::capture_problems_every`].
+    pub captured_problems: Vec<crate::solver::problem::HorizonProblem>,
 }
 
 /// Deceleration a follower applies in safe-distance mode (no fresh messages), m/s² of its
@@ -137,7 +144,7 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
         })
         .collect();
     let mut followers: Vec<_> = (1..n_trains)
-        .map(|_| new_follower(spec.controller, sc, &design, spec.record_timing))
+        .map(|_| new_follower(spec.controller, sc, &design, crate::control::follower::FollowerOptions { record_timing: spec.record_timing, capture_every: spec.capture_problems_every }))
         .collect();
     let tube = followers.first().map(|f| f.tube());
     let leader = LeaderController;
@@ -161,7 +168,9 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
     let mu0 = design.mu0;
     let mass = sc.train.mass_kg();
 
+    let mut step_times_s = Vec::with_capacity(if spec.record_timing { steps } else { 0 });
     for k in 0..steps {
+        let step_start = std::time::Instant::now();
         let t = k as f64 * dt;
         let others: Vec<(f64, f64)> = states[1..]
             .iter()
@@ -435,7 +444,11 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
             }
         }
         states = next;
+        if spec.record_timing {
+            step_times_s.push(step_start.elapsed().as_secs_f64());
+        }
     }
+    let captured_problems = followers.iter_mut().flat_map(|f| f.take_captured()).collect();
     for l in leader_links.iter().chain(std::iter::empty()) {
         counters.messages_sent += l.sent;
         counters.messages_lost += l.lost;
@@ -455,6 +468,8 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
         trains: n_trains,
         disturbance,
         nominal_adhesion_force_kn: sc.locomotive.adhesion_force_n(mu0) / 1000.0,
+        step_times_s,
+        captured_problems,
     })
 }
 
