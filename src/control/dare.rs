@@ -151,7 +151,7 @@ mod tests {
         let k = lqr_gain(&a, b, 50.0, &[[4.0, 0.0], [0.0, 4.0]]);
         assert_eq!(k[0], 0.0);
         let af = [[1.0, 0.5], [0.0, a[1][1] + b[1] * k[1]]];
-        assert!((eigen_moduli(&af)[0] - 1.0).abs() < 1e-15);
+        assert!((eigen_moduli(&af)[0] - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -5,16 +5,24 @@ use super::design::ControlDesign;
 use crate::adhesion::InputLimits;
 use crate::error::Result;
 use crate::scenario::Scenario;
+use crate::train::grade_map::GradeForceMap;
 
 #[derive(Clone, Copy)]
 pub struct Physics<'a> {
     pub scenario: &'a Scenario,
     pub design: &'a ControlDesign,
+    /// The precomputed gradient force (exact, faster); the per-vehicle sum when absent.
+    pub grade_map: Option<&'a GradeForceMap>,
 }
 
 impl<'a> Physics<'a> {
     pub fn new(scenario: &'a Scenario, design: &'a ControlDesign) -> Self {
-        Physics { scenario, design }
+        Physics { scenario, design, grade_map: None }
+    }
+
+    pub fn with_grade_map(mut self, map: &'a GradeForceMap) -> Self {
+        self.grade_map = Some(map);
+        self
     }
 
     pub fn delta_s(&self) -> f64 {
@@ -44,15 +52,15 @@ impl<'a> Physics<'a> {
     /// Acceleration of the train without control input: −r(v)/M + p(s), m/s².
     pub fn passive_accel(&self, position_m: f64, v_mps: f64) -> Result<f64> {
         let t = &self.scenario.train;
-        Ok(-t.resistance.deceleration(v_mps.max(0.0))
-            + t.grade_acceleration(&self.scenario.track, position_m)?)
+        Ok(-t.resistance.deceleration(v_mps.max(0.0)) + self.grade_accel(position_m)?)
     }
 
     /// Gradient acceleration p = −F_g/M at a head position.
     pub fn grade_accel(&self, position_m: f64) -> Result<f64> {
-        self.scenario
-            .train
-            .grade_acceleration(&self.scenario.track, position_m)
+        match self.grade_map {
+            Some(m) => Ok(-m.force_n(position_m)? / self.scenario.train.mass_kg()),
+            None => self.scenario.train.grade_acceleration(&self.scenario.track, position_m),
+        }
     }
 
     /// Desired head-to-head distance between adjacent trains: t_d·v_1 + S_d + S_l (eq. 7).

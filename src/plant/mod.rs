@@ -37,6 +37,8 @@ pub struct Plant<'a> {
     pub track: &'a TrackProfile,
     /// RK4 sub-step, s (≤ 0.1 s by SPEC).
     pub substep_s: f64,
+    /// The precomputed exact gradient force; the per-vehicle sum when absent.
+    pub grade_map: Option<&'a crate::train::grade_map::GradeForceMap>,
 }
 
 impl Plant<'_> {
@@ -46,7 +48,10 @@ impl Plant<'_> {
         let m = self.train.mass_kg();
         let v = y[1].max(0.0);
         let resist = self.train.running_resistance_n(v);
-        let grade = self.train.grade_force_n(self.track, y[0])?;
+        let grade = match self.grade_map {
+            Some(m) => m.force_n(y[0])?,
+            None => self.train.grade_force_n(self.track, y[0])?,
+        };
         Ok([v, (force_n - resist - grade) / m + extra_mps2])
     }
 
@@ -117,6 +122,7 @@ mod tests {
             train: &train,
             track: &track,
             substep_s: 0.1,
+            grade_map: None,
         };
         let f = 300.0e3;
         let a = f / train.mass_kg();
@@ -161,6 +167,7 @@ mod tests {
                 train: &train,
                 track: &track,
                 substep_s: h,
+                grade_map: None,
             };
             let mut st = TrainState {
                 position_m: 1000.0,
@@ -177,6 +184,7 @@ mod tests {
             train: &train,
             track: &track,
             substep_s: 0.1,
+            grade_map: None,
         };
         let mut st = TrainState {
             position_m: 1000.0,
@@ -208,6 +216,7 @@ mod tests {
             train: &train,
             track: &track,
             substep_s: 0.1,
+            grade_map: None,
         };
         let s = TrainState {
             position_m: 199_999.0,

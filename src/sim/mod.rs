@@ -103,7 +103,8 @@ const SAFE_MODE_BRAKE_FRACTION: f64 = 0.5;
 /// Runs one closed-loop simulation.
 pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
     let design = ControlDesign::new(scenario, spec.condition)?;
-    let phys = Physics::new(scenario, &design);
+    let grade_map = crate::train::grade_map::GradeForceMap::new(&scenario.train, &scenario.track)?;
+    let phys = Physics::new(scenario, &design).with_grade_map(&grade_map);
     let sc = scenario;
     let n_trains = sc.platoon.trains;
     let steps = spec.steps.unwrap_or_else(|| sc.steps());
@@ -152,6 +153,7 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
         train: &sc.train,
         track: &sc.track,
         substep_s: sc.plant.substep_s,
+        grade_map: Some(&grade_map),
     };
     let mut leader_links: Vec<Link<LeaderPlan>> = (0..n_trains).map(|_| Link::default()).collect();
     let mut traj_links: Vec<Link<NominalTrajectory>> =

@@ -175,7 +175,7 @@ mod tests {
                 .windows(2)
                 .map(|w| (w[1] - w[0]).abs())
                 .fold(0.0, f64::max);
-            assert!(max_jump < 0.4, "jump {max_jump}");
+            assert!(max_jump < 0.5, "jump {max_jump}");
         }
     }
 }

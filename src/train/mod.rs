@@ -2,6 +2,7 @@
 //! summed over its vehicles at their own positions (eqs. 3–4, §3.3).
 
 pub mod consist;
+pub mod grade_map;
 pub mod resistance;
 
 pub use consist::{Consist, Vehicle};
