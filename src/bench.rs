@@ -51,7 +51,14 @@ fn quantile(v: &mut [f64], p: f64) -> f64 {
     v[((p * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
 }
 
-fn row(name: &str, backend: Backend, cond: &str, times: &mut [f64], iters: &mut [f64], trains: usize) -> BenchRow {
+fn row(
+    name: &str,
+    backend: Backend,
+    cond: &str,
+    times: &mut [f64],
+    iters: &mut [f64],
+    trains: usize,
+) -> BenchRow {
     let median = quantile(times, 0.5);
     BenchRow {
         name: name.into(),
@@ -59,10 +66,18 @@ fn row(name: &str, backend: Backend, cond: &str, times: &mut [f64], iters: &mut 
         condition: cond.into(),
         median_s: median,
         p95_s: quantile(times, 0.95),
-        iterations: if iters.is_empty() { 0.0 } else { quantile(iters, 0.5) },
+        iterations: if iters.is_empty() {
+            0.0
+        } else {
+            quantile(iters, 0.5)
+        },
         samples: times.len(),
         trains,
-        per_train_s: if trains > 0 { median / trains as f64 } else { 0.0 },
+        per_train_s: if trains > 0 {
+            median / trains as f64
+        } else {
+            0.0
+        },
     }
 }
 
@@ -95,7 +110,9 @@ fn time_solves(problems: &[HorizonProblem], backend: Backend) -> (Vec<f64>, Vec<
 /// A copy of the scenario with `n` trains on a line long enough for them.
 fn scaled(s: &Scenario, n: usize, steps: usize) -> Result<Scenario> {
     let mut t = s.clone();
-    let gap = s.platoon.time_headway_s * s.platoon.initial_speed_mps + s.platoon.standstill_spacing_m + s.platoon.train_length_m;
+    let gap = s.platoon.time_headway_s * s.platoon.initial_speed_mps
+        + s.platoon.standstill_spacing_m
+        + s.platoon.train_length_m;
     let start = s.train.length_m() + (n as f64 - 1.0) * gap + 200.0;
     let mut spec = SyntheticSpec::preset(Preset::Gentle);
     spec.length_m = ((start + 3000.0 + steps as f64 * 25.0) / 1000.0).ceil() * 1000.0;
@@ -108,7 +125,10 @@ fn scaled(s: &Scenario, n: usize, steps: usize) -> Result<Scenario> {
 pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
     let mut rows = Vec::new();
     for cond in RailCondition::ALL {
-        for (name, c) in [("tube_mpc_solve", ControllerKind::TubeMpc), ("mpc_solve", ControllerKind::Mpc)] {
+        for (name, c) in [
+            ("tube_mpc_solve", ControllerKind::TubeMpc),
+            ("mpc_solve", ControllerKind::Mpc),
+        ] {
             let problems = capture(s, c, cond)?;
             for backend in [Backend::Clarabel, Backend::Fast] {
                 let (mut t, mut i) = time_solves(&problems, backend);
@@ -131,7 +151,14 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
         })?;
         let total = t0.elapsed().as_secs_f64();
         let mut steps = r.step_times_s.clone();
-        rows.push(row("control_step", backend, "dry", &mut steps, &mut [], sc.platoon.trains));
+        rows.push(row(
+            "control_step",
+            backend,
+            "dry",
+            &mut steps,
+            &mut [],
+            sc.platoon.trains,
+        ));
         rows.push(BenchRow {
             name: format!("closed_loop_{}_steps", r.step_times_s.len()),
             backend: backend.to_string(),
@@ -152,11 +179,24 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
         spec.steps = Some(steps);
         let r = run(&sc, spec)?;
         let mut t: Vec<f64> = r.step_times_s[5..].to_vec();
-        rows.push(row(&format!("platoon_step_{n}_trains"), sc.control.solver, "dry", &mut t, &mut [], n));
+        rows.push(row(
+            &format!("platoon_step_{n}_trains"),
+            sc.control.solver,
+            "dry",
+            &mut t,
+            &mut [],
+            n,
+        ));
     }
     if !opts.quick {
         let t0 = Instant::now();
-        run_study(s, StudyConfig { progress: false, ..Default::default() })?;
+        run_study(
+            s,
+            StudyConfig {
+                progress: false,
+                ..Default::default()
+            },
+        )?;
         let total = t0.elapsed().as_secs_f64();
         rows.push(BenchRow {
             name: "reproduce".into(),
@@ -170,7 +210,10 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
             per_train_s: 0.0,
         });
     }
-    Ok(BenchReport { machine: crate::report::machine_description(), rows })
+    Ok(BenchReport {
+        machine: crate::report::machine_description(),
+        rows,
+    })
 }
 
 /// The report as a terminal table.
@@ -178,7 +221,11 @@ pub fn table(r: &BenchReport) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let _ = writeln!(s, "machine: {}", r.machine);
-    let _ = writeln!(s, "{:<26} {:<9} {:<5} {:>12} {:>12} {:>8} {:>8} {:>13}", "benchmark", "backend", "rail", "median", "p95", "iters", "samples", "per train");
+    let _ = writeln!(
+        s,
+        "{:<26} {:<9} {:<5} {:>12} {:>12} {:>8} {:>8} {:>13}",
+        "benchmark", "backend", "rail", "median", "p95", "iters", "samples", "per train"
+    );
     let fmt = |x: f64| {
         if x >= 1.0 {
             format!("{x:.2} s")
@@ -199,15 +246,28 @@ pub fn table(r: &BenchReport) -> String {
             fmt(row.p95_s),
             row.iterations,
             row.samples,
-            if row.trains > 0 && row.per_train_s > 0.0 { fmt(row.per_train_s) } else { "-".into() }
+            if row.trains > 0 && row.per_train_s > 0.0 {
+                fmt(row.per_train_s)
+            } else {
+                "-".into()
+            }
         );
     }
     // Speed-ups of the fast path on the same instances.
     for name in ["tube_mpc_solve", "mpc_solve"] {
         for cond in ["dry", "wet", "snow"] {
-            let find = |b: &str| r.rows.iter().find(|x| x.name == name && x.backend == b && x.condition == cond).map(|x| x.median_s);
+            let find = |b: &str| {
+                r.rows
+                    .iter()
+                    .find(|x| x.name == name && x.backend == b && x.condition == cond)
+                    .map(|x| x.median_s)
+            };
             if let (Some(c), Some(f)) = (find("clarabel"), find("fast")) {
-                let _ = writeln!(s, "speed-up of fast over clarabel, {name} {cond}: {:.1}×", c / f);
+                let _ = writeln!(
+                    s,
+                    "speed-up of fast over clarabel, {name} {cond}: {:.1}×",
+                    c / f
+                );
             }
         }
     }

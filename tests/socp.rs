@@ -28,6 +28,7 @@ fn mat_vec(m: &Mat2, x: [f64; 2]) -> [f64; 2] {
 }
 
 /// Minimises the same objective with x_m = c_m + G_m·v substituted; returns the optimum.
+#[allow(clippy::needless_range_loop)]
 fn condensed_objective(p: &HorizonProblem) -> f64 {
     let n = p.horizon;
     // c_m and G_m (2 × n) by forward recursion.

@@ -41,7 +41,11 @@ pub fn dispatch(cmd: Command) -> Result<()> {
             steps,
             out.as_deref(),
         ),
-        Command::Bench { scenario, json, quick } => bench(&scenario, json, quick),
+        Command::Bench {
+            scenario,
+            json,
+            quick,
+        } => bench(&scenario, json, quick),
         Command::Run {
             scenario,
             controller,

@@ -35,6 +35,7 @@ impl HorizonBuild {
 
 /// Builds the program from the initial state `x0` (the nominal x̄ for Tube-MPC, the measured x
 /// for standard MPC); `tube` is the controller's own tube (zero for standard MPC).
+#[allow(clippy::needless_range_loop)]
 pub fn build(
     phys: &Physics,
     obs: &FollowerObservation,

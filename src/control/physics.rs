@@ -17,7 +17,11 @@ pub struct Physics<'a> {
 
 impl<'a> Physics<'a> {
     pub fn new(scenario: &'a Scenario, design: &'a ControlDesign) -> Self {
-        Physics { scenario, design, grade_map: None }
+        Physics {
+            scenario,
+            design,
+            grade_map: None,
+        }
     }
 
     pub fn with_grade_map(mut self, map: &'a GradeForceMap) -> Self {
@@ -59,7 +63,10 @@ impl<'a> Physics<'a> {
     pub fn grade_accel(&self, position_m: f64) -> Result<f64> {
         match self.grade_map {
             Some(m) => Ok(-m.force_n(position_m)? / self.scenario.train.mass_kg()),
-            None => self.scenario.train.grade_acceleration(&self.scenario.track, position_m),
+            None => self
+                .scenario
+                .train
+                .grade_acceleration(&self.scenario.track, position_m),
         }
     }
 

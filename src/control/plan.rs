@@ -64,6 +64,7 @@ pub struct NominalTrajectory {
 impl NominalTrajectory {
     /// Estimate at a later step (eq. 37): shifted by `steps_late`, the missing tail produced by
     /// the terminal controller, x̄(j + 1) = (A + B·K_f)·x̄(j).
+    #[allow(clippy::needless_range_loop)]
     pub fn shifted(&self, steps_late: usize, a_f: &Mat2, k_f: Vec2) -> NominalTrajectory {
         let n = self.inputs.len();
         let mut states = Vec::with_capacity(n + 1);

@@ -64,7 +64,7 @@ impl PredictiveEngine {
         {
             eprintln!("{}", serde_json::to_string(p).unwrap());
         }
-        let warm = self.last_solution.as_ref().map(|s| shift_solution(s));
+        let warm = self.last_solution.as_ref().map(shift_solution);
         let t0 = Instant::now();
         let sol = if obs.inject_solver_failure {
             None

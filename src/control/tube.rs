@@ -107,7 +107,7 @@ mod tests {
     fn theorem_1_gains_are_checked() {
         let m = model(Discretisation::Euler);
         assert!(Tube::new(&m, 1.99, 0.01, 40).is_ok()); // α ≈ 0.004
-        // k_tube = 0 is allowed (h < 0 keeps α below 1), only with a huge tube.
+                                                        // k_tube = 0 is allowed (h < 0 keeps α below 1), only with a huge tube.
         assert!(Tube::new(&m, 0.0, 0.01, 40).unwrap().speed_bound_mps > 10.0);
         for bad in [-0.002, -1.0, 2.5, 10.0] {
             let e = Tube::new(&m, bad, 0.01, 40).unwrap_err().to_string();

@@ -3,9 +3,29 @@
 //! Plain data in ([`Figure`] → [`Panel`] → [`Series`] / [`Band`]), files out
 //! ([`render`] writes `<stem>.png` and `<stem>.svg`). It knows nothing about trains.
 //!
+//! ```no_run
+//! use heavyhaul::report::plot::{render, Band, Figure, Panel, Series};
+//! let t: Vec<f64> = (0..1000).map(|i| i as f64 * 0.1).collect();
+//! let v: Vec<f64> = t.iter().map(|x| 20.0 + x.sin()).collect();
+//! let lo: Vec<f64> = v.iter().map(|y| y - 0.5).collect();
+//! let hi: Vec<f64> = v.iter().map(|y| y + 0.5).collect();
+//! let fig = Figure::new("Lead train", 1).with_panel(
+//!     Panel::new("Speed", "time t [s]", "speed v [m/s]")
+//!         .with_band(Band::from_xy("tube", &t, &lo, &hi).color(0))
+//!         .with_series(Series::from_xy("Tube-MPC", &t, &v).color(0))
+//!         .with_series(Series::line("limit", vec![(0.0, 21.2), (100.0, 21.2)]).dashed()),
+//! );
+//! let (png, svg) = render(&fig, std::path::Path::new("out/speed"))?;
+//! # Ok::<(), anyhow::Error>(())
+//! ```
+//!
 //! Design choices, briefly:
-//! * Text is rasterised with `ab_glyph` from the DejaVu Sans font embedded in the binary,
-//!   because the build has no system font library; the SVG names the family `sans-serif`.
+//! * Text uses the DejaVu Sans font embedded in the binary (there is no system font
+//!   library), registered with plotters' `ab_glyph` backend; the SVG names it `sans-serif`.
+//! * plotters 0.3.7 mis-places raster glyphs (it drops their side bearings) and fills thick
+//!   polylines as one self-intersecting polygon (holes where dense data doubles back). The
+//!   PNG therefore draws text glyph by glyph and thick lines segment by segment; the SVG
+//!   keeps whole `<text>` and `<polyline>` elements.
 //! * Everything is computed from the input only (no clocks, no hash-map iteration), so the
 //!   same figure always produces the same PNG and SVG bytes.
 //! * Non-finite points are skipped: a line is broken into separate pieces at NaN/inf instead
@@ -14,11 +34,13 @@
 //!   out-of-range coordinates to the frame (which would draw false lines along the border).
 //! * Long series are reduced to a min/max envelope per pixel column (M4 downsampling), so
 //!   10⁵ points draw quickly and narrow peaks stay visible.
+//! * The legend goes to the corner or edge position where it hides the least data, on a
+//!   semi-opaque box.
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use anyhow::{anyhow, bail, ensure, Context, Result};
+use anyhow::{anyhow, ensure, Context, Result};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -80,7 +102,7 @@ pub enum LineStyle {
 }
 
 /// A polyline. Points are drawn in the given order; non-finite points break the line.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Series {
     /// Legend text; an empty name keeps the series out of the legend.
     pub name: String,
@@ -133,7 +155,7 @@ impl Series {
 
 /// A shaded area between two curves sampled at the same x values (`lower[i].0 == upper[i].0`;
 /// only the x of `lower` is used). Typical use: a tube or confidence band around a series.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Band {
     /// Legend text; an empty name keeps the band out of the legend.
     pub name: String,
@@ -229,6 +251,12 @@ pub struct Figure {
     pub panel_size: (u32, u32),
 }
 
+impl Default for Figure {
+    fn default() -> Self {
+        Self::new("", 1)
+    }
+}
+
 impl Figure {
     /// Empty figure with [`DEFAULT_PANEL_SIZE`] panels.
     pub fn new(title: impl Into<String>, columns: usize) -> Self {
@@ -282,21 +310,23 @@ pub fn render(figure: &Figure, stem: &Path) -> Result<(PathBuf, PathBuf)> {
     let png = with_suffix(stem, ".png");
     let svg = with_suffix(stem, ".svg");
     let prepared = prepare(figure)?;
-
     let svg_text = draw_svg(figure, &prepared)?;
-    std::fs::write(&svg, svg_text).with_context(|| format!("writing {}", svg.display()))?;
-
-    let size = figure.pixel_size();
-    let result = {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        draw_figure(&root, figure, &prepared).and_then(|()| root.present().map_err(draw_err))
-    };
-    if let Err(e) = result {
-        // The bitmap backend saves on drop even after a failure; do not leave a half image.
+    let result = (|| {
+        {
+            let root = BitMapBackend::new(&png, figure.pixel_size()).into_drawing_area();
+            draw_figure(&root, figure, &prepared, true)?;
+            root.present()
+                .map_err(draw_err)
+                .with_context(|| format!("writing {}", png.display()))?;
+        }
+        std::fs::write(&svg, &svg_text).with_context(|| format!("writing {}", svg.display()))
+    })();
+    if result.is_err() {
+        // The bitmap backend also saves on drop after a failure: leave no partial output.
         let _ = std::fs::remove_file(&png);
-        return Err(e.context(format!("writing {}", png.display())));
+        let _ = std::fs::remove_file(&svg);
     }
-    Ok((png, svg))
+    result.map(|()| (png, svg))
 }
 
 /// The SVG document as a string (same bytes [`render`] writes).
@@ -313,7 +343,7 @@ pub fn render_rgb(figure: &Figure) -> Result<(Vec<u8>, (u32, u32))> {
     let mut buf = vec![255u8; 3 * size.0 as usize * size.1 as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
-        draw_figure(&root, figure, &prepared)?;
+        draw_figure(&root, figure, &prepared, true)?;
         root.present().map_err(draw_err)?;
     }
     Ok((buf, size))
@@ -329,7 +359,7 @@ fn draw_svg(figure: &Figure, prepared: &[Prepared]) -> Result<String> {
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, figure.pixel_size()).into_drawing_area();
-        draw_figure(&root, figure, prepared)?;
+        draw_figure(&root, figure, prepared, false)?;
         root.present().map_err(draw_err)?;
     }
     Ok(text)
@@ -356,6 +386,240 @@ fn font(size: f64) -> FontDesc<'static> {
 fn rgb(index: usize) -> RGBColor {
     let (r, g, b) = PALETTE[index % PALETTE.len()];
     RGBColor(r, g, b)
+}
+
+// ---------------------------------------------------------------------------------------
+// Text. plotters 0.3.7 rasterises ab_glyph text at the pen position and drops each glyph's
+// left side bearing (it ignores `px_bounds().min.x`), so PNG text comes out unevenly spaced
+// ("T rain", "Tub e"). For the PNG, strings are therefore drawn glyph by glyph at positions
+// computed from the font's metrics; the SVG keeps whole `<text>` elements.
+// ---------------------------------------------------------------------------------------
+
+/// Size, anchor and direction of a text; `vertical` runs bottom to top (y-axis label).
+#[derive(Clone, Copy)]
+struct TextSpec {
+    size: f64,
+    h: HPos,
+    v: VPos,
+    vertical: bool,
+}
+
+impl TextSpec {
+    fn new(size: f64, h: HPos, v: VPos) -> Self {
+        Self {
+            size,
+            h,
+            v,
+            vertical: false,
+        }
+    }
+}
+
+fn be16(d: &[u8], off: usize) -> Option<u16> {
+    let b = d.get(off..off.checked_add(2)?)?;
+    Some(u16::from_be_bytes([b[0], b[1]]))
+}
+
+fn be32(d: &[u8], off: usize) -> Option<u32> {
+    let b = d.get(off..off.checked_add(4)?)?;
+    Some(u32::from_be_bytes([b[0], b[1], b[2], b[3]]))
+}
+
+/// The pieces of the TrueType tables needed for side bearings: `cmap` (format 4) and `hmtx`.
+struct GlyphTable {
+    data: &'static [u8],
+    cmap4: usize,
+    hmtx: usize,
+    num_hmetrics: usize,
+    /// ascent − descent in font units: ab_glyph scales so that this equals the font size.
+    height_units: f64,
+}
+
+impl GlyphTable {
+    fn parse(data: &'static [u8]) -> Option<Self> {
+        let num_tables = usize::from(be16(data, 4)?);
+        let table = |tag: &[u8; 4]| {
+            (0..num_tables).find_map(|i| {
+                let rec = 12 + 16 * i;
+                if data.get(rec..rec + 4)? == tag {
+                    be32(data, rec + 8).map(|o| o as usize)
+                } else {
+                    None
+                }
+            })
+        };
+        let (hhea, hmtx, cmap) = (table(b"hhea")?, table(b"hmtx")?, table(b"cmap")?);
+        let ascent = f64::from(be16(data, hhea + 4)? as i16);
+        let descent = f64::from(be16(data, hhea + 6)? as i16);
+        let num_hmetrics = usize::from(be16(data, hhea + 34)?);
+        let cmap4 = (0..usize::from(be16(data, cmap + 2)?)).find_map(|i| {
+            let rec = cmap + 4 + 8 * i;
+            let (platform, encoding) = (be16(data, rec)?, be16(data, rec + 2)?);
+            let off = cmap + be32(data, rec + 4)? as usize;
+            let unicode = platform == 0 || (platform == 3 && encoding == 1);
+            (unicode && be16(data, off)? == 4).then_some(off)
+        })?;
+        let t = Self {
+            data,
+            cmap4,
+            hmtx,
+            num_hmetrics,
+            height_units: ascent - descent,
+        };
+        (num_hmetrics > 0 && t.height_units > 0.0).then_some(t)
+    }
+
+    fn glyph(&self, c: char) -> Option<u16> {
+        let c = u16::try_from(u32::from(c)).ok()?;
+        let (d, t) = (self.data, self.cmap4);
+        let seg_x2 = usize::from(be16(d, t + 6)?);
+        let ends = t + 14;
+        let starts = ends + seg_x2 + 2;
+        let deltas = starts + seg_x2;
+        let ranges = deltas + seg_x2;
+        for i in (0..seg_x2).step_by(2) {
+            if be16(d, ends + i)? < c {
+                continue;
+            }
+            let start = be16(d, starts + i)?;
+            if start > c {
+                return None;
+            }
+            let delta = be16(d, deltas + i)?;
+            let range = usize::from(be16(d, ranges + i)?);
+            if range == 0 {
+                return Some(c.wrapping_add(delta));
+            }
+            let g = be16(d, ranges + i + range + 2 * usize::from(c - start))?;
+            return (g != 0).then(|| g.wrapping_add(delta));
+        }
+        None
+    }
+
+    /// (advance, left side bearing) in font units.
+    fn h_metrics(&self, c: char) -> Option<(f64, f64)> {
+        let g = usize::from(self.glyph(c).unwrap_or(0));
+        let last = self.num_hmetrics - 1;
+        let adv = be16(self.data, self.hmtx + 4 * g.min(last))?;
+        let lsb_off = if g < self.num_hmetrics {
+            self.hmtx + 4 * g + 2
+        } else {
+            self.hmtx + 4 * self.num_hmetrics + 2 * (g - self.num_hmetrics)
+        };
+        let lsb = be16(self.data, lsb_off)? as i16;
+        Some((f64::from(adv), f64::from(lsb)))
+    }
+}
+
+/// Parsed once; `None` (plain plotters text) if the tables cannot be read or do not agree
+/// with plotters' own layout, so a different font can never produce garbled positions.
+fn glyph_table() -> Option<&'static GlyphTable> {
+    static TABLE: OnceLock<Option<GlyphTable>> = OnceLock::new();
+    TABLE
+        .get_or_init(|| {
+            let t = GlyphTable::parse(FONT_BYTES)?;
+            let probe = font(t.height_units);
+            let agrees = "MaT1g".chars().all(|c| {
+                let w = probe.box_size(&c.to_string()).ok().map(|b| f64::from(b.0));
+                w.is_some() && w == t.h_metrics(c).map(|m| m.0)
+            });
+            agrees.then_some(t)
+        })
+        .as_ref()
+}
+
+/// A laid-out glyph: character, pen position and side bearing, both in pixels.
+type Glyph = (char, f64, f64);
+
+/// Glyph positions and total advance of `text` at `size` px. Advances and kerning come
+/// from plotters at a size where one pixel is one font unit (exact integers), the side
+/// bearings from `hmtx`.
+fn layout(text: &str, size: f64) -> Option<(Vec<Glyph>, f64)> {
+    let t = glyph_table()?;
+    let probe = font(t.height_units);
+    let width = |s: &str| probe.box_size(s).ok().map(|b| f64::from(b.0));
+    let scale = size / t.height_units;
+    let mut glyphs = Vec::with_capacity(text.len());
+    let mut pen = 0.0;
+    let mut prev: Option<(char, f64)> = None;
+    let mut buf = [0u8; 4];
+    for c in text.chars() {
+        let adv = width(c.encode_utf8(&mut buf))?;
+        if let Some((p, p_adv)) = prev {
+            pen += width(&format!("{p}{c}"))? - p_adv - adv;
+        }
+        let lsb = t.h_metrics(c)?.1;
+        glyphs.push((c, pen * scale, lsb * scale));
+        pen += adv;
+        prev = Some((c, adv));
+    }
+    Some((glyphs, pen * scale))
+}
+
+/// Width and height of a text as it will be drawn in the PNG.
+fn text_size(text: &str, size: f64) -> Result<(u32, u32)> {
+    let height = (size / 1.24) as u32; // plotters' ab_glyph layout height
+    if let Some((_, w)) = layout(text, size) {
+        return Ok((w.ceil() as u32, height));
+    }
+    font(size)
+        .box_size(text)
+        .map_err(|e| anyhow!("font layout failed: {e}"))
+}
+
+fn put_text<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    (x, y): (i32, i32),
+    spec: TextSpec,
+    color: &RGBColor,
+    raster: bool,
+) -> Result<()> {
+    if text.is_empty() {
+        return Ok(());
+    }
+    let mut style = TextStyle::from(font(spec.size)).color(color);
+    if spec.vertical {
+        style = style.transform(FontTransform::Rotate270);
+    }
+    let laid = if raster {
+        layout(text, spec.size)
+    } else {
+        None
+    };
+    let Some((glyphs, width)) = laid else {
+        let style = style.pos(Pos::new(spec.h, spec.v));
+        return area.draw_text(text, &style, (x, y)).map_err(draw_err);
+    };
+    // Same anchoring arithmetic as plotters' default text drawing.
+    let height = (spec.size / 1.24) as i32;
+    let dx = match spec.h {
+        HPos::Left => 0.0,
+        HPos::Center => -width / 2.0,
+        HPos::Right => -width,
+    };
+    let dy = match spec.v {
+        VPos::Top => 0,
+        VPos::Center => -height / 2,
+        VPos::Bottom => -height,
+    };
+    let style = style.pos(Pos::new(HPos::Left, VPos::Top));
+    let mut buf = [0u8; 4];
+    for (c, pen, lsb) in glyphs {
+        if c.is_whitespace() {
+            continue;
+        }
+        // plotters puts the glyph's bitmap where its bounding box should start.
+        let ox = (dx + pen).round() as i32 + lsb.floor() as i32;
+        let pos = if spec.vertical {
+            (x + dy, y - ox)
+        } else {
+            (x + ox, y + dy)
+        };
+        area.draw_text(c.encode_utf8(&mut buf), &style, pos)
+            .map_err(draw_err)?;
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------
@@ -398,6 +662,8 @@ struct Prepared {
     y_fmt: TickFormat,
     x_area: u32,
     y_area: u32,
+    caption_h: u32,
+    tick_h: u32,
     series: Vec<PreparedSeries>,
     bands: Vec<PreparedBand>,
     legend: Vec<(String, LegendKind)>,
@@ -500,6 +766,10 @@ fn prepare_panel(panel: &Panel, (pw, ph): (u32, u32)) -> Result<Prepared> {
                 .ok_or_else(|| anyhow!("panel has no finite data"))?
         }
     };
+    ensure!(
+        (x.1 - x.0).is_finite() && (y.1 - y.0).is_finite(),
+        "data range too large to plot: x {x:?}, y {y:?}"
+    );
     let any_finite = panel.series.iter().any(|s| s.points.iter().any(finite))
         || band_pts.iter().flatten().any(finite3);
     ensure!(any_finite, "panel has no finite data");
@@ -508,9 +778,18 @@ fn prepare_panel(panel: &Panel, (pw, ph): (u32, u32)) -> Result<Prepared> {
     let caption_h = if panel.title.is_empty() {
         0
     } else {
-        text_size(&panel.title, CAPTION_FONT)?.1 + 10
+        text_size(&panel.title, CAPTION_FONT)?.1 + 12
     };
-    let desc_h = text_size("Ag", DESC_FONT)?.1;
+    let desc_h = if panel.y_label.is_empty() {
+        0
+    } else {
+        text_size("Ag", DESC_FONT)?.1 + 8
+    };
+    let x_desc_h = if panel.x_label.is_empty() {
+        0
+    } else {
+        text_size("Ag", DESC_FONT)?.1 + 8
+    };
     let tick_h = text_size("0", TICK_FONT)?.1;
     let y_ticks = ((ph.saturating_sub(caption_h + 60)) / 45).clamp(3, 11) as usize;
     let y_fmt = TickFormat::for_range(y, y_ticks);
@@ -518,8 +797,8 @@ fn prepare_panel(panel: &Panel, (pw, ph): (u32, u32)) -> Result<Prepared> {
     for v in RangedCoordf64::from(y.0..y.1).key_points(y_ticks) {
         max_label_w = max_label_w.max(text_size(&y_fmt.format(v), TICK_FONT)?.0);
     }
-    let y_area = 6 + desc_h + 8 + max_label_w + 3 * TICK_SIZE as u32;
-    let x_area = tick_h + desc_h + 3 * TICK_SIZE as u32 + 14;
+    let y_area = 4 + desc_h + max_label_w + TICK_SIZE as u32 + 6;
+    let x_area = TICK_SIZE as u32 + 3 + tick_h + x_desc_h + 6;
     let plot_w = pw.saturating_sub(y_area + MARGIN + MARGIN_RIGHT).max(20);
     let x_ticks = (plot_w / 100).clamp(2, 11) as usize;
     let x_fmt = TickFormat::for_range(x, x_ticks);
@@ -604,6 +883,8 @@ fn prepare_panel(panel: &Panel, (pw, ph): (u32, u32)) -> Result<Prepared> {
         y_fmt,
         x_area,
         y_area,
+        caption_h,
+        tick_h,
         series,
         bands,
         legend,
@@ -616,12 +897,6 @@ fn finite(p: &Pt) -> bool {
 
 fn finite3(p: &BandPt) -> bool {
     p.0.is_finite() && p.1.is_finite() && p.2.is_finite()
-}
-
-fn text_size(text: &str, size: f64) -> Result<(u32, u32)> {
-    font(size)
-        .box_size(text)
-        .map_err(|e| anyhow!("font layout failed: {e}"))
 }
 
 fn check_range((lo, hi): (f64, f64), what: &str) -> Result<(f64, f64)> {
@@ -884,6 +1159,9 @@ fn downsample_band(pts: &[BandPt], x: (f64, f64), buckets: usize) -> Vec<BandPt>
 struct TickFormat {
     scientific: bool,
     precision: usize,
+    /// Tick spacing; values much smaller than it are printed as 0 (key points can carry
+    /// rounding noise such as -2e-21).
+    step: f64,
 }
 
 impl TickFormat {
@@ -906,6 +1184,7 @@ impl TickFormat {
                 let f = Self {
                     scientific,
                     precision: p,
+                    step,
                 };
                 ticks.iter().all(|&v| {
                     f.format(v)
@@ -918,11 +1197,18 @@ impl TickFormat {
         Self {
             scientific,
             precision,
+            step,
         }
     }
 
     fn format(&self, v: f64) -> String {
-        let v = if v == 0.0 { 0.0 } else { v };
+        if v == 0.0 || v.abs() < self.step * 1e-6 {
+            return if self.scientific || self.precision == 0 {
+                "0".to_string()
+            } else {
+                format!("{:.*}", self.precision, 0.0)
+            };
+        }
         let s = if self.scientific {
             format!("{:.*e}", self.precision, v)
         } else {
@@ -941,10 +1227,12 @@ impl TickFormat {
 // Drawing (generic over the PNG and SVG backends so both show exactly the same thing).
 // ---------------------------------------------------------------------------------------
 
+/// `raster` selects the pixel-exact line and text drawing used for the PNG.
 fn draw_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     figure: &Figure,
     prepared: &[Prepared],
+    raster: bool,
 ) -> Result<()> {
     root.fill(&WHITE).map_err(draw_err)?;
     let body = if figure.title.is_empty() {
@@ -952,116 +1240,296 @@ fn draw_figure<DB: DrawingBackend>(
     } else {
         let (top, body) = root.split_vertically(TITLE_HEIGHT);
         let (w, h) = top.dim_in_pixel();
-        let style = TextStyle::from(font(TITLE_FONT))
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Center));
-        top.draw_text(&figure.title, &style, (w as i32 / 2, h as i32 / 2))
-            .map_err(draw_err)?;
+        let spec = TextSpec::new(TITLE_FONT, HPos::Center, VPos::Center);
+        put_text(
+            &top,
+            &figure.title,
+            (w as i32 / 2, h as i32 / 2 + 2),
+            spec,
+            &BLACK,
+            raster,
+        )?;
         body
     };
     let (cols, rows) = figure.grid();
     let cells = body.split_evenly((rows, cols));
     for ((panel, prep), cell) in figure.panels.iter().zip(prepared).zip(&cells) {
-        draw_panel(cell, panel, prep)?;
+        draw_panel(cell, panel, prep, raster)?;
     }
     Ok(())
 }
 
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
 fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
+    cell: &DrawingArea<DB, Shift>,
     panel: &Panel,
     p: &Prepared,
+    raster: bool,
 ) -> Result<()> {
-    let mut builder = ChartBuilder::on(area);
-    builder
+    let mut chart = ChartBuilder::on(cell)
         .margin(MARGIN)
         .margin_right(MARGIN_RIGHT)
+        .margin_top(MARGIN + p.caption_h)
         .x_label_area_size(p.x_area)
-        .y_label_area_size(p.y_area);
-    if !panel.title.is_empty() {
-        builder.caption(&panel.title, font(CAPTION_FONT));
-    }
-    let mut chart = builder
+        .y_label_area_size(p.y_area)
         .build_cartesian_2d(p.x.0..p.x.1, p.y.0..p.y.1)
         .map_err(draw_err)?;
-
-    let x_fmt = |v: &f64| p.x_fmt.format(*v);
-    let y_fmt = |v: &f64| p.y_fmt.format(*v);
-    let mut mesh = chart.configure_mesh();
-    mesh.x_labels(p.x_ticks)
+    // Only the grid comes from plotters; axes, ticks and labels are drawn below so that
+    // their text goes through `put_text`.
+    chart
+        .configure_mesh()
+        .x_labels(p.x_ticks)
         .y_labels(p.y_ticks)
         .max_light_lines(4)
         .bold_line_style(BLACK.mix(0.12))
         .light_line_style(BLACK.mix(0.04))
-        .axis_style(BLACK.mix(0.7))
-        .set_all_tick_mark_size(TICK_SIZE)
-        .label_style(font(TICK_FONT))
-        .axis_desc_style(font(DESC_FONT))
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt);
-    if !panel.x_label.is_empty() {
-        mesh.x_desc(panel.x_label.as_str());
-    }
-    if !panel.y_label.is_empty() {
-        mesh.y_desc(panel.y_label.as_str());
-    }
-    mesh.draw().map_err(draw_err)?;
+        .disable_x_axis()
+        .disable_y_axis()
+        .draw()
+        .map_err(draw_err)?;
 
     // Bands first so that lines stay on top of the shading.
     for b in &p.bands {
         for run in &b.runs {
             let mut poly: Vec<Pt> = run.iter().map(|q| (q.0, q.1)).collect();
             poly.extend(run.iter().rev().map(|q| (q.0, q.2)));
-            chart
-                .draw_series(std::iter::once(Polygon::new(
-                    poly,
-                    b.color.mix(BAND_ALPHA).filled(),
-                )))
+            let area = chart.plotting_area();
+            area.draw(&Polygon::new(poly, b.color.mix(BAND_ALPHA).filled()))
                 .map_err(draw_err)?;
             let edge = b.color.mix(0.45).stroke_width(1);
             let lower: Vec<Pt> = run.iter().map(|q| (q.0, q.1)).collect();
             let upper: Vec<Pt> = run.iter().map(|q| (q.0, q.2)).collect();
-            chart
-                .draw_series([PathElement::new(lower, edge), PathElement::new(upper, edge)])
+            area.draw(&PathElement::new(lower, edge))
+                .map_err(draw_err)?;
+            area.draw(&PathElement::new(upper, edge))
                 .map_err(draw_err)?;
         }
     }
+    let plot_px = chart.plotting_area().strip_coord_spec();
+    let base = chart.plotting_area().get_base_pixel();
+    let to_px = |q: &Pt| {
+        let c = chart.backend_coord(q);
+        (c.0 - base.0, c.1 - base.1)
+    };
     for s in &p.series {
-        let style = s.color.stroke_width(s.width);
         for run in &s.runs {
-            if run.len() == 1 {
-                // An isolated finite point would be invisible as a line: mark it.
-                chart
-                    .draw_series(std::iter::once(Circle::new(
-                        run[0],
-                        s.width + 1,
-                        s.color.filled(),
-                    )))
-                    .map_err(draw_err)?;
-                continue;
+            if raster {
+                draw_run_raster(&plot_px, run.iter().map(to_px), s)?;
+            } else {
+                draw_run_vector(&chart, run, s)?;
             }
-            match dash_pattern(s.style, s.width) {
-                None => chart
-                    .draw_series(std::iter::once(PathElement::new(run.clone(), style)))
-                    .map(|_| ()),
-                Some((on, off)) => chart
-                    .draw_series(std::iter::once(DashedPathElement::new(
-                        run.iter().copied(),
-                        on,
-                        off,
-                        style,
-                    )))
-                    .map(|_| ()),
-            }
-            .map_err(draw_err)?;
         }
     }
-    draw_legend(&chart.plotting_area().strip_coord_spec(), p)
+    draw_axes(cell, &chart, panel, p, raster)?;
+    draw_legend(&plot_px, p, raster)
+}
+
+/// Left and bottom axis lines, outward ticks at plotters' grid positions, tick labels,
+/// axis labels and the panel title.
+fn draw_axes<DB: DrawingBackend>(
+    cell: &DrawingArea<DB, Shift>,
+    chart: &Chart<'_, DB>,
+    panel: &Panel,
+    p: &Prepared,
+    raster: bool,
+) -> Result<()> {
+    let base = cell.get_base_pixel();
+    let at = |x: f64, y: f64| {
+        let c = chart.backend_coord(&(x, y));
+        (c.0 - base.0, c.1 - base.1)
+    };
+    let (x0, y0) = at(p.x.0, p.y.0);
+    let (x1, y1) = at(p.x.1, p.y.1);
+    let axis = BLACK.mix(0.7).stroke_width(1);
+    cell.draw(&PathElement::new(vec![(x0, y1), (x0, y0), (x1, y0)], axis))
+        .map_err(draw_err)?;
+
+    let tick_spec = TextSpec::new(TICK_FONT, HPos::Center, VPos::Top);
+    for v in RangedCoordf64::from(p.x.0..p.x.1).key_points(p.x_ticks) {
+        let x = at(v, p.y.0).0;
+        cell.draw(&PathElement::new(vec![(x, y0), (x, y0 + TICK_SIZE)], axis))
+            .map_err(draw_err)?;
+        let label = p.x_fmt.format(v);
+        put_text(
+            cell,
+            &label,
+            (x, y0 + TICK_SIZE + 3),
+            tick_spec,
+            &BLACK,
+            raster,
+        )?;
+    }
+    let tick_spec = TextSpec::new(TICK_FONT, HPos::Right, VPos::Center);
+    for v in RangedCoordf64::from(p.y.0..p.y.1).key_points(p.y_ticks) {
+        let y = at(p.x.0, v).1;
+        cell.draw(&PathElement::new(vec![(x0 - TICK_SIZE, y), (x0, y)], axis))
+            .map_err(draw_err)?;
+        let label = p.y_fmt.format(v);
+        put_text(
+            cell,
+            &label,
+            (x0 - TICK_SIZE - 4, y),
+            tick_spec,
+            &BLACK,
+            raster,
+        )?;
+    }
+
+    let desc = TextSpec::new(DESC_FONT, HPos::Center, VPos::Top);
+    let x_desc_y = y0 + TICK_SIZE + 3 + p.tick_h as i32 + 8;
+    put_text(
+        cell,
+        &panel.x_label,
+        ((x0 + x1) / 2, x_desc_y),
+        desc,
+        &BLACK,
+        raster,
+    )?;
+    let y_desc = TextSpec {
+        vertical: true,
+        ..desc
+    };
+    put_text(
+        cell,
+        &panel.y_label,
+        (MARGIN as i32 + 2, (y0 + y1) / 2),
+        y_desc,
+        &BLACK,
+        raster,
+    )?;
+    let caption = TextSpec::new(CAPTION_FONT, HPos::Center, VPos::Center);
+    put_text(
+        cell,
+        &panel.title,
+        ((x0 + x1) / 2, MARGIN as i32 + p.caption_h as i32 / 2),
+        caption,
+        &BLACK,
+        raster,
+    )
+}
+
+/// An isolated point would be invisible as a line, so it is marked with a dot.
+fn dot_radius(width: u32) -> u32 {
+    width + 1
+}
+
+/// SVG: one polyline (or one per dash) in data coordinates; the viewer does the stroking.
+fn draw_run_vector<DB: DrawingBackend>(
+    chart: &Chart<'_, DB>,
+    run: &[Pt],
+    s: &PreparedSeries,
+) -> Result<()> {
+    let area = chart.plotting_area();
+    if run.len() == 1 {
+        return area
+            .draw(&Circle::new(run[0], dot_radius(s.width), s.color.filled()))
+            .map_err(draw_err);
+    }
+    let style = s.color.stroke_width(s.width);
+    match dash_pattern(s.style, s.width) {
+        None => area.draw(&PathElement::new(run.to_vec(), style)),
+        Some((on, off)) => area.draw(&DashedPathElement::new(
+            run.iter().copied(),
+            on as i32,
+            off as i32,
+            style,
+        )),
+    }
+    .map_err(draw_err)
+}
+
+/// PNG: plotters fills a thick polyline as a single polygon, which leaves holes where the
+/// path doubles back (exactly what min/max envelopes of dense data do) and breaks on
+/// repeated pixels. So lines are deduplicated and dashed in pixel space here, and strokes
+/// wider than 1 px are drawn segment by segment (each a simple quad) with round joins.
+fn draw_run_raster<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    pixels: impl Iterator<Item = (i32, i32)>,
+    s: &PreparedSeries,
+) -> Result<()> {
+    let mut pix: Vec<(i32, i32)> = Vec::new();
+    for c in pixels {
+        if pix.last() != Some(&c) {
+            pix.push(c);
+        }
+    }
+    if pix.len() == 1 {
+        return area
+            .draw(&Circle::new(pix[0], dot_radius(s.width), s.color.filled()))
+            .map_err(draw_err);
+    }
+    let pieces = match dash_pattern(s.style, s.width) {
+        None => vec![pix],
+        Some((on, off)) => dash_pieces(&pix, on, off),
+    };
+    let style = s.color.stroke_width(s.width);
+    let join = s.color.filled();
+    let r = s.width / 2;
+    for piece in &pieces {
+        if s.width == 1 {
+            area.draw(&PathElement::new(piece.clone(), style))
+                .map_err(draw_err)?;
+            continue;
+        }
+        for (i, w) in piece.windows(2).enumerate() {
+            area.draw(&PathElement::new(vec![w[0], w[1]], style))
+                .map_err(draw_err)?;
+            if i > 0 && s.width >= 3 {
+                area.draw(&Circle::new(w[0], r, join)).map_err(draw_err)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Cuts a pixel polyline into dashes of `on` pixels separated by `off` pixels, carrying
+/// the pattern across vertices; repeated pixels inside a dash are dropped.
+fn dash_pieces(pts: &[(i32, i32)], on: u32, off: u32) -> Vec<Vec<(i32, i32)>> {
+    let (on, off) = (f64::from(on.max(1)), f64::from(off.max(1)));
+    let round = |p: (f64, f64)| (p.0.round() as i32, p.1.round() as i32);
+    let mut pieces = Vec::new();
+    let mut cur = vec![pts[0]];
+    let mut drawing = true;
+    let mut left = on;
+    for w in pts.windows(2) {
+        let a = (f64::from(w[0].0), f64::from(w[0].1));
+        let b = (f64::from(w[1].0), f64::from(w[1].1));
+        let len = (b.0 - a.0).hypot(b.1 - a.1);
+        let mut done = 0.0;
+        while len - done >= left {
+            done += left;
+            let q = round((
+                a.0 + (b.0 - a.0) * done / len,
+                a.1 + (b.1 - a.1) * done / len,
+            ));
+            if drawing {
+                if cur.last() != Some(&q) {
+                    cur.push(q);
+                }
+                pieces.push(std::mem::take(&mut cur));
+                left = off;
+            } else {
+                cur = vec![q];
+                left = on;
+            }
+            drawing = !drawing;
+        }
+        left -= len - done;
+        if drawing && cur.last() != Some(&w[1]) {
+            cur.push(w[1]);
+        }
+    }
+    if drawing {
+        pieces.push(cur);
+    }
+    pieces.retain(|p| p.len() >= 2);
+    pieces
 }
 
 /// Dash and gap length in pixels, scaled with the stroke width; `None` for solid lines.
-fn dash_pattern(style: LineStyle, width: u32) -> Option<(i32, i32)> {
-    let w = width as i32;
+fn dash_pattern(style: LineStyle, width: u32) -> Option<(u32, u32)> {
+    let w = width;
     match style {
         LineStyle::Solid => None,
         LineStyle::Dashed => Some((4 * w + 4, 2 * w + 4)),
@@ -1075,7 +1543,11 @@ const LEGEND_INSET: i32 = 6;
 
 /// Legend in a semi-opaque box, placed in the corner (or edge middle) where it covers the
 /// least data; ties prefer the upper right. Series are listed before bands.
-fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Prepared) -> Result<()> {
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Prepared,
+    raster: bool,
+) -> Result<()> {
     if p.legend.is_empty() {
         return Ok(());
     }
@@ -1096,18 +1568,12 @@ fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Prepared) 
     let right = aw - bw - LEGEND_INSET;
     let top = LEGEND_INSET;
     let bottom = ah - bh - LEGEND_INSET;
-    let cx = (aw - bw) / 2;
     let cy = (ah - bh) / 2;
-    let candidates = [
-        (right, top),
-        (left, top),
-        (right, bottom),
-        (left, bottom),
-        (cx, top),
-        (cx, bottom),
-        (right, cy),
-        (left, cy),
-    ];
+    let along = |k: i32| left + (right - left) * k / 5;
+    let mut candidates = vec![(right, top), (left, top), (right, bottom), (left, bottom)];
+    candidates.extend((1..5).rev().map(|k| (along(k), top)));
+    candidates.extend((1..5).rev().map(|k| (along(k), bottom)));
+    candidates.extend([(right, cy), (left, cy)]);
     let (lx, ly) = candidates
         .iter()
         .copied()
@@ -1125,9 +1591,7 @@ fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Prepared) 
     ))
     .map_err(draw_err)?;
 
-    let text_style = TextStyle::from(font(LEGEND_FONT))
-        .color(&BLACK)
-        .pos(Pos::new(HPos::Left, VPos::Center));
+    let text_spec = TextSpec::new(LEGEND_FONT, HPos::Left, VPos::Center);
     for (i, (name, kind)) in p.legend.iter().enumerate() {
         let yc = ly + LEGEND_PAD + row_h * i as i32 + row_h / 2;
         let x0 = lx + LEGEND_PAD;
@@ -1143,7 +1607,7 @@ fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Prepared) 
                 match dash_pattern(*style, *width) {
                     None => area.draw(&PathElement::new(pts, st)),
                     Some((on, off)) => {
-                        area.draw(&DashedPathElement::new(pts.into_iter(), on, off, st))
+                        area.draw(&DashedPathElement::new(pts, on as i32, off as i32, st))
                     }
                 }
                 .map_err(draw_err)?;
@@ -1156,8 +1620,7 @@ fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Prepared) 
                     .map_err(draw_err)?;
             }
         }
-        area.draw_text(name, &text_style, (x1 + 6, yc))
-            .map_err(draw_err)?;
+        put_text(area, name, (x1 + 6, yc), text_spec, &BLACK, raster)?;
     }
     Ok(())
 }
@@ -1231,7 +1694,7 @@ mod tests {
     fn clipping_splits_and_interpolates() {
         let pts = [(0.0, 0.0), (2.0, 2.0), (4.0, 0.0), (6.0, 2.0)];
         let runs = clip_polyline(&pts, (0.0, 6.0), (0.0, 1.0));
-        assert_eq!(runs.len(), 3);
+        assert_eq!(runs.len(), 2);
         assert_eq!(runs[0], vec![(0.0, 0.0), (1.0, 1.0)]);
         assert_eq!(runs[1], vec![(3.0, 1.0), (4.0, 0.0), (5.0, 1.0)]);
         assert!(clip_polyline(&[(10.0, 10.0), (11.0, 11.0)], (0.0, 1.0), (0.0, 1.0)).is_empty());
@@ -1255,5 +1718,35 @@ mod tests {
         assert_eq!(f.format(-0.0), "0.0");
         let f = TickFormat::for_range((0.0, 2e7), 5);
         assert!(f.scientific);
+    }
+
+    #[test]
+    fn glyph_metrics_are_used_and_agree_with_plotters() {
+        ensure_font().unwrap();
+        assert!(glyph_table().is_some(), "per-glyph text placement disabled");
+        let (glyphs, width) = layout("Train 0: speed [m/s]", 13.0).unwrap();
+        assert!(glyphs.windows(2).all(|w| w[1].1 > w[0].1));
+        let plotters_width = f64::from(font(13.0).box_size("Train 0: speed [m/s]").unwrap().0);
+        assert!(
+            (width - plotters_width).abs() <= 1.0,
+            "{width} vs {plotters_width}"
+        );
+    }
+
+    #[test]
+    fn legend_avoids_data() {
+        ensure_font().unwrap();
+        let pts = (0..200)
+            .map(|i| (i as f64, (i as f64 / 20.0).exp()))
+            .collect();
+        let panel = Panel::new("", "x", "y").with_series(Series::line("grows", pts));
+        let p = prepare_panel(&panel, (600, 400)).unwrap();
+        let (w, h) = (500, 300);
+        let upper_right = occlusion(&p, (w, h), (w - 120, 6, w - 6, 40));
+        let upper_left = occlusion(&p, (w, h), (6, 6, 120, 40));
+        assert!(
+            upper_right > 0 && upper_left == 0,
+            "{upper_right} {upper_left}"
+        );
     }
 }

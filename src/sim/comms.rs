@@ -111,9 +111,11 @@ mod tests {
 
     #[test]
     fn delay_loss_and_blackout() {
-        let mut f = FaultSettings::default();
-        f.message_delay_steps = 2;
-        f.blackouts_s = vec![(5.0, 1.0)];
+        let mut f = FaultSettings {
+            message_delay_steps: 2,
+            blackouts_s: vec![(5.0, 1.0)],
+            ..FaultSettings::default()
+        };
         let mut net = Network::new(&f, 0.5, 7);
         let mut link: Link<u32> = Link::default();
         net.send(&mut link, 0, 0, 10);

@@ -145,7 +145,17 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
         })
         .collect();
     let mut followers: Vec<_> = (1..n_trains)
-        .map(|_| new_follower(spec.controller, sc, &design, crate::control::follower::FollowerOptions { record_timing: spec.record_timing, capture_every: spec.capture_problems_every }))
+        .map(|_| {
+            new_follower(
+                spec.controller,
+                sc,
+                &design,
+                crate::control::follower::FollowerOptions {
+                    record_timing: spec.record_timing,
+                    capture_every: spec.capture_problems_every,
+                },
+            )
+        })
         .collect();
     let tube = followers.first().map(|f| f.tube());
     let leader = LeaderController;
@@ -450,7 +460,10 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
             step_times_s.push(step_start.elapsed().as_secs_f64());
         }
     }
-    let captured_problems = followers.iter_mut().flat_map(|f| f.take_captured()).collect();
+    let captured_problems = followers
+        .iter_mut()
+        .flat_map(|f| f.take_captured())
+        .collect();
     for l in leader_links.iter().chain(std::iter::empty()) {
         counters.messages_sent += l.sent;
         counters.messages_lost += l.lost;

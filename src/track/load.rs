@@ -166,7 +166,7 @@ pub fn parse_track_csv(bytes: &[u8], origin: &Path) -> Result<TrackProfile, Inpu
         }
         // 0 or empty radius means straight track.
         let radius = match radius {
-            Some(r) if r == 0.0 => None,
+            Some(0.0) => None,
             Some(r) if r < MIN_CURVE_RADIUS_M => {
                 errors.push(err(
                     Location::Line(line),

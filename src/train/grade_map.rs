@@ -21,6 +21,7 @@ pub struct GradeForceMap {
 }
 
 impl GradeForceMap {
+    #[allow(clippy::needless_range_loop)]
     pub fn new(train: &Train, track: &TrackProfile) -> Result<Self> {
         let offsets = train.consist.vehicle_centre_offsets_m();
         let last = offsets.last().copied().unwrap_or(0.0);
@@ -33,8 +34,15 @@ impl GradeForceMap {
             )));
         }
         let segs = track.segments();
-        let grade = |k: usize| segs[k].gradient_permille + segs[k].curve_radius_m.map_or(0.0, |r| 600.0 / r);
-        let weights: Vec<f64> = train.consist.vehicles.iter().map(|v| v.mass_kg * crate::units::G / 1000.0).collect();
+        let grade = |k: usize| {
+            segs[k].gradient_permille + segs[k].curve_radius_m.map_or(0.0, |r| 600.0 / r)
+        };
+        let weights: Vec<f64> = train
+            .consist
+            .vehicles
+            .iter()
+            .map(|v| v.mass_kg * crate::units::G / 1000.0)
+            .collect();
         let mut events: Vec<(f64, f64)> = Vec::with_capacity(segs.len() * offsets.len());
         for k in 1..segs.len() {
             let step = grade(k) - grade(k - 1);
@@ -58,13 +66,22 @@ impl GradeForceMap {
             breaks_m.push(h);
             force_n.push(force);
         }
-        Ok(GradeForceMap { start_m, end_m, breaks_m, force_n })
+        Ok(GradeForceMap {
+            start_m,
+            end_m,
+            breaks_m,
+            force_n,
+        })
     }
 
     /// F_g with the head at `head_m`, N.
     pub fn force_n(&self, head_m: f64) -> Result<f64> {
         if !(head_m >= self.start_m && head_m <= self.end_m) {
-            return Err(Error::OffTrack { position_m: head_m, start_m: self.start_m, end_m: self.end_m });
+            return Err(Error::OffTrack {
+                position_m: head_m,
+                start_m: self.start_m,
+                end_m: self.end_m,
+            });
         }
         Ok(self.force_n[self.breaks_m.partition_point(|&b| b <= head_m)])
     }
@@ -89,7 +106,10 @@ mod tests {
                 let h = map.start_m + x * (map.end_m - map.start_m);
                 let exact = train.grade_force_n(&track, h).unwrap();
                 let fast = map.force_n(h).unwrap();
-                assert!((exact - fast).abs() <= 1e-6 * exact.abs().max(1e3), "{h}: {exact} vs {fast}");
+                assert!(
+                    (exact - fast).abs() <= 1e-6 * exact.abs().max(1e3),
+                    "{h}: {exact} vs {fast}"
+                );
             }
             for k in [50.0, 1000.0, 12_345.0] {
                 let h = k + 16.4; // the locomotive's centre exactly on a boundary
