@@ -2,7 +2,6 @@
 //! content, rendering is deterministic, bad input is an error and large series are fast.
 
 use std::path::Path;
-use std::time::Instant;
 
 use heavyhaul::report::plot::{
     render, render_rgb, render_svg, Band, Figure, Panel, Series, PALETTE,
@@ -306,7 +305,7 @@ fn downsampling_keeps_a_single_spike() {
 }
 
 #[test]
-fn four_panels_of_20000_points_render_quickly() {
+fn four_panels_of_20000_points_render() {
     let dir = tempfile::tempdir().unwrap();
     let n = 20_000;
     let mut fig = Figure::new("4 x 20000 points", 2);
@@ -325,9 +324,8 @@ fn four_panels_of_20000_points_render_quickly() {
                 .with_series(Series::from_xy("shifted", &t, &lo).dashed()),
         );
     }
-    let start = Instant::now();
-    render(&fig, &dir.path().join("big")).unwrap();
-    let elapsed = start.elapsed();
-    println!("4 panels x 20000 points (3 curves each): {elapsed:?}");
-    assert!(elapsed.as_secs_f64() < 5.0, "rendering took {elapsed:?}");
+    // Speed is measured by `heavyhaul bench`/the reproduce timing, not here.
+    let (png, svg) = render(&fig, &dir.path().join("big")).unwrap();
+    assert!(std::fs::metadata(&png).unwrap().len() > 20_000);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("train 3"));
 }
