@@ -46,78 +46,74 @@ fn both_backends_give_the_same_closed_loop_metrics() {
     }
     cases.push((RailCondition::Snow, ControllerKind::TubeMpc, 1.5));
     for (cond, c, rho) in cases {
-        {
-            {
-                let (a, b) = (
-                    metrics(Backend::Clarabel, c, cond, rho),
-                    metrics(Backend::Fast, c, cond, rho),
-                );
-                let tag = format!("{c} {cond} rho {rho}");
-                for (x, y, what) in [
-                    (
-                        a.leader_referenced.max_speed_error_mps,
-                        b.leader_referenced.max_speed_error_mps,
-                        "lr max speed",
-                    ),
-                    (
-                        a.leader_referenced.mean_speed_error_mps,
-                        b.leader_referenced.mean_speed_error_mps,
-                        "lr mean speed",
-                    ),
-                    (
-                        a.leader_referenced.max_spacing_error_m,
-                        b.leader_referenced.max_spacing_error_m,
-                        "lr max spacing",
-                    ),
-                    (
-                        a.leader_referenced.mean_spacing_error_m,
-                        b.leader_referenced.mean_spacing_error_m,
-                        "lr mean spacing",
-                    ),
-                    (
-                        a.adjacent.max_speed_error_mps,
-                        b.adjacent.max_speed_error_mps,
-                        "adj max speed",
-                    ),
-                    (
-                        a.adjacent.max_spacing_error_m,
-                        b.adjacent.max_spacing_error_m,
-                        "adj max spacing",
-                    ),
-                    (a.min_spacing_m, b.min_spacing_m, "min spacing"),
-                    (
-                        specific(a.max_traction_kn),
-                        specific(b.max_traction_kn),
-                        "max traction",
-                    ),
-                    (
-                        specific(a.max_braking_kn),
-                        specific(b.max_braking_kn),
-                        "max braking",
-                    ),
-                ] {
-                    close(x, y, &format!("{tag} {what}"));
-                }
-                for (fa, fb) in a.followers.iter().zip(&b.followers) {
-                    let (vb, sb) = (a.tube_bound_speed_mps, a.tube_bound_spacing_m);
-                    close(
-                        fa.max_speed_tube_ratio * vb,
-                        fb.max_speed_tube_ratio * vb,
-                        &format!("{tag} train {} max |v~|", fa.train),
-                    );
-                    close(
-                        fa.max_spacing_tube_ratio * sb,
-                        fb.max_spacing_tube_ratio * sb,
-                        &format!("{tag} train {} max |s~|", fa.train),
-                    );
-                    assert_eq!(
-                        fa.speed_tube_violation_rate, fb.speed_tube_violation_rate,
-                        "{tag}"
-                    );
-                }
-                assert_eq!((a.solver_fallbacks, b.solver_fallbacks), (0, 0), "{tag}");
-                assert_eq!(a.safety_violations, b.safety_violations, "{tag}");
-            }
+        let (a, b) = (
+            metrics(Backend::Clarabel, c, cond, rho),
+            metrics(Backend::Fast, c, cond, rho),
+        );
+        let tag = format!("{c} {cond} rho {rho}");
+        for (x, y, what) in [
+            (
+                a.leader_referenced.max_speed_error_mps,
+                b.leader_referenced.max_speed_error_mps,
+                "lr max speed",
+            ),
+            (
+                a.leader_referenced.mean_speed_error_mps,
+                b.leader_referenced.mean_speed_error_mps,
+                "lr mean speed",
+            ),
+            (
+                a.leader_referenced.max_spacing_error_m,
+                b.leader_referenced.max_spacing_error_m,
+                "lr max spacing",
+            ),
+            (
+                a.leader_referenced.mean_spacing_error_m,
+                b.leader_referenced.mean_spacing_error_m,
+                "lr mean spacing",
+            ),
+            (
+                a.adjacent.max_speed_error_mps,
+                b.adjacent.max_speed_error_mps,
+                "adj max speed",
+            ),
+            (
+                a.adjacent.max_spacing_error_m,
+                b.adjacent.max_spacing_error_m,
+                "adj max spacing",
+            ),
+            (a.min_spacing_m, b.min_spacing_m, "min spacing"),
+            (
+                specific(a.max_traction_kn),
+                specific(b.max_traction_kn),
+                "max traction",
+            ),
+            (
+                specific(a.max_braking_kn),
+                specific(b.max_braking_kn),
+                "max braking",
+            ),
+        ] {
+            close(x, y, &format!("{tag} {what}"));
         }
+        for (fa, fb) in a.followers.iter().zip(&b.followers) {
+            let (vb, sb) = (a.tube_bound_speed_mps, a.tube_bound_spacing_m);
+            close(
+                fa.max_speed_tube_ratio * vb,
+                fb.max_speed_tube_ratio * vb,
+                &format!("{tag} train {} max |v~|", fa.train),
+            );
+            close(
+                fa.max_spacing_tube_ratio * sb,
+                fb.max_spacing_tube_ratio * sb,
+                &format!("{tag} train {} max |s~|", fa.train),
+            );
+            assert_eq!(
+                fa.speed_tube_violation_rate, fb.speed_tube_violation_rate,
+                "{tag}"
+            );
+        }
+        assert_eq!((a.solver_fallbacks, b.solver_fallbacks), (0, 0), "{tag}");
+        assert_eq!(a.safety_violations, b.safety_violations, "{tag}");
     }
 }
