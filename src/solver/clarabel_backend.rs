@@ -1,7 +1,7 @@
 //! Reference backend: Clarabel 0.11 on the epigraph formulation of [`HorizonProblem`].
 //!
-//! Variables and cone rows are exactly those of [`crate::solver::fast::data`] (without the
-//! presolve), written as Clarabel's `A y + s = b, s ∈ {0}^{2n} × ℝ₊^nn × SOC(3)^{2n}` with
+//! Variables and cone rows are those of [`crate::solver::fast::data`] (without its presolve),
+//! written as Clarabel's `A y + s = b, s ∈ {0}^{2n} × ℝ₊^nn × SOC(3)^{2n}` with
 //! `A = [E; −M]`, `b = [e; −f]`, `q = c`, `P = 0`.
 //!
 //! Clarabel 0.11 can overwrite `A`, `b`, `q` of an existing solver for a fixed sparsity pattern
@@ -11,7 +11,6 @@
 //! symbolic factorisation and equilibration are reused), and rebuilt otherwise. Clarabel has no
 //! warm start; the warm-start argument is ignored.
 
-use super::fast::data::Layout;
 use super::{
     finish, invalid_solution, validate, Backend, HorizonProblem, HorizonSolution, HorizonSolver,
     SolveStatus, SolverSettings,
@@ -19,6 +18,53 @@ use super::{
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// Column (variable) and row offsets: `y = [u | x₁..xₙ | t_abs | t_soc | σ]`, cone rows
+/// `[box (2n) | abs (2·nabs) | hard | soft (2 each) | soc (6n)]` after the 2n dynamics rows.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    n: usize,
+    nabs: usize,
+    ny: usize,
+    nn: usize,
+    nc: usize,
+    y_x: usize,
+    y_tabs: usize,
+    y_tsoc: usize,
+    y_sig: usize,
+    c_abs: usize,
+    c_hard: usize,
+    c_soft: usize,
+    c_soc: usize,
+}
+
+impl Layout {
+    fn new(n: usize, nabs: usize, nh: usize, ns: usize) -> Self {
+        let y_x = n;
+        let y_tabs = y_x + 2 * n;
+        let y_tsoc = y_tabs + nabs;
+        let y_sig = y_tsoc + 2 * n;
+        let c_abs = 2 * n;
+        let c_hard = c_abs + 2 * nabs;
+        let c_soft = c_hard + nh;
+        let c_soc = c_soft + 2 * ns;
+        Layout {
+            n,
+            nabs,
+            ny: y_sig + ns,
+            nn: c_soc,
+            nc: c_soc + 6 * n,
+            y_x,
+            y_tabs,
+            y_tsoc,
+            y_sig,
+            c_abs,
+            c_hard,
+            c_soft,
+            c_soc,
+        }
+    }
+}
 
 /// What determines the sparsity pattern of the Clarabel problem.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -167,7 +213,7 @@ impl Assembly {
             SupportedConeT::ZeroConeT(2 * self.lay.n),
             SupportedConeT::NonnegativeConeT(self.lay.nn),
         ];
-        c.extend((0..self.lay.nsoc()).map(|_| SupportedConeT::SecondOrderConeT(3)));
+        c.extend((0..2 * self.lay.n).map(|_| SupportedConeT::SecondOrderConeT(3)));
         c
     }
 
@@ -336,6 +382,16 @@ impl HorizonSolver for ClarabelSolver {
             return invalid_solution(problem);
         }
         let n = problem.horizon;
+        // An empty input interval is infeasible by inspection; Clarabel sometimes stalls on it
+        // (InsufficientProgress) instead of certifying it, so it is reported directly.
+        if problem
+            .u_lo
+            .iter()
+            .zip(&problem.u_hi)
+            .any(|(lo, hi)| lo > hi)
+        {
+            return finish(problem, None, SolveStatus::Infeasible, 0, 0.0);
+        }
         // Clarabel does not panic on valid finite data as far as we know; a panic would leave the
         // cached object in an unknown state, so it is dropped and reported as a numerical error.
         let outcome = catch_unwind(AssertUnwindSafe(|| {
@@ -352,15 +408,21 @@ impl HorizonSolver for ClarabelSolver {
                     SolveStatus::Infeasible | SolveStatus::NumericalError => None,
                     _ => Some(u),
                 };
-                finish(problem, raw.as_deref(), status, iters)
+                finish(
+                    problem,
+                    raw.as_deref(),
+                    status,
+                    iters,
+                    self.settings.reduced_tol_feas,
+                )
             }
             Ok(None) => {
                 self.cached = None;
-                finish(problem, None, SolveStatus::NumericalError, 0)
+                finish(problem, None, SolveStatus::NumericalError, 0, 0.0)
             }
             Err(_) => {
                 self.cached = None;
-                finish(problem, None, SolveStatus::NumericalError, 0)
+                finish(problem, None, SolveStatus::NumericalError, 0, 0.0)
             }
         }
     }

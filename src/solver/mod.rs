@@ -90,12 +90,18 @@ pub struct SolverSettings {
     /// Infeasibility-certificate tolerances.
     pub tol_infeas_abs: f64,
     pub tol_infeas_rel: f64,
+    /// Fast backend: besides the gap and residual tests, convergence requires that the last
+    /// iteration moved the first input (the one a receding-horizon controller applies) by no more
+    /// than this (absolute, input units). On flat, badly conditioned instances a small relative
+    /// gap does not pin the input down; this does.
+    pub tol_input: f64,
     /// Reduced tolerances for [`SolveStatus::AlmostSolved`] when the iteration limit or a
     /// numerical problem stops the solver early.
     pub reduced_tol_gap: f64,
     pub reduced_tol_feas: f64,
     /// Use the warm start handed to [`HorizonSolver::solve`] (fast backend only; Clarabel has no
-    /// warm start).
+    /// warm start). The guess is used only if its plan is at least as good as the solver's own
+    /// LQ-based guess; with the shifted previous plan this saves ~10–15% of the iterations.
     pub warm_start: bool,
 }
 
@@ -108,9 +114,10 @@ impl Default for SolverSettings {
             tol_feas: 1e-9,
             tol_infeas_abs: 1e-9,
             tol_infeas_rel: 1e-9,
+            tol_input: 1e-7,
             reduced_tol_gap: 5e-5,
             reduced_tol_feas: 1e-4,
-            warm_start: false,
+            warm_start: true,
         }
     }
 }
@@ -211,7 +218,8 @@ pub fn rollout(p: &HorizonProblem, u: &[f64]) -> Vec<Vec2> {
 fn norm_mv(m: &Mat2, v: [f64; 2]) -> f64 {
     let a = m[0][0] * v[0] + m[0][1] * v[1];
     let b = m[1][0] * v[0] + m[1][1] * v[1];
-    a.hypot(b)
+    // Not `hypot`: several times slower, and overflow needs |x| > 1e150.
+    (a * a + b * b).sqrt()
 }
 
 fn stage_cost(p: &HorizonProblem, x: &[Vec2], u: &[f64]) -> f64 {
@@ -227,7 +235,8 @@ fn stage_cost(p: &HorizonProblem, x: &[Vec2], u: &[f64]) -> f64 {
 }
 
 /// The objective of [`HorizonProblem`] at inputs `u` (states rolled out from them) and the given
-/// slacks. Returns +∞ if the lengths do not match the problem.
+/// slacks. Returns +∞ if the lengths do not match the problem or the value is not a number
+/// (non-finite data), so that comparisons with it are never silently false.
 pub fn evaluate_objective(p: &HorizonProblem, u: &[f64], slack: &[f64]) -> f64 {
     if u.len() != p.horizon
         || slack.len() != p.soft.len()
@@ -237,7 +246,12 @@ pub fn evaluate_objective(p: &HorizonProblem, u: &[f64], slack: &[f64]) -> f64 {
         return f64::INFINITY;
     }
     let x = rollout(p, u);
-    stage_cost(p, &x, u) + p.slack_weight * slack.iter().sum::<f64>()
+    let j = stage_cost(p, &x, u) + p.slack_weight * slack.iter().sum::<f64>();
+    if j.is_nan() {
+        f64::INFINITY
+    } else {
+        j
+    }
 }
 
 /// The largest violation of any constraint by `sol`, with the states rolled out from `sol.u`
@@ -298,15 +312,18 @@ fn fallback_input(lo: f64, hi: f64) -> f64 {
 
 /// Builds the reported solution from raw solver inputs: clamp into the bounds (removing the
 /// interior-point residual), roll out, set each slack to `max(0, h − g·x)`, evaluate.
-/// `raw_u = None` (or a non-finite value) yields the fallback input. The problem must be valid.
+/// `raw_u = None` (or a non-finite value) yields the fallback input. A usable status whose plan
+/// violates a hard constraint by more than `hard_tol·(1 + |h|)` is downgraded to
+/// [`SolveStatus::NumericalError`]: "usable" must mean safe to apply. The problem must be valid.
 pub(crate) fn finish(
     p: &HorizonProblem,
     raw_u: Option<&[f64]>,
-    status: SolveStatus,
+    mut status: SolveStatus,
     iterations: u32,
+    hard_tol: f64,
 ) -> HorizonSolution {
     let n = p.horizon;
-    let mut u: Vec<f64> = (0..n)
+    let u: Vec<f64> = (0..n)
         .map(|k| {
             let (lo, hi) = (p.u_lo[k], p.u_hi[k]);
             match raw_u.and_then(|r| r.get(k)) {
@@ -315,10 +332,15 @@ pub(crate) fn finish(
             }
         })
         .collect();
-    if u.len() != n {
-        u.resize(n, 0.0);
-    }
     let x = rollout(p, &u);
+    if status.is_usable()
+        && p.hard.iter().any(|c| {
+            let xs = x[c.stage];
+            c.h - c.g[0] * xs[0] - c.g[1] * xs[1] > hard_tol * (1.0 + c.h.abs())
+        })
+    {
+        status = SolveStatus::NumericalError;
+    }
     let slack: Vec<f64> = p
         .soft
         .iter()

@@ -9,38 +9,41 @@
 //! vector `w̄` with `w̄ᵀJw̄ = 1`, `J = diag(1, −1, −1)`; then `W² = η²(2w̄w̄ᵀ − J)` and
 //! `W⁻² = η⁻²(2Jw̄(Jw̄)ᵀ − J)`, which is what the KKT assembly uses in closed form.
 
-/// NT scaling of one SOC(3) cone: `w = [w̄₀, w̄₁, w̄₂]`, `eta = η`.
+/// NT scaling of one SOC(3) cone: `w = [w̄₀, w̄₁, w̄₂]`, `eta = η`, plus the reciprocals every
+/// application needs (divisions are the expensive part of the per-cone work).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SocScaling {
     pub w: [f64; 3],
     pub eta: f64,
+    inv_eta: f64,
+    eta2: f64,
+    inv_eta2: f64,
+    /// 1 / (1 + w̄₀)
+    inv_1pw0: f64,
 }
 
 impl Default for SocScaling {
     /// The identity scaling (used for the initial point).
     fn default() -> Self {
-        SocScaling {
-            w: [1.0, 0.0, 0.0],
-            eta: 1.0,
-        }
+        SocScaling::from_parts([1.0, 0.0, 0.0], 1.0)
     }
 }
 
 /// `x₀² − ‖x₁‖²`, computed as a product to limit cancellation near the boundary.
-#[inline]
+#[inline(always)]
 pub fn soc_residual(x: &[f64; 3]) -> f64 {
     let n1 = (x[1] * x[1] + x[2] * x[2]).sqrt();
     (x[0] - n1) * (x[0] + n1)
 }
 
 /// Smallest eigenvalue of x in the Jordan algebra of the cone: `x₀ − ‖x₁‖`.
-#[inline]
+#[inline(always)]
 pub fn soc_min_eig(x: &[f64; 3]) -> f64 {
     x[0] - (x[1] * x[1] + x[2] * x[2]).sqrt()
 }
 
 /// Jordan product `x ∘ y = (xᵀy, x₀y₁ + y₀x₁)`.
-#[inline]
+#[inline(always)]
 pub fn soc_prod(x: &[f64; 3], y: &[f64; 3]) -> [f64; 3] {
     [
         x[0] * y[0] + x[1] * y[1] + x[2] * y[2],
@@ -50,16 +53,40 @@ pub fn soc_prod(x: &[f64; 3], y: &[f64; 3]) -> [f64; 3] {
 }
 
 /// Solves `λ ∘ u = v` for u (λ in the interior of the cone).
-#[inline]
+#[inline(always)]
 pub fn soc_div(l: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
     let det = soc_residual(l);
     let u0 = (l[0] * v[0] - l[1] * v[1] - l[2] * v[2]) / det;
-    [u0, (v[1] - u0 * l[1]) / l[0], (v[2] - u0 * l[2]) / l[0]]
+    let il0 = 1.0 / l[0];
+    [u0, (v[1] - u0 * l[1]) * il0, (v[2] - u0 * l[2]) * il0]
 }
 
 impl SocScaling {
+    /// The scaling from w̄ and η with the reciprocals precomputed; `inv_eta` is passed in when
+    /// it is available without a division.
+    #[inline(always)]
+    fn from_parts_with(w: [f64; 3], eta: f64, inv_eta: f64) -> Self {
+        SocScaling {
+            w,
+            eta,
+            inv_eta,
+            eta2: eta * eta,
+            inv_eta2: inv_eta * inv_eta,
+            inv_1pw0: 1.0 / (1.0 + w[0]),
+        }
+    }
+
+    #[inline(always)]
+    fn from_parts(w: [f64; 3], eta: f64) -> Self {
+        Self::from_parts_with(w, eta, 1.0 / eta)
+    }
+
     /// NT scaling of the interior pair (s, z) and the scaled point λ = W z.
     /// `None` if either point is not strictly interior (or the data is not finite).
+    ///
+    /// Square roots and divisions bound the cost of this routine (it runs for every cone in
+    /// every iteration), so the formulas are arranged to need six and four of them.
+    #[inline(always)]
     pub fn compute(s: &[f64; 3], z: &[f64; 3]) -> Option<(SocScaling, [f64; 3])> {
         let sr = soc_residual(s);
         let zr = soc_residual(z);
@@ -69,20 +96,22 @@ impl SocScaling {
         }
         let sn = sr.sqrt();
         let zn = zr.sqrt();
-        let sb = [s[0] / sn, s[1] / sn, s[2] / sn];
-        let zb = [z[0] / zn, z[1] / zn, z[2] / zn];
+        let (isn, izn) = (1.0 / sn, 1.0 / zn);
+        let sb = [s[0] * isn, s[1] * isn, s[2] * isn];
+        let zb = [z[0] * izn, z[1] * izn, z[2] * izn];
         let dot = sb[0] * zb[0] + sb[1] * zb[1] + sb[2] * zb[2];
         // s̄ᵀz̄ ≥ 1 for unit-J-norm interior points; guard rounding.
         let gamma = ((1.0 + dot.max(1.0)) * 0.5).sqrt();
         let inv2g = 0.5 / gamma;
-        let w1 = (sb[1] - zb[1]) * inv2g;
-        let w2 = (sb[2] - zb[2]) * inv2g;
-        // w̄₀ from the constraint w̄ᵀJw̄ = 1 (more accurate than (s̄₀+z̄₀)/2γ near the boundary).
-        let w0 = (1.0 + w1 * w1 + w2 * w2).sqrt();
-        let sc = SocScaling {
-            w: [w0, w1, w2],
-            eta: (sn / zn).sqrt(),
-        };
+        // w̄ = (s̄ + J z̄) / 2γ, which has w̄ᵀJw̄ = 1 exactly in exact arithmetic.
+        let w = [
+            (sb[0] + zb[0]) * inv2g,
+            (sb[1] - zb[1]) * inv2g,
+            (sb[2] - zb[2]) * inv2g,
+        ];
+        // η = √(sn/zn), 1/η = η zn/sn.
+        let eta = (sn * izn).sqrt();
+        let sc = SocScaling::from_parts_with(w, eta, eta * zn * isn);
         let lambda = sc.apply_w(z);
         if !(lambda[0].is_finite() && lambda[1].is_finite() && lambda[2].is_finite()) {
             return None;
@@ -91,11 +120,11 @@ impl SocScaling {
     }
 
     /// `W x`.
-    #[inline]
+    #[inline(always)]
     pub fn apply_w(&self, x: &[f64; 3]) -> [f64; 3] {
         let [w0, w1, w2] = self.w;
         let d = w1 * x[1] + w2 * x[2];
-        let c = x[0] + d / (1.0 + w0);
+        let c = x[0] + d * self.inv_1pw0;
         [
             self.eta * (w0 * x[0] + d),
             self.eta * (x[1] + c * w1),
@@ -104,12 +133,12 @@ impl SocScaling {
     }
 
     /// `W⁻¹ x = η⁻¹ J W̄ J x`.
-    #[inline]
+    #[inline(always)]
     pub fn apply_winv(&self, x: &[f64; 3]) -> [f64; 3] {
         let [w0, w1, w2] = self.w;
         let d = w1 * x[1] + w2 * x[2];
-        let c = -x[0] + d / (1.0 + w0);
-        let ie = 1.0 / self.eta;
+        let c = -x[0] + d * self.inv_1pw0;
+        let ie = self.inv_eta;
         [
             ie * (w0 * x[0] - d),
             ie * (x[1] + c * w1),
@@ -118,10 +147,10 @@ impl SocScaling {
     }
 
     /// `W² x = η²(2 w̄ (w̄ᵀx) − J x)`.
-    #[inline]
+    #[inline(always)]
     pub fn apply_w2(&self, x: &[f64; 3]) -> [f64; 3] {
         let [w0, w1, w2] = self.w;
-        let e2 = self.eta * self.eta;
+        let e2 = self.eta2;
         let d = 2.0 * (w0 * x[0] + w1 * x[1] + w2 * x[2]);
         [
             e2 * (d * w0 - x[0]),
@@ -131,10 +160,10 @@ impl SocScaling {
     }
 
     /// `W⁻² x = η⁻²(2 Jw̄ (Jw̄)ᵀx − J x)`.
-    #[inline]
+    #[inline(always)]
     pub fn apply_winv2(&self, x: &[f64; 3]) -> [f64; 3] {
         let [w0, w1, w2] = self.w;
-        let ie2 = 1.0 / (self.eta * self.eta);
+        let ie2 = self.inv_eta2;
         let d = 2.0 * (w0 * x[0] - w1 * x[1] - w2 * x[2]);
         [
             ie2 * (d * w0 - x[0]),
@@ -146,10 +175,10 @@ impl SocScaling {
     /// The blocks of `W⁻² = [[g00, g01ᵀ], [g01, G11]]` needed to eliminate the epigraph variable t
     /// of `(t, v)`: returns `(g00, g01, S)` with `S = G11 − g01 g01ᵀ / g00` as `[s00, s01, s11]`.
     /// Closed forms (from w̄₀² = 1 + ‖w̄₁‖²) avoid the cancellation of the explicit Schur complement.
-    #[inline]
+    #[inline(always)]
     pub fn winv2_blocks(&self) -> (f64, [f64; 2], [f64; 3]) {
         let [w0, w1, w2] = self.w;
-        let ie2 = 1.0 / (self.eta * self.eta);
+        let ie2 = self.inv_eta2;
         let q = 1.0 + 2.0 * (w1 * w1 + w2 * w2);
         let g00 = ie2 * q;
         let g01 = [-2.0 * ie2 * w0 * w1, -2.0 * ie2 * w0 * w2];
@@ -199,19 +228,27 @@ pub fn soc_step_length(x: &[f64; 3], d: &[f64; 3]) -> f64 {
     alpha
 }
 
-/// Largest α ≥ 0 with `x + α d ≥ 0` elementwise (+∞ if d ≥ 0).
+/// `min(cap, largest α ≥ 0 with x + α d ≥ 0)` elementwise. Branch-free so that it vectorises.
 #[inline]
-pub fn nn_step_length(x: &[f64], d: &[f64]) -> f64 {
-    let mut alpha = f64::INFINITY;
+pub fn nn_step_length(x: &[f64], d: &[f64], cap: f64) -> f64 {
+    let mut alpha = cap;
     for (&xi, &di) in x.iter().zip(d) {
-        if di < 0.0 {
-            let r = -xi / di;
-            if r < alpha {
-                alpha = r;
-            }
-        }
+        // −x/d is negative or ±∞/NaN-free for d ≥ 0 only through the select below.
+        let r = if di < 0.0 { -xi / di } else { cap };
+        alpha = if r < alpha { r } else { alpha };
     }
     alpha
+}
+
+/// `min(cap, largest α with x + α d in the cone)`. Most cones do not bind: a sqrt-free membership
+/// test at α = cap skips the root computation for them (the feasible steps form an interval).
+#[inline]
+pub fn soc_step_capped(x: &[f64; 3], d: &[f64; 3], cap: f64) -> f64 {
+    let p = [x[0] + cap * d[0], x[1] + cap * d[1], x[2] + cap * d[2]];
+    if p[0] > 0.0 && p[0] * p[0] > p[1] * p[1] + p[2] * p[2] {
+        return cap;
+    }
+    soc_step_length(x, d).min(cap)
 }
 
 /// Reads a 3-vector out of a slice (cone blocks are stored flat).
@@ -356,7 +393,7 @@ mod tests {
 
     #[test]
     fn nn_step() {
-        assert_eq!(nn_step_length(&[1.0, 2.0], &[1.0, -4.0]), 0.5);
-        assert_eq!(nn_step_length(&[1.0], &[0.0]), f64::INFINITY);
+        assert_eq!(nn_step_length(&[1.0, 2.0], &[1.0, -4.0], 10.0), 0.5);
+        assert_eq!(nn_step_length(&[1.0], &[0.0], 3.0), 3.0);
     }
 }

@@ -1,183 +1,197 @@
 //! A structured, well-centred starting point.
 //!
-//! The generic least-squares start (Clarabel/ECOS) is badly centred here: the slack weight
-//! (~1e4) makes the soft-constraint duals huge while every other cone pair is O(1), and the
-//! solver then spends many iterations recentring. Instead, from an input guess u (0 or a warm
-//! start, kept strictly inside its bounds) the states are rolled out and, for a target μ₀,
+//! The generic least-squares start (Clarabel/ECOS style) is badly centred here: the slack
+//! weight (~1e4) makes the soft-constraint duals huge while every other cone pair is O(1), and
+//! the solver then spends many iterations recentring. Instead, from an input guess u (the LQ
+//! surrogate of [`super::kkt::Kkt::lq_guess`] or a warm start, kept strictly inside its bounds)
+//! the states are rolled out and, for a target μ₀,
 //!
-//! * each SOC epigraph `(t, v)` gets `t` with `t² − ‖v‖² = μ₀ t` and `z = (1, −v/t)`, so that
-//!   `s ∘ z = μ₀ e` *and* `z₀ = 1` (dual feasibility of the epigraph variable with cost 1);
-//! * each |R u| pair gets `t = μ₀ + √(μ₀² + R²u²)`, duals `μ₀/s` summing to 1;
+//! * each SOC epigraph `(t, v)` gets `t² − ‖v‖² = μ₀ t` and `z = (1, −v/t)`: `s ∘ z = μ₀ e` and
+//!   `z₀ = 1` (dual feasibility of an epigraph variable with cost 1);
+//! * each |R u| pair gets `t = μ₀ + √(μ₀² + R²u²)`, centred duals `μ₀/s` that sum to 1;
 //! * each soft pair gets the σ > 0 for which the centred duals `μ₀/s` sum to the slack weight;
-//! * the costates ν solve the state-stationarity equations exactly (backward recursion), and
-//!   the input-bound duals absorb the input stationarity (off-centre only there).
+//! * the costates solve the state-stationarity equations exactly (one backward recursion), and
+//!   the input-bound duals absorb input stationarity (they are off-centre only there).
 //!
-//! The point is then primal feasible (up to violated hard constraints) and dual feasible, and
-//! the homogeneous IPM mostly has to drive μ down.
+//! The start is thus primal feasible (except for violated hard constraints) and dual feasible.
 
-use super::cones::set3;
-use super::data::{mat_t_vec, mat_vec, x_at};
+use super::data::{dot2, mat_t_vec, mat_vec};
 use super::FastSolver;
 
 impl FastSolver {
-    /// Builds the starting point from the input guess `u0` (length n) and barrier target `mu0`.
-    pub(super) fn structured_start(&mut self, u_guess: Option<&[f64]>, mu0: f64) {
+    /// The objective of the plan the start would build from `u` (clamped as in
+    /// [`Self::structured_start`]), with hard-constraint violations priced like soft ones
+    /// (ten times the slack weight). Used to reject a warm start that is worse than the LQ guess,
+    /// and to scale μ₀ to the objective.
+    pub(super) fn guess_cost(&self, u: &[f64], margin: f64) -> f64 {
         let d = &self.data;
-        let l = d.lay;
-        let n = l.n;
-        let (y, s, z, nu) = (&mut self.y, &mut self.s, &mut self.z, &mut self.nu);
+        let n = d.n;
+        let mut x = [0.0; 2];
+        let mut cost = 0.0;
+        let (mut jh, mut js) = (0, 0);
+        let penalty = 10.0 * d.w.max(1.0);
+        for m in 1..=n {
+            let k = m - 1;
+            let (lo, hi) = (d.lo[k], d.hi[k]);
+            let w = hi - lo;
+            let uk = if w > 0.0 {
+                u[k].clamp(lo + margin * w, hi - margin * w)
+            } else {
+                lo
+            };
+            cost += d.r * uk.abs();
+            let ax = if m == 1 { [0.0; 2] } else { mat_vec(&d.a, x) };
+            x = [
+                ax[0] + d.b[0] * uk + d.e[k][0],
+                ax[1] + d.b[1] * uk + d.e[k][1],
+            ];
+            let (wa, wb) = d.soc_mats(m);
+            let va = mat_vec(wa, x);
+            let vb = mat_vec(wb, x);
+            let r = d.wr[k];
+            cost += (va[0] * va[0] + va[1] * va[1]).sqrt()
+                + ((vb[0] - r[0]).powi(2) + (vb[1] - r[1]).powi(2)).sqrt();
+            while js < d.soft.len() && d.soft[js].stage == m {
+                let c = &d.soft[js];
+                cost += d.w * (c.h - dot2(c.g, x)).max(0.0);
+                js += 1;
+            }
+            while jh < d.hard.len() && d.hard[jh].stage == m {
+                let c = &d.hard[jh];
+                cost += penalty * (c.h - dot2(c.g, x)).max(0.0);
+                jh += 1;
+            }
+        }
+        cost
+    }
 
-        // Inputs strictly inside their bounds.
+    /// Builds the starting point from an input guess (length n), the barrier target `mu0` and
+    /// the fraction `margin` of each input interval kept free at either end.
+    pub(super) fn structured_start(&mut self, u_guess: Option<&[f64]>, mu0: f64, margin: f64) {
+        let d = &self.data;
+        let n = d.n;
+        let (y, s, z) = (&mut self.y, &mut self.s, &mut self.z);
+
+        // Inputs strictly inside their bounds, then the rollout.
+        let mut xp = [0.0; 2];
         for k in 0..n {
             let (lo, hi) = (d.lo[k], d.hi[k]);
             let w = hi - lo;
             let g = u_guess.map_or(0.0, |u| u[k]);
-            let margin = 0.1 * w;
-            y[k] = if w > 0.0 {
-                g.clamp(lo + margin, hi - margin)
+            let u = if w > 0.0 {
+                g.clamp(lo + margin * w, hi - margin * w)
             } else {
                 lo
             };
-        }
-        // Rollout.
-        let mut xp = [0.0; 2];
-        for k in 0..n {
+            y.u[k] = u;
             let ax = if k == 0 { [0.0; 2] } else { mat_vec(&d.a, xp) };
             let xn = [
-                ax[0] + d.b[0] * y[k] + d.e[2 * k],
-                ax[1] + d.b[1] * y[k] + d.e[2 * k + 1],
+                ax[0] + d.b[0] * u + d.e[k][0],
+                ax[1] + d.b[1] * u + d.e[k][1],
             ];
-            let i = l.y_x + 2 * k;
-            y[i] = xn[0];
-            y[i + 1] = xn[1];
+            y.x[k] = xn;
             xp = xn;
         }
         // |R u| epigraphs.
-        for k in 0..l.nabs {
-            let ru = d.r * y[k];
+        for k in 0..d.ab_len() {
+            let ru = d.r * y.u[k];
             let t = mu0 + (mu0 * mu0 + ru * ru).sqrt();
-            y[l.y_tabs + k] = t;
-            let (sa, sb) = (t - ru, t + ru);
-            let i = l.c_abs + 2 * k;
-            s[i] = sa;
-            s[i + 1] = sb;
-            z[i] = mu0 / sa;
-            z[i + 1] = mu0 / sb;
+            y.ta[k] = t;
+            let sv = [t - ru, t + ru];
+            s.ab[k] = sv;
+            z.ab[k] = [mu0 / sv[0], mu0 / sv[1]];
         }
         // SOC epigraphs.
         for m in 1..=n {
-            let x = x_at(y, &l, m);
+            let x = y.x[m - 1];
             let (wa, wb) = d.soc_mats(m);
-            let i = l.c_soc + 6 * (m - 1);
             let va = mat_vec(wa, x);
             let vb = {
                 let w = mat_vec(wb, x);
-                [w[0] - d.fv[i + 4], w[1] - d.fv[i + 5]]
+                let r = d.wr[m - 1];
+                [w[0] - r[0], w[1] - r[1]]
             };
-            for (c, v) in [(0usize, va), (1, vb)] {
+            let mut ts = [0.0; 2];
+            for (c, v) in [(0usize, va), (1usize, vb)] {
                 let nv2 = v[0] * v[0] + v[1] * v[1];
                 let t = 0.5 * (mu0 + (mu0 * mu0 + 4.0 * nv2).sqrt());
-                y[l.y_tsoc + 2 * (m - 1) + c] = t;
-                set3(s, i + 3 * c, [t, v[0], v[1]]);
-                set3(z, i + 3 * c, [1.0, -v[0] / t, -v[1] / t]);
+                ts[c] = t;
+                let i = 2 * (m - 1) + c;
+                s.sc[i] = [t, v[0], v[1]];
+                z.sc[i] = [1.0, -v[0] / t, -v[1] / t];
             }
+            y.ts[m - 1] = ts;
         }
-        // Hard constraints: keep the row slack positive (a violated row starts primal infeasible).
+        // Hard rows: keep the slack positive (a violated row starts primal infeasible).
+        let floor = mu0.sqrt().max(1e-8);
         for (j, c) in d.hard.iter().enumerate() {
-            let x = x_at(y, &l, c.stage);
-            let a = c.g[0] * x[0] + c.g[1] * x[1] - c.h;
-            let floor = mu0.sqrt().max(1e-8);
+            let a = dot2(c.g, y.x[c.stage - 1]) - c.h;
             let sv = a.max(floor);
-            s[l.c_hard + j] = sv;
-            z[l.c_hard + j] = mu0 / sv;
+            s.hd[j] = sv;
+            z.hd[j] = mu0 / sv;
         }
-        // Soft pairs: σ solving μ₀/(a + σ) + μ₀/σ = w, i.e. wσ² + (wa − 2μ₀)σ − μ₀a = 0.
-        let w = d.slack_weight;
+        // Soft pairs: centred duals μ₀/s summing to w, i.e. μ₀/s_a + μ₀/σ = w with s_a = a + σ.
+        // Both unknowns solve w t² − (±wa + 2μ₀) t ± μ₀a = 0 (discriminant w²a² + 4μ₀²); the
+        // smaller one is computed by the cancellation-free root and the other as the sum, so a
+        // huge violation (a ≪ 0) cannot round s_a to zero.
+        let w = d.w;
         for (j, c) in d.soft.iter().enumerate() {
-            let x = x_at(y, &l, c.stage);
-            let a = c.g[0] * x[0] + c.g[1] * x[1] - c.h;
-            let bq = w * a - 2.0 * mu0;
-            let disc = (bq * bq + 4.0 * w * mu0 * a).max(0.0).sqrt();
-            // Stable root: avoid cancelling −bq + disc when bq > 0.
-            let sig = if bq > 0.0 {
-                2.0 * mu0 * a / (bq + disc)
-            } else {
-                (disc - bq) / (2.0 * w)
+            let a = dot2(c.g, y.x[c.stage - 1]) - c.h;
+            let disc = (w * w * a * a + 4.0 * mu0 * mu0).sqrt();
+            let small = |aa: f64| {
+                // Positive root of w t² + (w·aa − 2μ₀) t − μ₀·aa = 0 for aa ≥ 0.
+                let bq = w * aa - 2.0 * mu0;
+                if bq > 0.0 {
+                    2.0 * mu0 * aa / (bq + disc)
+                } else {
+                    (disc - bq) / (2.0 * w)
+                }
             };
-            let sig = if sig > 0.0 && sig.is_finite() {
-                sig
+            let (sa, sig) = if a >= 0.0 {
+                let sig = small(a);
+                (a + sig, sig)
             } else {
-                mu0 / w
+                let sa = small(-a);
+                (sa, sa - a)
             };
-            let i = l.c_soft + 2 * j;
-            let v1: f64 = std::env::var("HH_V1")
-                .ok()
-                .and_then(|v| v.parse().ok())
-                .unwrap_or(-1.0);
-            if v1 > 0.0 {
-                let sig = (-a).max(0.0) + v1;
-                y[l.y_sig + j] = sig;
-                s[i] = a + sig;
-                s[i + 1] = sig;
-                z[i] = mu0 / s[i];
-                z[i + 1] = mu0 / sig;
-                continue;
-            }
-            y[l.y_sig + j] = sig;
-            s[i] = a + sig;
-            s[i + 1] = sig;
-            z[i] = mu0 / s[i];
-            z[i + 1] = w - z[i];
-            if !(s[i] > 0.0 && z[i + 1] > 0.0) {
-                s[i] = s[i].max(mu0 / w);
-                z[i] = mu0 / s[i];
-                z[i + 1] = (w - z[i]).max(mu0 / sig);
-            }
+            y.sg[j] = sig;
+            s.sf[j] = [sa, sig];
+            z.sf[j] = [mu0 / sa, mu0 / sig];
         }
 
         // Costates from state stationarity: ν_{m−1} − Aᵀν_m = −(Mᵀz)_{x_m}.
-        d.mul_mt(z, &mut self.tmp[..l.ny]);
-        let mt = &self.tmp;
+        d.mul_mt(z, &mut self.ty);
+        let mt = &self.ty;
         let mut next = [0.0; 2];
         for m in (1..=n).rev() {
-            let xi = l.y_x + 2 * (m - 1);
             let at = if m < n {
                 mat_t_vec(&d.a, next)
             } else {
                 [0.0; 2]
             };
-            let v = [at[0] - mt[xi], at[1] - mt[xi + 1]];
-            nu[2 * (m - 1)] = v[0];
-            nu[2 * (m - 1) + 1] = v[1];
+            let g = mt.x[m - 1];
+            let v = [at[0] - g[0], at[1] - g[1]];
+            self.nu[m - 1] = v;
             next = v;
         }
-        // Input bounds: centred base duals, shifted so input stationarity holds exactly:
-        // z_lo − z_hi = Bᵀν_k − |R|(z_b − z_a).
+        // Input bounds: centred duals shifted so that z_lo − z_hi = Bᵀν_k − |R|(z_b − z_a).
         for k in 0..n {
-            let slo = (y[k] - d.lo[k]).max(1e-12);
-            let shi = (d.hi[k] - y[k]).max(1e-12);
-            s[2 * k] = slo;
-            s[2 * k + 1] = shi;
-            let bnu = d.b[0] * nu[2 * k] + d.b[1] * nu[2 * k + 1];
-            let abs_part = if l.nabs > 0 {
-                d.r * (z[l.c_abs + 2 * k + 1] - z[l.c_abs + 2 * k])
+            let slo = (y.u[k] - d.lo[k]).max(1e-12);
+            let shi = (d.hi[k] - y.u[k]).max(1e-12);
+            s.bx[k] = [slo, shi];
+            let abs_part = if d.has_abs {
+                d.r * (z.ab[k][1] - z.ab[k][0])
             } else {
                 0.0
             };
-            let q = if std::env::var("HH_BOXC").is_ok() {
-                (mu0 / slo) - (mu0 / shi)
-            } else {
-                bnu - abs_part
-            };
+            let q = dot2(d.b, self.nu[k]) - abs_part;
             let (zl, zh) = (mu0 / slo, mu0 / shi);
             let diff = zl - zh;
-            if q > diff {
-                z[2 * k] = zl + (q - diff);
-                z[2 * k + 1] = zh;
+            z.bx[k] = if q > diff {
+                [zl + (q - diff), zh]
             } else {
-                z[2 * k] = zl;
-                z[2 * k + 1] = zh + (diff - q);
-            }
+                [zl, zh + (diff - q)]
+            };
         }
         self.tau = 1.0;
         self.kappa = mu0;

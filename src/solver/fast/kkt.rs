@@ -6,72 +6,28 @@
 //! [ M  0   W² ] [dz]   [r3]
 //! ```
 //!
-//! in O(n): eliminate dz (`dz = W⁻²(r3 − M dy)`), which leaves `H dy − Eᵀdν = Mᵀ W⁻² r3 − r1`
-//! with `H = Mᵀ W⁻² M`. Every epigraph variable (t, σ) lives in a single cone, so it is eliminated
-//! by a scalar Schur complement; what remains is block diagonal (a scalar per input, 2×2 per
-//! state) plus the dynamics: an equality-constrained LQ problem, solved by a Riccati recursion.
-//! The input pivots are ≥ the box-constraint terms > 0, so the recursion never breaks down.
+//! in O(n). Eliminating `dz = W⁻²(r3 − M dy)` leaves `H dy − Eᵀdν = Mᵀ W⁻² r3 − r1` with
+//! `H = Mᵀ W⁻² M`. Every epigraph variable (t, σ) lives in one cone only, so it drops out by a
+//! scalar Schur complement; what remains is an equality-constrained LQ problem in (u, x) —
+//! block diagonal (a scalar per input, 2×2 per state) plus the dynamics — solved by a Riccati
+//! recursion. The input pivots contain the box-constraint terms (> 0), so the recursion cannot
+//! break down. A solve is one backward sweep (right-hand sides, eliminations, Riccati) and one
+//! forward sweep (states, costates, back-substitution of t, σ and dz), stage by stage.
 
-use super::cones::{get3, set3, SocScaling};
-use super::data::{mat_t_vec, mat_vec, Data};
-use crate::solver::problem::Vec2;
-
-/// The cone scaling the KKT matrix is built from.
-#[derive(Debug, Default)]
-pub struct Scaling {
-    /// W⁻² = z/s of each nonnegative row.
-    pub nn_g: Vec<f64>,
-    /// NT scaling of each SOC(3) cone, in stage order (a, b, a, b, ...).
-    pub soc: Vec<SocScaling>,
-}
-
-impl Scaling {
-    pub fn resize(&mut self, nn: usize, nsoc: usize) {
-        self.nn_g.resize(nn, 1.0);
-        self.soc.resize(nsoc, SocScaling::default());
-    }
-
-    pub fn set_identity(&mut self) {
-        self.nn_g.fill(1.0);
-        self.soc.fill(SocScaling::default());
-    }
-
-    /// `out = W² v` over the whole cone vector (`nn` nonnegative rows first).
-    pub fn apply_w2(&self, v: &[f64], out: &mut [f64]) {
-        let nn = self.nn_g.len();
-        for i in 0..nn {
-            out[i] = v[i] / self.nn_g[i];
-        }
-        for (c, sc) in self.soc.iter().enumerate() {
-            let i = nn + 3 * c;
-            set3(out, i, sc.apply_w2(&get3(v, i)));
-        }
-    }
-
-    /// `out = W⁻² v`.
-    pub fn apply_winv2(&self, v: &[f64], out: &mut [f64]) {
-        let nn = self.nn_g.len();
-        for i in 0..nn {
-            out[i] = v[i] * self.nn_g[i];
-        }
-        for (c, sc) in self.soc.iter().enumerate() {
-            let i = nn + 3 * c;
-            set3(out, i, sc.apply_winv2(&get3(v, i)));
-        }
-    }
-}
+use super::cones::SocScaling;
+use super::data::{dot2, mat_t_vec, mat_vec, CVec, Data, YVec, V2};
+use crate::solver::problem::Mat2;
 
 type Sym2 = [f64; 3];
 
-#[inline]
-fn sym_vec(p: &Sym2, v: Vec2) -> Vec2 {
+#[inline(always)]
+fn sym_vec(p: &Sym2, v: V2) -> V2 {
     [p[0] * v[0] + p[1] * v[1], p[1] * v[0] + p[2] * v[1]]
 }
 
-/// Adds `Wᵀ S W` (S symmetric) to `h`.
-#[inline]
-fn add_congruence(h: &mut Sym2, w: &[[f64; 2]; 2], s: &Sym2) {
-    // SW columns
+/// `h += Wᵀ S W` for symmetric S.
+#[inline(always)]
+fn add_congruence(h: &mut Sym2, w: &Mat2, s: &Sym2) {
     let sw00 = s[0] * w[0][0] + s[1] * w[1][0];
     let sw10 = s[1] * w[0][0] + s[2] * w[1][0];
     let sw01 = s[0] * w[0][1] + s[1] * w[1][1];
@@ -81,150 +37,356 @@ fn add_congruence(h: &mut Sym2, w: &[[f64; 2]; 2], s: &Sym2) {
     h[2] += w[0][1] * sw01 + w[1][1] * sw11;
 }
 
-/// Factorisation and solve workspace, sized once per problem structure.
+/// The cone scaling the KKT matrix is built from: `W⁻² = z/s` (`g*`) and `W² = s/z` (`w*`) per
+/// nonnegative row, NT scalings per SOC.
+#[derive(Debug, Default, Clone)]
+pub struct Scaling {
+    pub gbx: Vec<V2>,
+    pub gab: Vec<V2>,
+    pub ghd: Vec<f64>,
+    pub gsf: Vec<V2>,
+    pub wbx: Vec<V2>,
+    pub wab: Vec<V2>,
+    pub whd: Vec<f64>,
+    pub wsf: Vec<V2>,
+    pub soc: Vec<SocScaling>,
+}
+
+impl Scaling {
+    pub fn resize(&mut self, d: &Data) {
+        self.gbx.resize(d.n, [1.0; 2]);
+        self.gab.resize(d.ab_len(), [1.0; 2]);
+        self.ghd.resize(d.hard.len(), 1.0);
+        self.gsf.resize(d.soft.len(), [1.0; 2]);
+        self.wbx.resize(d.n, [1.0; 2]);
+        self.wab.resize(d.ab_len(), [1.0; 2]);
+        self.whd.resize(d.hard.len(), 1.0);
+        self.wsf.resize(d.soft.len(), [1.0; 2]);
+        self.soc.resize(2 * d.n, SocScaling::default());
+    }
+
+    /// `out = W² v`.
+    pub fn apply_w2(&self, v: &CVec, out: &mut CVec) {
+        let mul2 = |w: &[V2], v: &[V2], o: &mut [V2]| {
+            for ((o, v), w) in o.iter_mut().zip(v).zip(w) {
+                *o = [v[0] * w[0], v[1] * w[1]];
+            }
+        };
+        mul2(&self.wbx, &v.bx, &mut out.bx);
+        mul2(&self.wab, &v.ab, &mut out.ab);
+        mul2(&self.wsf, &v.sf, &mut out.sf);
+        for ((o, v), w) in out.hd.iter_mut().zip(&v.hd).zip(&self.whd) {
+            *o = v * w;
+        }
+        for ((o, v), w) in out.sc.iter_mut().zip(&v.sc).zip(&self.soc) {
+            *o = w.apply_w2(v);
+        }
+    }
+}
+
+/// One solution (dy, dν, dz) of the KKT system.
+#[derive(Debug, Default, Clone)]
+pub struct Dir {
+    pub y: YVec,
+    pub nu: Vec<V2>,
+    pub z: CVec,
+}
+
+impl Dir {
+    pub fn resize(&mut self, d: &Data) {
+        self.y.resize(d);
+        self.nu.resize(d.n, [0.0; 2]);
+        self.z.resize(d);
+    }
+    pub fn axpy(&mut self, a: f64, o: &Dir) {
+        self.y.axpy(a, &o.y);
+        for (x, v) in self.nu.iter_mut().zip(&o.nu) {
+            x[0] += a * v[0];
+            x[1] += a * v[1];
+        }
+        self.z.axpy(a, &o.z);
+    }
+}
+
+/// Factorisation and per-solve workspace, sized once per problem structure.
 #[derive(Debug, Default)]
 pub struct Kkt {
-    /// Reduced Hessian of each input (after eliminating the |R u| epigraph).
+    /// Reduced Hessian of u_m (m = 0..n−1) and of x_m (m = 1..n, index m).
     hu: Vec<f64>,
-    /// Reduced Hessian of each state x_m, m = 1..n (index m − 1).
     hx: Vec<Sym2>,
+    /// Reciprocal pivots of the eliminated epigraphs and slacks, and their cross terms.
     abs_piv: Vec<f64>,
     abs_cross: Vec<f64>,
-    soc_piv: Vec<f64>,
-    soc_cross: Vec<Vec2>,
+    /// SOC epigraphs of stage m (cones a, b).
+    soc_piv: Vec<V2>,
+    soc_cross: Vec<[V2; 2]>,
     soft_piv: Vec<f64>,
-    /// Riccati cost-to-go P_m, m = 1..n (index m − 1).
+    /// Riccati: P_m (index m = 1..n), 1/(h_m + BᵀP_{m+1}B), gains K_m, P_{m+1}B.
     pm: Vec<Sym2>,
-    /// 1 / (h_m + BᵀP_{m+1}B), m = 0..n−1.
     dinv: Vec<f64>,
-    /// Feedback gain K_m (row), m = 0..n−1.
-    gain: Vec<Vec2>,
-    /// P_{m+1} B, m = 0..n−1.
-    pb: Vec<Vec2>,
+    gain: Vec<V2>,
+    pb: Vec<V2>,
     /// Solve workspace: affine cost-to-go p_m and feed-forward k_m.
-    pv: Vec<Vec2>,
+    pv: Vec<V2>,
     kff: Vec<f64>,
 }
 
 impl Kkt {
     pub fn resize(&mut self, d: &Data) {
-        let l = &d.lay;
-        let n = l.n;
+        let n = d.n;
         self.hu.resize(n, 0.0);
-        self.hx.resize(n, [0.0; 3]);
-        self.abs_piv.resize(l.nabs, 0.0);
-        self.abs_cross.resize(l.nabs, 0.0);
-        self.soc_piv.resize(l.nsoc(), 0.0);
-        self.soc_cross.resize(l.nsoc(), [0.0; 2]);
-        self.soft_piv.resize(l.ns, 0.0);
-        self.pm.resize(n, [0.0; 3]);
+        self.hx.resize(n + 1, [0.0; 3]);
+        self.abs_piv.resize(d.ab_len(), 0.0);
+        self.abs_cross.resize(d.ab_len(), 0.0);
+        self.soc_piv.resize(n + 1, [0.0; 2]);
+        self.soc_cross.resize(n + 1, [[0.0; 2]; 2]);
+        self.soft_piv.resize(d.soft.len(), 0.0);
+        self.pm.resize(n + 1, [0.0; 3]);
         self.dinv.resize(n, 0.0);
         self.gain.resize(n, [0.0; 2]);
         self.pb.resize(n, [0.0; 2]);
-        self.pv.resize(n, [0.0; 2]);
+        self.pv.resize(n + 1, [0.0; 2]);
         self.kff.resize(n, 0.0);
     }
 
-    /// Builds the reduced Hessian from the scaling and runs the Riccati factorisation.
+    /// Builds the reduced Hessian from the scaling and factorises it (one backward sweep).
     /// Returns false on a non-positive or non-finite pivot.
     pub fn factor(&mut self, d: &Data, sc: &Scaling) -> bool {
-        let l = &d.lay;
-        let n = l.n;
-        let g = &sc.nn_g;
-        for k in 0..n {
-            self.hu[k] = g[2 * k] + g[2 * k + 1];
-        }
+        let n = d.n;
         let r2 = d.r * d.r;
-        for k in 0..l.nabs {
-            let ga = g[l.c_abs + 2 * k];
-            let gb = g[l.c_abs + 2 * k + 1];
-            let piv = ga + gb;
-            self.abs_piv[k] = piv;
-            self.abs_cross[k] = d.r * (gb - ga);
-            self.hu[k] += 4.0 * r2 * ga * gb / piv;
-        }
-        for m in 1..=n {
-            let (wa, wb) = d.soc_mats(m);
-            let mut h = [0.0; 3];
-            for (c, w) in [(2 * (m - 1), wa), (2 * (m - 1) + 1, wb)] {
-                let (g00, g01, s) = sc.soc[c].winv2_blocks();
-                add_congruence(&mut h, w, &s);
-                self.soc_piv[c] = g00;
-                self.soc_cross[c] = mat_t_vec(w, g01);
-            }
-            self.hx[m - 1] = h;
-        }
-        for (j, c) in d.hard.iter().enumerate() {
-            let gh = g[l.c_hard + j];
-            let h = &mut self.hx[c.stage - 1];
-            h[0] += gh * c.g[0] * c.g[0];
-            h[1] += gh * c.g[0] * c.g[1];
-            h[2] += gh * c.g[1] * c.g[1];
-        }
-        for (j, c) in d.soft.iter().enumerate() {
-            let ga = g[l.c_soft + 2 * j];
-            let gb = g[l.c_soft + 2 * j + 1];
-            let piv = ga + gb;
-            self.soft_piv[j] = piv;
-            let w = ga * gb / piv;
-            let h = &mut self.hx[c.stage - 1];
-            h[0] += w * c.g[0] * c.g[0];
-            h[1] += w * c.g[0] * c.g[1];
-            h[2] += w * c.g[1] * c.g[1];
-        }
-
-        self.riccati(d)
-    }
-
-    /// Riccati factorisation of the reduced system from `hu`, `hx`.
-    fn riccati(&mut self, d: &Data) -> bool {
-        let n = d.lay.n;
-        // Riccati recursion, backwards.
-        let (a, b) = (&d.a, &d.b);
-        self.pm[n - 1] = self.hx[n - 1];
-        for m in (0..n).rev() {
-            let p = self.pm[m]; // P_{m+1}
-            let pb = sym_vec(&p, *b);
-            let den = self.hu[m] + b[0] * pb[0] + b[1] * pb[1];
-            if !(den > 0.0 && den.is_finite()) {
-                return false;
-            }
-            let dinv = 1.0 / den;
-            self.dinv[m] = dinv;
-            self.pb[m] = pb;
-            // Bᵀ P A as a row: (A ᵀ P B)ᵀ
-            let bpa = mat_t_vec(a, pb);
-            self.gain[m] = [-dinv * bpa[0], -dinv * bpa[1]];
+        for m in (0..=n).rev() {
             if m >= 1 {
-                // Aᵀ P A
-                let pa0 = sym_vec(&p, [a[0][0], a[1][0]]);
-                let pa1 = sym_vec(&p, [a[0][1], a[1][1]]);
-                let apa00 = a[0][0] * pa0[0] + a[1][0] * pa0[1];
-                let apa01 = a[0][0] * pa1[0] + a[1][0] * pa1[1];
-                let apa11 = a[0][1] * pa1[0] + a[1][1] * pa1[1];
-                let h = &self.hx[m - 1];
-                let next = [
-                    h[0] + apa00 - dinv * bpa[0] * bpa[0],
-                    h[1] + apa01 - dinv * bpa[0] * bpa[1],
-                    h[2] + apa11 - dinv * bpa[1] * bpa[1],
-                ];
-                if !(next[0].is_finite() && next[1].is_finite() && next[2].is_finite()) {
-                    return false;
+                let (wa, wb) = d.soc_mats(m);
+                let mut h = [0.0; 3];
+                for (c, w) in [(0usize, wa), (1usize, wb)] {
+                    let (g00, g01, s) = sc.soc[2 * (m - 1) + c].winv2_blocks();
+                    add_congruence(&mut h, w, &s);
+                    self.soc_piv[m][c] = 1.0 / g00;
+                    self.soc_cross[m][c] = mat_t_vec(w, g01);
                 }
-                self.pm[m - 1] = next;
+                for j in d.hard_at[m]..d.hard_at[m + 1] {
+                    let g = d.hard[j].g;
+                    let gh = sc.ghd[j];
+                    h[0] += gh * g[0] * g[0];
+                    h[1] += gh * g[0] * g[1];
+                    h[2] += gh * g[1] * g[1];
+                }
+                for j in d.soft_at[m]..d.soft_at[m + 1] {
+                    let g = d.soft[j].g;
+                    let [ga, gb] = sc.gsf[j];
+                    let ipiv = 1.0 / (ga + gb);
+                    self.soft_piv[j] = ipiv;
+                    let wgt = ga * gb * ipiv;
+                    h[0] += wgt * g[0] * g[0];
+                    h[1] += wgt * g[0] * g[1];
+                    h[2] += wgt * g[1] * g[1];
+                }
+                self.hx[m] = h;
+            }
+            if m < n {
+                let [gl, gh] = sc.gbx[m];
+                let mut hu = gl + gh;
+                if d.has_abs {
+                    let [ga, gb] = sc.gab[m];
+                    let ipiv = 1.0 / (ga + gb);
+                    self.abs_piv[m] = ipiv;
+                    self.abs_cross[m] = d.r * (gb - ga);
+                    hu += 4.0 * r2 * ga * gb * ipiv;
+                }
+                self.hu[m] = hu;
+            }
+            if !self.riccati_step(d, m) {
+                return false;
             }
         }
         true
     }
 
+    /// One backward Riccati step at stage m (P_n = H_n; otherwise eliminate u_m).
+    #[inline(always)]
+    fn riccati_step(&mut self, d: &Data, m: usize) -> bool {
+        let n = d.n;
+        if m == n {
+            self.pm[n] = self.hx[n];
+            return true;
+        }
+        let (a, b) = (&d.a, &d.b);
+        let p = self.pm[m + 1];
+        let pb = sym_vec(&p, *b);
+        let den = self.hu[m] + dot2(*b, pb);
+        if !(den > 0.0 && den.is_finite()) {
+            return false;
+        }
+        let dinv = 1.0 / den;
+        self.dinv[m] = dinv;
+        self.pb[m] = pb;
+        let bpa = mat_t_vec(a, pb);
+        self.gain[m] = [-dinv * bpa[0], -dinv * bpa[1]];
+        if m >= 1 {
+            let pa0 = sym_vec(&p, [a[0][0], a[1][0]]);
+            let pa1 = sym_vec(&p, [a[0][1], a[1][1]]);
+            let h = &self.hx[m];
+            let next = [
+                h[0] + a[0][0] * pa0[0] + a[1][0] * pa0[1] - dinv * bpa[0] * bpa[0],
+                h[1] + a[0][0] * pa1[0] + a[1][0] * pa1[1] - dinv * bpa[0] * bpa[1],
+                h[2] + a[0][1] * pa1[0] + a[1][1] * pa1[1] - dinv * bpa[1] * bpa[1],
+            ];
+            if !(next[0].is_finite() && next[1].is_finite() && next[2].is_finite()) {
+                return false;
+            }
+            self.pm[m] = next;
+        }
+        true
+    }
+
+    /// Solves the KKT system for the factorised scaling into `out`.
+    pub fn solve(
+        &mut self,
+        d: &Data,
+        sc: &Scaling,
+        r1: &YVec,
+        r2: &[V2],
+        r3: &CVec,
+        out: &mut Dir,
+    ) {
+        let n = d.n;
+        let (a, b) = (&d.a, &d.b);
+        let r = d.r;
+        // Backward sweep: reduced right-hand sides (aux parts parked in out.y) and Riccati.
+        for m in (0..=n).rev() {
+            let mut rho_x = [0.0; 2];
+            if m >= 1 {
+                let (wa, wb) = d.soc_mats(m);
+                let rx = r1.x[m - 1];
+                rho_x = [-rx[0], -rx[1]];
+                let mut rho_t = [0.0; 2];
+                for (c, w) in [(0usize, wa), (1usize, wb)] {
+                    let i = 2 * (m - 1) + c;
+                    let v = sc.soc[i].apply_winv2(&r3.sc[i]);
+                    let wt = mat_t_vec(w, [v[1], v[2]]);
+                    let rt = v[0] - r1.ts[m - 1][c];
+                    rho_t[c] = rt;
+                    let f = rt * self.soc_piv[m][c];
+                    let cr = self.soc_cross[m][c];
+                    rho_x[0] += wt[0] - cr[0] * f;
+                    rho_x[1] += wt[1] - cr[1] * f;
+                }
+                out.y.ts[m - 1] = rho_t;
+                for j in d.hard_at[m]..d.hard_at[m + 1] {
+                    let g = d.hard[j].g;
+                    let v = sc.ghd[j] * r3.hd[j];
+                    rho_x[0] += g[0] * v;
+                    rho_x[1] += g[1] * v;
+                }
+                for j in d.soft_at[m]..d.soft_at[m + 1] {
+                    let g = d.soft[j].g;
+                    let [ga, gb] = sc.gsf[j];
+                    let [ra, rb] = r3.sf[j];
+                    let (va, vb) = (ga * ra, gb * rb);
+                    let rs = va + vb - r1.sg[j];
+                    out.y.sg[j] = rs;
+                    let e = va - ga * rs * self.soft_piv[j];
+                    rho_x[0] += g[0] * e;
+                    rho_x[1] += g[1] * e;
+                }
+            }
+            if m == n {
+                self.pv[n] = rho_x;
+                continue;
+            }
+            let [gl, gh] = sc.gbx[m];
+            let [rl, rh] = r3.bx[m];
+            let mut rho_u = gl * rl - gh * rh - r1.u[m];
+            if d.has_abs {
+                let [ga, gb] = sc.gab[m];
+                let [ra, rb] = r3.ab[m];
+                let (va, vb) = (ga * ra, gb * rb);
+                let rt = va + vb - r1.ta[m];
+                out.y.ta[m] = rt;
+                rho_u += r * (vb - va) - self.abs_cross[m] * rt * self.abs_piv[m];
+            }
+            let p = &self.pm[m + 1];
+            let pr = sym_vec(p, r2[m]);
+            let pn = self.pv[m + 1];
+            let q = [pn[0] - pr[0], pn[1] - pr[1]];
+            let k = self.dinv[m] * (rho_u + dot2(*b, q));
+            self.kff[m] = k;
+            if m >= 1 {
+                let pb = self.pb[m];
+                let at = mat_t_vec(a, [q[0] - pb[0] * k, q[1] - pb[1] * k]);
+                self.pv[m] = [rho_x[0] + at[0], rho_x[1] + at[1]];
+            }
+        }
+
+        // Forward sweep: inputs, states, costates, then the stage's epigraphs, slacks and dz.
+        let mut dx = [0.0; 2];
+        for (m, &rm) in r2.iter().enumerate().take(n) {
+            if m >= 1 {
+                self.recover_x(d, sc, r3, m, dx, out);
+            }
+            let g = self.gain[m];
+            let du = g[0] * dx[0] + g[1] * dx[1] + self.kff[m];
+            out.y.u[m] = du;
+            if d.has_abs {
+                let dt = (out.y.ta[m] - self.abs_cross[m] * du) * self.abs_piv[m];
+                out.y.ta[m] = dt;
+                let [ga, gb] = sc.gab[m];
+                let [ra, rb] = r3.ab[m];
+                out.z.ab[m] = [ga * (ra - dt + r * du), gb * (rb - dt - r * du)];
+            }
+            let [gl, gh] = sc.gbx[m];
+            let [rl, rh] = r3.bx[m];
+            out.z.bx[m] = [gl * (rl - du), gh * (rh + du)];
+            let ax = mat_vec(a, dx);
+            let xn = [ax[0] + b[0] * du + rm[0], ax[1] + b[1] * du + rm[1]];
+            let px = sym_vec(&self.pm[m + 1], xn);
+            let pn = self.pv[m + 1];
+            out.nu[m] = [px[0] - pn[0], px[1] - pn[1]];
+            out.y.x[m] = xn;
+            dx = xn;
+        }
+        self.recover_x(d, sc, r3, n, dx, out);
+    }
+
+    /// Back-substitution of the epigraphs, slacks and duals attached to x_m.
+    #[inline(always)]
+    fn recover_x(&self, d: &Data, sc: &Scaling, r3: &CVec, m: usize, dx: V2, out: &mut Dir) {
+        let (wa, wb) = d.soc_mats(m);
+        let rt = out.y.ts[m - 1];
+        let mut dt = [0.0; 2];
+        for (c, w) in [(0usize, wa), (1usize, wb)] {
+            let i = 2 * (m - 1) + c;
+            let cr = self.soc_cross[m][c];
+            let t = (rt[c] - cr[0] * dx[0] - cr[1] * dx[1]) * self.soc_piv[m][c];
+            dt[c] = t;
+            let wx = mat_vec(w, dx);
+            let rr = r3.sc[i];
+            out.z.sc[i] = sc.soc[i].apply_winv2(&[rr[0] - t, rr[1] - wx[0], rr[2] - wx[1]]);
+        }
+        out.y.ts[m - 1] = dt;
+        for j in d.hard_at[m]..d.hard_at[m + 1] {
+            let g = d.hard[j].g;
+            out.z.hd[j] = sc.ghd[j] * (r3.hd[j] - dot2(g, dx));
+        }
+        for j in d.soft_at[m]..d.soft_at[m + 1] {
+            let g = d.soft[j].g;
+            let [ga, gb] = sc.gsf[j];
+            let gx = dot2(g, dx);
+            let ds = (out.y.sg[j] - ga * gx) * self.soft_piv[j];
+            out.y.sg[j] = ds;
+            let [ra, rb] = r3.sf[j];
+            out.z.sf[j] = [ga * (ra - gx - ds), gb * (rb - ds)];
+        }
+    }
+
     /// Input guess from a smooth surrogate: the LQ problem with stage weights QᵀQ + FᵀF (PᵀP
     /// twice at the end), input weight R² and the same references, solved by the same Riccati
-    /// recursion and clamped into `[lo + margin, hi − margin]` in the forward pass. It keeps the
-    /// start away from the large soft-constraint violations of u = 0, which otherwise make the
+    /// recursion and clamped into `[lo, hi]` in the forward pass. It keeps the start
+    /// away from the large soft-constraint violations that u = 0 often has, which would make the
     /// initial duals (and μ₀) huge.
-    pub fn lq_guess(&mut self, d: &Data, reference: &[Vec2], u_out: &mut [f64]) -> bool {
-        let n = d.lay.n;
-        let gram = |w: &[[f64; 2]; 2]| -> Sym2 {
+    pub fn lq_guess(&mut self, d: &Data, reference: &[V2], u_out: &mut [f64]) -> bool {
+        let n = d.n;
+        let gram = |w: &Mat2| -> Sym2 {
             [
                 w[0][0] * w[0][0] + w[1][0] * w[1][0],
                 w[0][0] * w[0][1] + w[1][0] * w[1][1],
@@ -232,213 +394,269 @@ impl Kkt {
             ]
         };
         let (qq, ff, pp) = (gram(&d.q), gram(&d.f), gram(&d.p));
-        let hstage = [qq[0] + ff[0], qq[1] + ff[1], qq[2] + ff[2]];
-        let hterm = [2.0 * pp[0], 2.0 * pp[1], 2.0 * pp[2]];
+        let lin = |m: usize| -> V2 { sym_vec(if m < n { &ff } else { &pp }, reference[m]) };
         let ru = (d.r * d.r).max(1e-12);
-        for m in 1..=n {
-            self.hx[m - 1] = if m < n { hstage } else { hterm };
-        }
-        for k in 0..n {
-            self.hu[k] = ru;
-        }
-        if !self.riccati(d) {
-            return false;
+        for m in (0..=n).rev() {
+            if m >= 1 {
+                self.hx[m] = if m < n {
+                    [qq[0] + ff[0], qq[1] + ff[1], qq[2] + ff[2]]
+                } else {
+                    [2.0 * pp[0], 2.0 * pp[1], 2.0 * pp[2]]
+                };
+            }
+            if m < n {
+                self.hu[m] = ru;
+            }
+            if !self.riccati_step(d, m) {
+                return false;
+            }
         }
         let (a, b) = (&d.a, &d.b);
-        // Linear terms: FᵀF r_m (PᵀP r_n at the end).
-        let lin = |m: usize| -> Vec2 {
-            let w = if m < n { &ff } else { &pp };
-            sym_vec(w, reference[m])
-        };
-        self.pv[n - 1] = lin(n);
+        self.pv[n] = lin(n);
         for m in (0..n).rev() {
-            let p = self.pm[m];
-            let rm = [d.e[2 * m], d.e[2 * m + 1]];
-            let pr = sym_vec(&p, rm);
-            let pn = self.pv[m];
+            let pr = sym_vec(&self.pm[m + 1], d.e[m]);
+            let pn = self.pv[m + 1];
             let q = [pn[0] - pr[0], pn[1] - pr[1]];
-            let k = self.dinv[m] * (b[0] * q[0] + b[1] * q[1]);
+            let k = self.dinv[m] * dot2(*b, q);
             self.kff[m] = k;
             if m >= 1 {
                 let pb = self.pb[m];
-                let v = [q[0] - pb[0] * k, q[1] - pb[1] * k];
-                let at = mat_t_vec(a, v);
+                let at = mat_t_vec(a, [q[0] - pb[0] * k, q[1] - pb[1] * k]);
                 let l = lin(m);
-                self.pv[m - 1] = [l[0] + at[0], l[1] + at[1]];
+                self.pv[m] = [l[0] + at[0], l[1] + at[1]];
             }
         }
-        let mut xp = [0.0; 2];
-        for m in 0..n {
-            let g = &self.gain[m];
+        let mut x = [0.0; 2];
+        for (m, u_slot) in u_out.iter_mut().enumerate().take(n) {
+            let g = self.gain[m];
             let (lo, hi) = (d.lo[m], d.hi[m]);
-            let margin = 0.1 * (hi - lo);
-            let raw = g[0] * xp[0] + g[1] * xp[1] + self.kff[m];
-            let u = if hi > lo {
-                raw.clamp(lo + margin, hi - margin)
+            let raw = g[0] * x[0] + g[1] * x[1] + self.kff[m];
+            let u = if hi > lo && raw.is_finite() {
+                raw.clamp(lo, hi)
             } else {
-                lo
+                0.5 * (lo + hi)
             };
-            u_out[m] = u;
-            let ax = mat_vec(a, xp);
-            xp = [
-                ax[0] + b[0] * u + d.e[2 * m],
-                ax[1] + b[1] * u + d.e[2 * m + 1],
-            ];
+            *u_slot = u;
+            let ax = mat_vec(a, x);
+            x = [ax[0] + b[0] * u + d.e[m][0], ax[1] + b[1] * u + d.e[m][1]];
         }
         true
-    }
-
-    /// Solves the KKT system for the factorised scaling. `dy`, `dnu`, `dz` are outputs
-    /// (`dz` doubles as scratch before it is written).
-    #[allow(clippy::too_many_arguments)]
-    pub fn solve(
-        &mut self,
-        d: &Data,
-        sc: &Scaling,
-        r1: &[f64],
-        r2: &[f64],
-        r3: &[f64],
-        dy: &mut [f64],
-        dnu: &mut [f64],
-        dz: &mut [f64],
-    ) {
-        let l = &d.lay;
-        let n = l.n;
-        // ρ = Mᵀ W⁻² r3 − r1
-        sc.apply_winv2(r3, dz);
-        d.mul_mt(dz, dy);
-        for (v, r) in dy.iter_mut().zip(r1) {
-            *v -= r;
-        }
-        // Eliminate the epigraph variables from the state/input right-hand sides.
-        for k in 0..l.nabs {
-            dy[k] -= self.abs_cross[k] * dy[l.y_tabs + k] / self.abs_piv[k];
-        }
-        for m in 1..=n {
-            let xi = l.y_x + 2 * (m - 1);
-            for c in [2 * (m - 1), 2 * (m - 1) + 1] {
-                let f = dy[l.y_tsoc + c] / self.soc_piv[c];
-                let cr = self.soc_cross[c];
-                dy[xi] -= cr[0] * f;
-                dy[xi + 1] -= cr[1] * f;
-            }
-        }
-        for (j, c) in d.soft.iter().enumerate() {
-            let ga = sc.nn_g[l.c_soft + 2 * j];
-            let f = ga * dy[l.y_sig + j] / self.soft_piv[j];
-            let xi = l.y_x + 2 * (c.stage - 1);
-            dy[xi] -= c.g[0] * f;
-            dy[xi + 1] -= c.g[1] * f;
-        }
-
-        // Riccati solve: backward pass for the affine terms.
-        let (a, b) = (&d.a, &d.b);
-        let xn = l.y_x + 2 * (n - 1);
-        self.pv[n - 1] = [dy[xn], dy[xn + 1]];
-        for m in (0..n).rev() {
-            let p = self.pm[m];
-            let pn = self.pv[m];
-            let rm = [r2[2 * m], r2[2 * m + 1]];
-            let pr = sym_vec(&p, rm);
-            let q = [pn[0] - pr[0], pn[1] - pr[1]];
-            let k = self.dinv[m] * (dy[m] + b[0] * q[0] + b[1] * q[1]);
-            self.kff[m] = k;
-            if m >= 1 {
-                let pb = self.pb[m];
-                let v = [q[0] - pb[0] * k, q[1] - pb[1] * k];
-                let at = mat_t_vec(a, v);
-                let xi = l.y_x + 2 * (m - 1);
-                self.pv[m - 1] = [dy[xi] + at[0], dy[xi + 1] + at[1]];
-            }
-        }
-        // Forward pass.
-        let mut xp = [0.0; 2];
-        for m in 0..n {
-            let k = &self.gain[m];
-            let du = k[0] * xp[0] + k[1] * xp[1] + self.kff[m];
-            let ax = mat_vec(a, xp);
-            let xn = [
-                ax[0] + b[0] * du + r2[2 * m],
-                ax[1] + b[1] * du + r2[2 * m + 1],
-            ];
-            let pxn = sym_vec(&self.pm[m], xn);
-            let pn = self.pv[m];
-            // dν = −λ with λ_m = p_{m+1} − P_{m+1} x_{m+1}
-            dnu[2 * m] = pxn[0] - pn[0];
-            dnu[2 * m + 1] = pxn[1] - pn[1];
-            dy[m] = du;
-            let xi = l.y_x + 2 * m;
-            dy[xi] = xn[0];
-            dy[xi + 1] = xn[1];
-            xp = xn;
-        }
-
-        // Back-substitute the epigraph variables.
-        for k in 0..l.nabs {
-            let t = l.y_tabs + k;
-            dy[t] = (dy[t] - self.abs_cross[k] * dy[k]) / self.abs_piv[k];
-        }
-        for m in 1..=n {
-            let xi = l.y_x + 2 * (m - 1);
-            let x = [dy[xi], dy[xi + 1]];
-            for c in [2 * (m - 1), 2 * (m - 1) + 1] {
-                let t = l.y_tsoc + c;
-                let cr = self.soc_cross[c];
-                dy[t] = (dy[t] - cr[0] * x[0] - cr[1] * x[1]) / self.soc_piv[c];
-            }
-        }
-        for (j, c) in d.soft.iter().enumerate() {
-            let ga = sc.nn_g[l.c_soft + 2 * j];
-            let xi = l.y_x + 2 * (c.stage - 1);
-            let gx = c.g[0] * dy[xi] + c.g[1] * dy[xi + 1];
-            let t = l.y_sig + j;
-            dy[t] = (dy[t] - ga * gx) / self.soft_piv[j];
-        }
-
-        // dz = W⁻² (r3 − M dy)
-        d.mul_m(dy, dz);
-        let nn = l.nn;
-        for i in 0..nn {
-            dz[i] = sc.nn_g[i] * (r3[i] - dz[i]);
-        }
-        for (c, s) in sc.soc.iter().enumerate() {
-            let i = nn + 3 * c;
-            let v = [r3[i] - dz[i], r3[i + 1] - dz[i + 1], r3[i + 2] - dz[i + 2]];
-            set3(dz, i, s.apply_winv2(&v));
-        }
     }
 }
 
 /// Residual of the full KKT system: `(r1 − Eᵀdν − Mᵀdz, r2 − E dy, r3 − M dy − W² dz)`.
-/// `tmp` is cone-sized scratch.
-#[allow(clippy::too_many_arguments)]
 pub fn kkt_residual(
     d: &Data,
     sc: &Scaling,
-    (r1, r2, r3): (&[f64], &[f64], &[f64]),
-    (dy, dnu, dz): (&[f64], &[f64], &[f64]),
-    o1: &mut [f64],
-    o2: &mut [f64],
-    o3: &mut [f64],
-    tmp: &mut [f64],
+    (r1, r2, r3): (&YVec, &[V2], &CVec),
+    sol: &Dir,
+    o1: &mut YVec,
+    o2: &mut [V2],
+    o3: &mut CVec,
 ) {
-    d.mul_et(dnu, o1);
-    d.mul_mt(dz, tmp_y(tmp, d.lay.ny));
-    for i in 0..d.lay.ny {
-        o1[i] = r1[i] - o1[i] - tmp[i];
-    }
-    d.mul_e(dy, o2);
+    d.apply(&sol.y, &sol.nu, &sol.z, o1, o2, o3);
+    o1.scale(-1.0);
+    o1.axpy(1.0, r1);
     for (o, r) in o2.iter_mut().zip(r2) {
-        *o = r - *o;
+        *o = [r[0] - o[0], r[1] - o[1]];
     }
-    d.mul_m(dy, o3);
-    sc.apply_w2(dz, tmp);
-    for i in 0..d.lay.nc {
-        o3[i] = r3[i] - o3[i] - tmp[i];
+    // o3 = r3 − M dy − W² dz
+    let sub2 = |o: &mut [V2], r: &[V2], dz: &[V2], w: &[V2]| {
+        for (((o, r), dz), w) in o.iter_mut().zip(r).zip(dz).zip(w) {
+            *o = [r[0] - o[0] - dz[0] * w[0], r[1] - o[1] - dz[1] * w[1]];
+        }
+    };
+    sub2(&mut o3.bx, &r3.bx, &sol.z.bx, &sc.wbx);
+    sub2(&mut o3.ab, &r3.ab, &sol.z.ab, &sc.wab);
+    sub2(&mut o3.sf, &r3.sf, &sol.z.sf, &sc.wsf);
+    for (((o, r), dz), w) in o3.hd.iter_mut().zip(&r3.hd).zip(&sol.z.hd).zip(&sc.whd) {
+        *o = r - *o - dz * w;
+    }
+    for (((o, r), dz), w) in o3.sc.iter_mut().zip(&r3.sc).zip(&sol.z.sc).zip(&sc.soc) {
+        let w2 = w.apply_w2(dz);
+        *o = [
+            r[0] - o[0] - w2[0],
+            r[1] - o[1] - w2[1],
+            r[2] - o[2] - w2[2],
+        ];
     }
 }
 
-#[inline]
-fn tmp_y(tmp: &mut [f64], ny: usize) -> &mut [f64] {
-    &mut tmp[..ny]
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::instances;
+    use crate::solver::problem::StateConstraint;
+    use nalgebra::{DMatrix, DVector};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn flatten(y: &YVec, nu: &[V2], z: &CVec) -> Vec<f64> {
+        let mut v = Vec::new();
+        v.extend_from_slice(&y.u);
+        v.extend_from_slice(y.x.as_flattened());
+        v.extend_from_slice(&y.ta);
+        v.extend_from_slice(y.ts.as_flattened());
+        v.extend_from_slice(&y.sg);
+        v.extend_from_slice(nu.as_flattened());
+        v.extend_from_slice(z.bx.as_flattened());
+        v.extend_from_slice(z.ab.as_flattened());
+        v.extend_from_slice(&z.hd);
+        v.extend_from_slice(z.sf.as_flattened());
+        v.extend_from_slice(z.sc.as_flattened());
+        v
+    }
+
+    fn unflatten(v: &[f64], y: &mut YVec, nu: &mut [V2], z: &mut CVec) {
+        let mut it = v.iter().copied();
+        let mut take = |dst: &mut [f64]| dst.iter_mut().for_each(|d| *d = it.next().unwrap());
+        take(&mut y.u);
+        take(y.x.as_flattened_mut());
+        take(&mut y.ta);
+        take(y.ts.as_flattened_mut());
+        take(&mut y.sg);
+        take(nu.as_flattened_mut());
+        take(z.bx.as_flattened_mut());
+        take(z.ab.as_flattened_mut());
+        take(&mut z.hd);
+        take(z.sf.as_flattened_mut());
+        take(z.sc.as_flattened_mut());
+    }
+
+    /// A loaded problem with hard and soft constraints at several stages, and a random interior
+    /// (s, z) with a wide spread of scalings (as late in a solve).
+    fn setup(n: usize, seed: u64) -> (Data, Scaling) {
+        let mut p = instances::typical(seed, n);
+        p.hard.push(StateConstraint {
+            stage: n.min(2),
+            g: [1.0, 3.0],
+            h: -50.0,
+        });
+        p.hard.push(StateConstraint {
+            stage: n,
+            g: [0.0, 1.0],
+            h: -5.0,
+        });
+        p.soft.truncate(7);
+        let mut d = Data::default();
+        d.load(&p, &vec![true; p.hard.len()], &vec![true; p.soft.len()]);
+        let mut sc = Scaling::default();
+        sc.resize(&d);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut r = |lo: f64, hi: f64| 10f64.powf(rng.random_range(lo..hi));
+        for g in sc
+            .gbx
+            .iter_mut()
+            .chain(sc.gab.iter_mut())
+            .chain(sc.gsf.iter_mut())
+        {
+            *g = [r(-4.0, 4.0), r(-4.0, 4.0)];
+        }
+        for g in sc.ghd.iter_mut() {
+            *g = r(-4.0, 4.0);
+        }
+        for (w, g) in sc
+            .wbx
+            .iter_mut()
+            .zip(&sc.gbx)
+            .chain(sc.wab.iter_mut().zip(&sc.gab))
+            .chain(sc.wsf.iter_mut().zip(&sc.gsf))
+        {
+            *w = [1.0 / g[0], 1.0 / g[1]];
+        }
+        for (w, g) in sc.whd.iter_mut().zip(&sc.ghd) {
+            *w = 1.0 / g;
+        }
+        for w in sc.soc.iter_mut() {
+            let s = [r(0.0, 1.0), 0.3, -0.2];
+            let s = [s[0] + 0.5, s[1], s[2]];
+            let z = [r(-1.0, 1.0) + 0.8, -0.5, 0.1];
+            *w = SocScaling::compute(&s, &z).unwrap().0;
+        }
+        (d, sc)
+    }
+
+    #[test]
+    fn riccati_solve_matches_dense_lu() {
+        for (n, seed) in [(1usize, 1u64), (2, 2), (5, 3), (12, 4)] {
+            let (d, sc) = setup(n, seed);
+            let mut kkt = Kkt::default();
+            kkt.resize(&d);
+            assert!(kkt.factor(&d, &sc));
+            let mut sol = Dir::default();
+            sol.resize(&d);
+            // Dense K, column by column: K e_j = (Eᵀν + Mᵀz, E y, M y + W² z).
+            let dim = flatten(&sol.y, &sol.nu, &sol.z).len();
+            let mut k = DMatrix::<f64>::zeros(dim, dim);
+            let mut e = Dir::default();
+            e.resize(&d);
+            let mut out = Dir::default();
+            out.resize(&d);
+            let mut w2 = CVec::default();
+            w2.resize(&d);
+            for j in 0..dim {
+                let mut unit = vec![0.0; dim];
+                unit[j] = 1.0;
+                unflatten(&unit, &mut e.y, &mut e.nu, &mut e.z);
+                d.apply(&e.y, &e.nu, &e.z, &mut out.y, &mut out.nu, &mut out.z);
+                sc.apply_w2(&e.z, &mut w2);
+                out.z.axpy(1.0, &w2);
+                let col = flatten(&out.y, &out.nu, &out.z);
+                for i in 0..dim {
+                    k[(i, j)] = col[i];
+                }
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(99 + seed);
+            let rhs: Vec<f64> = (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut r = Dir::default();
+            r.resize(&d);
+            unflatten(&rhs, &mut r.y, &mut r.nu, &mut r.z);
+            kkt.solve(&d, &sc, &r.y, &r.nu, &r.z, &mut sol);
+            let got = flatten(&sol.y, &sol.nu, &sol.z);
+            let want = k
+                .clone()
+                .lu()
+                .solve(&DVector::from_vec(rhs.clone()))
+                .unwrap();
+            let scale = want.amax().max(1.0);
+            for i in 0..dim {
+                assert!(
+                    (got[i] - want[i]).abs() <= 1e-8 * scale,
+                    "n = {n}, entry {i}: {} vs {}",
+                    got[i],
+                    want[i]
+                );
+            }
+            // And the structured residual agrees with the dense one.
+            let mut o = Dir::default();
+            o.resize(&d);
+            kkt_residual(
+                &d,
+                &sc,
+                (&r.y, &r.nu, &r.z),
+                &sol,
+                &mut o.y,
+                &mut o.nu,
+                &mut o.z,
+            );
+            let dense = DVector::from_vec(rhs) - &k * DVector::from_vec(got);
+            let res = flatten(&o.y, &o.nu, &o.z);
+            for i in 0..dim {
+                assert!((res[i] - dense[i]).abs() <= 1e-9 * scale * k.amax().max(1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn lq_guess_respects_the_bounds() {
+        let (d, _) = setup(40, 5);
+        let mut kkt = Kkt::default();
+        kkt.resize(&d);
+        let reference = instances::typical(5, 40).reference;
+        let mut u = vec![0.0; 40];
+        assert!(kkt.lq_guess(&d, &reference, &mut u));
+        for (k, u) in u.iter().enumerate() {
+            assert!(*u >= d.lo[k] && *u <= d.hi[k]);
+        }
+    }
 }

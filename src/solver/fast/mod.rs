@@ -1,10 +1,19 @@
-//! The structure-exploiting backend: a homogeneous self-dual primal-dual interior-point method
-//! (Mehrotra predictor–corrector, Nesterov–Todd scaling) on the conic form of [`data`].
+//! The structure-exploiting backend: a primal-dual interior-point method (Mehrotra
+//! predictor–corrector, Nesterov–Todd scaling) on the conic form of [`data`], with the KKT
+//! systems solved by a Riccati recursion in O(n) ([`kkt`]).
 //!
-//! The homogeneous embedding costs one extra KKT back-solve per iteration and buys robust
-//! infeasibility certificates (κ/τ → ∞ with a Farkas vector), which the hard state constraints
-//! need. Per iteration: one Riccati factorisation and three O(n) solves ([`kkt`]).
-//! All buffers live in the solver and are only resized when the problem structure grows.
+//! Two modes share all code:
+//!
+//! * **Homogeneous self-dual embedding** (τ, κ) when hard state constraints survive the presolve
+//!   (or an input interval is degenerate): the only way the problem can be infeasible, and the
+//!   embedding gives robust infeasibility certificates (κ/τ → ∞ with a Farkas vector) at the
+//!   price of one more KKT back-solve per iteration.
+//! * **Plain infeasible-start** (τ ≡ 1, κ ≡ 0) otherwise: the problem is then feasible by
+//!   construction (non-empty input boxes, soft constraints absorbed by their slacks) and bounded
+//!   (the objective is ≥ 0), so the certificate machinery is dead weight.
+//!
+//! All buffers live in the solver and are only resized when the problem structure grows; an
+//! iteration allocates nothing.
 
 pub mod cones;
 pub mod data;
@@ -12,11 +21,9 @@ mod init;
 pub mod kkt;
 pub mod presolve;
 
-use self::cones::{
-    get3, nn_step_length, set3, soc_div, soc_min_eig, soc_prod, soc_step_length, SocScaling,
-};
-use self::data::{dot, inf_norm, Data};
-use self::kkt::{kkt_residual, Kkt, Scaling};
+use self::cones::{nn_step_length, soc_div, soc_prod, soc_step_capped, SocScaling};
+use self::data::{CVec, Data, YVec, V2};
+use self::kkt::{kkt_residual, Dir, Kkt, Scaling};
 use self::presolve::Presolve;
 use super::{
     finish, invalid_solution, validate, Backend, HorizonProblem, HorizonSolution, HorizonSolver,
@@ -25,25 +32,27 @@ use super::{
 
 /// Fraction of the step to the cone boundary that is taken.
 const STEP_FRACTION: f64 = 0.99;
-/// Extra refinement of a KKT solve happens when its relative residual exceeds this.
+/// A KKT solve is refined against the full system when its residual exceeds this
+/// (relative to the right-hand side) ...
 const REFINE_TOL: f64 = 1e-12;
+/// ... at most this many times ...
 const MAX_REFINE: usize = 2;
-
-/// One KKT solution (y, ν, z blocks).
-#[derive(Debug, Default)]
-struct Dir {
-    y: Vec<f64>,
-    nu: Vec<f64>,
-    z: Vec<f64>,
-}
-
-impl Dir {
-    fn resize(&mut self, ny: usize, ne: usize, nc: usize) {
-        self.y.resize(ny, 0.0);
-        self.nu.resize(ne, 0.0);
-        self.z.resize(nc, 0.0);
-    }
-}
+/// ... and only once μ has dropped below this fraction of μ₀: before that the Riccati solve is
+/// accurate enough and the residual check would cost as much as the solve.
+const REFINE_FROM: f64 = 1e-6;
+/// Barrier target of the structured start (cold): `MU0_PER_COST` times the objective of the
+/// guessed plan per unit of barrier degree, within `[MU0_MIN, MU0_MAX]` — a start far above the
+/// objective's scale wastes iterations, one below it starts badly centred. And the fraction of
+/// each input interval kept free at either end.
+const MU0_PER_COST: f64 = 3.0;
+const MU0_MIN: f64 = 1e-3;
+const MU0_MAX: f64 = 1.0;
+const MARGIN: f64 = 0.02;
+/// The same for a warm start: the guess is close to optimal, so it is recentred at a smaller μ
+/// and pushed less far from bounds that were active (measured: ~10% fewer iterations on
+/// receding-horizon sequences; larger μ or margins lose that gain).
+const WARM_MU0: f64 = 0.01;
+const WARM_MARGIN: f64 = 0.01;
 
 /// Convergence measures of the current iterate.
 #[derive(Debug, Clone, Copy, Default)]
@@ -60,41 +69,46 @@ struct Info {
 #[derive(Debug, Default)]
 pub struct FastSolver {
     settings: SolverSettings,
-    /// Enables the reachable-set presolve (on by default; off only to test that it is exact).
+    /// Enables the reachable-set presolve (on by default; switchable to test that it is exact).
     pub presolve_enabled: bool,
+    /// Forces the homogeneous embedding even when the problem is feasible by construction.
+    pub force_homogeneous: bool,
     data: Data,
     pre: Presolve,
     kkt: Kkt,
     sc: Scaling,
+    hsde: bool,
     // iterate
-    y: Vec<f64>,
-    nu: Vec<f64>,
-    z: Vec<f64>,
-    s: Vec<f64>,
+    y: YVec,
+    nu: Vec<V2>,
+    s: CVec,
+    z: CVec,
     tau: f64,
     kappa: f64,
+    lam: CVec,
     // residuals
-    ry: Vec<f64>,
-    rnu: Vec<f64>,
-    rz: Vec<f64>,
+    ry: YVec,
+    rnu: Vec<V2>,
+    rz: CVec,
     rtau: f64,
-    // directions and scratch
+    // right-hand sides, directions
+    r1: YVec,
+    r2: Vec<V2>,
+    r3: CVec,
     d1: Dir,
     d2: Dir,
-    ds: Vec<f64>,
-    lambda: Vec<f64>,
-    dsv: Vec<f64>,
-    rhs1: Vec<f64>,
-    rhs2: Vec<f64>,
-    rhs3: Vec<f64>,
-    f1: Vec<f64>,
-    f2: Vec<f64>,
-    f3: Vec<f64>,
+    ds: CVec,
+    // refinement scratch
+    e1: YVec,
+    e2: Vec<V2>,
+    e3: CVec,
     fix: Dir,
-    tmp: Vec<f64>,
+    ty: YVec,
     guess: Vec<f64>,
-    reference: Vec<[f64; 2]>,
-    /// Statistics of the last solve (for tests and benchmarks).
+    reference: Vec<V2>,
+    best_u: Vec<f64>,
+    has_best: bool,
+    /// KKT refinement steps taken in the last solve (diagnostics).
     pub last_refinements: u32,
 }
 
@@ -112,209 +126,172 @@ impl FastSolver {
     }
 
     fn resize(&mut self) {
-        let l = self.data.lay;
-        let (ny, ne, nc) = (l.ny, 2 * l.n, l.nc);
-        self.kkt.resize(&self.data);
-        self.sc.resize(l.nn, l.nsoc());
-        for v in [&mut self.y, &mut self.ry, &mut self.rhs1, &mut self.f1] {
-            v.resize(ny, 0.0);
+        let d = &self.data;
+        let n = d.n;
+        self.kkt.resize(d);
+        self.sc.resize(d);
+        for v in [
+            &mut self.y,
+            &mut self.ry,
+            &mut self.r1,
+            &mut self.e1,
+            &mut self.ty,
+        ] {
+            v.resize(d);
         }
-        for v in [&mut self.nu, &mut self.rnu, &mut self.rhs2, &mut self.f2] {
-            v.resize(ne, 0.0);
+        for v in [&mut self.nu, &mut self.rnu, &mut self.r2, &mut self.e2] {
+            v.resize(n, [0.0; 2]);
         }
         for v in [
-            &mut self.z,
             &mut self.s,
+            &mut self.z,
+            &mut self.lam,
             &mut self.rz,
+            &mut self.r3,
             &mut self.ds,
-            &mut self.lambda,
-            &mut self.dsv,
-            &mut self.rhs3,
-            &mut self.f3,
-            &mut self.tmp,
+            &mut self.e3,
         ] {
-            v.resize(nc, 0.0);
+            v.resize(d);
         }
-        self.d1.resize(ny, ne, nc);
-        self.d2.resize(ny, ne, nc);
-        self.fix.resize(ny, ne, nc);
+        for v in [&mut self.d1, &mut self.d2, &mut self.fix] {
+            v.resize(d);
+        }
+        self.best_u.resize(n, 0.0);
+        self.guess.resize(n, 0.0);
     }
 
-    /// Solves the KKT system for (rhs1, rhs2, rhs3) into `out`, refining against the full
-    /// system when the Riccati solve lost accuracy (large scaling ratios near the optimum).
-    fn kkt_solve(&mut self, into_d1: bool) {
+    /// Solves the KKT system for (r1, r2, r3) into d1 or d2, refining against the full system
+    /// when asked to and the Riccati solve lost accuracy (large scaling ratios near the optimum).
+    fn kkt_solve(&mut self, into_d1: bool, refine: bool) {
         let out = if into_d1 { &mut self.d1 } else { &mut self.d2 };
-        self.kkt.solve(
-            &self.data,
-            &self.sc,
-            &self.rhs1,
-            &self.rhs2,
-            &self.rhs3,
-            &mut out.y,
-            &mut out.nu,
-            &mut out.z,
-        );
+        let d = &self.data;
+        self.kkt
+            .solve(d, &self.sc, &self.r1, &self.r2, &self.r3, out);
+        if !refine {
+            return;
+        }
         let scale = 1.0
-            + inf_norm(&self.rhs1)
-                .max(inf_norm(&self.rhs2))
-                .max(inf_norm(&self.rhs3));
-        for _ in 0..MAX_REFINE {
+            + self
+                .r1
+                .inf_norm()
+                .max(data::inf_norm_v2(&self.r2))
+                .max(self.r3.inf_norm());
+        let mut err = f64::INFINITY;
+        for step in 0..=MAX_REFINE {
             kkt_residual(
-                &self.data,
+                d,
                 &self.sc,
-                (&self.rhs1, &self.rhs2, &self.rhs3),
-                (&out.y, &out.nu, &out.z),
-                &mut self.f1,
-                &mut self.f2,
-                &mut self.f3,
-                &mut self.tmp,
+                (&self.r1, &self.r2, &self.r3),
+                out,
+                &mut self.e1,
+                &mut self.e2,
+                &mut self.e3,
             );
-            let err = inf_norm(&self.f1)
-                .max(inf_norm(&self.f2))
-                .max(inf_norm(&self.f3));
-            if std::env::var("HH_DEBUG2").is_ok() {
-                let l = self.data.lay;
-                let f1 = &self.f1;
-                eprintln!("   res u {:.1e} x {:.1e} aux {:.1e} | e {:.1e} | nn {:.1e} soc {:.1e} | scale {:.1e}",
-                    inf_norm(&f1[..l.n]), inf_norm(&f1[l.n..l.y_tabs]), inf_norm(&f1[l.y_tabs..]), inf_norm(&self.f2), inf_norm(&self.f3[..l.nn]), inf_norm(&self.f3[l.nn..]), scale);
+            let e = self
+                .e1
+                .inf_norm()
+                .max(data::inf_norm_v2(&self.e2))
+                .max(self.e3.inf_norm());
+            if step > 0 && (e >= err || e.is_nan()) {
+                // The correction did not help (the residual itself is rounding noise at this
+                // conditioning): undo it and keep the better solution.
+                out.axpy(-1.0, &self.fix);
+                break;
             }
-            if !(err > REFINE_TOL * scale) {
+            err = e;
+            if err <= REFINE_TOL * scale || err.is_nan() || step == MAX_REFINE {
                 break;
             }
             self.last_refinements += 1;
-            self.kkt.solve(
-                &self.data,
-                &self.sc,
-                &self.f1,
-                &self.f2,
-                &self.f3,
-                &mut self.fix.y,
-                &mut self.fix.nu,
-                &mut self.fix.z,
-            );
-            for (a, b) in out.y.iter_mut().zip(&self.fix.y) {
-                *a += b;
-            }
-            for (a, b) in out.nu.iter_mut().zip(&self.fix.nu) {
-                *a += b;
-            }
-            for (a, b) in out.z.iter_mut().zip(&self.fix.z) {
-                *a += b;
-            }
+            self.kkt
+                .solve(d, &self.sc, &self.e1, &self.e2, &self.e3, &mut self.fix);
+            out.axpy(1.0, &self.fix);
         }
     }
 
-    /// Moves a cone vector into the interior: if its smallest eigenvalue is below 1, shift all
-    /// cones by the deficit (the Clarabel/ECOS rule).
-    fn shift_into_cone(v: &mut [f64], nn: usize) {
-        let mut min_eig = f64::INFINITY;
-        for &x in &v[..nn] {
-            min_eig = min_eig.min(x);
-        }
-        for c in (nn..v.len()).step_by(3) {
-            min_eig = min_eig.min(soc_min_eig(&get3(v, c)));
-        }
-        if min_eig < 1.0 {
-            let shift = 1.0 - min_eig;
-            for x in &mut v[..nn] {
-                *x += shift;
-            }
-            for c in (nn..v.len()).step_by(3) {
-                v[c] += shift;
-            }
-        }
-    }
-
-    /// The standard initial point: least-squares primal and dual points from the KKT system with
-    /// identity scaling, shifted into the cone interior.
-    fn initial_point(&mut self) -> bool {
-        let l = self.data.lay;
-        self.sc.set_identity();
-        if !self.kkt.factor(&self.data, &self.sc) {
-            return false;
-        }
-        // Primal: min ‖M y − f‖ s.t. E y = e.
-        self.rhs1.fill(0.0);
-        self.rhs2.copy_from_slice(&self.data.e);
-        self.rhs3.copy_from_slice(&self.data.fv);
-        self.kkt_solve(true);
-        self.y.copy_from_slice(&self.d1.y);
-        for (s, z) in self.s.iter_mut().zip(&self.d1.z) {
-            *s = -z;
-        }
-        // Dual: min ‖z‖ s.t. Eᵀν + Mᵀz = c.
-        self.data.fill_c(&mut self.rhs1);
-        self.rhs2.fill(0.0);
-        self.rhs3.fill(0.0);
-        self.kkt_solve(true);
-        self.nu.copy_from_slice(&self.d1.nu);
-        self.z.copy_from_slice(&self.d1.z);
-        Self::shift_into_cone(&mut self.s, l.nn);
-        Self::shift_into_cone(&mut self.z, l.nn);
-        self.tau = 1.0;
-        self.kappa = 1.0;
-        true
-    }
-
+    /// Residuals of the (homogeneous) linear equations at the current iterate:
+    /// `r_y = Eᵀν + Mᵀz − cτ`, `r_ν = E y − eτ`, `r_z = M y − fτ − s`, `r_τ = cᵀy − eᵀν − fᵀz + κ`.
     fn residuals(&mut self) {
         let d = &self.data;
-        let l = d.lay;
-        // r_y = Eᵀν + Mᵀz − cτ
-        d.mul_et(&self.nu, &mut self.ry);
-        d.mul_mt(&self.z, &mut self.tmp[..l.ny]);
-        for i in 0..l.ny {
-            self.ry[i] += self.tmp[i];
-        }
-        d.add_c(-self.tau, &mut self.ry);
-        // r_ν = E y − eτ
-        d.mul_e(&self.y, &mut self.rnu);
+        let tau = self.tau;
+        d.apply(
+            &self.y,
+            &self.nu,
+            &self.z,
+            &mut self.ry,
+            &mut self.rnu,
+            &mut self.rz,
+        );
+        // c: 1 on the epigraphs, w on the slacks.
+        self.ry.ta.iter_mut().for_each(|v| *v -= tau);
+        self.ry.ts.iter_mut().for_each(|v| {
+            v[0] -= tau;
+            v[1] -= tau
+        });
+        let wt = d.w * tau;
+        self.ry.sg.iter_mut().for_each(|v| *v -= wt);
         for (r, e) in self.rnu.iter_mut().zip(&d.e) {
-            *r -= e * self.tau;
+            r[0] -= e[0] * tau;
+            r[1] -= e[1] * tau;
         }
-        // r_z = M y − fτ − s
-        d.mul_m(&self.y, &mut self.rz);
-        for i in 0..l.nc {
-            self.rz[i] -= d.fv[i] * self.tau + self.s[i];
+        // f: (lo, −hi), 0, h, (h, 0), (0, 0, 0) and (0, W_b r).
+        let rz = &mut self.rz;
+        let s = &self.s;
+        for k in 0..d.n {
+            let q = &mut rz.bx[k];
+            q[0] -= d.lo[k] * tau + s.bx[k][0];
+            q[1] -= -d.hi[k] * tau + s.bx[k][1];
         }
-        // r_τ = cᵀy − eᵀν − fᵀz + κ
-        self.rtau = d.dot_c(&self.y) - dot(&d.e, &self.nu) - dot(&d.fv, &self.z) + self.kappa;
+        for (q, sv) in rz.ab.iter_mut().zip(&s.ab) {
+            q[0] -= sv[0];
+            q[1] -= sv[1];
+        }
+        for ((q, sv), c) in rz.hd.iter_mut().zip(&s.hd).zip(&d.hard) {
+            *q -= c.h * tau + sv;
+        }
+        for ((q, sv), c) in rz.sf.iter_mut().zip(&s.sf).zip(&d.soft) {
+            q[0] -= c.h * tau + sv[0];
+            q[1] -= sv[1];
+        }
+        for (m, wr) in d.wr.iter().enumerate() {
+            let sa = &s.sc[2 * m];
+            let qa = &mut rz.sc[2 * m];
+            qa[0] -= sa[0];
+            qa[1] -= sa[1];
+            qa[2] -= sa[2];
+            let sb = &s.sc[2 * m + 1];
+            let qb = &mut rz.sc[2 * m + 1];
+            qb[0] -= sb[0];
+            qb[1] -= wr[0] * tau + sb[1];
+            qb[2] -= wr[1] * tau + sb[2];
+        }
+        self.rtau = d.dot_c(&self.y) - d.dot_e(&self.nu) - d.dot_f(&self.z) + self.kappa;
     }
 
-    fn info(&self) -> Info {
+    fn info(&mut self) -> Info {
         let d = &self.data;
-        let l = d.lay;
         let ti = 1.0 / self.tau;
         let cy = d.dot_c(&self.y);
-        let bz = dot(&d.e, &self.nu) + dot(&d.fv, &self.z);
+        let bz = d.dot_e(&self.nu) + d.dot_f(&self.z);
         let pcost = cy * ti + d.constant;
         let dcost = bz * ti + d.constant;
         let gap_abs = (cy - bz).abs() * ti;
         let gap_rel = gap_abs / pcost.abs().min(dcost.abs()).max(1.0);
-        let res_p =
-            inf_norm(&self.rnu).max(inf_norm(&self.rz)) * ti / (1.0 + d.norm_e.max(d.norm_f));
-        let res_d = inf_norm(&self.ry) * ti / (1.0 + d.norm_c);
+        let res_p = data::inf_norm_v2(&self.rnu).max(self.rz.inf_norm()) * ti
+            / (1.0 + d.norm_e.max(d.norm_f));
+        let res_d = self.ry.inf_norm() * ti / (1.0 + d.norm_c);
         let ktratio = self.kappa * ti;
-        // Farkas certificate: Eᵀν + Mᵀz ≈ 0, z ∈ K*, eᵀν + fᵀz > 0.
+        // Farkas certificate: Eᵀν + Mᵀz ≈ 0 with z ∈ K* and eᵀν + fᵀz > 0.
         let mut infeasible = false;
-        if bz > 0.0 && ktratio > 1.0 {
-            let scale = inf_norm(&self.nu).max(inf_norm(&self.z)).max(1e-300);
-            let mut r: f64 = 0.0;
-            for i in 0..l.ny {
-                r = r.max(self.ry[i].abs());
-            }
-            // r_y + cτ = Eᵀν + Mᵀz; cτ is tiny when κ/τ is large, include it exactly.
-            let mut rp: f64 = 0.0;
-            for i in 0..l.ny {
-                let ci = if i < l.y_tabs {
-                    0.0
-                } else if i < l.y_sig {
-                    1.0
-                } else {
-                    d.slack_weight
-                };
-                rp = rp.max((self.ry[i] + ci * self.tau).abs());
-            }
-            let _ = r;
+        if self.hsde && bz > 0.0 && ktratio > 1.0 {
+            let scale = data::inf_norm_v2(&self.nu)
+                .max(self.z.inf_norm())
+                .max(1e-300);
+            // Eᵀν + Mᵀz = r_y + cτ
+            d.fill_c(&mut self.ty);
+            self.ty.scale(self.tau);
+            self.ty.axpy(1.0, &self.ry);
+            let rp = self.ty.inf_norm();
             infeasible = bz / scale > self.settings.tol_infeas_abs
                 && rp / scale < self.settings.tol_infeas_rel * (bz / scale);
         }
@@ -328,96 +305,107 @@ impl FastSolver {
         }
     }
 
-    fn is_solved(&self, i: &Info, gap_abs: f64, gap_rel: f64, feas: f64) -> bool {
-        (i.gap_abs < gap_abs || i.gap_rel < gap_rel)
+    fn is_solved(i: &Info, gap: (f64, f64), feas: f64) -> bool {
+        (i.gap_abs < gap.0 || i.gap_rel < gap.1)
             && i.res_p < feas
             && i.res_d < feas
             && i.ktratio <= 1.0
     }
 
-    /// NT scalings and λ for the current (s, z). False if a point left the interior.
+    /// NT scalings (and λ for the SOCs: on a nonnegative row λ² = s z is all that is needed)
+    /// for the current (s, z). False if a point left the interior.
     fn update_scaling(&mut self) -> bool {
-        let l = self.data.lay;
-        for i in 0..l.nn {
-            let (s, z) = (self.s[i], self.z[i]);
-            if !(s > 0.0 && z > 0.0) {
-                return false;
+        fn nn2(s: &[V2], z: &[V2], g: &mut [V2], w: &mut [V2]) -> bool {
+            let mut ok = true;
+            for (((s, z), g), w) in s.iter().zip(z).zip(g.iter_mut()).zip(w.iter_mut()) {
+                ok &= s[0] > 0.0 && s[1] > 0.0 && z[0] > 0.0 && z[1] > 0.0;
+                let i = [1.0 / (s[0] * z[0]), 1.0 / (s[1] * z[1])];
+                *g = [z[0] * z[0] * i[0], z[1] * z[1] * i[1]];
+                *w = [s[0] * s[0] * i[0], s[1] * s[1] * i[1]];
             }
-            self.sc.nn_g[i] = z / s;
-            self.lambda[i] = (s * z).sqrt();
+            ok
         }
-        for c in 0..l.nsoc() {
-            let i = l.nn + 3 * c;
-            match SocScaling::compute(&get3(&self.s, i), &get3(&self.z, i)) {
-                Some((w, lam)) => {
-                    self.sc.soc[c] = w;
-                    set3(&mut self.lambda, i, lam);
+        let (s, z, sc, lam) = (&self.s, &self.z, &mut self.sc, &mut self.lam);
+        let mut ok = nn2(&s.bx, &z.bx, &mut sc.gbx, &mut sc.wbx);
+        ok &= nn2(&s.ab, &z.ab, &mut sc.gab, &mut sc.wab);
+        ok &= nn2(&s.sf, &z.sf, &mut sc.gsf, &mut sc.wsf);
+        for (((s, z), g), w) in s.hd.iter().zip(&z.hd).zip(&mut sc.ghd).zip(&mut sc.whd) {
+            ok &= *s > 0.0 && *z > 0.0;
+            *g = z / s;
+            *w = s / z;
+        }
+        for (((s, z), w), l) in s.sc.iter().zip(&z.sc).zip(&mut sc.soc).zip(&mut lam.sc) {
+            match SocScaling::compute(s, z) {
+                Some((ww, ll)) => {
+                    *w = ww;
+                    *l = ll;
                 }
-                None => return false,
+                None => ok = false,
             }
         }
-        true
+        ok
     }
 
-    /// `rhs3 = −(1−σ)·r_z + W(λ \ dsv)` where `dsv` holds the complementarity target.
-    fn set_rhs3(&mut self, factor: f64) {
-        let l = self.data.lay;
-        for i in 0..l.nn {
-            // W(λ\v) = v / z for a nonnegative row.
-            self.rhs3[i] = -factor * self.rz[i] + self.dsv[i] / self.z[i];
+    /// `ds = r3 + factor·r_z − W² dz` (the linearised complementarity `W(λ\dsv) − W²dz`).
+    fn recover_ds(&mut self, factor: f64) {
+        let (r3, rz, dz, sc) = (&self.r3, &self.rz, &self.d2.z, &self.sc);
+        let ds = &mut self.ds;
+        fn nn2(r3: &[V2], rz: &[V2], dz: &[V2], w: &[V2], f: f64, out: &mut [V2]) {
+            for ((((o, r), q), dz), w) in out.iter_mut().zip(r3).zip(rz).zip(dz).zip(w) {
+                *o = [
+                    r[0] + f * q[0] - dz[0] * w[0],
+                    r[1] + f * q[1] - dz[1] * w[1],
+                ];
+            }
         }
-        for c in 0..l.nsoc() {
-            let i = l.nn + 3 * c;
-            let u = soc_div(&get3(&self.lambda, i), &get3(&self.dsv, i));
-            let w = self.sc.soc[c].apply_w(&u);
-            set3(
-                &mut self.rhs3,
-                i,
-                [
-                    -factor * self.rz[i] + w[0],
-                    -factor * self.rz[i + 1] + w[1],
-                    -factor * self.rz[i + 2] + w[2],
-                ],
-            );
+        nn2(&r3.bx, &rz.bx, &dz.bx, &sc.wbx, factor, &mut ds.bx);
+        nn2(&r3.ab, &rz.ab, &dz.ab, &sc.wab, factor, &mut ds.ab);
+        nn2(&r3.sf, &rz.sf, &dz.sf, &sc.wsf, factor, &mut ds.sf);
+        for ((((o, r), q), dz), w) in ds
+            .hd
+            .iter_mut()
+            .zip(&r3.hd)
+            .zip(&rz.hd)
+            .zip(&dz.hd)
+            .zip(&sc.whd)
+        {
+            *o = r + factor * q - dz * w;
+        }
+        for ((((o, r), q), dz), w) in ds
+            .sc
+            .iter_mut()
+            .zip(&r3.sc)
+            .zip(&rz.sc)
+            .zip(&dz.sc)
+            .zip(&sc.soc)
+        {
+            let w2 = w.apply_w2(dz);
+            *o = [
+                r[0] + factor * q[0] - w2[0],
+                r[1] + factor * q[1] - w2[1],
+                r[2] + factor * q[2] - w2[2],
+            ];
         }
     }
 
-    /// Combines d2 + dτ·d1 for the τ-step of the homogeneous model and returns (dτ, dκ);
-    /// `ds` is recovered from the linearised complementarity: `ds = W(λ\dsv) − W² dz`.
-    fn combine(&mut self, factor: f64, dtau_target: f64, d1_den: f64) -> (f64, f64) {
-        let d = &self.data;
-        let l = d.lay;
-        let c2 = d.dot_c(&self.d2.y) - dot(&d.e, &self.d2.nu) - dot(&d.fv, &self.d2.z);
-        let den = d1_den - self.kappa / self.tau;
-        let dtau = (-factor * self.rtau - dtau_target / self.tau - c2) / den;
-        let dkappa = (dtau_target - self.kappa * dtau) / self.tau;
-        for (a, b) in self.d2.y.iter_mut().zip(&self.d1.y) {
-            *a += dtau * b;
+    /// `min(cap, largest step keeping s, z (and τ, κ) in their cones)`.
+    fn step_length(&self, dtau: f64, dkappa: f64, cap: f64) -> f64 {
+        fn flat(v: &[V2]) -> &[f64] {
+            v.as_flattened()
         }
-        for (a, b) in self.d2.nu.iter_mut().zip(&self.d1.nu) {
-            *a += dtau * b;
-        }
-        for (a, b) in self.d2.z.iter_mut().zip(&self.d1.z) {
-            *a += dtau * b;
-        }
-        // ds = W(λ\dsv) − W²dz = (rhs3 + (1−σ) r_z) − W² dz
-        self.sc.apply_w2(&self.d2.z, &mut self.ds);
-        for i in 0..l.nc {
-            self.ds[i] = self.rhs3[i] + factor * self.rz[i] - self.ds[i];
-        }
-        (dtau, dkappa)
-    }
-
-    fn step_length(&self, dtau: f64, dkappa: f64) -> f64 {
-        let l = self.data.lay;
-        let nn = l.nn;
-        let mut a = nn_step_length(&self.s[..nn], &self.ds[..nn])
-            .min(nn_step_length(&self.z[..nn], &self.d2.z[..nn]));
-        for c in 0..l.nsoc() {
-            let i = nn + 3 * c;
-            a = a
-                .min(soc_step_length(&get3(&self.s, i), &get3(&self.ds, i)))
-                .min(soc_step_length(&get3(&self.z, i), &get3(&self.d2.z, i)));
+        let (s, z, ds, dz) = (&self.s, &self.z, &self.ds, &self.d2.z);
+        let mut a = cap;
+        a = nn_step_length(flat(&s.bx), flat(&ds.bx), a);
+        a = nn_step_length(flat(&z.bx), flat(&dz.bx), a);
+        a = nn_step_length(flat(&s.ab), flat(&ds.ab), a);
+        a = nn_step_length(flat(&z.ab), flat(&dz.ab), a);
+        a = nn_step_length(flat(&s.sf), flat(&ds.sf), a);
+        a = nn_step_length(flat(&z.sf), flat(&dz.sf), a);
+        a = nn_step_length(&s.hd, &ds.hd, a);
+        a = nn_step_length(&z.hd, &dz.hd, a);
+        for (((s, ds), z), dz) in s.sc.iter().zip(&ds.sc).zip(&z.sc).zip(&dz.sc) {
+            a = soc_step_capped(s, ds, a);
+            a = soc_step_capped(z, dz, a);
         }
         if dtau < 0.0 {
             a = a.min(-self.tau / dtau);
@@ -428,163 +416,302 @@ impl FastSolver {
         a
     }
 
-    /// Runs the interior-point iterations on the loaded data.
-    fn iterate(&mut self) -> (SolveStatus, u32) {
-        let st = self.settings.clone();
-        if std::env::var("HH_INIT").map(|v| v == "ls").unwrap_or(false) {
-            if !self.initial_point() {
-                return (SolveStatus::NumericalError, 0);
+    /// Corrector right-hand side: `dsv = −λ∘λ − (W⁻¹ds_a)∘(W dz_a) + σμe` and
+    /// `r3 = −(1−σ) r_z + W(λ\dsv)` (W(λ\v) = v/z on a nonnegative row).
+    fn corrector_rhs(&mut self, sigma: f64, mu: f64) {
+        let smu = sigma * mu;
+        let f = 1.0 - sigma;
+        let (lam, s, z, ds, dz, rz, sc) = (
+            &self.lam, &self.s, &self.z, &self.ds, &self.d2.z, &self.rz, &self.sc,
+        );
+        let r3 = &mut self.r3;
+        // On a nonnegative row λ∘λ = s z.
+        #[allow(clippy::too_many_arguments)]
+        fn nn2(
+            s: &[V2],
+            z: &[V2],
+            ds: &[V2],
+            dz: &[V2],
+            rz: &[V2],
+            smu: f64,
+            f: f64,
+            o: &mut [V2],
+        ) {
+            for (((((o, s), z), ds), dz), rz) in o.iter_mut().zip(s).zip(z).zip(ds).zip(dz).zip(rz)
+            {
+                for i in 0..2 {
+                    let v = -s[i] * z[i] - ds[i] * dz[i] + smu;
+                    o[i] = -f * rz[i] + v / z[i];
+                }
             }
-        } else {
-            let mu0: f64 = std::env::var("HH_MU0")
-                .ok()
-                .and_then(|v| v.parse().ok())
-                .unwrap_or(1.0);
-            let mut guess = std::mem::take(&mut self.guess);
-            guess.resize(self.data.lay.n, 0.0);
-            let use_lq = std::env::var("HH_NOLQ").is_err()
-                && self.kkt.lq_guess(&self.data, &self.reference, &mut guess);
-            self.structured_start(if use_lq { Some(&guess) } else { None }, mu0);
-            self.guess = guess;
         }
-        let l = self.data.lay;
-        let deg = l.degree() as f64 + 1.0;
+        nn2(&s.bx, &z.bx, &ds.bx, &dz.bx, &rz.bx, smu, f, &mut r3.bx);
+        nn2(&s.ab, &z.ab, &ds.ab, &dz.ab, &rz.ab, smu, f, &mut r3.ab);
+        nn2(&s.sf, &z.sf, &ds.sf, &dz.sf, &rz.sf, smu, f, &mut r3.sf);
+        for (((((o, s), z), ds), dz), rz) in r3
+            .hd
+            .iter_mut()
+            .zip(&s.hd)
+            .zip(&z.hd)
+            .zip(&ds.hd)
+            .zip(&dz.hd)
+            .zip(&rz.hd)
+        {
+            let v = -s * z - ds * dz + smu;
+            *o = -f * rz + v / z;
+        }
+        for (((((o, l), w), ds), dz), rz) in r3
+            .sc
+            .iter_mut()
+            .zip(&lam.sc)
+            .zip(&sc.soc)
+            .zip(&ds.sc)
+            .zip(&dz.sc)
+            .zip(&rz.sc)
+        {
+            let a = w.apply_winv(ds);
+            let b = w.apply_w(dz);
+            let corr = soc_prod(&a, &b);
+            let ll = soc_prod(l, l);
+            let v = [-ll[0] - corr[0] + smu, -ll[1] - corr[1], -ll[2] - corr[2]];
+            let wv = w.apply_w(&soc_div(l, &v));
+            *o = [-f * rz[0] + wv[0], -f * rz[1] + wv[1], -f * rz[2] + wv[2]];
+        }
+    }
+
+    /// The τ-step of the homogeneous model: with d2 solved for the current right-hand side and d1
+    /// for (c, e, f), sets d2 += dτ·d1 and returns (dτ, dκ).
+    fn tau_step(&mut self, factor: f64, dtau_target: f64, d1_den: f64) -> (f64, f64) {
+        let d = &self.data;
+        let c2 = d.dot_c(&self.d2.y) - d.dot_e(&self.d2.nu) - d.dot_f(&self.d2.z);
+        let den = d1_den - self.kappa / self.tau;
+        let dtau = (-factor * self.rtau - dtau_target / self.tau - c2) / den;
+        let dkappa = (dtau_target - self.kappa * dtau) / self.tau;
+        self.d2.axpy(dtau, &self.d1);
+        (dtau, dkappa)
+    }
+
+    /// The right-hand side `(−f·r_y, −f·r_ν)` of the linear equations.
+    fn linear_rhs(&mut self, f: f64) {
+        self.r1.scaled_from(-f, &self.ry);
+        for (r, v) in self.r2.iter_mut().zip(&self.rnu) {
+            *r = [-f * v[0], -f * v[1]];
+        }
+    }
+
+    fn failure(&self, fallback: SolveStatus) -> SolveStatus {
+        if self.has_best {
+            SolveStatus::AlmostSolved
+        } else {
+            fallback
+        }
+    }
+
+    /// Runs the interior-point iterations on the loaded data; the solution's u is left in
+    /// `best_u` (status usable) or in y/τ.
+    fn iterate(&mut self, warm_u: Option<&[f64]>) -> (SolveStatus, u32) {
+        let st = self.settings.clone();
+        let tol = (st.tol_gap_abs, st.tol_gap_rel);
+        let reduced = (st.reduced_tol_gap, st.reduced_tol_gap);
+        self.has_best = false;
+        // Starting inputs: the LQ surrogate, or the warm start when it is at least as good
+        // (a poor guess would cost more iterations than it saves).
+        let mut guess = std::mem::take(&mut self.guess);
+        let have_lq = self.kkt.lq_guess(&self.data, &self.reference, &mut guess);
+        let use_warm = match warm_u {
+            Some(w) => {
+                !have_lq || self.guess_cost(w, WARM_MARGIN) <= self.guess_cost(&guess, MARGIN)
+            }
+            None => false,
+        };
+        let start = if use_warm {
+            warm_u
+        } else if have_lq {
+            Some(&guess[..])
+        } else {
+            None
+        };
+        let (mu0, margin) = if use_warm {
+            (WARM_MU0, WARM_MARGIN)
+        } else {
+            let j = if have_lq {
+                self.guess_cost(&guess, MARGIN)
+            } else {
+                f64::INFINITY
+            };
+            let mu0 = MU0_PER_COST * j / self.data.degree() as f64;
+            (mu0.clamp(MU0_MIN, MU0_MAX), MARGIN)
+        };
+        self.structured_start(start, mu0, margin);
+        self.guess = guess;
+        if !self.hsde {
+            self.kappa = 0.0;
+        }
+        let deg = self.data.degree() as f64 + if self.hsde { 1.0 } else { 0.0 };
+        let mut mu0 = f64::NAN;
         let mut iter = 0u32;
+        let mut refine_on = false;
+        let mut prev = Info::default();
+        let mut du_last = f64::INFINITY;
+        let mut du_prev = f64::INFINITY;
         loop {
             self.residuals();
-            let mu = (dot(&self.s, &self.z) + self.tau * self.kappa) / deg;
+            let mu = (self.s.dot(&self.z) + self.tau * self.kappa) / deg;
+            if iter == 0 {
+                mu0 = mu;
+            }
             let info = self.info();
-            if std::env::var("HH_DEBUG").is_ok() {
-                eprintln!("it {iter:2} mu {mu:.3e} gap {:.2e}/{:.2e} rp {:.2e} rd {:.2e} kt {:.2e} tau {:.2e} ref {}", info.gap_abs, info.gap_rel, info.res_p, info.res_d, info.ktratio, self.tau, self.last_refinements);
-            }
             if !(mu.is_finite() && info.res_p.is_finite() && info.res_d.is_finite()) {
-                return (SolveStatus::NumericalError, iter);
+                return (self.failure(SolveStatus::NumericalError), iter);
             }
-            if self.is_solved(&info, st.tol_gap_abs, st.tol_gap_rel, st.tol_feas) {
+            // Input test: the remaining error in u₀ if the last steps keep contracting at the
+            // observed rate, and in any case a last step ≤ 10·tol_input.
+            let rho = (du_last / du_prev).min(0.99);
+            let du_err = du_last * rho / (1.0 - rho);
+            if Self::is_solved(&info, tol, st.tol_feas)
+                && du_err.max(du_last * 0.1) <= st.tol_input
+                && self.hard_ok(st.tol_feas)
+            {
+                self.save_best();
                 return (SolveStatus::Solved, iter);
             }
             if info.infeasible {
                 return (SolveStatus::Infeasible, iter);
             }
-            let almost = |s: &Self| {
-                s.is_solved(
-                    &info,
-                    st.reduced_tol_gap,
-                    st.reduced_tol_gap,
-                    st.reduced_tol_feas,
-                )
-            };
+            if Self::is_solved(&info, reduced, st.reduced_tol_feas) {
+                self.save_best();
+            }
             if iter >= st.max_iterations {
-                let status = if almost(self) {
-                    SolveStatus::AlmostSolved
-                } else {
-                    SolveStatus::MaxIterations
-                };
-                return (status, iter);
+                return (self.failure(SolveStatus::MaxIterations), iter);
             }
             if !self.update_scaling() || !self.kkt.factor(&self.data, &self.sc) {
-                let status = if almost(self) {
-                    SolveStatus::AlmostSolved
-                } else {
-                    SolveStatus::NumericalError
-                };
-                return (status, iter);
+                return (self.failure(SolveStatus::NumericalError), iter);
             }
             iter += 1;
+            // Exact directions shrink the linear residuals every step; growth means the Riccati
+            // solve lost accuracy, so refinement stays on from then on.
+            let grew = |now: f64, before: f64| now > 1e-12 && now > 2.0 * before;
+            if iter > 1 && (grew(info.res_p, prev.res_p) || grew(info.res_d, prev.res_d)) {
+                refine_on = true;
+            }
+            prev = info;
+            let refine = refine_on || mu < REFINE_FROM * mu0;
 
-            // Direction for the τ column: K d1 = (c, e, f).
-            self.data.fill_c(&mut self.rhs1);
-            self.rhs2.copy_from_slice(&self.data.e);
-            self.rhs3.copy_from_slice(&self.data.fv);
-            self.kkt_solve(true);
-            let d = &self.data;
-            let d1_den = d.dot_c(&self.d1.y) - dot(&d.e, &self.d1.nu) - dot(&d.fv, &self.d1.z);
+            let mut d1_den = 0.0;
+            if self.hsde {
+                // Direction of the τ column: K d1 = (c, e, f).
+                self.data.fill_c(&mut self.r1);
+                self.r2.copy_from_slice(&self.data.e);
+                self.data.fill_f(&mut self.r3);
+                self.kkt_solve(true, refine);
+                let d = &self.data;
+                d1_den = d.dot_c(&self.d1.y) - d.dot_e(&self.d1.nu) - d.dot_f(&self.d1.z);
+            }
 
-            // Predictor (affine scaling): σ = 0, dsv = −λ∘λ.
-            for i in 0..l.nn {
-                self.dsv[i] = -self.lambda[i] * self.lambda[i];
-            }
-            for c in 0..l.nsoc() {
-                let i = l.nn + 3 * c;
-                let lam = get3(&self.lambda, i);
-                let p = soc_prod(&lam, &lam);
-                set3(&mut self.dsv, i, [-p[0], -p[1], -p[2]]);
-            }
-            for (r, v) in self.rhs1.iter_mut().zip(&self.ry) {
-                *r = -v;
-            }
-            for (r, v) in self.rhs2.iter_mut().zip(&self.rnu) {
-                *r = -v;
-            }
-            self.set_rhs3(1.0);
-            self.kkt_solve(false);
-            let tk = -self.tau * self.kappa;
-            let (dtau_a, dkappa_a) = self.combine(1.0, tk, d1_den);
-            let alpha_a = self.step_length(dtau_a, dkappa_a).min(1.0);
+            // Predictor (affine scaling): σ = 0, W(λ\(−λ∘λ)) = −s.
+            self.linear_rhs(1.0);
+            self.r3.copy_from(&self.rz);
+            self.r3.axpy(1.0, &self.s);
+            scale_cvec(&mut self.r3, -1.0);
+            // Refined too: although it only sets σ and the second-order term, skipping it was
+            // measured to cost iterations and accuracy on hard instances.
+            self.kkt_solve(false, refine);
+            let (dtau_a, dkappa_a) = if self.hsde {
+                self.tau_step(1.0, -self.tau * self.kappa, d1_den)
+            } else {
+                (0.0, 0.0)
+            };
+            self.recover_ds(1.0);
+            let alpha_a = self.step_length(dtau_a, dkappa_a, 1.0);
             let sigma = (1.0 - alpha_a).powi(3).clamp(0.0, 1.0);
 
-            // Corrector: dsv = −λ∘λ − (W⁻¹ds_a)∘(W dz_a) + σμe.
-            let smu = sigma * mu;
-            for i in 0..l.nn {
-                self.dsv[i] = -self.lambda[i] * self.lambda[i] - self.ds[i] * self.d2.z[i] + smu;
-            }
-            for c in 0..l.nsoc() {
-                let i = l.nn + 3 * c;
-                let sc = &self.sc.soc[c];
-                let a = sc.apply_winv(&get3(&self.ds, i));
-                let b = sc.apply_w(&get3(&self.d2.z, i));
-                let corr = soc_prod(&a, &b);
-                let lam = get3(&self.lambda, i);
-                let p = soc_prod(&lam, &lam);
-                set3(
-                    &mut self.dsv,
-                    i,
-                    [-p[0] - corr[0] + smu, -p[1] - corr[1], -p[2] - corr[2]],
-                );
-            }
-            let tk = -self.tau * self.kappa - dtau_a * dkappa_a + smu;
+            // Corrector.
+            self.corrector_rhs(sigma, mu);
             let factor = 1.0 - sigma;
-            for (r, v) in self.rhs1.iter_mut().zip(&self.ry) {
-                *r = -factor * v;
+            self.linear_rhs(factor);
+            self.kkt_solve(false, refine);
+            let (dtau, dkappa) = if self.hsde {
+                let target = -self.tau * self.kappa - dtau_a * dkappa_a + sigma * mu;
+                self.tau_step(factor, target, d1_den)
+            } else {
+                (0.0, 0.0)
+            };
+            self.recover_ds(factor);
+            let alpha =
+                (STEP_FRACTION * self.step_length(dtau, dkappa, 1.0 / STEP_FRACTION)).min(1.0);
+            if alpha <= 1e-10 || alpha.is_nan() {
+                return (self.failure(SolveStatus::NumericalError), iter);
             }
-            for (r, v) in self.rhs2.iter_mut().zip(&self.rnu) {
-                *r = -factor * v;
+            let (tau_old, tau_new) = (
+                self.tau,
+                self.tau + if self.hsde { alpha * dtau } else { 0.0 },
+            );
+            // Only the first input is applied by a receding-horizon controller; later ones are
+            // often poorly determined (flat objective) and would stall the test.
+            let (u, du) = (self.y.u[0], self.d2.y.u[0]);
+            du_prev = du_last;
+            du_last = ((u + alpha * du) / tau_new - u / tau_old).abs();
+            self.y.axpy(alpha, &self.d2.y);
+            for (v, dv) in self.nu.iter_mut().zip(&self.d2.nu) {
+                v[0] += alpha * dv[0];
+                v[1] += alpha * dv[1];
             }
-            self.set_rhs3(factor);
-            self.kkt_solve(false);
-            let (dtau, dkappa) = self.combine(factor, tk, d1_den);
-            let alpha = (STEP_FRACTION * self.step_length(dtau, dkappa)).min(1.0);
-            if std::env::var("HH_DEBUG").is_ok() {
-                self.blocking();
-                eprintln!("     alpha_a {alpha_a:.3e} sigma {sigma:.3e} alpha {alpha:.3e}");
+            self.z.axpy(alpha, &self.d2.z);
+            self.s.axpy(alpha, &self.ds);
+            if self.hsde {
+                self.tau += alpha * dtau;
+                self.kappa += alpha * dkappa;
             }
-            if !(alpha > 1e-10) {
-                let status = if almost(self) {
-                    SolveStatus::AlmostSolved
-                } else {
-                    SolveStatus::NumericalError
-                };
-                return (status, iter);
-            }
-            for (a, b) in self.y.iter_mut().zip(&self.d2.y) {
-                *a += alpha * b;
-            }
-            for (a, b) in self.nu.iter_mut().zip(&self.d2.nu) {
-                *a += alpha * b;
-            }
-            for (a, b) in self.z.iter_mut().zip(&self.d2.z) {
-                *a += alpha * b;
-            }
-            for (a, b) in self.s.iter_mut().zip(&self.ds) {
-                *a += alpha * b;
-            }
-            self.tau += alpha * dtau;
-            self.kappa += alpha * dkappa;
         }
     }
 
-    /// Solves a validated problem; returns (status, iterations) and leaves u/τ in `self.y`.
-    fn solve_valid(&mut self, p: &HorizonProblem) -> (SolveStatus, u32) {
+    /// Whether the plan rolled out from the current inputs (clamped, as reported) satisfies every
+    /// kept hard constraint to `5·tol·(1 + 10⁻³|h|)`: the interior-point residuals alone bound
+    /// the violation only relative to the data scale.
+    fn hard_ok(&mut self, tol: f64) -> bool {
+        let d = &self.data;
+        if d.hard.is_empty() {
+            return true;
+        }
+        let ti = 1.0 / self.tau;
+        let mut x = [0.0; 2];
+        let mut j = 0;
+        for m in 1..=d.n {
+            let u = (self.y.u[m - 1] * ti).clamp(d.lo[m - 1], d.hi[m - 1]);
+            let ax = if m == 1 {
+                [0.0; 2]
+            } else {
+                data::mat_vec(&d.a, x)
+            };
+            x = [
+                ax[0] + d.b[0] * u + d.e[m - 1][0],
+                ax[1] + d.b[1] * u + d.e[m - 1][1],
+            ];
+            while j < d.hard.len() && d.hard[j].stage == m {
+                let c = &d.hard[j];
+                if c.h - data::dot2(c.g, x) > 5.0 * tol * (1.0 + 1e-3 * c.h.abs()) {
+                    return false;
+                }
+                j += 1;
+            }
+        }
+        true
+    }
+
+    fn save_best(&mut self) {
+        let ti = 1.0 / self.tau;
+        for (b, u) in self.best_u.iter_mut().zip(&self.y.u) {
+            *b = u * ti;
+        }
+        self.has_best = true;
+    }
+
+    /// Solves a validated problem; returns (status, iterations).
+    fn solve_valid(
+        &mut self,
+        p: &HorizonProblem,
+        warm: Option<&HorizonSolution>,
+    ) -> (SolveStatus, u32) {
         if p.u_lo.iter().zip(&p.u_hi).any(|(lo, hi)| lo > hi) {
             return (SolveStatus::Infeasible, 0);
         }
@@ -596,81 +723,74 @@ impl FastSolver {
         self.reference.extend_from_slice(&p.reference);
         self.resize();
         self.last_refinements = 0;
-        self.iterate()
+        // Degenerate boxes have no strictly feasible point: use the embedding there too.
+        let degenerate = p
+            .u_lo
+            .iter()
+            .zip(&p.u_hi)
+            .any(|(lo, hi)| hi - lo <= 1e-9 * (1.0 + lo.abs().max(hi.abs())));
+        self.hsde = self.force_homogeneous || !self.data.hard.is_empty() || degenerate;
+        let warm_u = match warm {
+            Some(w)
+                if self.settings.warm_start
+                    && w.u.len() == p.horizon
+                    && w.u.iter().all(|v| v.is_finite()) =>
+            {
+                Some(w.u.as_slice())
+            }
+            _ => None,
+        };
+        self.iterate(warm_u)
     }
+}
+
+fn scale_cvec(v: &mut CVec, a: f64) {
+    v.bx.iter_mut().for_each(|x| {
+        x[0] *= a;
+        x[1] *= a
+    });
+    v.ab.iter_mut().for_each(|x| {
+        x[0] *= a;
+        x[1] *= a
+    });
+    v.hd.iter_mut().for_each(|x| *x *= a);
+    v.sf.iter_mut().for_each(|x| {
+        x[0] *= a;
+        x[1] *= a
+    });
+    v.sc.iter_mut().for_each(|x| {
+        x[0] *= a;
+        x[1] *= a;
+        x[2] *= a
+    });
 }
 
 impl HorizonSolver for FastSolver {
     fn solve(
         &mut self,
         problem: &HorizonProblem,
-        _warm_start: Option<&HorizonSolution>,
+        warm_start: Option<&HorizonSolution>,
     ) -> HorizonSolution {
         if validate(problem).is_err() {
             return invalid_solution(problem);
         }
-        let (status, iters) = self.solve_valid(problem);
-        let n = problem.horizon;
-        let raw: Option<Vec<f64>> = match status {
-            SolveStatus::Infeasible | SolveStatus::NumericalError => None,
-            _ if self.tau > 0.0 && self.y.len() >= n => {
-                Some(self.y[..n].iter().map(|u| u / self.tau).collect())
+        let (status, iters) = self.solve_valid(problem, warm_start);
+        let raw = if status.is_usable() {
+            Some(&self.best_u[..])
+        } else if status == SolveStatus::MaxIterations && self.tau > 0.0 {
+            // Not converged: the current iterate is still the best finite guess we have.
+            let ti = 1.0 / self.tau;
+            for (b, u) in self.best_u.iter_mut().zip(&self.y.u) {
+                *b = u * ti;
             }
-            _ => None,
+            Some(&self.best_u[..])
+        } else {
+            None
         };
-        finish(problem, raw.as_deref(), status, iters)
+        finish(problem, raw, status, iters, self.settings.reduced_tol_feas)
     }
 
     fn backend(&self) -> Backend {
         Backend::Fast
-    }
-}
-
-impl FastSolver {
-    fn blocking(&self) {
-        let l = self.data.lay;
-        let mut best = (f64::INFINITY, String::new());
-        for i in 0..l.nn {
-            for (nm, x, d) in [("s", self.s[i], self.ds[i]), ("z", self.z[i], self.d2.z[i])] {
-                if d < 0.0 && -x / d < best.0 {
-                    let kind = if i < l.c_abs {
-                        "box"
-                    } else if i < l.c_hard {
-                        "abs"
-                    } else if i < l.c_soft {
-                        "hard"
-                    } else {
-                        "soft"
-                    };
-                    best = (
-                        -x / d,
-                        format!(
-                            "{kind}{nm} row {i} x {x:.2e} d {d:.2e} other {:.2e}",
-                            if nm == "s" { self.z[i] } else { self.s[i] }
-                        ),
-                    );
-                }
-            }
-        }
-        for c in 0..l.nsoc() {
-            let i = l.nn + 3 * c;
-            let a = soc_step_length(&get3(&self.s, i), &get3(&self.ds, i));
-            if a < best.0 {
-                best = (a, format!("soc s cone {c} {:?}", get3(&self.s, i)));
-            }
-            let a = soc_step_length(&get3(&self.z, i), &get3(&self.d2.z, i));
-            if a < best.0 {
-                best = (a, format!("soc z cone {c} {:?}", get3(&self.z, i)));
-            }
-        }
-        eprintln!("     block {:.3e}: {}", best.0, best.1);
-    }
-    #[doc(hidden)]
-    pub fn debug_sizes(&self) -> String {
-        let l = self.data.lay;
-        format!(
-            "n {} nabs {} nh {} ns {} ny {} nn {} nc {}",
-            l.n, l.nabs, l.nh, l.ns, l.ny, l.nn, l.nc
-        )
     }
 }
