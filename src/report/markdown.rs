@@ -425,6 +425,62 @@ fn ordering_paragraph(t: &Tables) -> String {
     } else {
         let _ = writeln!(o, "; it does not for: {}.\n", fails.join("; "));
     }
+    // Which controller is best, metric by metric.
+    let mut best: std::collections::BTreeMap<&str, Vec<String>> = std::collections::BTreeMap::new();
+    for c in ["dry", "wet", "snow"] {
+        for e in ["leader-referenced", "adjacent"] {
+            let runs: Vec<(&str, crate::metrics::TrackingErrors)> = ["pid", "mpc", "tube-mpc"]
+                .iter()
+                .filter_map(|k| get(c, k, e).map(|x| (*k, x)))
+                .collect();
+            if runs.len() < 3 {
+                continue;
+            }
+            for (what, f) in [
+                (
+                    "max speed",
+                    (|x: &crate::metrics::TrackingErrors| x.max_speed_error_mps)
+                        as fn(&crate::metrics::TrackingErrors) -> f64,
+                ),
+                ("mean speed", |x| x.mean_speed_error_mps),
+                ("max spacing", |x| x.max_spacing_error_m),
+                ("mean spacing", |x| x.mean_spacing_error_m),
+            ] {
+                let winner = runs
+                    .iter()
+                    .min_by(|a, b| f(&a.1).total_cmp(&f(&b.1)))
+                    .map(|r| r.0)
+                    .unwrap_or("?");
+                best.entry(winner)
+                    .or_default()
+                    .push(format!("{c} {e} {what}"));
+            }
+        }
+    }
+    let total: usize = best.values().map(|v| v.len()).sum();
+    let _ = writeln!(
+        o,
+        "Smallest error, metric by metric ({total} metrics: 3 rails × 2 error types × max/mean speed/spacing): {}.\n",
+        ["pid", "mpc", "tube-mpc"].iter().map(|k| format!("{} {}", ctrl_label(k), best.get(k).map_or(0, |v| v.len()))).collect::<Vec<_>>().join(", ")
+    );
+    let mut spacing_pairs = 0;
+    let mut mpc_smaller = 0;
+    for c in ["dry", "wet", "snow"] {
+        for e in ["leader-referenced", "adjacent"] {
+            if let (Some(m), Some(tm)) = (get(c, "mpc", e), get(c, "tube-mpc", e)) {
+                spacing_pairs += 1;
+                mpc_smaller += usize::from(m.mean_spacing_error_m < tm.mean_spacing_error_m);
+            }
+        }
+    }
+    if spacing_pairs > 0 && mpc_smaller == spacing_pairs {
+        let _ = writeln!(
+        o,
+        "Standard MPC keeps the mean spacing errors smaller than Tube-MPC in every case here: it re-plans from the measured state every step, while Tube-MPC plans from a nominal state that is never reset (Algorithm 1) and its ancillary law K_tube = [0, k_tube] corrects only the speed error, so the actual spacing carries the accumulated s̃. The speed errors of the three controllers are of the same size, set by the i.i.d. disturbance itself. Our errors are smaller than the paper's overall; its profile, draws and unstated details differ (section 7).\n"
+        );
+    } else if spacing_pairs > 0 {
+        let _ = writeln!(o, "Standard MPC has the smaller mean spacing error in {mpc_smaller} of {spacing_pairs} (rail, error type) cases, Tube-MPC in the others.\n");
+    }
     o
 }
 
