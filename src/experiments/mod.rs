@@ -2,5 +2,6 @@
 //! controller, with identical disturbance draws) and Monte Carlo campaigns ([`montecarlo`]).
 
 pub mod montecarlo;
+pub mod parallel;
 pub mod study;
 pub mod tables;

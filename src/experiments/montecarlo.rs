@@ -1,16 +1,14 @@
 //! Monte Carlo campaigns: N seeded runs in parallel, and the distribution of each metric
 //! (min, median, p95, max) with the counts of safety and tube violations.
 
+use super::parallel::map_jobs;
 use crate::adhesion::RailCondition;
 use crate::control::ControllerKind;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::metrics::{compute, Metrics};
 use crate::scenario::Scenario;
 use crate::sim::{disturbance::stream_seed, run, RunSpec};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
 use serde::Serialize;
-use std::io::IsTerminal;
 
 #[derive(Debug, Clone)]
 pub struct CampaignConfig {
@@ -134,42 +132,20 @@ pub fn run_campaign(scenario: &Scenario, cfg: &CampaignConfig) -> Result<Campaig
     let seeds: Vec<u64> = (0..cfg.runs as u64)
         .map(|k| stream_seed(scenario.seed, 1000 + k))
         .collect();
-    let bar = if cfg.progress && std::io::stderr().is_terminal() {
-        let b =
-            ProgressBar::with_draw_target(Some(seeds.len() as u64), ProgressDrawTarget::stderr());
-        b.set_style(
-            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} runs")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
-    let work = || -> Vec<Result<Metrics>> {
-        seeds
-            .par_iter()
-            .map(|&seed| {
-                let mut spec = RunSpec::new(cfg.controller, cfg.condition);
-                spec.rho = Some(cfg.rho);
-                spec.seed = Some(seed);
-                spec.steps = cfg.steps;
-                let r = run(scenario, spec)?;
-                let m = compute(&r, scenario.metrics.steady_state_start_s);
-                bar.inc(1);
-                Ok(m)
-            })
-            .collect()
-    };
-    let results = match cfg.jobs {
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build()
-            .map_err(|e| Error::Other(format!("cannot start {n} worker threads: {e}")))?
-            .install(work),
-        None => work(),
-    };
-    bar.finish_and_clear();
-    let metrics = results.into_iter().collect::<Result<Vec<_>>>()?;
+    let metrics = map_jobs(
+        &seeds,
+        cfg.jobs,
+        cfg.progress,
+        |&seed| {
+            let mut spec = RunSpec::new(cfg.controller, cfg.condition);
+            spec.rho = Some(cfg.rho);
+            spec.seed = Some(seed);
+            spec.steps = cfg.steps;
+            let r = run(scenario, spec)?;
+            Ok(compute(&r, scenario.metrics.steady_state_start_s))
+        },
+        |&seed| format!("seed {seed}"),
+    )?;
     let distributions = METRICS
         .iter()
         .map(|(name, get)| MetricDistribution {

@@ -3,16 +3,14 @@
 //! the same disturbance draws. Runs go in parallel over a rayon pool, with a progress bar on a
 //! terminal.
 
+use super::parallel::map_jobs;
 use crate::adhesion::summary::{summarise, ConditionSummary, SummaryInputs};
 use crate::adhesion::RailCondition;
 use crate::control::ControllerKind;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::metrics::{compute, Metrics};
 use crate::scenario::Scenario;
 use crate::sim::{run, RunResult, RunSpec};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
-use std::io::IsTerminal;
 use std::time::Instant;
 
 /// What to run.
@@ -86,55 +84,30 @@ pub fn run_study(scenario: &Scenario, config: StudyConfig) -> Result<Study> {
             }
         }
     }
-    let bar = if config.progress && std::io::stderr().is_terminal() {
-        let b =
-            ProgressBar::with_draw_target(Some(jobs.len() as u64), ProgressDrawTarget::stderr());
-        b.set_style(
-            ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} runs  {msg}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
     let steps = config.steps.unwrap_or_else(|| scenario.steps());
-    let work = || -> Vec<Result<StudyRun>> {
-        jobs.par_iter()
-            .map(|&(controller, condition, rho)| {
-                let mut spec = RunSpec::new(controller, condition);
-                spec.rho = Some(rho);
-                spec.steps = Some(steps);
-                spec.record_timing = config.record_timing;
-                let result = run(scenario, spec)?;
-                let metrics = compute(&result, scenario.metrics.steady_state_start_s);
-                bar.inc(1);
-                bar.set_message(format!(
-                    "{} {} rho={rho}",
-                    controller.label(),
-                    condition.name()
-                ));
-                Ok(StudyRun {
-                    controller,
-                    condition,
-                    rho,
-                    metrics,
-                    result,
-                })
+    let runs = map_jobs(
+        &jobs,
+        config.jobs,
+        config.progress,
+        |&(controller, condition, rho)| {
+            let mut spec = RunSpec::new(controller, condition);
+            spec.rho = Some(rho);
+            spec.steps = Some(steps);
+            spec.record_timing = config.record_timing;
+            let result = run(scenario, spec)?;
+            let metrics = compute(&result, scenario.metrics.steady_state_start_s);
+            Ok(StudyRun {
+                controller,
+                condition,
+                rho,
+                metrics,
+                result,
             })
-            .collect()
-    };
-    let results = match config.jobs {
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build()
-            .map_err(|e| Error::Other(format!("cannot start {n} worker threads: {e}")))?
-            .install(work),
-        None => work(),
-    };
-    bar.finish_and_clear();
-    let runs = results.into_iter().collect::<Result<Vec<_>>>()?;
+        },
+        |&(controller, condition, rho)| {
+            format!("{} {} rho={rho}", controller.label(), condition.name())
+        },
+    )?;
     let adhesion = summarise(&SummaryInputs {
         loco: &scenario.locomotive,
         mass_kg: scenario.train.mass_kg(),
