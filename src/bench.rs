@@ -143,12 +143,10 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
         }
         let mut sc = s.clone();
         sc.control.solver = backend;
-        let mut spec = RunSpec::new(ControllerKind::TubeMpc, RailCondition::Dry);
+        // RunSpec records timing by default: the per-step times come from it.
+        let spec = RunSpec::new(ControllerKind::TubeMpc, RailCondition::Dry);
         let t0 = Instant::now();
-        let r = run(&sc, {
-            spec.record_timing = true;
-            spec
-        })?;
+        let r = run(&sc, spec)?;
         let total = t0.elapsed().as_secs_f64();
         let mut steps = r.step_times_s.clone();
         rows.push(row(

@@ -245,10 +245,7 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
         safety_violations: rows.iter().filter(|r| r.safety_violation).count(),
         speed_limit_violations: rows.iter().filter(|r| r.speed_limit_violation).count(),
         actuator_violations: rows.iter().filter(|r| r.actuator_violation).count(),
-        solver_fallbacks: rows
-            .iter()
-            .filter(|r| !r.fallback.is_empty() && r.fallback != "safe_mode")
-            .count(),
+        solver_fallbacks: rows.iter().filter(|r| !r.fallback.is_empty()).count(),
         solver_failures: rows
             .iter()
             .filter(|r| {

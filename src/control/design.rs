@@ -3,7 +3,7 @@
 //! stability conditions (35) evaluated numerically and reported rather than assumed.
 
 use super::dare::{eigen_moduli, lqr_gain, solve_dare, sym_eigenvalues};
-use super::model::PredictionModel;
+use super::model::{mat_vec, PredictionModel};
 use super::tube::Tube;
 use crate::adhesion::disturbance_bound::EtaProblem;
 use crate::adhesion::{eta, InputLimits, RailCondition};
@@ -180,10 +180,6 @@ impl ControlDesign {
             [a[1][0] + b[1] * k[0], a[1][1] + b[1] * k[1]],
         ]
     }
-}
-
-fn mat_vec(m: &Mat2, x: Vec2) -> Vec2 {
-    super::model::mat_vec(m, x)
 }
 
 /// AᵀPA.

@@ -240,11 +240,10 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
             let st = states[j];
             let d_i = (i - 1) as f64 * phys.desired_gap(v1);
             let x = [s1 - st.position_m - d_i, v1 - st.speed_mps];
-            let leader_known = match leader_links[j].receive(k) {
-                Some(m) => m.payload.shifted(k - m.sent_step, dt),
-                None => plan.shifted(0, dt),
+            let (leader_known, leader_age) = match leader_links[j].receive(k) {
+                Some(m) => (m.payload.shifted(k - m.sent_step, dt), k - m.sent_step),
+                None => (plan.shifted(0, dt), k),
             };
-            let leader_age = leader_links[j].receive(k).map_or(k, |m| k - m.sent_step);
             let (pred, pred_age) = if i == 2 {
                 (None, leader_age)
             } else {
@@ -387,11 +386,7 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
                     (st.position_m, st.speed_mps),
                 )
             };
-            let tb = if j > 0 {
-                tube.unwrap_or(design.tube)
-            } else {
-                design.tube
-            };
+            let tb = design.tube;
             let has_tube = j > 0 && spec.controller == ControllerKind::TubeMpc;
             if j > 0 && gap < safe {
                 events.push(Event {
@@ -464,13 +459,10 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
         .iter_mut()
         .flat_map(|f| f.take_captured())
         .collect();
-    for l in leader_links.iter().chain(std::iter::empty()) {
-        counters.messages_sent += l.sent;
-        counters.messages_lost += l.lost;
-    }
-    for l in &traj_links {
-        counters.messages_sent += l.sent;
-        counters.messages_lost += l.lost;
+    let link_counts = leader_links.iter().map(|l| (l.sent, l.lost));
+    for (sent, lost) in link_counts.chain(traj_links.iter().map(|l| (l.sent, l.lost))) {
+        counters.messages_sent += sent;
+        counters.messages_lost += lost;
     }
     Ok(RunResult {
         spec,
