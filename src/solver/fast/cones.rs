@@ -172,23 +172,28 @@ impl SocScaling {
         ]
     }
 
-    /// The blocks of `W⁻² = [[g00, g01ᵀ], [g01, G11]]` needed to eliminate the epigraph variable t
-    /// of `(t, v)`: returns `(g00, g01, S)` with `S = G11 − g01 g01ᵀ / g00` as `[s00, s01, s11]`.
-    /// Closed forms (from w̄₀² = 1 + ‖w̄₁‖²) avoid the cancellation of the explicit Schur complement.
+    /// The elimination of the epigraph variable t of `(t, v)` from the block
+    /// `W⁻² = [[g00, g01ᵀ], [g01, G11]]`: returns `(1/g00, g01/g00, S)` with the Schur complement
+    /// `S = G11 − g01 g01ᵀ / g00` as `[s00, s01, s11]`.
+    ///
+    /// With `q = 1 + 2‖w̄₁‖²` (so that `w̄₀² = 1 + ‖w̄₁‖²`) every entry has a closed form without
+    /// cancellation: `S = η⁻² (I + 2 (w̄₁^⊥)(w̄₁^⊥)ᵀ) / q` with `w̄₁^⊥ = (−w̄₂, w̄₁)`, `g01/g00 = −2w̄₀w̄₁/q`
+    /// (bounded by 1 in norm). Forming S as `G11 − g01g01ᵀ/g00` instead loses the digits that
+    /// `w̄₁` gains near the end of a solve, and with them the accuracy of the Riccati solve.
     #[inline(always)]
-    pub fn winv2_blocks(&self) -> (f64, [f64; 2], [f64; 3]) {
+    pub fn epigraph_elimination(&self) -> (f64, [f64; 2], [f64; 3]) {
         let [w0, w1, w2] = self.w;
-        let ie2 = self.inv_eta2;
         let q = 1.0 + 2.0 * (w1 * w1 + w2 * w2);
-        let g00 = ie2 * q;
-        let g01 = [-2.0 * ie2 * w0 * w1, -2.0 * ie2 * w0 * w2];
-        let f = 2.0 / q;
+        let iq = 1.0 / q;
+        let ipiv = self.eta2 * iq;
+        let h = [-2.0 * w0 * w1 * iq, -2.0 * w0 * w2 * iq];
+        let e = self.inv_eta2 * iq;
         let s = [
-            ie2 * (1.0 - f * w1 * w1),
-            -ie2 * f * w1 * w2,
-            ie2 * (1.0 - f * w2 * w2),
+            e * (1.0 + 2.0 * w2 * w2),
+            -2.0 * e * w1 * w2,
+            e * (1.0 + 2.0 * w1 * w1),
         ];
-        (g00, g01, s)
+        (ipiv, h, s)
     }
 }
 
@@ -311,10 +316,11 @@ mod tests {
                         sc.apply_winv2(&e)
                     })
                     .collect();
-                let (g00, g01, sch) = sc.winv2_blocks();
+                let (ipiv, h, sch) = sc.epigraph_elimination();
+                let g00 = cols[0][0];
                 assert!(close(
-                    &[g00, g01[0], g01[1]],
-                    &[cols[0][0], cols[0][1], cols[0][2]],
+                    &[ipiv * g00, h[0] * g00, h[1] * g00],
+                    &[1.0, cols[0][1], cols[0][2]],
                     1e-10
                 ));
                 let dense = [

@@ -37,6 +37,15 @@ fn add_congruence(h: &mut Sym2, w: &Mat2, s: &Sym2) {
     h[2] += w[0][1] * sw01 + w[1][1] * sw11;
 }
 
+/// `[g_a g_b/(g_a+g_b), g_a/(g_a+g_b), 1/(g_a+g_b)]` of a nonnegative pair eliminated through
+/// its shared variable.
+#[inline(always)]
+fn pair_elimination([ga, gb]: V2) -> [f64; 3] {
+    let ipiv = 1.0 / (ga + gb);
+    let fa = ga * ipiv;
+    [gb * fa, fa, ipiv]
+}
+
 /// The cone scaling the KKT matrix is built from: `W⁻² = z/s` (`g*`) and `W² = s/z` (`w*`) per
 /// nonnegative row, NT scalings per SOC.
 #[derive(Debug, Default, Clone)]
@@ -114,13 +123,16 @@ pub struct Kkt {
     /// Reduced Hessian of u_m (m = 0..n−1) and of x_m (m = 1..n, index m).
     hu: Vec<f64>,
     hx: Vec<Sym2>,
-    /// Reciprocal pivots of the eliminated epigraphs and slacks, and their cross terms.
-    abs_piv: Vec<f64>,
-    abs_cross: Vec<f64>,
-    /// SOC epigraphs of stage m (cones a, b).
-    soc_piv: Vec<V2>,
-    soc_cross: Vec<[V2; 2]>,
-    soft_piv: Vec<f64>,
+    /// Eliminated nonnegative pairs (|R u| epigraphs, soft slacks) with scalings (g_a, g_b):
+    /// `[g_a g_b/(g_a+g_b), g_a/(g_a+g_b), 1/(g_a+g_b)]`. Written in these bounded or harmonic
+    /// forms, the eliminations stay accurate when g_a and g_b are orders of magnitude apart.
+    abs_el: Vec<[f64; 3]>,
+    soft_el: Vec<[f64; 3]>,
+    /// SOC epigraphs of stage m (cones a, b): `1/g00`, `g01/g00` and the Schur complement
+    /// (see [`SocScaling::epigraph_elimination`]).
+    soc_ipiv: Vec<V2>,
+    soc_h: Vec<[V2; 2]>,
+    soc_s: Vec<[Sym2; 2]>,
     /// Riccati: P_m (index m = 1..n), 1/(h_m + BᵀP_{m+1}B), gains K_m, P_{m+1}B.
     pm: Vec<Sym2>,
     dinv: Vec<f64>,
@@ -136,11 +148,11 @@ impl Kkt {
         let n = d.n;
         self.hu.resize(n, 0.0);
         self.hx.resize(n + 1, [0.0; 3]);
-        self.abs_piv.resize(d.ab_len(), 0.0);
-        self.abs_cross.resize(d.ab_len(), 0.0);
-        self.soc_piv.resize(n + 1, [0.0; 2]);
-        self.soc_cross.resize(n + 1, [[0.0; 2]; 2]);
-        self.soft_piv.resize(d.soft.len(), 0.0);
+        self.abs_el.resize(d.ab_len(), [0.0; 3]);
+        self.soft_el.resize(d.soft.len(), [0.0; 3]);
+        self.soc_ipiv.resize(n + 1, [0.0; 2]);
+        self.soc_h.resize(n + 1, [[0.0; 2]; 2]);
+        self.soc_s.resize(n + 1, [[0.0; 3]; 2]);
         self.pm.resize(n + 1, [0.0; 3]);
         self.dinv.resize(n, 0.0);
         self.gain.resize(n, [0.0; 2]);
@@ -159,10 +171,11 @@ impl Kkt {
                 let (wa, wb) = d.soc_mats(m);
                 let mut h = [0.0; 3];
                 for (c, w) in [(0usize, wa), (1usize, wb)] {
-                    let (g00, g01, s) = sc.soc[2 * (m - 1) + c].winv2_blocks();
+                    let (ipiv, hv, s) = sc.soc[2 * (m - 1) + c].epigraph_elimination();
                     add_congruence(&mut h, w, &s);
-                    self.soc_piv[m][c] = 1.0 / g00;
-                    self.soc_cross[m][c] = mat_t_vec(w, g01);
+                    self.soc_ipiv[m][c] = ipiv;
+                    self.soc_h[m][c] = hv;
+                    self.soc_s[m][c] = s;
                 }
                 for j in d.hard_at[m]..d.hard_at[m + 1] {
                     let g = d.hard[j].g;
@@ -173,10 +186,9 @@ impl Kkt {
                 }
                 for j in d.soft_at[m]..d.soft_at[m + 1] {
                     let g = d.soft[j].g;
-                    let [ga, gb] = sc.gsf[j];
-                    let ipiv = 1.0 / (ga + gb);
-                    self.soft_piv[j] = ipiv;
-                    let wgt = ga * gb * ipiv;
+                    let el = pair_elimination(sc.gsf[j]);
+                    self.soft_el[j] = el;
+                    let wgt = el[0];
                     h[0] += wgt * g[0] * g[0];
                     h[1] += wgt * g[0] * g[1];
                     h[2] += wgt * g[1] * g[1];
@@ -187,11 +199,9 @@ impl Kkt {
                 let [gl, gh] = sc.gbx[m];
                 let mut hu = gl + gh;
                 if d.has_abs {
-                    let [ga, gb] = sc.gab[m];
-                    let ipiv = 1.0 / (ga + gb);
-                    self.abs_piv[m] = ipiv;
-                    self.abs_cross[m] = d.r * (gb - ga);
-                    hu += 4.0 * r2 * ga * gb * ipiv;
+                    let el = pair_elimination(sc.gab[m]);
+                    self.abs_el[m] = el;
+                    hu += 4.0 * r2 * el[0];
                 }
                 self.hu[m] = hu;
             }
@@ -259,19 +269,17 @@ impl Kkt {
                 let (wa, wb) = d.soc_mats(m);
                 let rx = r1.x[m - 1];
                 rho_x = [-rx[0], -rx[1]];
-                let mut rho_t = [0.0; 2];
                 for (c, w) in [(0usize, wa), (1usize, wb)] {
+                    // Wᵀ (S r_v + (g01/g00) r1_t)
                     let i = 2 * (m - 1) + c;
-                    let v = sc.soc[i].apply_winv2(&r3.sc[i]);
-                    let wt = mat_t_vec(w, [v[1], v[2]]);
-                    let rt = v[0] - r1.ts[m - 1][c];
-                    rho_t[c] = rt;
-                    let f = rt * self.soc_piv[m][c];
-                    let cr = self.soc_cross[m][c];
-                    rho_x[0] += wt[0] - cr[0] * f;
-                    rho_x[1] += wt[1] - cr[1] * f;
+                    let rv = [r3.sc[i][1], r3.sc[i][2]];
+                    let rt = r1.ts[m - 1][c];
+                    let sv = sym_vec(&self.soc_s[m][c], rv);
+                    let hv = self.soc_h[m][c];
+                    let wt = mat_t_vec(w, [sv[0] + hv[0] * rt, sv[1] + hv[1] * rt]);
+                    rho_x[0] += wt[0];
+                    rho_x[1] += wt[1];
                 }
-                out.y.ts[m - 1] = rho_t;
                 for j in d.hard_at[m]..d.hard_at[m + 1] {
                     let g = d.hard[j].g;
                     let v = sc.ghd[j] * r3.hd[j];
@@ -280,12 +288,9 @@ impl Kkt {
                 }
                 for j in d.soft_at[m]..d.soft_at[m + 1] {
                     let g = d.soft[j].g;
-                    let [ga, gb] = sc.gsf[j];
+                    let [hh, fa, _] = self.soft_el[j];
                     let [ra, rb] = r3.sf[j];
-                    let (va, vb) = (ga * ra, gb * rb);
-                    let rs = va + vb - r1.sg[j];
-                    out.y.sg[j] = rs;
-                    let e = va - ga * rs * self.soft_piv[j];
+                    let e = hh * (ra - rb) + fa * r1.sg[j];
                     rho_x[0] += g[0] * e;
                     rho_x[1] += g[1] * e;
                 }
@@ -298,12 +303,10 @@ impl Kkt {
             let [rl, rh] = r3.bx[m];
             let mut rho_u = gl * rl - gh * rh - r1.u[m];
             if d.has_abs {
-                let [ga, gb] = sc.gab[m];
+                let [hh, fa, _] = self.abs_el[m];
                 let [ra, rb] = r3.ab[m];
-                let (va, vb) = (ga * ra, gb * rb);
-                let rt = va + vb - r1.ta[m];
-                out.y.ta[m] = rt;
-                rho_u += r * (vb - va) - self.abs_cross[m] * rt * self.abs_piv[m];
+                // r (g_b − g_a)/(g_a + g_b) = r (1 − 2 f_a)
+                rho_u += 2.0 * r * hh * (rb - ra) + r * (1.0 - 2.0 * fa) * r1.ta[m];
             }
             let p = &self.pm[m + 1];
             let pr = sym_vec(p, r2[m]);
@@ -322,17 +325,19 @@ impl Kkt {
         let mut dx = [0.0; 2];
         for (m, &rm) in r2.iter().enumerate().take(n) {
             if m >= 1 {
-                self.recover_x(d, sc, r3, m, dx, out);
+                self.recover_x(d, sc, r1, r3, m, dx, out);
             }
             let g = self.gain[m];
             let du = g[0] * dx[0] + g[1] * dx[1] + self.kff[m];
             out.y.u[m] = du;
             if d.has_abs {
-                let dt = (out.y.ta[m] - self.abs_cross[m] * du) * self.abs_piv[m];
-                out.y.ta[m] = dt;
-                let [ga, gb] = sc.gab[m];
+                let [hh, fa, ipiv] = self.abs_el[m];
+                let fb = 1.0 - fa;
                 let [ra, rb] = r3.ab[m];
-                out.z.ab[m] = [ga * (ra - dt + r * du), gb * (rb - dt - r * du)];
+                let rt = r1.ta[m];
+                out.y.ta[m] = fa * ra + fb * rb - ipiv * rt - r * (fb - fa) * du;
+                let q = ra - rb + 2.0 * r * du;
+                out.z.ab[m] = [hh * q + fa * rt, -hh * q + fb * rt];
             }
             let [gl, gh] = sc.gbx[m];
             let [rl, rh] = r3.bx[m];
@@ -345,23 +350,35 @@ impl Kkt {
             out.y.x[m] = xn;
             dx = xn;
         }
-        self.recover_x(d, sc, r3, n, dx, out);
+        self.recover_x(d, sc, r1, r3, n, dx, out);
     }
 
     /// Back-substitution of the epigraphs, slacks and duals attached to x_m.
     #[inline(always)]
-    fn recover_x(&self, d: &Data, sc: &Scaling, r3: &CVec, m: usize, dx: V2, out: &mut Dir) {
+    #[allow(clippy::too_many_arguments)]
+    fn recover_x(
+        &self,
+        d: &Data,
+        sc: &Scaling,
+        r1: &YVec,
+        r3: &CVec,
+        m: usize,
+        dx: V2,
+        out: &mut Dir,
+    ) {
         let (wa, wb) = d.soc_mats(m);
-        let rt = out.y.ts[m - 1];
         let mut dt = [0.0; 2];
         for (c, w) in [(0usize, wa), (1usize, wb)] {
+            // With e = r_v − W dx: dt = r_t + (g01/g00)ᵀe − r1_t/g00, dz = (r1_t, S e + (g01/g00) r1_t).
             let i = 2 * (m - 1) + c;
-            let cr = self.soc_cross[m][c];
-            let t = (rt[c] - cr[0] * dx[0] - cr[1] * dx[1]) * self.soc_piv[m][c];
-            dt[c] = t;
             let wx = mat_vec(w, dx);
             let rr = r3.sc[i];
-            out.z.sc[i] = sc.soc[i].apply_winv2(&[rr[0] - t, rr[1] - wx[0], rr[2] - wx[1]]);
+            let e = [rr[1] - wx[0], rr[2] - wx[1]];
+            let rt = r1.ts[m - 1][c];
+            let hv = self.soc_h[m][c];
+            dt[c] = rr[0] + dot2(hv, e) - rt * self.soc_ipiv[m][c];
+            let se = sym_vec(&self.soc_s[m][c], e);
+            out.z.sc[i] = [rt, se[0] + hv[0] * rt, se[1] + hv[1] * rt];
         }
         out.y.ts[m - 1] = dt;
         for j in d.hard_at[m]..d.hard_at[m + 1] {
@@ -370,12 +387,14 @@ impl Kkt {
         }
         for j in d.soft_at[m]..d.soft_at[m + 1] {
             let g = d.soft[j].g;
-            let [ga, gb] = sc.gsf[j];
+            let [hh, fa, ipiv] = self.soft_el[j];
+            let fb = 1.0 - fa;
             let gx = dot2(g, dx);
-            let ds = (out.y.sg[j] - ga * gx) * self.soft_piv[j];
-            out.y.sg[j] = ds;
             let [ra, rb] = r3.sf[j];
-            out.z.sf[j] = [ga * (ra - gx - ds), gb * (rb - ds)];
+            let rs = r1.sg[j];
+            out.y.sg[j] = fa * (ra - gx) + fb * rb - ipiv * rs;
+            let q = ra - gx - rb;
+            out.z.sf[j] = [hh * q + fa * rs, -hh * q + fb * rs];
         }
     }
 
