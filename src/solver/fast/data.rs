@@ -445,6 +445,31 @@ impl Data {
 }
 
 impl Data {
+    /// `out = M y` (the cone rows without their offsets f).
+    pub fn mul_m(&self, y: &YVec, out: &mut CVec) {
+        let n = self.n;
+        let r = self.r;
+        for (o, &u) in out.bx[..n].iter_mut().zip(&y.u[..n]) {
+            *o = [u, -u];
+        }
+        for ((o, &u), &t) in out.ab.iter_mut().zip(&y.u[..n]).zip(&y.ta) {
+            *o = [t - r * u, t + r * u];
+        }
+        let sc = out.sc[..2 * n].as_chunks_mut::<2>().0;
+        for (m, ((o, x), t)) in sc.iter_mut().zip(&y.x[..n]).zip(&y.ts[..n]).enumerate() {
+            let (wa, wb) = self.soc_mats(m + 1);
+            let va = mat_vec(wa, *x);
+            let vb = mat_vec(wb, *x);
+            *o = [[t[0], va[0], va[1]], [t[1], vb[0], vb[1]]];
+        }
+        for (o, c) in out.hd.iter_mut().zip(&self.hard) {
+            *o = dot2(c.g, y.x[c.stage - 1]);
+        }
+        for ((o, c), &sg) in out.sf.iter_mut().zip(&self.soft).zip(&y.sg) {
+            *o = [dot2(c.g, y.x[c.stage - 1]) + sg, sg];
+        }
+    }
+
     /// `(Eᵀν + Mᵀz, E y, M y)` in one stage-wise sweep (the KKT operator without its W² block).
     pub fn apply(
         &self,

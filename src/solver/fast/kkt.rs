@@ -250,6 +250,10 @@ impl Kkt {
     }
 
     /// Solves the KKT system for the factorised scaling into `out`.
+    ///
+    /// Every per-stage array is sliced to its exact length once at the top, so that the two
+    /// sweeps index without bounds checks (they run twice or more per iteration and dominated
+    /// the instruction count when every access was checked).
     pub fn solve(
         &mut self,
         d: &Data,
@@ -262,140 +266,165 @@ impl Kkt {
         let n = d.n;
         let (a, b) = (&d.a, &d.b);
         let r = d.r;
-        // Backward sweep: reduced right-hand sides (aux parts parked in out.y) and Riccati.
-        for m in (0..=n).rev() {
-            let mut rho_x = [0.0; 2];
-            if m >= 1 {
-                let (wa, wb) = d.soc_mats(m);
-                let rx = r1.x[m - 1];
-                rho_x = [-rx[0], -rx[1]];
-                for (c, w) in [(0usize, wa), (1usize, wb)] {
-                    // Wᵀ (S r_v + (g01/g00) r1_t)
-                    let i = 2 * (m - 1) + c;
-                    let rv = [r3.sc[i][1], r3.sc[i][2]];
-                    let rt = r1.ts[m - 1][c];
-                    let sv = sym_vec(&self.soc_s[m][c], rv);
-                    let hv = self.soc_h[m][c];
-                    let wt = mat_t_vec(w, [sv[0] + hv[0] * rt, sv[1] + hv[1] * rt]);
-                    rho_x[0] += wt[0];
-                    rho_x[1] += wt[1];
-                }
-                for j in d.hard_at[m]..d.hard_at[m + 1] {
-                    let g = d.hard[j].g;
-                    let v = sc.ghd[j] * r3.hd[j];
-                    rho_x[0] += g[0] * v;
-                    rho_x[1] += g[1] * v;
-                }
-                for j in d.soft_at[m]..d.soft_at[m + 1] {
-                    let g = d.soft[j].g;
-                    let [hh, fa, _] = self.soft_el[j];
-                    let [ra, rb] = r3.sf[j];
-                    let e = hh * (ra - rb) + fa * r1.sg[j];
-                    rho_x[0] += g[0] * e;
-                    rho_x[1] += g[1] * e;
-                }
+        let na = d.ab_len();
+        let (r1u, r1x, r1ts, r1ta) = (&r1.u[..n], &r1.x[..n], &r1.ts[..n], &r1.ta[..na]);
+        let r2 = &r2[..n];
+        let (r3bx, r3ab) = (&r3.bx[..n], &r3.ab[..na]);
+        let r3sc = r3.sc[..2 * n].as_chunks::<2>().0;
+        let gbx = &sc.gbx[..n];
+        let (soc_ipiv, soc_h, soc_s) = (&self.soc_ipiv[..=n], &self.soc_h[..=n], &self.soc_s[..=n]);
+        let abs_el = &self.abs_el[..na];
+        let (pm, dinv, pb, gain) = (
+            &self.pm[..=n],
+            &self.dinv[..n],
+            &self.pb[..n],
+            &self.gain[..n],
+        );
+        let pv = &mut self.pv[..=n];
+        let kff = &mut self.kff[..n];
+        let hard_at = &d.hard_at[..n + 2];
+        let soft_at = &d.soft_at[..n + 2];
+
+        // Reduced right-hand side of x_m (m ≥ 1): −r1_x plus the eliminated rows of stage m.
+        let rho_x = |m: usize| -> V2 {
+            let (wa, wb) = d.soc_mats(m);
+            let rx = r1x[m - 1];
+            let mut rho = [-rx[0], -rx[1]];
+            let rs = &r3sc[m - 1];
+            let rt = r1ts[m - 1];
+            for (c, w) in [(0usize, wa), (1usize, wb)] {
+                // Wᵀ (S r_v + (g01/g00) r1_t)
+                let sv = sym_vec(&soc_s[m][c], [rs[c][1], rs[c][2]]);
+                let hv = soc_h[m][c];
+                let wt = mat_t_vec(w, [sv[0] + hv[0] * rt[c], sv[1] + hv[1] * rt[c]]);
+                rho[0] += wt[0];
+                rho[1] += wt[1];
             }
-            if m == n {
-                self.pv[n] = rho_x;
-                continue;
+            let (h0, h1) = (hard_at[m], hard_at[m + 1]);
+            for j in h0..h1 {
+                let g = d.hard[j].g;
+                let v = sc.ghd[j] * r3.hd[j];
+                rho[0] += g[0] * v;
+                rho[1] += g[1] * v;
             }
-            let [gl, gh] = sc.gbx[m];
-            let [rl, rh] = r3.bx[m];
-            let mut rho_u = gl * rl - gh * rh - r1.u[m];
-            if d.has_abs {
-                let [hh, fa, _] = self.abs_el[m];
-                let [ra, rb] = r3.ab[m];
+            let (s0, s1) = (soft_at[m], soft_at[m + 1]);
+            for j in s0..s1 {
+                let g = d.soft[j].g;
+                let [hh, fa, _] = self.soft_el[j];
+                let [ra, rb] = r3.sf[j];
+                let e = hh * (ra - rb) + fa * r1.sg[j];
+                rho[0] += g[0] * e;
+                rho[1] += g[1] * e;
+            }
+            rho
+        };
+
+        // Backward sweep: affine cost-to-go p_m and feed-forward k_m.
+        pv[n] = rho_x(n);
+        for m in (0..n).rev() {
+            let [gl, gh] = gbx[m];
+            let [rl, rh] = r3bx[m];
+            let mut rho_u = gl * rl - gh * rh - r1u[m];
+            if m < na {
+                let [hh, fa, _] = abs_el[m];
+                let [ra, rb] = r3ab[m];
                 // r (g_b − g_a)/(g_a + g_b) = r (1 − 2 f_a)
-                rho_u += 2.0 * r * hh * (rb - ra) + r * (1.0 - 2.0 * fa) * r1.ta[m];
+                rho_u += 2.0 * r * hh * (rb - ra) + r * (1.0 - 2.0 * fa) * r1ta[m];
             }
-            let p = &self.pm[m + 1];
-            let pr = sym_vec(p, r2[m]);
-            let pn = self.pv[m + 1];
+            let pr = sym_vec(&pm[m + 1], r2[m]);
+            let pn = pv[m + 1];
             let q = [pn[0] - pr[0], pn[1] - pr[1]];
-            let k = self.dinv[m] * (rho_u + dot2(*b, q));
-            self.kff[m] = k;
+            let k = dinv[m] * (rho_u + dot2(*b, q));
+            kff[m] = k;
             if m >= 1 {
-                let pb = self.pb[m];
-                let at = mat_t_vec(a, [q[0] - pb[0] * k, q[1] - pb[1] * k]);
-                self.pv[m] = [rho_x[0] + at[0], rho_x[1] + at[1]];
+                let rx = rho_x(m);
+                let pbm = pb[m];
+                let at = mat_t_vec(a, [q[0] - pbm[0] * k, q[1] - pbm[1] * k]);
+                pv[m] = [rx[0] + at[0], rx[1] + at[1]];
             }
         }
 
         // Forward sweep: inputs, states, costates, then the stage's epigraphs, slacks and dz.
-        let mut dx = [0.0; 2];
-        for (m, &rm) in r2.iter().enumerate().take(n) {
-            if m >= 1 {
-                self.recover_x(d, sc, r1, r3, m, dx, out);
+        let oy = &mut out.y;
+        let (ou, ox, ots, ota) = (
+            &mut oy.u[..n],
+            &mut oy.x[..n],
+            &mut oy.ts[..n],
+            &mut oy.ta[..na],
+        );
+        let osg = &mut oy.sg;
+        let oz = &mut out.z;
+        let (obx, oab) = (&mut oz.bx[..n], &mut oz.ab[..na]);
+        let osc = oz.sc[..2 * n].as_chunks_mut::<2>().0;
+        let (ohd, osf) = (&mut oz.hd, &mut oz.sf);
+        let onu = &mut out.nu[..n];
+        // Back-substitution of the epigraphs, slacks and duals attached to x_m.
+        let mut recover_x = |m: usize, dx: V2| {
+            let (wa, wb) = d.soc_mats(m);
+            let rs = &r3sc[m - 1];
+            let rt = r1ts[m - 1];
+            let zs = &mut osc[m - 1];
+            let mut dt = [0.0; 2];
+            for (c, w) in [(0usize, wa), (1usize, wb)] {
+                // With e = r_v − W dx: dt = r_t + (g01/g00)ᵀe − r1_t/g00 and
+                // dz = (r1_t, S e + (g01/g00) r1_t).
+                let wx = mat_vec(w, dx);
+                let rr = rs[c];
+                let e = [rr[1] - wx[0], rr[2] - wx[1]];
+                let hv = soc_h[m][c];
+                dt[c] = rr[0] + dot2(hv, e) - rt[c] * soc_ipiv[m][c];
+                let se = sym_vec(&soc_s[m][c], e);
+                zs[c] = [rt[c], se[0] + hv[0] * rt[c], se[1] + hv[1] * rt[c]];
             }
-            let g = self.gain[m];
-            let du = g[0] * dx[0] + g[1] * dx[1] + self.kff[m];
-            out.y.u[m] = du;
-            if d.has_abs {
-                let [hh, fa, ipiv] = self.abs_el[m];
+            ots[m - 1] = dt;
+            let (h0, h1) = (hard_at[m], hard_at[m + 1]);
+            for j in h0..h1 {
+                let g = d.hard[j].g;
+                ohd[j] = sc.ghd[j] * (r3.hd[j] - dot2(g, dx));
+            }
+            let (s0, s1) = (soft_at[m], soft_at[m + 1]);
+            for j in s0..s1 {
+                let g = d.soft[j].g;
+                let [hh, fa, ipiv] = self.soft_el[j];
                 let fb = 1.0 - fa;
-                let [ra, rb] = r3.ab[m];
-                let rt = r1.ta[m];
-                out.y.ta[m] = fa * ra + fb * rb - ipiv * rt - r * (fb - fa) * du;
-                let q = ra - rb + 2.0 * r * du;
-                out.z.ab[m] = [hh * q + fa * rt, -hh * q + fb * rt];
+                let gx = dot2(g, dx);
+                let [ra, rb] = r3.sf[j];
+                let rs = r1.sg[j];
+                osg[j] = fa * (ra - gx) + fb * rb - ipiv * rs;
+                let q = ra - gx - rb;
+                osf[j] = [hh * q + fa * rs, -hh * q + fb * rs];
             }
-            let [gl, gh] = sc.gbx[m];
-            let [rl, rh] = r3.bx[m];
-            out.z.bx[m] = [gl * (rl - du), gh * (rh + du)];
+        };
+        let mut dx = [0.0; 2];
+        for m in 0..n {
+            if m >= 1 {
+                recover_x(m, dx);
+            }
+            let g = gain[m];
+            let du = g[0] * dx[0] + g[1] * dx[1] + kff[m];
+            ou[m] = du;
+            if m < na {
+                let [hh, fa, ipiv] = abs_el[m];
+                let fb = 1.0 - fa;
+                let [ra, rb] = r3ab[m];
+                let rt = r1ta[m];
+                ota[m] = fa * ra + fb * rb - ipiv * rt - r * (fb - fa) * du;
+                let q = ra - rb + 2.0 * r * du;
+                oab[m] = [hh * q + fa * rt, -hh * q + fb * rt];
+            }
+            let [gl, gh] = gbx[m];
+            let [rl, rh] = r3bx[m];
+            obx[m] = [gl * (rl - du), gh * (rh + du)];
             let ax = mat_vec(a, dx);
+            let rm = r2[m];
             let xn = [ax[0] + b[0] * du + rm[0], ax[1] + b[1] * du + rm[1]];
-            let px = sym_vec(&self.pm[m + 1], xn);
-            let pn = self.pv[m + 1];
-            out.nu[m] = [px[0] - pn[0], px[1] - pn[1]];
-            out.y.x[m] = xn;
+            let px = sym_vec(&pm[m + 1], xn);
+            let pn = pv[m + 1];
+            onu[m] = [px[0] - pn[0], px[1] - pn[1]];
+            ox[m] = xn;
             dx = xn;
         }
-        self.recover_x(d, sc, r1, r3, n, dx, out);
-    }
-
-    /// Back-substitution of the epigraphs, slacks and duals attached to x_m.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn recover_x(
-        &self,
-        d: &Data,
-        sc: &Scaling,
-        r1: &YVec,
-        r3: &CVec,
-        m: usize,
-        dx: V2,
-        out: &mut Dir,
-    ) {
-        let (wa, wb) = d.soc_mats(m);
-        let mut dt = [0.0; 2];
-        for (c, w) in [(0usize, wa), (1usize, wb)] {
-            // With e = r_v − W dx: dt = r_t + (g01/g00)ᵀe − r1_t/g00, dz = (r1_t, S e + (g01/g00) r1_t).
-            let i = 2 * (m - 1) + c;
-            let wx = mat_vec(w, dx);
-            let rr = r3.sc[i];
-            let e = [rr[1] - wx[0], rr[2] - wx[1]];
-            let rt = r1.ts[m - 1][c];
-            let hv = self.soc_h[m][c];
-            dt[c] = rr[0] + dot2(hv, e) - rt * self.soc_ipiv[m][c];
-            let se = sym_vec(&self.soc_s[m][c], e);
-            out.z.sc[i] = [rt, se[0] + hv[0] * rt, se[1] + hv[1] * rt];
-        }
-        out.y.ts[m - 1] = dt;
-        for j in d.hard_at[m]..d.hard_at[m + 1] {
-            let g = d.hard[j].g;
-            out.z.hd[j] = sc.ghd[j] * (r3.hd[j] - dot2(g, dx));
-        }
-        for j in d.soft_at[m]..d.soft_at[m + 1] {
-            let g = d.soft[j].g;
-            let [hh, fa, ipiv] = self.soft_el[j];
-            let fb = 1.0 - fa;
-            let gx = dot2(g, dx);
-            let [ra, rb] = r3.sf[j];
-            let rs = r1.sg[j];
-            out.y.sg[j] = fa * (ra - gx) + fb * rb - ipiv * rs;
-            let q = ra - gx - rb;
-            out.z.sf[j] = [hh * q + fa * rs, -hh * q + fb * rs];
-        }
+        recover_x(n, dx);
     }
 
     /// Input guess from a smooth surrogate: the LQ problem with stage weights QᵀQ + FᵀF (PᵀP

@@ -346,8 +346,22 @@ impl FastSolver {
         ok
     }
 
-    /// `ds = r3 + factor·r_z − W² dz` (the linearised complementarity `W(λ\dsv) − W²dz`).
+    /// The slack direction. In the plain mode `ds = M dy + factor·r_z`: the linearised primal
+    /// equations hold to rounding, whatever accuracy the KKT solve lost in the W²-scaled rows
+    /// (that error then only perturbs the linearised complementarity, which the next iteration
+    /// recomputes from the new point anyway). The embedding keeps the complementarity form
+    /// (its primal rows also carry the τ column).
     fn recover_ds(&mut self, factor: f64) {
+        if !self.hsde {
+            self.data.mul_m(&self.d2.y, &mut self.ds);
+            self.ds.axpy(factor, &self.rz);
+            return;
+        }
+        self.recover_ds_complementarity(factor);
+    }
+
+    /// `ds = r3 + factor·r_z − W² dz` (the linearised complementarity `W(λ\dsv) − W²dz`).
+    fn recover_ds_complementarity(&mut self, factor: f64) {
         let (r3, rz, dz, sc) = (&self.r3, &self.rz, &self.d2.z, &self.sc);
         let ds = &mut self.ds;
         fn nn2(r3: &[V2], rz: &[V2], dz: &[V2], w: &[V2], f: f64, out: &mut [V2]) {
@@ -595,7 +609,11 @@ impl FastSolver {
                 refine_on = true;
             }
             prev = info;
-            let refine = refine_on || mu < REFINE_FROM * mu0;
+            // The plain mode needs no refinement: its slack directions satisfy the primal rows
+            // exactly (see `recover_ds`), and the rows the Riccati solve leaves inexact are the
+            // W²-scaled ones whose error only perturbs the centring (measured: same iteration
+            // counts as with refinement, none of its cost).
+            let refine = self.hsde && (refine_on || mu < REFINE_FROM * mu0);
 
             let mut d1_den = 0.0;
             if self.hsde {

@@ -28,8 +28,13 @@ pub enum Verdict {
 pub struct Presolve {
     center: Vec<Vec2>,
     rad: Vec<f64>,
+    /// Largest input half-width.
+    max_rad: f64,
     keys: Vec<Vec2>,
     tables: Vec<Vec<f64>>,
+    /// Per table, `Σ_{j<i} |ψ_j|`: with `max_rad` an O(1) upper bound on the spread that settles
+    /// most constraints without the O(m) sum.
+    prefix: Vec<Vec<f64>>,
     pub keep_hard: Vec<bool>,
     pub keep_soft: Vec<bool>,
 }
@@ -61,6 +66,7 @@ impl Presolve {
             self.center
                 .push([ax[0] + p.b[0] * mid + d[0], ax[1] + p.b[1] * mid + d[1]]);
         }
+        self.max_rad = self.rad.iter().fold(0.0, |m: f64, &r| m.max(r));
         self.keys.clear();
         let mut feasible = true;
         for j in 0..p.hard.len() {
@@ -93,12 +99,19 @@ impl Presolve {
                 self.keys.push(c.g);
                 if self.tables.len() <= i {
                     self.tables.push(Vec::with_capacity(p.horizon));
+                    self.prefix.push(Vec::with_capacity(p.horizon + 1));
                 }
-                let t = &mut self.tables[i];
+                let (t, pre) = (&mut self.tables[i], &mut self.prefix[i]);
                 t.clear();
+                pre.clear();
+                pre.push(0.0);
                 let mut v = c.g;
+                let mut acc = 0.0;
                 for _ in 0..p.horizon {
-                    t.push(v[0] * p.b[0] + v[1] * p.b[1]);
+                    let psi = v[0] * p.b[0] + v[1] * p.b[1];
+                    t.push(psi);
+                    acc += psi.abs();
+                    pre.push(acc);
                     v = mat_t_vec(&p.a, v);
                 }
                 Some(i)
@@ -107,6 +120,14 @@ impl Presolve {
         };
         match slot {
             Some(i) => {
+                // Quick test: spread ≤ max_rad Σ_{j<m} |ψ_j| = bound. If the constraint holds
+                // with the bound in place of the spread (and in the margin), it holds with the
+                // spread: the same verdict as the exact sum, which is needed only otherwise.
+                let bound = self.max_rad * self.prefix[i][m];
+                let margin = 1e-9 * (1.0 + mid.abs() + bound + c.h.abs());
+                if mid - bound >= c.h + margin {
+                    return Verdict::Redundant;
+                }
                 let t = &self.tables[i];
                 for k in 0..m {
                     let term = t[m - 1 - k].abs() * self.rad[k];
