@@ -9,7 +9,7 @@ use crate::error::Result;
 use crate::experiments::study::{run_study, StudyConfig};
 use crate::scenario::Scenario;
 use crate::sim::{run, RunSpec};
-use crate::solver::problem::HorizonProblem;
+use crate::solver::problem::{CapturedSolve, HorizonSolution};
 use crate::solver::{new_solver, Backend, SolverSettings};
 use crate::track::synthetic::{Preset, SyntheticSpec};
 use serde::Serialize;
@@ -82,7 +82,7 @@ fn row(
 }
 
 /// Real programs of a controller on a condition: every 5th step of a 600-step run.
-fn capture(s: &Scenario, c: ControllerKind, cond: RailCondition) -> Result<Vec<HorizonProblem>> {
+fn capture(s: &Scenario, c: ControllerKind, cond: RailCondition) -> Result<Vec<CapturedSolve>> {
     let mut spec = RunSpec::new(c, cond);
     spec.steps = Some(600.min(s.steps()));
     spec.capture_problems_every = Some(5);
@@ -90,17 +90,21 @@ fn capture(s: &Scenario, c: ControllerKind, cond: RailCondition) -> Result<Vec<H
     Ok(run(s, spec)?.captured_problems)
 }
 
-/// Times every instance with each backend (one solver object per backend, reused, cold start).
-fn time_solves(problems: &[HorizonProblem], backend: Backend) -> (Vec<f64>, Vec<f64>) {
-    let mut solver = new_solver(backend, &SolverSettings::default());
-    for p in problems.iter().take(3) {
-        solver.solve(p, None);
+/// Times every instance with one backend (one solver object, reused), each solve given the warm
+/// start its controller handed over (`warm`) or none.
+fn time_solves(problems: &[CapturedSolve], backend: Backend, warm: bool) -> (Vec<f64>, Vec<f64>) {
+    let mut solver = new_solver(backend, &SolverSettings::for_backend(backend));
+    fn start(c: &CapturedSolve, warm: bool) -> Option<&HorizonSolution> {
+        c.warm_start.as_ref().filter(|_| warm)
+    }
+    for c in problems.iter().take(3) {
+        solver.solve(&c.problem, start(c, warm));
     }
     let mut times = Vec::with_capacity(problems.len());
     let mut iters = Vec::with_capacity(problems.len());
-    for p in problems {
+    for c in problems {
         let t0 = Instant::now();
-        let sol = solver.solve(p, None);
+        let sol = solver.solve(&c.problem, start(c, warm));
         times.push(t0.elapsed().as_secs_f64());
         iters.push(sol.iterations as f64);
     }
@@ -131,7 +135,7 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
         ] {
             let problems = capture(s, c, cond)?;
             for backend in [Backend::Clarabel, Backend::Fast] {
-                let (mut t, mut i) = time_solves(&problems, backend);
+                let (mut t, mut i) = time_solves(&problems, backend, false);
                 rows.push(row(name, backend, cond.name(), &mut t, &mut i, 0));
             }
         }

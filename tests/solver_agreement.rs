@@ -454,10 +454,14 @@ fn compare(p: &HorizonProblem, f: &HorizonSolution, c: &HorizonSolution) -> Outc
 #[test]
 fn fast_agrees_with_clarabel_on_random_instances() {
     let mut rng = ChaCha8Rng::seed_from_u64(0x5EED_CAFE);
-    let settings = SolverSettings::default();
+    // Each backend with the defaults the controllers use.
+    let settings = SolverSettings::for_backend(Backend::Fast);
     let mut fast = new_solver(Backend::Fast, &settings);
     let mut reference = new_solver(Backend::Clarabel, &reference_settings());
-    let mut fallback = new_solver(Backend::Clarabel, &settings);
+    let mut fallback = new_solver(
+        Backend::Clarabel,
+        &SolverSettings::for_backend(Backend::Clarabel),
+    );
     let mut warm = new_solver(Backend::Fast, &settings);
     let mut warm_iters = 0u64;
     let mut shares = Shares::default();

@@ -149,7 +149,7 @@ pub trait FollowerController: Send {
     fn tube(&self) -> Tube;
     fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand>;
     /// The programs kept for benchmarking (see [`FollowerOptions::capture_every`]).
-    fn take_captured(&mut self) -> Vec<crate::solver::problem::HorizonProblem> {
+    fn take_captured(&mut self) -> Vec<crate::solver::problem::CapturedSolve> {
         Vec::new()
     }
     /// Called after the plant step with what was realised.

@@ -8,7 +8,7 @@ use super::physics::Physics;
 use super::plan::NominalTrajectory;
 use super::tube::Tube;
 use crate::error::Result;
-use crate::solver::problem::{HorizonSolution, SolveStatus, Vec2};
+use crate::solver::problem::{CapturedSolve, HorizonSolution, SolveStatus, Vec2};
 use crate::solver::{new_solver, Backend, HorizonSolver, SolverSettings};
 use std::time::Instant;
 
@@ -23,7 +23,7 @@ pub struct PredictiveEngine {
     pub record_timing: bool,
     /// Keep every k-th program built (for benchmarks on real instances).
     pub capture_every: Option<usize>,
-    pub captured: Vec<crate::solver::problem::HorizonProblem>,
+    pub captured: Vec<CapturedSolve>,
 }
 
 /// One step's decision of the engine.
@@ -37,7 +37,7 @@ pub struct EngineStep {
 impl PredictiveEngine {
     pub fn new(backend: Backend) -> Self {
         PredictiveEngine {
-            solver: new_solver(backend, &SolverSettings::default()),
+            solver: new_solver(backend, &SolverSettings::for_backend(backend)),
             last_plan: None,
             last_solution: None,
             record_timing: true,
@@ -55,16 +55,15 @@ impl PredictiveEngine {
     ) -> Result<EngineStep> {
         let build = horizon::build(phys, obs, x0, tube)?;
         let p = &build.problem;
+        let warm = self.last_solution.as_ref().map(shift_solution);
         if let Some(every) = self.capture_every {
             if every > 0 && obs.step % every == 0 {
-                self.captured.push(p.clone());
+                self.captured.push(CapturedSolve {
+                    problem: p.clone(),
+                    warm_start: warm.clone(),
+                });
             }
         }
-        if std::env::var("HH_DEBUG").ok().as_deref() == Some(&format!("{}-{}", obs.step, obs.index))
-        {
-            eprintln!("{}", serde_json::to_string(p).unwrap());
-        }
-        let warm = self.last_solution.as_ref().map(shift_solution);
         let t0 = Instant::now();
         let sol = if obs.inject_solver_failure {
             None

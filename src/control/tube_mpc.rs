@@ -47,7 +47,7 @@ impl FollowerController for TubeMpc {
         self.tube
     }
 
-    fn take_captured(&mut self) -> Vec<crate::solver::problem::HorizonProblem> {
+    fn take_captured(&mut self) -> Vec<crate::solver::problem::CapturedSolve> {
         std::mem::take(&mut self.engine.captured)
     }
 

@@ -92,8 +92,9 @@ pub struct RunResult {
     pub nominal_adhesion_force_kn: f64,
     /// Wall-clock time of each whole control step (all trains), s; empty with timing off.
     pub step_times_s: Vec<f64>,
-    /// The cone programs kept with [`RunSpec::capture_problems_every`].
-    pub captured_problems: Vec<crate::solver::problem::HorizonProblem>,
+    /// The cone programs kept with [`RunSpec::capture_problems_every`] (with their warm starts),
+    /// grouped by follower in step order.
+    pub captured_problems: Vec<crate::solver::problem::CapturedSolve>,
 }
 
 /// Deceleration a follower applies in safe-distance mode (no fresh messages), m/s² of its

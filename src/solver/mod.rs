@@ -105,6 +105,25 @@ pub struct SolverSettings {
     pub warm_start: bool,
 }
 
+impl SolverSettings {
+    /// The defaults of one backend. Both stop on the same residual tolerances; the fast path
+    /// also requires its first input (the one a controller applies) to have settled to
+    /// `tol_input`, which pins that input down at a 10× looser duality gap than Clarabel needs
+    /// for the same closed-loop agreement (`tests/backends.rs`: with Clarabel at 1e-8 the
+    /// closed-loop metrics of the two backends drift apart by 3e-6, with the fast path at 1e-7 by
+    /// 1.3e-6; the pair below agrees to 1e-6). Saves about one iteration per solve.
+    pub fn for_backend(backend: Backend) -> Self {
+        match backend {
+            Backend::Fast => SolverSettings {
+                tol_gap_abs: 1e-8,
+                tol_gap_rel: 1e-8,
+                ..SolverSettings::default()
+            },
+            Backend::Clarabel => SolverSettings::default(),
+        }
+    }
+}
+
 impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {

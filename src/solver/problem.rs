@@ -65,6 +65,14 @@ pub struct HorizonProblem {
     pub slack_weight: f64,
 }
 
+/// One program as a controller posed it, with the warm start it handed to the solver (the shifted
+/// previous solution), so that benchmarks can replay solves exactly as in the closed loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CapturedSolve {
+    pub problem: HorizonProblem,
+    pub warm_start: Option<HorizonSolution>,
+}
+
 /// How a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
