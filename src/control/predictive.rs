@@ -57,7 +57,7 @@ impl PredictiveEngine {
         let p = &build.problem;
         let warm = self.last_solution.as_ref().map(shift_solution);
         if let Some(every) = self.capture_every {
-            if every > 0 && obs.step % every == 0 {
+            if every > 0 && obs.step.is_multiple_of(every) {
                 self.captured.push(CapturedSolve {
                     problem: p.clone(),
                     warm_start: warm.clone(),

@@ -378,9 +378,13 @@ impl Kkt {
             }
             ots[m - 1] = dt;
             let (h0, h1) = (hard_at[m], hard_at[m + 1]);
-            for j in h0..h1 {
-                let g = d.hard[j].g;
-                ohd[j] = sc.ghd[j] * (r3.hd[j] - dot2(g, dx));
+            for (((o, c), gh), rh) in ohd[h0..h1]
+                .iter_mut()
+                .zip(&d.hard[h0..h1])
+                .zip(&sc.ghd[h0..h1])
+                .zip(&r3.hd[h0..h1])
+            {
+                *o = gh * (rh - dot2(c.g, dx));
             }
             let (s0, s1) = (soft_at[m], soft_at[m + 1]);
             for j in s0..s1 {
