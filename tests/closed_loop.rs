@@ -220,6 +220,32 @@ fn same_seed_gives_byte_identical_timeseries() {
 }
 
 #[test]
+fn parallel_followers_give_the_same_run_as_one_core() {
+    // Six trains so that the five followers really spread over the threads; faults on so that
+    // the sequential fault stream is exercised as well.
+    let mut s = paper();
+    s.platoon.trains = 6;
+    s.platoon.leader_start_m += 4000.0;
+    s.faults.solver_failure_rate = 0.1;
+    s.faults.message_loss_rate = 0.2;
+    for c in [ControllerKind::TubeMpc, ControllerKind::Mpc] {
+        let mut par = spec(c, RailCondition::Snow, 1.0, 7, 200);
+        par.parallel_followers = true;
+        let mut seq = par;
+        seq.parallel_followers = false;
+        let (a, b) = (sim::run(&s, par).unwrap(), sim::run(&s, seq).unwrap());
+        assert_eq!(
+            sim::record::write_csv(&a.rows).unwrap(),
+            sim::record::write_csv(&b.rows).unwrap(),
+            "{c}"
+        );
+        assert_eq!(a.events, b.events, "{c}");
+        assert_eq!(a.counters, b.counters, "{c}");
+        assert!(a.counters.injected_solver_failures > 0);
+    }
+}
+
+#[test]
 fn controllers_in_a_comparison_see_identical_disturbances() {
     let s = paper();
     let runs: Vec<_> = ControllerKind::ALL

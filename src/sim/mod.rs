@@ -10,7 +10,9 @@ pub mod safety;
 
 use crate::adhesion::RailCondition;
 use crate::control::design::ControlDesign;
-use crate::control::follower::{ControllerKind, FollowerObservation, Realized};
+use crate::control::follower::{
+    ControllerKind, FollowerCommand, FollowerController, FollowerObservation, Realized,
+};
 use crate::control::leader::LeaderController;
 use crate::control::new_follower;
 use crate::control::physics::Physics;
@@ -20,7 +22,22 @@ use crate::plant::{Plant, TrainState};
 use crate::scenario::Scenario;
 use comms::{Link, Network};
 use disturbance::{stream_seed, DisturbanceSequence};
+use rayon::prelude::*;
 use record::Row;
+
+/// What one follower observes at a step (owned, so that the followers can decide in parallel).
+struct Prepared {
+    index: usize,
+    state: crate::solver::problem::Vec2,
+    train: TrainState,
+    leader: LeaderPlan,
+    predecessor: Option<NominalTrajectory>,
+    predecessor_tube: (f64, f64),
+    gap_m: f64,
+    safety_spacing_m: f64,
+    inject: bool,
+    age: usize,
+}
 
 /// What to run.
 #[derive(Debug, Clone, Copy)]
@@ -37,6 +54,9 @@ pub struct RunSpec {
     pub steps: Option<usize>,
     /// Keep every k-th cone program built by the followers (benchmarks).
     pub capture_problems_every: Option<usize>,
+    /// Let the followers of a step solve their programs in parallel (rayon). The output does not
+    /// depend on it; off measures one core.
+    pub parallel_followers: bool,
 }
 
 impl RunSpec {
@@ -49,6 +69,7 @@ impl RunSpec {
             record_timing: true,
             steps: None,
             capture_problems_every: None,
+            parallel_followers: true,
         }
     }
 }
@@ -181,6 +202,9 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
     let mu0 = design.mu0;
     let mass = sc.train.mass_kg();
 
+    // PID followers decide in microseconds: a thread hand-off would cost more than it saves.
+    let parallel =
+        spec.parallel_followers && n_trains > 2 && spec.controller != ControllerKind::Pid;
     let mut step_times_s = Vec::with_capacity(if spec.record_timing { steps } else { 0 });
     for k in 0..steps {
         let step_start = std::time::Instant::now();
@@ -236,6 +260,9 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
         let mut broadcasts: Vec<Option<NominalTrajectory>> = vec![None; n_trains];
         let mut ages = vec![0usize; n_trains];
         let mut safe_modes = vec![false; n_trains];
+        // Phase 1, in train order (links and the fault stream are sequential state): what every
+        // follower observes.
+        let mut prepared: Vec<Prepared> = Vec::with_capacity(n_trains.saturating_sub(1));
         for i in 2..=n_trains {
             let j = i - 1;
             let st = states[j];
@@ -276,21 +303,57 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
                 (Some(_), Some(t)) => (t.spacing_bound_m, t.speed_bound_mps),
                 _ => (0.0, 0.0),
             };
-            // Without a predecessor's trajectory for i > 2 the follower references zero error.
-            let obs = FollowerObservation {
-                step: k,
+            prepared.push(Prepared {
                 index: i,
                 state: x,
-                position_m: st.position_m,
-                speed_mps: st.speed_mps,
-                leader: &leader_known,
-                predecessor: pred.as_ref(),
+                train: st,
+                leader: leader_known,
+                predecessor: pred,
                 predecessor_tube: pred_tube,
                 gap_m: gap,
                 safety_spacing_m: safe,
-                inject_solver_failure: inject,
+                inject,
+                age,
+            });
+        }
+        // Phase 2: the followers decide, each on its own (the distributed scheme: every train
+        // solves its own program from last step's messages), in parallel. The results are
+        // collected in train order, so the run is the same whatever the thread count.
+        let decide = |f: &mut Box<dyn FollowerController>, p: &Prepared| {
+            // Without a predecessor's trajectory for i > 2 the follower references zero error.
+            let obs = FollowerObservation {
+                step: k,
+                index: p.index,
+                state: p.state,
+                position_m: p.train.position_m,
+                speed_mps: p.train.speed_mps,
+                leader: &p.leader,
+                predecessor: p.predecessor.as_ref(),
+                predecessor_tube: p.predecessor_tube,
+                gap_m: p.gap_m,
+                safety_spacing_m: p.safety_spacing_m,
+                inject_solver_failure: p.inject,
             };
-            let mut cmd = followers[j - 1].command(&phys, &obs)?;
+            f.command(&phys, &obs)
+        };
+        let decided: Vec<Result<FollowerCommand>> = if parallel {
+            followers
+                .par_iter_mut()
+                .zip(prepared.par_iter())
+                .map(|(f, p)| decide(f, p))
+                .collect()
+        } else {
+            followers
+                .iter_mut()
+                .zip(&prepared)
+                .map(|(f, p)| decide(f, p))
+                .collect()
+        };
+        // Phase 3, in train order: safe mode, events, messages.
+        for (p, cmd) in prepared.iter().zip(decided) {
+            let (i, x, st, age, inject) = (p.index, p.state, p.train, p.age, p.inject);
+            let j = i - 1;
+            let mut cmd = cmd?;
             if k >= safe_after_steps.max(1) && age > safe_after_steps {
                 // Safe-distance mode: no fresh information; brake moderately to open the gap.
                 safe_modes[j] = true;
