@@ -37,6 +37,51 @@ fn add_congruence(h: &mut Sym2, w: &Mat2, s: &Sym2) {
     h[2] += w[0][1] * sw01 + w[1][1] * sw11;
 }
 
+/// One backward Riccati step: eliminating u_m (pivot `hu` + BᵀP_{m+1}B) from the cost-to-go
+/// `P_{m+1}`; with the state Hessian `hx` of x_m (m ≥ 1) also the next `P_m`.
+struct RiccatiStep {
+    dinv: f64,
+    pb: V2,
+    gain: V2,
+    next: Option<Sym2>,
+}
+
+/// See [`RiccatiStep`]; `None` on a non-positive or non-finite pivot or a non-finite P_m.
+#[inline(always)]
+fn riccati_step(d: &Data, p: &Sym2, hu: f64, hx: Option<Sym2>) -> Option<RiccatiStep> {
+    let (a, b) = (&d.a, &d.b);
+    let pb = sym_vec(p, *b);
+    let den = hu + dot2(*b, pb);
+    if !(den > 0.0 && den.is_finite()) {
+        return None;
+    }
+    let dinv = 1.0 / den;
+    let bpa = mat_t_vec(a, pb);
+    let gain = [-dinv * bpa[0], -dinv * bpa[1]];
+    let next = match hx {
+        Some(h) => {
+            let pa0 = sym_vec(p, [a[0][0], a[1][0]]);
+            let pa1 = sym_vec(p, [a[0][1], a[1][1]]);
+            let next = [
+                h[0] + a[0][0] * pa0[0] + a[1][0] * pa0[1] - dinv * bpa[0] * bpa[0],
+                h[1] + a[0][0] * pa1[0] + a[1][0] * pa1[1] - dinv * bpa[0] * bpa[1],
+                h[2] + a[0][1] * pa1[0] + a[1][1] * pa1[1] - dinv * bpa[1] * bpa[1],
+            ];
+            if !(next[0].is_finite() && next[1].is_finite() && next[2].is_finite()) {
+                return None;
+            }
+            Some(next)
+        }
+        None => None,
+    };
+    Some(RiccatiStep {
+        dinv,
+        pb,
+        gain,
+        next,
+    })
+}
+
 /// `[g_a g_b/(g_a+g_b), g_a/(g_a+g_b), 1/(g_a+g_b)]` of a nonnegative pair eliminated through
 /// its shared variable.
 #[inline(always)]
@@ -120,9 +165,6 @@ impl Dir {
 /// Factorisation and per-solve workspace, sized once per problem structure.
 #[derive(Debug, Default)]
 pub struct Kkt {
-    /// Reduced Hessian of u_m (m = 0..n−1) and of x_m (m = 1..n, index m).
-    hu: Vec<f64>,
-    hx: Vec<Sym2>,
     /// Eliminated nonnegative pairs (|R u| epigraphs, soft slacks) with scalings (g_a, g_b):
     /// `[g_a g_b/(g_a+g_b), g_a/(g_a+g_b), 1/(g_a+g_b)]`. Written in these bounded or harmonic
     /// forms, the eliminations stay accurate when g_a and g_b are orders of magnitude apart.
@@ -146,8 +188,6 @@ pub struct Kkt {
 impl Kkt {
     pub fn resize(&mut self, d: &Data) {
         let n = d.n;
-        self.hu.resize(n, 0.0);
-        self.hx.resize(n + 1, [0.0; 3]);
         self.abs_el.resize(d.ab_len(), [0.0; 3]);
         self.soft_el.resize(d.soft.len(), [0.0; 3]);
         self.soc_ipiv.resize(n + 1, [0.0; 2]);
@@ -166,25 +206,44 @@ impl Kkt {
     pub fn factor(&mut self, d: &Data, sc: &Scaling) -> bool {
         let n = d.n;
         let r2 = d.r * d.r;
+        let na = d.ab_len();
+        // Exact-length slices: the sweep indexes without bounds checks.
+        let socs = sc.soc[..2 * n].as_chunks::<2>().0;
+        let (gbx, gab) = (&sc.gbx[..n], &sc.gab[..na]);
+        let (soc_ipiv, soc_h, soc_s) = (
+            &mut self.soc_ipiv[..=n],
+            &mut self.soc_h[..=n],
+            &mut self.soc_s[..=n],
+        );
+        let abs_el = &mut self.abs_el[..na];
+        let (pm, dinv, pb, gain) = (
+            &mut self.pm[..=n],
+            &mut self.dinv[..n],
+            &mut self.pb[..n],
+            &mut self.gain[..n],
+        );
+        let (hard_at, soft_at) = (&d.hard_at[..n + 2], &d.soft_at[..n + 2]);
         for m in (0..=n).rev() {
+            // Reduced Hessian of x_m (m ≥ 1).
+            let mut h = [0.0; 3];
             if m >= 1 {
                 let (wa, wb) = d.soc_mats(m);
-                let mut h = [0.0; 3];
+                let pair = &socs[m - 1];
                 for (c, w) in [(0usize, wa), (1usize, wb)] {
-                    let (ipiv, hv, s) = sc.soc[2 * (m - 1) + c].epigraph_elimination();
+                    let (ipiv, hv, s) = pair[c].epigraph_elimination();
                     add_congruence(&mut h, w, &s);
-                    self.soc_ipiv[m][c] = ipiv;
-                    self.soc_h[m][c] = hv;
-                    self.soc_s[m][c] = s;
+                    soc_ipiv[m][c] = ipiv;
+                    soc_h[m][c] = hv;
+                    soc_s[m][c] = s;
                 }
-                for j in d.hard_at[m]..d.hard_at[m + 1] {
+                for j in hard_at[m]..hard_at[m + 1] {
                     let g = d.hard[j].g;
                     let gh = sc.ghd[j];
                     h[0] += gh * g[0] * g[0];
                     h[1] += gh * g[0] * g[1];
                     h[2] += gh * g[1] * g[1];
                 }
-                for j in d.soft_at[m]..d.soft_at[m + 1] {
+                for j in soft_at[m]..soft_at[m + 1] {
                     let g = d.soft[j].g;
                     let el = pair_elimination(sc.gsf[j]);
                     self.soft_el[j] = el;
@@ -193,58 +252,26 @@ impl Kkt {
                     h[1] += wgt * g[0] * g[1];
                     h[2] += wgt * g[1] * g[1];
                 }
-                self.hx[m] = h;
             }
-            if m < n {
-                let [gl, gh] = sc.gbx[m];
-                let mut hu = gl + gh;
-                if d.has_abs {
-                    let el = pair_elimination(sc.gab[m]);
-                    self.abs_el[m] = el;
-                    hu += 4.0 * r2 * el[0];
-                }
-                self.hu[m] = hu;
+            if m == n {
+                pm[n] = h;
+                continue;
             }
-            if !self.riccati_step(d, m) {
+            let [gl, gh] = gbx[m];
+            let mut hu = gl + gh;
+            if m < na {
+                let el = pair_elimination(gab[m]);
+                abs_el[m] = el;
+                hu += 4.0 * r2 * el[0];
+            }
+            let step = riccati_step(d, &pm[m + 1], hu, (m >= 1).then_some(h));
+            let Some(st) = step else {
                 return false;
+            };
+            (dinv[m], pb[m], gain[m]) = (st.dinv, st.pb, st.gain);
+            if let Some(next) = st.next {
+                pm[m] = next;
             }
-        }
-        true
-    }
-
-    /// One backward Riccati step at stage m (P_n = H_n; otherwise eliminate u_m).
-    #[inline(always)]
-    fn riccati_step(&mut self, d: &Data, m: usize) -> bool {
-        let n = d.n;
-        if m == n {
-            self.pm[n] = self.hx[n];
-            return true;
-        }
-        let (a, b) = (&d.a, &d.b);
-        let p = self.pm[m + 1];
-        let pb = sym_vec(&p, *b);
-        let den = self.hu[m] + dot2(*b, pb);
-        if !(den > 0.0 && den.is_finite()) {
-            return false;
-        }
-        let dinv = 1.0 / den;
-        self.dinv[m] = dinv;
-        self.pb[m] = pb;
-        let bpa = mat_t_vec(a, pb);
-        self.gain[m] = [-dinv * bpa[0], -dinv * bpa[1]];
-        if m >= 1 {
-            let pa0 = sym_vec(&p, [a[0][0], a[1][0]]);
-            let pa1 = sym_vec(&p, [a[0][1], a[1][1]]);
-            let h = &self.hx[m];
-            let next = [
-                h[0] + a[0][0] * pa0[0] + a[1][0] * pa0[1] - dinv * bpa[0] * bpa[0],
-                h[1] + a[0][0] * pa1[0] + a[1][0] * pa1[1] - dinv * bpa[0] * bpa[1],
-                h[2] + a[0][1] * pa1[0] + a[1][1] * pa1[1] - dinv * bpa[1] * bpa[1],
-            ];
-            if !(next[0].is_finite() && next[1].is_finite() && next[2].is_finite()) {
-                return false;
-            }
-            self.pm[m] = next;
         }
         true
     }
@@ -319,9 +346,14 @@ impl Kkt {
             rho
         };
 
-        // Backward sweep: affine cost-to-go p_m and feed-forward k_m.
-        pv[n] = rho_x(n);
-        for m in (0..n).rev() {
+        // Backward sweep: affine cost-to-go p_m and feed-forward k_m. (One call site per closure,
+        // so that both are inlined.)
+        for m in (0..=n).rev() {
+            let rx = if m >= 1 { rho_x(m) } else { [0.0; 2] };
+            if m == n {
+                pv[n] = rx;
+                continue;
+            }
             let [gl, gh] = gbx[m];
             let [rl, rh] = r3bx[m];
             let mut rho_u = gl * rl - gh * rh - r1u[m];
@@ -337,7 +369,6 @@ impl Kkt {
             let k = dinv[m] * (rho_u + dot2(*b, q));
             kff[m] = k;
             if m >= 1 {
-                let rx = rho_x(m);
                 let pbm = pb[m];
                 let at = mat_t_vec(a, [q[0] - pbm[0] * k, q[1] - pbm[1] * k]);
                 pv[m] = [rx[0] + at[0], rx[1] + at[1]];
@@ -400,9 +431,12 @@ impl Kkt {
             }
         };
         let mut dx = [0.0; 2];
-        for m in 0..n {
+        for m in 0..=n {
             if m >= 1 {
                 recover_x(m, dx);
+            }
+            if m == n {
+                break;
             }
             let g = gain[m];
             let du = g[0] * dx[0] + g[1] * dx[1] + kff[m];
@@ -428,7 +462,6 @@ impl Kkt {
             ox[m] = xn;
             dx = xn;
         }
-        recover_x(n, dx);
     }
 
     /// Input guess from a smooth surrogate: the LQ problem with stage weights QᵀQ + FᵀF (PᵀP
@@ -448,19 +481,16 @@ impl Kkt {
         let (qq, ff, pp) = (gram(&d.q), gram(&d.f), gram(&d.p));
         let lin = |m: usize| -> V2 { sym_vec(if m < n { &ff } else { &pp }, reference[m]) };
         let ru = (d.r * d.r).max(1e-12);
-        for m in (0..=n).rev() {
-            if m >= 1 {
-                self.hx[m] = if m < n {
-                    [qq[0] + ff[0], qq[1] + ff[1], qq[2] + ff[2]]
-                } else {
-                    [2.0 * pp[0], 2.0 * pp[1], 2.0 * pp[2]]
-                };
-            }
-            if m < n {
-                self.hu[m] = ru;
-            }
-            if !self.riccati_step(d, m) {
+        let hx_stage = [qq[0] + ff[0], qq[1] + ff[1], qq[2] + ff[2]];
+        self.pm[n] = [2.0 * pp[0], 2.0 * pp[1], 2.0 * pp[2]];
+        for m in (0..n).rev() {
+            let Some(st) = riccati_step(d, &self.pm[m + 1], ru, (m >= 1).then_some(hx_stage))
+            else {
                 return false;
+            };
+            (self.dinv[m], self.pb[m], self.gain[m]) = (st.dinv, st.pb, st.gain);
+            if let Some(next) = st.next {
+                self.pm[m] = next;
             }
         }
         let (a, b) = (&d.a, &d.b);
