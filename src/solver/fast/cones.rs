@@ -238,9 +238,11 @@ pub fn soc_step_length(x: &[f64; 3], d: &[f64; 3]) -> f64 {
 pub fn nn_step_length(x: &[f64], d: &[f64], cap: f64) -> f64 {
     let mut alpha = cap;
     for (&xi, &di) in x.iter().zip(d) {
-        // −x/d is negative or ±∞/NaN-free for d ≥ 0 only through the select below.
-        let r = if di < 0.0 { -xi / di } else { cap };
-        alpha = if r < alpha { r } else { alpha };
+        // Divide only where the current step leaves the orthant (x > 0, so then d < 0 and
+        // −x/d < α): a multiply-add per row instead of a division per row.
+        if xi + alpha * di < 0.0 {
+            alpha = -xi / di;
+        }
     }
     alpha
 }

@@ -91,6 +91,8 @@ pub struct FastSolver {
     rnu: Vec<V2>,
     rz: CVec,
     rtau: f64,
+    cy: f64,
+    bz: f64,
     // right-hand sides, directions
     r1: YVec,
     r2: Vec<V2>,
@@ -265,14 +267,16 @@ impl FastSolver {
             qb[1] -= wr[0] * tau + sb[1];
             qb[2] -= wr[1] * tau + sb[2];
         }
-        self.rtau = d.dot_c(&self.y) - d.dot_e(&self.nu) - d.dot_f(&self.z) + self.kappa;
+        // cᵀy and eᵀν + fᵀz, kept for `info`.
+        self.cy = d.dot_c(&self.y);
+        self.bz = d.dot_e(&self.nu) + d.dot_f(&self.z);
+        self.rtau = self.cy - self.bz + self.kappa;
     }
 
     fn info(&mut self) -> Info {
         let d = &self.data;
         let ti = 1.0 / self.tau;
-        let cy = d.dot_c(&self.y);
-        let bz = d.dot_e(&self.nu) + d.dot_f(&self.z);
+        let (cy, bz) = (self.cy, self.bz);
         let pcost = cy * ti + d.constant;
         let dcost = bz * ti + d.constant;
         let gap_abs = (cy - bz).abs() * ti;
