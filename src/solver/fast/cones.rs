@@ -20,6 +20,8 @@ pub struct SocScaling {
     inv_eta2: f64,
     /// 1 / (1 + w̄₀)
     inv_1pw0: f64,
+    /// `λ₀² − ‖λ₁‖²` of the scaled point λ = W z, i.e. `√(det s · det z)`.
+    pub det_lambda: f64,
 }
 
 impl Default for SocScaling {
@@ -55,7 +57,13 @@ pub fn soc_prod(x: &[f64; 3], y: &[f64; 3]) -> [f64; 3] {
 /// Solves `λ ∘ u = v` for u (λ in the interior of the cone).
 #[inline(always)]
 pub fn soc_div(l: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
-    let det = soc_residual(l);
+    soc_div_det(l, soc_residual(l), v)
+}
+
+/// [`soc_div`] with `det = λ₀² − ‖λ₁‖²` known (for the NT point λ it is √(det s · det z), a
+/// by-product of the scaling: one square root per cone and iteration saved).
+#[inline(always)]
+pub fn soc_div_det(l: &[f64; 3], det: f64, v: &[f64; 3]) -> [f64; 3] {
     let u0 = (l[0] * v[0] - l[1] * v[1] - l[2] * v[2]) / det;
     let il0 = 1.0 / l[0];
     [u0, (v[1] - u0 * l[1]) * il0, (v[2] - u0 * l[2]) * il0]
@@ -73,6 +81,7 @@ impl SocScaling {
             eta2: eta * eta,
             inv_eta2: inv_eta * inv_eta,
             inv_1pw0: 1.0 / (1.0 + w[0]),
+            det_lambda: 1.0,
         }
     }
 
@@ -111,7 +120,8 @@ impl SocScaling {
         ];
         // η = √(sn/zn), 1/η = η zn/sn.
         let eta = (sn * izn).sqrt();
-        let sc = SocScaling::from_parts_with(w, eta, eta * zn * isn);
+        let mut sc = SocScaling::from_parts_with(w, eta, eta * zn * isn);
+        sc.det_lambda = sn * zn;
         let lambda = sc.apply_w(z);
         if !(lambda[0].is_finite() && lambda[1].is_finite() && lambda[2].is_finite()) {
             return None;
@@ -310,6 +320,9 @@ mod tests {
                 // w̄ has unit J-norm, λ is interior
                 assert!((soc_residual(&sc.w) - 1.0).abs() < 1e-10);
                 assert!(soc_min_eig(&lambda) > 0.0);
+                // det λ = √(det s · det z), kept by the scaling
+                let det = soc_residual(&lambda);
+                assert!((sc.det_lambda - det).abs() <= 1e-10 * det.abs().max(1.0));
                 // Schur-complement blocks agree with the dense W⁻²
                 let cols: Vec<[f64; 3]> = (0..3)
                     .map(|j| {

@@ -21,7 +21,7 @@ mod init;
 pub mod kkt;
 pub mod presolve;
 
-use self::cones::{nn_step_length, soc_div, soc_prod, soc_step_capped, SocScaling};
+use self::cones::{nn_step_length, soc_div_det, soc_prod, soc_step_capped, SocScaling};
 use self::data::{CVec, Data, YVec, V2};
 use self::kkt::{kkt_residual, Dir, Kkt, Scaling};
 use self::presolve::Presolve;
@@ -492,7 +492,7 @@ impl FastSolver {
             let corr = soc_prod(&a, &b);
             let ll = soc_prod(l, l);
             let v = [-ll[0] - corr[0] + smu, -ll[1] - corr[1], -ll[2] - corr[2]];
-            let wv = w.apply_w(&soc_div(l, &v));
+            let wv = w.apply_w(&soc_div_det(l, w.det_lambda, &v));
             *o = [-f * rz[0] + wv[0], -f * rz[1] + wv[1], -f * rz[2] + wv[2]];
         }
     }
