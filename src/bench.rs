@@ -81,7 +81,8 @@ fn row(
     }
 }
 
-/// Real programs of a controller on a condition: every 5th step of a 600-step run.
+/// Real programs of a controller on a condition, with the warm starts they were solved from:
+/// every 5th step of a 600-step run.
 fn capture(s: &Scenario, c: ControllerKind, cond: RailCondition) -> Result<Vec<CapturedSolve>> {
     let mut spec = RunSpec::new(c, cond);
     spec.steps = Some(600.min(s.steps()));
@@ -138,6 +139,17 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
                 let (mut t, mut i) = time_solves(&problems, backend, false);
                 rows.push(row(name, backend, cond.name(), &mut t, &mut i, 0));
             }
+            // The same programs with the warm start their controller handed over (the shifted
+            // previous solution), as the fast path solves them in the closed loop.
+            let (mut t, mut i) = time_solves(&problems, Backend::Fast, true);
+            rows.push(row(
+                &format!("{name}_warm"),
+                Backend::Fast,
+                cond.name(),
+                &mut t,
+                &mut i,
+                0,
+            ));
         }
     }
     // Whole control steps of the default platoon, and the whole 2000-step run.
