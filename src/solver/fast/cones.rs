@@ -268,12 +268,6 @@ pub fn soc_step_capped(x: &[f64; 3], d: &[f64; 3], cap: f64) -> f64 {
     soc_step_length(x, d).min(cap)
 }
 
-/// Reads a 3-vector out of a slice (cone blocks are stored flat).
-#[inline]
-pub fn get3(v: &[f64], i: usize) -> [f64; 3] {
-    [v[i], v[i + 1], v[i + 2]]
-}
-
 /// Writes a 3-vector into a slice.
 #[inline]
 pub fn set3(v: &mut [f64], i: usize, x: [f64; 3]) {
