@@ -410,5 +410,33 @@ mod tests {
     fn nn_step() {
         assert_eq!(nn_step_length(&[1.0, 2.0], &[1.0, -4.0], 10.0), 0.5);
         assert_eq!(nn_step_length(&[1.0], &[0.0], 3.0), 3.0);
+        // Against the textbook min over the rows that decrease, on random interior data.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            let x: Vec<f64> = (0..9)
+                .map(|_| 1e-6 + 10f64.powf(4.0 * next() - 2.0))
+                .collect();
+            let d: Vec<f64> = (0..9).map(|_| 20.0 * next() - 10.0).collect();
+            let cap = 0.5 + next();
+            let want = x
+                .iter()
+                .zip(&d)
+                .filter(|(_, &di)| di < 0.0)
+                .map(|(&xi, &di)| -xi / di)
+                .fold(cap, f64::min);
+            let got = nn_step_length(&x, &d, cap);
+            assert!((got - want).abs() <= 1e-15 * want, "{got} vs {want}");
+            // Never leaves the orthant.
+            assert!(x
+                .iter()
+                .zip(&d)
+                .all(|(&xi, &di)| xi + got * di >= -1e-15 * xi));
+        }
     }
 }

@@ -730,6 +730,40 @@ mod tests {
     }
 
     #[test]
+    fn mul_m_is_the_cone_rows_of_the_operator() {
+        let (d, _) = setup(12, 7);
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let mut y = YVec::default();
+        y.resize(&d);
+        let dim = flatten(&y, &[], &CVec::default()).len();
+        let vals: Vec<f64> = (0..dim).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let mut z = CVec::default();
+        z.resize(&d);
+        let nu = vec![[0.0; 2]; d.n];
+        unflatten(&vals, &mut y, &mut [], &mut CVec::default());
+        let (mut oy, mut onu, mut oc, mut m) = (
+            YVec::default(),
+            vec![[0.0; 2]; d.n],
+            CVec::default(),
+            CVec::default(),
+        );
+        oy.resize(&d);
+        oc.resize(&d);
+        m.resize(&d);
+        d.apply(&y, &nu, &z, &mut oy, &mut onu, &mut oc);
+        d.mul_m(&y, &mut m);
+        let (a, b) = (
+            flatten(&YVec::default(), &[], &oc),
+            flatten(&YVec::default(), &[], &m),
+        );
+        assert_eq!(a.len(), b.len());
+        for (x, w) in a.iter().zip(&b) {
+            assert!((x - w).abs() <= 1e-14 * (1.0 + x.abs()), "{x} vs {w}");
+        }
+        assert!(a.iter().any(|v| *v != 0.0));
+    }
+
+    #[test]
     fn lq_guess_respects_the_bounds() {
         let (d, _) = setup(40, 5);
         let mut kkt = Kkt::default();
