@@ -10,7 +10,8 @@
 //!   price of one more KKT back-solve per iteration.
 //! * **Plain infeasible-start** (τ ≡ 1, κ ≡ 0) otherwise: the problem is then feasible by
 //!   construction (non-empty input boxes, soft constraints absorbed by their slacks) and bounded
-//!   (the objective is ≥ 0), so the certificate machinery is dead weight.
+//!   (the objective is ≥ 0), so the certificate machinery is dead weight. Its slack directions
+//!   come from the linearised primal rows, so its KKT solves need no iterative refinement.
 //!
 //! All buffers live in the solver and are only resized when the problem structure grows; an
 //! iteration allocates nothing.
@@ -32,8 +33,8 @@ use super::{
 
 /// Fraction of the step to the cone boundary that is taken.
 const STEP_FRACTION: f64 = 0.99;
-/// A KKT solve is refined against the full system when its residual exceeds this
-/// (relative to the right-hand side) ...
+/// In the embedding, a KKT solve is refined against the full system when its residual exceeds
+/// this (relative to the right-hand side) ...
 const REFINE_TOL: f64 = 1e-12;
 /// ... at most this many times ...
 const MAX_REFINE: usize = 2;
