@@ -470,7 +470,8 @@ impl Data {
         }
     }
 
-    /// `(Eᵀν + Mᵀz, E y, M y)` in one stage-wise sweep (the KKT operator without its W² block).
+    /// `(Eᵀν + Mᵀz, E y, M y)`: one stage-wise sweep for the first two, [`Self::mul_m`] for the
+    /// cone rows (the KKT operator without its W² block).
     pub fn apply(
         &self,
         y: &YVec,
@@ -485,7 +486,6 @@ impl Data {
         for m in 0..=n {
             if m >= 1 {
                 let i = m - 1;
-                let x = y.x[i];
                 let (wa, wb) = self.soc_mats(m);
                 let za = &z.sc[2 * i];
                 let zb = &z.sc[2 * i + 1];
@@ -497,26 +497,18 @@ impl Data {
                     gx[0] -= at[0];
                     gx[1] -= at[1];
                 }
-                let t = y.ts[i];
-                let va = mat_vec(wa, x);
-                let vb = mat_vec(wb, x);
-                oc.sc[2 * i] = [t[0], va[0], va[1]];
-                oc.sc[2 * i + 1] = [t[1], vb[0], vb[1]];
                 oy.ts[i] = [za[0], zb[0]];
                 for j in self.hard_at[m]..self.hard_at[m + 1] {
                     let g = self.hard[j].g;
                     let zh = z.hd[j];
                     gx[0] += g[0] * zh;
                     gx[1] += g[1] * zh;
-                    oc.hd[j] = dot2(g, x);
                 }
                 for j in self.soft_at[m]..self.soft_at[m + 1] {
                     let g = self.soft[j].g;
                     let [z0, z1] = z.sf[j];
                     gx[0] += g[0] * z0;
                     gx[1] += g[1] * z0;
-                    let sg = y.sg[j];
-                    oc.sf[j] = [dot2(g, x) + sg, sg];
                     oy.sg[j] = z0 + z1;
                 }
                 oy.x[i] = gx;
@@ -525,13 +517,10 @@ impl Data {
                 let u = y.u[m];
                 let [z0, z1] = z.bx[m];
                 let mut gu = z0 - z1 - dot2(*b, nu[m]);
-                oc.bx[m] = [u, -u];
                 if self.has_abs {
                     let [za, zb] = z.ab[m];
                     gu += r * (zb - za);
                     oy.ta[m] = za + zb;
-                    let t = y.ta[m];
-                    oc.ab[m] = [t - r * u, t + r * u];
                 }
                 oy.u[m] = gu;
                 let x1 = y.x[m];
@@ -544,6 +533,7 @@ impl Data {
                 onu[m] = e;
             }
         }
+        self.mul_m(y, oc);
     }
 }
 

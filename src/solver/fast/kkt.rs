@@ -730,37 +730,41 @@ mod tests {
     }
 
     #[test]
-    fn mul_m_is_the_cone_rows_of_the_operator() {
+    fn mul_m_is_the_adjoint_of_mul_mt() {
+        // ⟨M y, z⟩ = ⟨y, Mᵀ z⟩ for random y, z: M (also inside `apply`) against the
+        // independently written Mᵀ.
         let (d, _) = setup(12, 7);
         let mut rng = ChaCha8Rng::seed_from_u64(17);
-        let mut y = YVec::default();
-        y.resize(&d);
-        let dim = flatten(&y, &[], &CVec::default()).len();
-        let vals: Vec<f64> = (0..dim).map(|_| rng.random_range(-2.0..2.0)).collect();
-        let mut z = CVec::default();
-        z.resize(&d);
-        let nu = vec![[0.0; 2]; d.n];
-        unflatten(&vals, &mut y, &mut [], &mut CVec::default());
-        let (mut oy, mut onu, mut oc, mut m) = (
+        let (mut y, mut z, mut my, mut mtz) = (
             YVec::default(),
-            vec![[0.0; 2]; d.n],
             CVec::default(),
             CVec::default(),
+            YVec::default(),
         );
-        oy.resize(&d);
-        oc.resize(&d);
-        m.resize(&d);
-        d.apply(&y, &nu, &z, &mut oy, &mut onu, &mut oc);
-        d.mul_m(&y, &mut m);
-        let (a, b) = (
-            flatten(&YVec::default(), &[], &oc),
-            flatten(&YVec::default(), &[], &m),
-        );
-        assert_eq!(a.len(), b.len());
-        for (x, w) in a.iter().zip(&b) {
-            assert!((x - w).abs() <= 1e-14 * (1.0 + x.abs()), "{x} vs {w}");
+        y.resize(&d);
+        z.resize(&d);
+        my.resize(&d);
+        mtz.resize(&d);
+        for _ in 0..20 {
+            let ny = flatten(&y, &[], &CVec::default()).len();
+            let nz = flatten(&YVec::default(), &[], &z).len();
+            let vy: Vec<f64> = (0..ny).map(|_| rng.random_range(-2.0..2.0)).collect();
+            let vz: Vec<f64> = (0..nz).map(|_| rng.random_range(-2.0..2.0)).collect();
+            unflatten(&vy, &mut y, &mut [], &mut CVec::default());
+            unflatten(&vz, &mut YVec::default(), &mut [], &mut z);
+            d.mul_m(&y, &mut my);
+            d.mul_mt(&z, &mut mtz);
+            let lhs = my.dot(&z);
+            let rhs: f64 = flatten(&mtz, &[], &CVec::default())
+                .iter()
+                .zip(&vy)
+                .map(|(a, b)| a * b)
+                .sum();
+            assert!(
+                (lhs - rhs).abs() <= 1e-12 * (1.0 + lhs.abs()),
+                "{lhs} vs {rhs}"
+            );
         }
-        assert!(a.iter().any(|v| *v != 0.0));
     }
 
     #[test]
