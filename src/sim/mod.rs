@@ -36,7 +36,6 @@ struct Prepared {
     gap_m: f64,
     safety_spacing_m: f64,
     inject: bool,
-    age: usize,
 }
 
 /// What to run.
@@ -313,7 +312,6 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
                 gap_m: gap,
                 safety_spacing_m: safe,
                 inject,
-                age,
             });
         }
         // Phase 2: the followers decide, each on its own (the distributed scheme: every train
@@ -351,8 +349,9 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
         };
         // Phase 3, in train order: safe mode, events, messages.
         for (p, cmd) in prepared.iter().zip(decided) {
-            let (i, x, st, age, inject) = (p.index, p.state, p.train, p.age, p.inject);
+            let (i, x, st, inject) = (p.index, p.state, p.train, p.inject);
             let j = i - 1;
+            let age = ages[j];
             let mut cmd = cmd?;
             if k >= safe_after_steps.max(1) && age > safe_after_steps {
                 // Safe-distance mode: no fresh information; brake moderately to open the gap.
