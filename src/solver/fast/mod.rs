@@ -92,8 +92,6 @@ pub struct FastSolver {
     rnu: Vec<V2>,
     rz: CVec,
     rtau: f64,
-    cy: f64,
-    bz: f64,
     // right-hand sides, directions
     r1: YVec,
     r2: Vec<V2>,
@@ -214,7 +212,8 @@ impl FastSolver {
 
     /// Residuals of the (homogeneous) linear equations at the current iterate:
     /// `r_y = Eᵀν + Mᵀz − cτ`, `r_ν = E y − eτ`, `r_z = M y − fτ − s`, `r_τ = cᵀy − eᵀν − fᵀz + κ`.
-    fn residuals(&mut self) {
+    /// Returns `(cᵀy, eᵀν + fᵀz)` for the convergence test.
+    fn residuals(&mut self) -> (f64, f64) {
         let d = &self.data;
         let tau = self.tau;
         d.apply(
@@ -268,16 +267,17 @@ impl FastSolver {
             qb[1] -= wr[0] * tau + sb[1];
             qb[2] -= wr[1] * tau + sb[2];
         }
-        // cᵀy and eᵀν + fᵀz, kept for `info`.
-        self.cy = d.dot_c(&self.y);
-        self.bz = d.dot_e(&self.nu) + d.dot_f(&self.z);
-        self.rtau = self.cy - self.bz + self.kappa;
+        let cy = d.dot_c(&self.y);
+        let bz = d.dot_e(&self.nu) + d.dot_f(&self.z);
+        self.rtau = cy - bz + self.kappa;
+        (cy, bz)
     }
 
-    fn info(&mut self) -> Info {
+    /// Convergence measures, from the residuals and the `(cᵀy, eᵀν + fᵀz)` that
+    /// [`Self::residuals`] returns.
+    fn info(&mut self, (cy, bz): (f64, f64)) -> Info {
         let d = &self.data;
         let ti = 1.0 / self.tau;
-        let (cy, bz) = (self.cy, self.bz);
         let pcost = cy * ti + d.constant;
         let dcost = bz * ti + d.constant;
         let gap_abs = (cy - bz).abs() * ti;
@@ -574,12 +574,12 @@ impl FastSolver {
         let mut du_last = f64::INFINITY;
         let mut du_prev = f64::INFINITY;
         loop {
-            self.residuals();
+            let objectives = self.residuals();
             let mu = (self.s.dot(&self.z) + self.tau * self.kappa) / deg;
             if iter == 0 {
                 mu0 = mu;
             }
-            let info = self.info();
+            let info = self.info(objectives);
             if !(mu.is_finite() && info.res_p.is_finite() && info.res_d.is_finite()) {
                 return (self.failure(SolveStatus::NumericalError), iter);
             }
