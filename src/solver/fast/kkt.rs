@@ -37,6 +37,14 @@ fn add_congruence(h: &mut Sym2, w: &Mat2, s: &Sym2) {
     h[2] += w[0][1] * sw01 + w[1][1] * sw11;
 }
 
+/// `h += w g gᵀ` for symmetric h.
+#[inline(always)]
+fn add_rank1(h: &mut Sym2, g: V2, w: f64) {
+    h[0] += w * g[0] * g[0];
+    h[1] += w * g[0] * g[1];
+    h[2] += w * g[1] * g[1];
+}
+
 /// One backward Riccati step: eliminating u_m (pivot `hu` + BᵀP_{m+1}B) from the cost-to-go
 /// `P_{m+1}`; with the state Hessian `hx` of x_m (m ≥ 1) also the next `P_m`.
 struct RiccatiStep {
@@ -207,7 +215,7 @@ impl Kkt {
         let n = d.n;
         let r2 = d.r * d.r;
         let na = d.ab_len();
-        // Exact-length slices: the sweep indexes without bounds checks.
+        // Exact-length slices, so that most per-access bounds checks fold away.
         let socs = sc.soc[..2 * n].as_chunks::<2>().0;
         let (gbx, gab) = (&sc.gbx[..n], &sc.gab[..na]);
         let (soc_ipiv, soc_h, soc_s) = (
@@ -237,20 +245,12 @@ impl Kkt {
                     soc_s[m][c] = s;
                 }
                 for j in hard_at[m]..hard_at[m + 1] {
-                    let g = d.hard[j].g;
-                    let gh = sc.ghd[j];
-                    h[0] += gh * g[0] * g[0];
-                    h[1] += gh * g[0] * g[1];
-                    h[2] += gh * g[1] * g[1];
+                    add_rank1(&mut h, d.hard[j].g, sc.ghd[j]);
                 }
                 for j in soft_at[m]..soft_at[m + 1] {
-                    let g = d.soft[j].g;
                     let el = pair_elimination(sc.gsf[j]);
                     self.soft_el[j] = el;
-                    let wgt = el[0];
-                    h[0] += wgt * g[0] * g[0];
-                    h[1] += wgt * g[0] * g[1];
-                    h[2] += wgt * g[1] * g[1];
+                    add_rank1(&mut h, d.soft[j].g, el[0]);
                 }
             }
             if m == n {
@@ -278,9 +278,8 @@ impl Kkt {
 
     /// Solves the KKT system for the factorised scaling into `out`.
     ///
-    /// Every per-stage array is sliced to its exact length once at the top, so that the two
-    /// sweeps index without bounds checks (they run twice or more per iteration and dominated
-    /// the instruction count when every access was checked).
+    /// Every per-stage array is sliced to its exact length once at the top, so that the compiler
+    /// can drop most per-access bounds checks in the two sweeps.
     pub fn solve(
         &mut self,
         d: &Data,
