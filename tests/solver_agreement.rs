@@ -8,6 +8,7 @@
 //! trajectory satisfies (some with zero margin, i.e. active). The shares of instances with active
 //! input bounds, non-zero slacks and active hard constraints are printed and asserted.
 
+use heavyhaul::solver::fast::Method;
 use heavyhaul::solver::{
     evaluate_objective, instances, max_constraint_violation, new_solver, rollout, Backend,
     FastSolver, HorizonProblem, HorizonSolution, HorizonSolver, SolveStatus, SolverSettings,
@@ -857,4 +858,58 @@ fn clarabel_data_updates_match_rebuilds() {
     }
     assert_eq!(reused.rebuilds, 1);
     assert_eq!(reused.updates, 11);
+}
+
+/// The polish (active-set Newton method, accepted only through the certificate) against the
+/// interior-point method alone, on random and on typical follower instances: the same answers,
+/// never a worse objective, and the polish is actually used.
+#[test]
+fn polished_solves_agree_with_the_interior_point_method_alone() {
+    let settings = SolverSettings::for_backend(Backend::Fast);
+    let mut polish = FastSolver::new(settings.clone());
+    let mut ipm = FastSolver::new(settings);
+    ipm.active_set_enabled = false;
+    let mut rng = ChaCha8Rng::seed_from_u64(0x0090_115E);
+    let mut problems: Vec<HorizonProblem> = (0..400).map(|_| random_instance(&mut rng)).collect();
+    problems.extend((0..200).map(|seed| instances::typical(seed, 40)));
+    let (mut polished, mut compared, mut flat) = (0, 0, 0);
+    let mut worst_obj = 0.0f64;
+    let mut failures = Vec::new();
+    for (i, p) in problems.iter().enumerate() {
+        let a = polish.solve(p, None);
+        if polish.last_method != Method::Polish {
+            continue;
+        }
+        polished += 1;
+        assert_eq!(a.status, SolveStatus::Solved, "instance {i}");
+        let b = ipm.solve(p, None);
+        if b.status != SolveStatus::Solved {
+            continue;
+        }
+        compared += 1;
+        let scale = b.objective.abs().max(1.0);
+        worst_obj = worst_obj.max((a.objective - b.objective).abs() / scale);
+        if a.objective > b.objective + 1e-7 * scale {
+            failures.push(format!(
+                "instance {i}: polished objective {:.12e} above the interior point's {:.12e}",
+                a.objective, b.objective
+            ));
+        }
+        match compare(p, &a, &b) {
+            Outcome::Agree | Outcome::ReferenceLimited => {}
+            Outcome::Flat => flat += 1,
+            Outcome::Disagree(why) => failures.push(format!("instance {i}: {why}")),
+        }
+    }
+    println!(
+        "polished {polished} of {} solves; compared {compared}, non-unique {flat}, worst relative \
+         objective difference {worst_obj:.2e}",
+        problems.len()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(
+        polished >= problems.len() / 5,
+        "the polish decided only {polished} solves"
+    );
+    assert!(flat <= compared / 50, "too many non-unique minimisers");
 }

@@ -16,12 +16,15 @@
 //! All buffers live in the solver and are only resized when the problem structure grows; an
 //! iteration allocates nothing.
 
+pub mod active_set;
+mod certify;
 pub mod cones;
 pub mod data;
 mod init;
 pub mod kkt;
 pub mod presolve;
 
+use self::active_set::{ActiveSet, Budget, InputState, SoftState};
 use self::cones::{nn_step_length, soc_div_det, soc_prod, soc_step_capped, SocScaling};
 use self::data::{CVec, Data, YVec, V2};
 use self::kkt::{kkt_residual, Dir, Kkt, Scaling};
@@ -54,6 +57,20 @@ const MARGIN: f64 = 0.02;
 /// receding-horizon sequences; larger μ or margins lose that gain).
 const WARM_MU0: f64 = 0.01;
 const WARM_MARGIN: f64 = 0.01;
+/// Polish (plain mode): once the relative gap is below `POLISH_GAP`, the iterate's structure is
+/// handed once to the active-set Newton method within `POLISH_BUDGET` (at most 6 free inputs:
+/// programs with more are left to the interior-point method, where a failed attempt would cost
+/// more than it saves). `POLISH_NEAR` and `POLISH_THETA` read the structure (see
+/// [`FastSolver::polish`]). Chosen on the captured closed-loop programs by instruction counts
+/// (callgrind): polishing once beat two or three attempts, a gap of 1e-3 beat 1e-2 and 1e-4.
+const POLISH_GAP: f64 = 1e-3;
+const POLISH_NEAR: f64 = 1e-2;
+const POLISH_THETA: f64 = 0.05;
+const POLISH_BUDGET: Budget = Budget {
+    rounds: 6,
+    newton: 10,
+    free: 6,
+};
 
 /// Convergence measures of the current iterate.
 #[derive(Debug, Clone, Copy, Default)]
@@ -66,6 +83,28 @@ struct Info {
     infeasible: bool,
 }
 
+/// The method of the fast backend that decided a solve.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Method {
+    /// Decided before any iteration (inspection or presolve).
+    #[default]
+    Inspection,
+    /// The interior-point method.
+    InteriorPoint,
+    /// The interior-point method to a moderate gap, then the active-set Newton method from the
+    /// structure of its iterate.
+    Polish,
+}
+
+/// Buffers of the primal–dual point built by [`certify`].
+#[derive(Debug, Default)]
+struct Certificate {
+    y: YVec,
+    nu: Vec<V2>,
+    s: CVec,
+    z: CVec,
+}
+
 /// The fast backend. See the module documentation.
 #[derive(Debug, Default)]
 pub struct FastSolver {
@@ -74,6 +113,20 @@ pub struct FastSolver {
     pub presolve_enabled: bool,
     /// Forces the homogeneous embedding even when the problem is feasible by construction.
     pub force_homogeneous: bool,
+    /// Tries the active-set Newton method ([`active_set`]) before the interior-point method on
+    /// programs without hard constraints (on by default; switchable so that the interior-point
+    /// method can be tested and measured alone).
+    pub active_set_enabled: bool,
+    /// Which method produced the last solution.
+    pub last_method: Method,
+    active: ActiveSet,
+    /// The iterate's inputs and structure handed to the polish.
+    plan: Vec<f64>,
+    plan_inputs: Vec<InputState>,
+    plan_soft: Vec<SoftState>,
+    plan_tight: Vec<Option<f64>>,
+    /// The certified point's buffers (swapped with the iterate's while it is tested).
+    cert: Certificate,
     data: Data,
     pre: Presolve,
     kkt: Kkt,
@@ -118,6 +171,7 @@ impl FastSolver {
         FastSolver {
             settings,
             presolve_enabled: true,
+            active_set_enabled: true,
             ..Default::default()
         }
     }
@@ -573,6 +627,8 @@ impl FastSolver {
         let mut prev = Info::default();
         let mut du_last = f64::INFINITY;
         let mut du_prev = f64::INFINITY;
+        let mut polished = false;
+        let mut polish_steps = 0;
         loop {
             let objectives = self.residuals();
             let mu = (self.s.dot(&self.z) + self.tau * self.kappa) / deg;
@@ -596,6 +652,15 @@ impl FastSolver {
             }
             if info.infeasible {
                 return (SolveStatus::Infeasible, iter);
+            }
+            if !self.hsde && self.active_set_enabled && info.gap_rel < POLISH_GAP && !polished {
+                polished = true;
+                let found = self.polish(POLISH_BUDGET);
+                polish_steps += self.active.newton_steps;
+                if found {
+                    self.last_method = Method::Polish;
+                    return (SolveStatus::Solved, iter + polish_steps);
+                }
             }
             if Self::is_solved(&info, reduced, st.reduced_tol_feas) {
                 self.save_best();
@@ -688,6 +753,71 @@ impl FastSolver {
         }
     }
 
+    /// Hands the iterate's structure to the active-set Newton method. The |R u| pair is well
+    /// scaled (its duals sum to 1), so a row of it binds where its slack is below its dual
+    /// (s² < μ_row): both rows bind at the kink u = 0, one row gives the sign of a free input.
+    /// Box rows and soft rows are not (their duals carry the scale of the objective), so an input
+    /// is taken at a bound when it is within `POLISH_NEAR` of the interval width from it, and a
+    /// soft constraint by its dual's share θ = z/w of the slack weight: satisfied below
+    /// `POLISH_THETA`, violated above `1 − POLISH_THETA`, tight between. Wrong guesses cost a
+    /// Newton step or a round each; they cannot make a wrong answer pass the check. True if the
+    /// method verified a minimiser (its inputs are then in `best_u`).
+    fn polish(&mut self, budget: Budget) -> bool {
+        let d = &self.data;
+        let (s, z) = (&self.s, &self.z);
+        let bind = |s: f64, z: f64| s < z;
+        self.plan.clear();
+        self.plan.extend_from_slice(&self.y.u);
+        self.plan_inputs.clear();
+        for k in 0..d.n {
+            let u = self.y.u[k];
+            let near = POLISH_NEAR * (d.hi[k] - d.lo[k]);
+            let state = if d.has_abs && bind(s.ab[k][0], z.ab[k][0]) && bind(s.ab[k][1], z.ab[k][1])
+            {
+                InputState::Zero
+            } else if s.bx[k][0] < near {
+                InputState::Lower
+            } else if s.bx[k][1] < near {
+                InputState::Upper
+            } else if u < 0.0 {
+                InputState::Negative
+            } else {
+                InputState::Positive
+            };
+            self.plan_inputs.push(state);
+        }
+        self.plan_soft.clear();
+        for zv in &z.sf {
+            let theta = zv[0] / d.w;
+            self.plan_soft.push(if theta < POLISH_THETA {
+                SoftState::Satisfied
+            } else if theta > 1.0 - POLISH_THETA {
+                SoftState::Violated
+            } else {
+                SoftState::Tight
+            });
+        }
+        let res = self
+            .active
+            .solve(d, &self.plan, &self.plan_inputs, &self.plan_soft, budget);
+        if res.is_err() {
+            return false;
+        }
+        // The active set proposes; the interior-point method's own test decides.
+        let mut u = std::mem::take(&mut self.plan);
+        u.copy_from_slice(self.active.inputs());
+        let mut tight = std::mem::take(&mut self.plan_tight);
+        self.active.tight_duals(&mut tight);
+        let certified = self.certify(&u, &tight);
+        if certified {
+            self.best_u.copy_from_slice(&u);
+            self.has_best = true;
+        }
+        self.plan = u;
+        self.plan_tight = tight;
+        certified
+    }
+
     /// Whether the plan rolled out from the current inputs (clamped, as reported) satisfies every
     /// kept hard constraint to `5·tol·(1 + 10⁻³|h|)`: the interior-point residuals alone bound
     /// the violation only relative to the data scale.
@@ -735,6 +865,7 @@ impl FastSolver {
         p: &HorizonProblem,
         warm: Option<&HorizonSolution>,
     ) -> (SolveStatus, u32) {
+        self.last_method = Method::Inspection;
         if p.u_lo.iter().zip(&p.u_hi).any(|(lo, hi)| lo > hi) {
             return (SolveStatus::Infeasible, 0);
         }
@@ -763,6 +894,7 @@ impl FastSolver {
             }
             _ => None,
         };
+        self.last_method = Method::InteriorPoint;
         self.iterate(warm_u)
     }
 }

@@ -1,0 +1,854 @@
+//! Active-set Newton: the fast path's finish on the plain program.
+//!
+//! At the optimum of these programs most inputs sit exactly on the kink of `|R u|` (u = 0) or on
+//! a bound, and only a few are free (on the closed-loop programs typically 1–6 of 40). The
+//! interior-point method reaches such a point only in the limit μ → 0 and spends its last
+//! iterations pinning the kinks. Once its iterate shows the structure, this method takes it:
+//! which inputs are fixed (at 0, `lo` or `hi`), which are free and with which sign, and which
+//! soft constraints are satisfied, violated or exactly tight. The objective is then smooth in the
+//! free inputs (the tight constraints are linear equalities), and Newton's method minimises it.
+//! At the result it checks the optimality conditions of the whole program:
+//!
+//! * a fixed input's one-sided derivatives admit no descent (for u = 0: `|∂φ/∂u| ≤ |R|`);
+//! * a free input keeps its sign and bounds, and a soft constraint its side: a step that would
+//!   cross them stops there and fixes the input, or makes the constraint tight (a primal
+//!   active-set method);
+//! * a tight soft constraint's multiplier lies in `[0, slack weight]`.
+//!
+//! A failed condition changes the guess (the input or constraint that fails most) and the round
+//! repeats. A point that passes is the minimiser (the program is convex and these are its
+//! subgradient conditions) to Newton accuracy, beyond what the interior-point method reaches at
+//! its stopping gap. The method declines, and the interior-point method carries on, when a norm
+//! term comes near zero (a cone at its apex: not smooth), the reduced Hessian is singular (the
+//! minimiser is not unique), or it has not settled within its budget. It is only used without
+//! hard constraints.
+
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+
+use super::data::{dot2, mat_t_vec, mat_vec, Data, V2};
+
+/// Newton stops when the decrement `ΔᵀHΔ` is below this times `1 + φ`, after taking that last
+/// step: in the quadratic regime the remaining error is then the square of that step's.
+const NEWTON_TOL: f64 = 1e-12;
+/// Below this decrement (times `1 + φ`) the full step is taken without a line search: the
+/// predicted decrease is then too close to the rounding of φ for a sufficient-decrease test.
+const FULL_STEP_TOL: f64 = 1e-10;
+/// A derivative condition counts as violated beyond this times `1 + |R| + |∂φ/∂u|`.
+const DUAL_TOL: f64 = 1e-10;
+/// A norm term below this times the largest one along the plan counts as at its apex.
+const APEX_TOL: f64 = 1e-7;
+/// The reduced Hessian counts as singular when a Cholesky pivot falls below this times its
+/// largest diagonal entry.
+const PIVOT_TOL: f64 = 1e-12;
+/// A tight constraint's residual `h − g·x` counts as zero below this times `1 + |h|`.
+const TIGHT_TOL: f64 = 1e-11;
+
+/// Per stage, the rank-one curvature `(t, ρ)` of each norm term: `t tᵀ/ρ` with `t = Wᵀĥ⊥`.
+type Curvature = [(V2, f64); 2];
+
+/// Where an input is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputState {
+    /// Fixed at 0 (the kink of |R u|; only with lo < 0 < hi).
+    Zero,
+    /// Fixed at its lower bound.
+    Lower,
+    /// Fixed at its upper bound.
+    Upper,
+    /// Free in (max(lo, 0), hi).
+    Positive,
+    /// Free in (lo, min(hi, 0)).
+    Negative,
+}
+
+impl InputState {
+    fn sign(self) -> f64 {
+        match self {
+            InputState::Positive => 1.0,
+            InputState::Negative => -1.0,
+            _ => 0.0,
+        }
+    }
+    fn is_free(self) -> bool {
+        matches!(self, InputState::Positive | InputState::Negative)
+    }
+    /// The state of a free input whose value is `u` (the sign; 0 counts as positive).
+    fn free_with(u: f64) -> Self {
+        if u < 0.0 {
+            InputState::Negative
+        } else {
+            InputState::Positive
+        }
+    }
+}
+
+/// Which side of its soft constraint `g·x ≥ h` the plan is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SoftState {
+    /// `g·x > h`: the slack is 0 and the constraint does not enter the objective.
+    Satisfied,
+    /// `g·x < h`: the slack `h − g·x` is priced linearly.
+    Violated,
+    /// `g·x = h`, held as an equality; its multiplier must lie in `[0, slack weight]`.
+    Tight,
+}
+
+/// Why the method handed the program back to the interior-point method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Decline {
+    /// A norm term is (nearly) zero: the objective is not smooth there.
+    Apex,
+    /// The reduced Hessian or the tight constraints are singular: no unique Newton step.
+    Singular,
+    /// More free inputs than the budget allows (a Newton step would cost more than it saves).
+    TooManyFree,
+    /// No verified point within the round or Newton budget.
+    Budget,
+    /// A non-finite value appeared.
+    NotFinite,
+}
+
+/// How much work one call may spend before it declines.
+#[derive(Debug, Clone, Copy)]
+pub struct Budget {
+    /// Guess-and-check rounds (each changes one input or constraint).
+    pub rounds: u32,
+    /// Newton steps over all rounds.
+    pub newton: u32,
+    /// Free inputs in any Newton step.
+    pub free: usize,
+}
+
+/// Reusable buffers of the method (sized on first use, then reused: no allocation per step).
+#[derive(Debug, Default)]
+pub struct ActiveSet {
+    state: Vec<InputState>,
+    soft: Vec<SoftState>,
+    u: Vec<f64>,
+    trial: Vec<f64>,
+    /// States x_1 ..= x_n (index m − 1) at the current point.
+    x: Vec<V2>,
+    /// ∂φ/∂x_m of the model objective at the current point.
+    grad_x: Vec<V2>,
+    /// Per stage, the curvature of its two norm terms.
+    curv: Vec<Curvature>,
+    /// ∂φ/∂u_k of the model objective (adjoint recursion).
+    du: Vec<f64>,
+    free: Vec<usize>,
+    tight: Vec<usize>,
+    /// Sensitivities ∂x_m/∂u_free, stage-major (`sens[(m − 1)·f + i]`).
+    sens: Vec<V2>,
+    proj: Vec<f64>,
+    /// Multipliers of the tight constraints (in `tight` order) from the last Newton step.
+    lambda: Vec<f64>,
+    // Dense storage recycled through nalgebra's owned matrices.
+    hess: Vec<f64>,
+    rhs: Vec<f64>,
+    cols: Vec<f64>,
+    schur: Vec<f64>,
+    step: Vec<f64>,
+    /// Newton steps of the last call.
+    pub newton_steps: u32,
+}
+
+/// A Newton direction over the free inputs.
+struct Step {
+    /// ΔᵀHΔ.
+    decrement: f64,
+}
+
+impl ActiveSet {
+    /// Minimises the loaded plain program (no hard constraints, `lo < hi` everywhere) from the
+    /// structure given by `inputs` and `soft` (one state per input and per kept soft constraint,
+    /// in the data's order) and the values `u` of the free inputs. On success the minimiser's
+    /// inputs are in [`Self::inputs`].
+    pub fn solve(
+        &mut self,
+        d: &Data,
+        u: &[f64],
+        inputs: &[InputState],
+        soft: &[SoftState],
+        budget: Budget,
+    ) -> Result<(), Decline> {
+        debug_assert!(d.hard.is_empty());
+        self.start(d, u, inputs, soft);
+        self.newton_steps = 0;
+        for _ in 0..budget.rounds {
+            self.newton(d, budget)?;
+            if self.check(d)? {
+                return Ok(());
+            }
+        }
+        Err(Decline::Budget)
+    }
+
+    /// The inputs of the last successful [`Self::solve`].
+    pub fn inputs(&self) -> &[f64] {
+        &self.u
+    }
+
+    /// Per soft constraint, its dual `θ·w` if the last solve held it tight, else None.
+    pub fn tight_duals(&self, out: &mut Vec<Option<f64>>) {
+        out.clear();
+        out.resize(self.soft.len(), None);
+        for (&j, &l) in self.tight.iter().zip(&self.lambda) {
+            out[j] = Some(-l);
+        }
+    }
+
+    fn start(&mut self, d: &Data, u: &[f64], inputs: &[InputState], soft: &[SoftState]) {
+        let n = d.n;
+        self.state.clear();
+        self.u.clear();
+        for k in 0..n {
+            let (lo, hi) = (d.lo[k], d.hi[k]);
+            let mut s = inputs[k];
+            // A kink outside the open interval is the nearest bound.
+            if s == InputState::Zero && !(lo < 0.0 && 0.0 < hi) {
+                s = if lo >= 0.0 {
+                    InputState::Lower
+                } else {
+                    InputState::Upper
+                };
+            }
+            let v = match s {
+                InputState::Zero => 0.0,
+                InputState::Lower => lo,
+                InputState::Upper => hi,
+                free => clamp_region(free, u[k], lo, hi),
+            };
+            self.state.push(s);
+            self.u.push(v);
+        }
+        self.soft.clear();
+        self.soft.extend_from_slice(soft);
+        self.trial.resize(n, 0.0);
+        self.x.resize(n, [0.0; 2]);
+        self.grad_x.resize(n, [0.0; 2]);
+        self.curv.resize(n, [([0.0; 2], 0.0); 2]);
+        self.du.resize(n, 0.0);
+    }
+
+    /// Soft residual `h − g·x` of constraint j at the states in `x`.
+    fn soft_residual(d: &Data, x: &[V2], j: usize) -> f64 {
+        let c = &d.soft[j];
+        c.h - dot2(c.g, x[c.stage - 1])
+    }
+
+    /// Rolls out `u` into `x` and returns the merit: the model objective (norms, |R|·|u|, the
+    /// violated soft constraints priced by their residual) plus the slack weight times the
+    /// tight constraints' |residual|. With `curv`, also stores the curvature data, and returns
+    /// NaN when a norm term is at its apex.
+    fn merit(
+        d: &Data,
+        u: &[f64],
+        soft: &[SoftState],
+        x: &mut [V2],
+        mut grad: Option<(&mut [V2], &mut [Curvature])>,
+    ) -> f64 {
+        let mut xm = [0.0; 2];
+        let mut phi = 0.0;
+        let mut largest: f64 = 0.0;
+        let mut smallest = f64::INFINITY;
+        for k in 0..d.n {
+            let m = k + 1;
+            let ax = if k == 0 { [0.0; 2] } else { mat_vec(&d.a, xm) };
+            xm = [
+                ax[0] + d.b[0] * u[k] + d.e[k][0],
+                ax[1] + d.b[1] * u[k] + d.e[k][1],
+            ];
+            x[k] = xm;
+            phi += d.r * u[k].abs();
+            let (wa, wb) = d.soc_mats(m);
+            let va = mat_vec(wa, xm);
+            let vb0 = mat_vec(wb, xm);
+            let vb = [vb0[0] - d.wr[k][0], vb0[1] - d.wr[k][1]];
+            let mut g = [0.0; 2];
+            for (t, (w, v)) in [(wa, va), (wb, vb)].into_iter().enumerate() {
+                let rho = (v[0] * v[0] + v[1] * v[1]).sqrt();
+                phi += rho;
+                largest = largest.max(rho);
+                smallest = smallest.min(rho);
+                if let Some((_, curv)) = grad.as_mut() {
+                    let inv = if rho > 0.0 { 1.0 / rho } else { 0.0 };
+                    let h = [v[0] * inv, v[1] * inv];
+                    let gt = mat_t_vec(w, h);
+                    g[0] += gt[0];
+                    g[1] += gt[1];
+                    // I − ĥĥᵀ = ĥ⊥ĥ⊥ᵀ in two dimensions.
+                    curv[k][t] = (mat_t_vec(w, [-h[1], h[0]]), rho);
+                }
+            }
+            let (j0, j1) = (d.soft_at[m], d.soft_at[m + 1]);
+            for (c, side) in d.soft[j0..j1].iter().zip(&soft[j0..j1]) {
+                let res = c.h - dot2(c.g, xm);
+                match side {
+                    SoftState::Satisfied => {}
+                    SoftState::Violated => {
+                        phi += d.w * res;
+                        g[0] -= d.w * c.g[0];
+                        g[1] -= d.w * c.g[1];
+                    }
+                    SoftState::Tight => phi += d.w * res.abs(),
+                }
+            }
+            if let Some((gx, _)) = grad.as_mut() {
+                gx[k] = g;
+            }
+        }
+        if grad.is_some() && smallest < APEX_TOL * largest.max(f64::MIN_POSITIVE) {
+            return f64::NAN;
+        }
+        phi
+    }
+
+    /// The merit at the current point with gradients and curvatures; ∂φ/∂u by the adjoint.
+    fn evaluate(&mut self, d: &Data) -> Result<f64, Decline> {
+        let phi = Self::merit(
+            d,
+            &self.u,
+            &self.soft,
+            &mut self.x,
+            Some((&mut self.grad_x, &mut self.curv)),
+        );
+        if phi.is_nan() {
+            return Err(Decline::Apex);
+        }
+        if !phi.is_finite() {
+            return Err(Decline::NotFinite);
+        }
+        self.input_gradient(d, &[]);
+        Ok(phi)
+    }
+
+    /// ∂φ/∂u_k for every k by the adjoint recursion `λ_n = ∇_{x_n}`,
+    /// `λ_m = ∇_{x_m} + Aᵀλ_{m+1}`, `∂φ/∂u_k = B·λ_{k+1}`; `extra` adds `coef·g` to the state
+    /// gradient of a soft constraint's stage (`(j, coef)`).
+    fn input_gradient(&mut self, d: &Data, extra: &[(usize, f64)]) {
+        let mut lam = [0.0; 2];
+        for k in (0..d.n).rev() {
+            let at = if k + 1 < d.n {
+                mat_t_vec(&d.a, lam)
+            } else {
+                [0.0; 2]
+            };
+            let mut g = self.grad_x[k];
+            for &(j, coef) in extra {
+                let c = &d.soft[j];
+                if c.stage == k + 1 {
+                    g[0] += coef * c.g[0];
+                    g[1] += coef * c.g[1];
+                }
+            }
+            lam = [g[0] + at[0], g[1] + at[1]];
+            self.du[k] = dot2(d.b, lam);
+        }
+    }
+
+    /// Newton over the free inputs with the fixed inputs and the soft sides held. A step that
+    /// would carry a free input out of its region, or a soft constraint across `g·x = h`, stops
+    /// at the boundary and fixes the input there or makes the constraint tight.
+    fn newton(&mut self, d: &Data, budget: Budget) -> Result<(), Decline> {
+        loop {
+            self.free.clear();
+            self.free
+                .extend((0..d.n).filter(|&k| self.state[k].is_free()));
+            if self.free.len() > budget.free {
+                return Err(Decline::TooManyFree);
+            }
+            let phi = self.evaluate(d)?;
+            self.tight.clear();
+            self.tight
+                .extend((0..d.soft.len()).filter(|&j| self.soft[j] == SoftState::Tight));
+            self.lambda.clear();
+            self.lambda.resize(self.tight.len(), 0.0);
+            if self.free.is_empty() {
+                // With nothing to move, a tight constraint's multiplier is undetermined.
+                return if self.tight.is_empty() {
+                    Ok(())
+                } else {
+                    Err(Decline::Singular)
+                };
+            }
+            if self.newton_steps >= budget.newton {
+                return Err(Decline::Budget);
+            }
+            self.newton_steps += 1;
+            let step = self.newton_step(d)?;
+            let f = self.free.len();
+            let tight_ok = self.tight.iter().all(|&j| {
+                Self::soft_residual(d, &self.x, j).abs() <= TIGHT_TOL * (1.0 + d.soft[j].h.abs())
+            });
+            if step.decrement <= NEWTON_TOL * (1.0 + phi) && tight_ok {
+                // At rounding level: take it (it cannot leave the region by more than rounding).
+                for i in 0..f {
+                    let k = self.free[i];
+                    self.u[k] =
+                        clamp_region(self.state[k], self.u[k] + self.step[i], d.lo[k], d.hi[k]);
+                }
+                self.evaluate(d)?;
+                return Ok(());
+            }
+            // Longest step that keeps every free input in its region and every untight soft
+            // constraint on its side.
+            let mut alpha_max = f64::INFINITY;
+            let mut blocking = Blocking::None;
+            for i in 0..f {
+                let k = self.free[i];
+                let (lo, hi) = region(self.state[k], d.lo[k], d.hi[k]);
+                let (u, du) = (self.u[k], self.step[i]);
+                let a = if du > 0.0 {
+                    (hi - u) / du
+                } else if du < 0.0 {
+                    (lo - u) / du
+                } else {
+                    f64::INFINITY
+                };
+                if a < alpha_max {
+                    alpha_max = a;
+                    blocking = Blocking::Input(k, if du > 0.0 { hi } else { lo });
+                }
+            }
+            for j in 0..d.soft.len() {
+                if self.soft[j] == SoftState::Tight {
+                    continue;
+                }
+                let res = Self::soft_residual(d, &self.x, j);
+                let rate = -self.soft_rate(d, j);
+                // res(α) = res + α·rate must keep its sign.
+                let a = match self.soft[j] {
+                    SoftState::Violated if rate < 0.0 => -res.max(0.0) / rate,
+                    SoftState::Satisfied if rate > 0.0 => (-res).max(0.0) / rate,
+                    _ => f64::INFINITY,
+                };
+                if a < alpha_max {
+                    alpha_max = a;
+                    blocking = Blocking::Soft(j);
+                }
+            }
+            let full = alpha_max.clamp(0.0, 1.0);
+            let mut alpha = full;
+            let tries = if step.decrement <= FULL_STEP_TOL * (1.0 + phi) {
+                1
+            } else {
+                40
+            };
+            let mut accepted = false;
+            for attempt in 0..tries {
+                self.trial.copy_from_slice(&self.u);
+                for i in 0..f {
+                    let k = self.free[i];
+                    self.trial[k] = clamp_region(
+                        self.state[k],
+                        self.u[k] + alpha * self.step[i],
+                        d.lo[k],
+                        d.hi[k],
+                    );
+                }
+                let value = Self::merit(d, &self.trial, &self.soft, &mut self.x, None);
+                if !value.is_finite() {
+                    return Err(Decline::NotFinite);
+                }
+                if value <= phi - 1e-4 * alpha * step.decrement || alpha == 0.0 || tries == 1 {
+                    accepted = true;
+                    break;
+                }
+                if attempt + 1 < tries {
+                    alpha *= 0.5;
+                }
+            }
+            if !accepted {
+                return Err(Decline::Budget);
+            }
+            std::mem::swap(&mut self.u, &mut self.trial);
+            if alpha >= full && alpha_max <= 1.0 {
+                match blocking {
+                    Blocking::Input(k, at) => {
+                        self.u[k] = at;
+                        self.state[k] = fixed_state_at(at, d.lo[k], d.hi[k]);
+                    }
+                    Blocking::Soft(j) => self.soft[j] = SoftState::Tight,
+                    Blocking::None => {}
+                }
+            }
+        }
+    }
+
+    /// `g·(∂x_m/∂u_F) Δ` for soft constraint j: the rate at which the step changes `g·x`.
+    fn soft_rate(&self, d: &Data, j: usize) -> f64 {
+        let c = &d.soft[j];
+        let f = self.free.len();
+        let row = (c.stage - 1) * f;
+        (0..f)
+            .map(|i| dot2(c.g, self.sens[row + i]) * self.step[i])
+            .sum()
+    }
+
+    /// The Newton step over the free inputs with the tight constraints as equalities:
+    /// `[H Cᵀ; C 0] [Δ; λ] = [−g; r]` by the Schur complement `C H⁻¹ Cᵀ`. Leaves Δ in `step`
+    /// and λ in `lambda`.
+    fn newton_step(&mut self, d: &Data) -> Result<Step, Decline> {
+        let f = self.free.len();
+        let n = d.n;
+        let first = self.free[0];
+        // Sensitivities: ∂x_m/∂u_k = A^{m−1−k} B for m > k, 0 before.
+        self.sens.clear();
+        self.sens.resize(n * f, [0.0; 2]);
+        for m in (first + 1)..=n {
+            for i in 0..f {
+                let k = self.free[i];
+                let v = if m == k + 1 {
+                    d.b
+                } else if m > k + 1 {
+                    mat_vec(&d.a, self.sens[(m - 2) * f + i])
+                } else {
+                    continue;
+                };
+                self.sens[(m - 1) * f + i] = v;
+            }
+        }
+        // H = Σ_m Σ_terms (Sᵀt)(Sᵀt)ᵀ/ρ (lower triangle, then mirrored).
+        let mut hess = std::mem::take(&mut self.hess);
+        hess.clear();
+        hess.resize(f * f, 0.0);
+        self.proj.resize(f, 0.0);
+        for m in (first + 1)..=n {
+            let row = (m - 1) * f;
+            for term in 0..2 {
+                let (tv, rho) = self.curv[m - 1][term];
+                let inv = 1.0 / rho;
+                for i in 0..f {
+                    self.proj[i] = dot2(tv, self.sens[row + i]);
+                }
+                for i in 0..f {
+                    let pi = self.proj[i] * inv;
+                    if pi == 0.0 {
+                        continue;
+                    }
+                    for j in 0..=i {
+                        hess[j * f + i] += pi * self.proj[j];
+                    }
+                }
+            }
+        }
+        let mut diag_max: f64 = 0.0;
+        for i in 0..f {
+            diag_max = diag_max.max(hess[i * f + i]);
+            for j in 0..i {
+                hess[i * f + j] = hess[j * f + i];
+            }
+        }
+        let chol = Cholesky::new(DMatrix::from_vec(f, f, hess)).ok_or(Decline::Singular)?;
+        let pivot_ok = {
+            let l = chol.l_dirty();
+            (0..f).all(|i| l[(i, i)] * l[(i, i)] > PIVOT_TOL * diag_max)
+        };
+        let result = if pivot_ok {
+            self.solve_kkt(d, &chol)
+        } else {
+            Err(Decline::Singular)
+        };
+        self.hess = chol.unpack_dirty().data.into();
+        result
+    }
+
+    fn solve_kkt(&mut self, d: &Data, chol: &Cholesky<f64, Dyn>) -> Result<Step, Decline> {
+        let f = self.free.len();
+        let t = self.tight.len();
+        let mut g = vec_take(&mut self.step, f);
+        for (i, &k) in self.free.iter().enumerate() {
+            g[i] = self.du[k] + d.r * self.state[k].sign();
+        }
+        // w = H⁻¹ g; without tight constraints Δ = −w and ΔᵀHΔ = gᵀw.
+        let mut w = DVector::from_vec(vec_take(&mut self.rhs, f));
+        w.as_mut_slice().copy_from_slice(&g);
+        chol.solve_mut(&mut w);
+        let mut decrement: f64 = g.iter().zip(w.iter()).map(|(a, b)| a * b).sum();
+        let mut step = g;
+        for i in 0..f {
+            step[i] = -w[i];
+        }
+        if t > 0 {
+            // C's rows: g_j·∂x_m/∂u_F. Y = H⁻¹Cᵀ, Schur M = C Y, M λ = −r − C w, Δ = −w − Yλ;
+            // then ΔᵀHΔ = gᵀw + 2λᵀCw + λᵀMλ.
+            let mut y = DMatrix::from_vec(f, t, vec_take(&mut self.cols, f * t));
+            for (jj, &j) in self.tight.iter().enumerate() {
+                let c = &d.soft[j];
+                let row = (c.stage - 1) * f;
+                for i in 0..f {
+                    y[(i, jj)] = dot2(c.g, self.sens[row + i]);
+                }
+            }
+            let crow = y.clone();
+            chol.solve_mut(&mut y);
+            let mut m = DMatrix::from_vec(t, t, vec_take(&mut self.schur, t * t));
+            let mut lam = DVector::zeros(t);
+            let mut cw = DVector::zeros(t);
+            for a in 0..t {
+                for b in 0..t {
+                    m[(a, b)] = (0..f).map(|i| crow[(i, a)] * y[(i, b)]).sum();
+                }
+                let r = Self::soft_residual(d, &self.x, self.tight[a]);
+                cw[a] = (0..f).map(|i| crow[(i, a)] * w[i]).sum();
+                lam[a] = -r - cw[a];
+            }
+            let mchol = Cholesky::new(m.clone()).ok_or(Decline::Singular)?;
+            mchol.solve_mut(&mut lam);
+            for i in 0..f {
+                step[i] -= (0..t).map(|jj| y[(i, jj)] * lam[jj]).sum::<f64>();
+            }
+            decrement += 2.0 * lam.dot(&cw) + lam.dot(&(&m * &lam));
+            self.lambda.copy_from_slice(lam.as_slice());
+            self.cols = y.data.into();
+            self.schur = m.data.into();
+        }
+        self.rhs = w.data.into();
+        self.step = step;
+        if !decrement.is_finite() || self.step.iter().any(|v| !v.is_finite()) {
+            return Err(Decline::NotFinite);
+        }
+        Ok(Step {
+            decrement: decrement.max(0.0),
+        })
+    }
+
+    /// Checks the optimality conditions at the Newton point (derivatives current); changes the
+    /// guess where they fail most. True if they all hold.
+    fn check(&mut self, d: &Data) -> Result<bool, Decline> {
+        // Tight constraints: multiplier θ·w with θ = −λ/w ∈ [0, 1].
+        let mut worst: Option<(usize, SoftState, f64)> = None;
+        for (jj, &j) in self.tight.iter().enumerate() {
+            let theta = -self.lambda[jj] / d.w;
+            let tol = 1e-9;
+            let cand = if theta < -tol {
+                Some((SoftState::Satisfied, -theta))
+            } else if theta > 1.0 + tol {
+                Some((SoftState::Violated, theta - 1.0))
+            } else {
+                None
+            };
+            if let Some((s, by)) = cand {
+                if worst.is_none_or(|w| by > w.2) {
+                    worst = Some((j, s, by));
+                }
+            }
+        }
+        // Untight constraints must be on their assumed side (a guess from the start may not be,
+        // and a step only stops at a crossing it makes).
+        for j in 0..d.soft.len() {
+            let res = Self::soft_residual(d, &self.x, j);
+            let tol = TIGHT_TOL * (1.0 + d.soft[j].h.abs());
+            let cand = match self.soft[j] {
+                SoftState::Satisfied if res > tol => Some((SoftState::Tight, res)),
+                SoftState::Violated if res < -tol => Some((SoftState::Tight, -res)),
+                _ => None,
+            };
+            if let Some((s, by)) = cand {
+                if worst.is_none_or(|w| by > w.2) {
+                    worst = Some((j, s, by));
+                }
+            }
+        }
+        if let Some((j, s, _)) = worst {
+            self.soft[j] = s;
+            return Ok(false);
+        }
+        // Input conditions with the tight constraints' forces folded into the gradient.
+        if !self.tight.is_empty() {
+            let extra: Vec<(usize, f64)> = self
+                .tight
+                .iter()
+                .zip(&self.lambda)
+                .map(|(&j, &l)| (j, l))
+                .collect();
+            self.input_gradient(d, &extra);
+        }
+        // Change only the input that violates its condition most: at the minimiser over the
+        // other free inputs, freeing one input gives a Newton direction of the right sign (H⁻¹
+        // is positive definite), so the round makes progress; freeing several at once does not.
+        let r = d.r;
+        let mut worst: Option<(usize, InputState, f64)> = None;
+        for k in 0..d.n {
+            let g = self.du[k];
+            let tol = DUAL_TOL * (1.0 + r + g.abs());
+            let (lo, hi) = (d.lo[k], d.hi[k]);
+            // The rate of change of φ when u_k leaves its fixed point.
+            let candidate = match self.state[k] {
+                InputState::Zero => {
+                    if g + r < -tol {
+                        Some((InputState::Positive, -(g + r)))
+                    } else if g - r > tol {
+                        Some((InputState::Negative, g - r))
+                    } else {
+                        None
+                    }
+                }
+                InputState::Lower => {
+                    let up = if lo >= 0.0 { g + r } else { g - r };
+                    (up < -tol).then_some((InputState::free_with(lo), -up))
+                }
+                InputState::Upper => {
+                    let down = if hi > 0.0 { g + r } else { g - r };
+                    let below = if hi > 0.0 {
+                        InputState::Positive
+                    } else {
+                        InputState::Negative
+                    };
+                    (down > tol).then_some((below, down))
+                }
+                s @ (InputState::Positive | InputState::Negative) => {
+                    if (g + r * s.sign()).abs() > 1e3 * tol {
+                        // Newton stopped short of stationarity.
+                        return Err(Decline::Budget);
+                    }
+                    None
+                }
+            };
+            if let Some((state, by)) = candidate {
+                if worst.is_none_or(|w| by > w.2) {
+                    worst = Some((k, state, by));
+                }
+            }
+        }
+        if let Some((k, state, _)) = worst {
+            self.state[k] = state;
+            return Ok(false);
+        }
+        Ok(true)
+    }
+}
+
+/// What stopped a Newton step short.
+#[derive(Debug, Clone, Copy)]
+enum Blocking {
+    None,
+    /// Input k reached the end `at` of its region.
+    Input(usize, f64),
+    /// Soft constraint j reached `g·x = h`.
+    Soft(usize),
+}
+
+/// A vector of length `len` from a recycled buffer.
+fn vec_take(buf: &mut Vec<f64>, len: usize) -> Vec<f64> {
+    let mut v = std::mem::take(buf);
+    v.clear();
+    v.resize(len, 0.0);
+    v
+}
+
+/// The interval a free input may move in.
+fn region(state: InputState, lo: f64, hi: f64) -> (f64, f64) {
+    match state {
+        InputState::Positive => (lo.max(0.0), hi),
+        InputState::Negative => (lo, hi.min(0.0)),
+        _ => (lo, hi),
+    }
+}
+
+fn clamp_region(state: InputState, v: f64, lo: f64, hi: f64) -> f64 {
+    let (a, b) = region(state, lo, hi);
+    v.clamp(a, b)
+}
+
+/// The fixed state of an input that reached `at`, an end of its region.
+fn fixed_state_at(at: f64, lo: f64, hi: f64) -> InputState {
+    if at <= lo {
+        InputState::Lower
+    } else if at >= hi {
+        InputState::Upper
+    } else {
+        InputState::Zero
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::instances::typical;
+    use crate::solver::problem::HorizonProblem;
+    use crate::solver::{finish, Backend, FastSolver, HorizonSolver, SolveStatus, SolverSettings};
+
+    fn load(p: &HorizonProblem) -> Data {
+        let mut d = Data::default();
+        d.load(p, &vec![true; p.hard.len()], &vec![true; p.soft.len()]);
+        d
+    }
+
+    /// Every input at 0 and the soft constraints on the side the zero plan puts them.
+    fn zero_start(d: &Data) -> (Vec<f64>, Vec<InputState>, Vec<SoftState>) {
+        let u = vec![0.0; d.n];
+        let mut x = vec![[0.0; 2]; d.n];
+        ActiveSet::merit(
+            d,
+            &u,
+            &vec![SoftState::Satisfied; d.soft.len()],
+            &mut x,
+            None,
+        );
+        let soft = (0..d.soft.len())
+            .map(|j| {
+                if ActiveSet::soft_residual(d, &x, j) > 0.0 {
+                    SoftState::Violated
+                } else {
+                    SoftState::Satisfied
+                }
+            })
+            .collect();
+        (u, vec![InputState::Zero; d.n], soft)
+    }
+
+    #[test]
+    fn from_a_cold_guess_it_finds_the_interior_point_optimum_or_declines() {
+        let mut ipm = FastSolver::new(SolverSettings::for_backend(Backend::Fast));
+        ipm.active_set_enabled = false;
+        let big = Budget {
+            rounds: 100,
+            newton: 400,
+            free: 40,
+        };
+        let mut found = 0;
+        for seed in 0..20 {
+            let p = typical(seed, 40);
+            let reference = ipm.solve(&p, None);
+            assert_eq!(reference.status, SolveStatus::Solved);
+            let d = load(&p);
+            let (u, inputs, soft) = zero_start(&d);
+            let mut a = ActiveSet::default();
+            if a.solve(&d, &u, &inputs, &soft, big).is_err() {
+                continue;
+            }
+            found += 1;
+            let mine = finish(&p, Some(a.inputs()), SolveStatus::Solved, 0, 1e-4);
+            let rel = (mine.objective - reference.objective).abs() / reference.objective.max(1.0);
+            assert!(
+                rel < 1e-8,
+                "seed {seed}: objective {} vs {}",
+                mine.objective,
+                reference.objective
+            );
+            assert!((mine.u[0] - reference.u[0]).abs() < 1e-6, "seed {seed}: u0");
+        }
+        println!("{found} of 20 cold starts settled on the optimum");
+        assert!(found >= 5, "only {found} of 20 cold starts settled");
+    }
+
+    #[test]
+    fn a_norm_at_its_apex_is_declined() {
+        let mut p = typical(3, 40);
+        p.x0 = [0.0; 2];
+        p.affine.iter_mut().for_each(|d| *d = [0.0; 2]);
+        p.reference.iter_mut().for_each(|r| *r = [0.0; 2]);
+        let d = load(&p);
+        let (u, inputs, soft) = zero_start(&d);
+        let budget = Budget {
+            rounds: 6,
+            newton: 10,
+            free: 6,
+        };
+        let got = ActiveSet::default().solve(&d, &u, &inputs, &soft, budget);
+        assert_eq!(got, Err(Decline::Apex));
+        // The fast path still solves it (by the interior-point method).
+        let sol = FastSolver::new(SolverSettings::for_backend(Backend::Fast)).solve(&p, None);
+        assert!(sol.status.is_usable());
+    }
+}
