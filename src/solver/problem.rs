@@ -108,5 +108,7 @@ pub struct HorizonSolution {
     pub slack: Vec<f64>,
     /// The objective as defined on [`HorizonProblem`], evaluated at the returned point.
     pub objective: f64,
+    /// Solver iterations (for the fast path: interior-point iterations plus the Newton steps of
+    /// its polish).
     pub iterations: u32,
 }
