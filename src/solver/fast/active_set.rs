@@ -18,7 +18,8 @@
 //! A failed condition changes the guess (the input or constraint that fails most) and the round
 //! repeats. A point that passes is the minimiser (the program is convex and these are its
 //! subgradient conditions) to Newton accuracy, beyond what the interior-point method reaches at
-//! its stopping gap. The method declines, and the interior-point method carries on, when a norm
+//! its stopping gap. The fast path still does not take this method's word for it: it accepts the
+//! point only through the certificate of the `certify` module. The method declines, and the interior-point method carries on, when a norm
 //! term comes near zero (a cone at its apex: not smooth), the reduced Hessian is singular (the
 //! minimiser is not unique), or it has not settled within its budget. It is only used without
 //! hard constraints.

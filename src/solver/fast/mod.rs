@@ -13,8 +13,15 @@
 //!   (the objective is ≥ 0), so the certificate machinery is dead weight. Its slack directions
 //!   come from the linearised primal rows, so its KKT solves need no iterative refinement.
 //!
+//! In the plain mode, once the relative gap is below 1e-3, the iterate's structure (which inputs
+//! sit on the kink of |R u| or on a bound, which soft constraints are violated) is handed to
+//! an active-set Newton method ([`active_set`]) that finishes the solve exactly; its point is
+//! accepted only if the primal–dual certificate built from it (`certify`) passes this
+//! method's own convergence test, else the iterations go on.
+//!
 //! All buffers live in the solver and are only resized when the problem structure grows; an
-//! iteration allocates nothing.
+//! interior-point iteration allocates nothing (the polish's small dense Newton systems reuse
+//! their storage through nalgebra's owned matrices).
 
 pub mod active_set;
 mod certify;
@@ -113,9 +120,9 @@ pub struct FastSolver {
     pub presolve_enabled: bool,
     /// Forces the homogeneous embedding even when the problem is feasible by construction.
     pub force_homogeneous: bool,
-    /// Tries the active-set Newton method ([`active_set`]) before the interior-point method on
-    /// programs without hard constraints (on by default; switchable so that the interior-point
-    /// method can be tested and measured alone).
+    /// Polishes the interior-point iterate with the active-set Newton method ([`active_set`],
+    /// accepted only through `certify`) on programs without hard constraints (on by default;
+    /// switchable so that the interior-point method can be tested and measured alone).
     pub active_set_enabled: bool,
     /// Which method produced the last solution.
     pub last_method: Method,
@@ -760,8 +767,8 @@ impl FastSolver {
     /// is taken at a bound when it is within `POLISH_NEAR` of the interval width from it, and a
     /// soft constraint by its dual's share θ = z/w of the slack weight: satisfied below
     /// `POLISH_THETA`, violated above `1 − POLISH_THETA`, tight between. Wrong guesses cost a
-    /// Newton step or a round each; they cannot make a wrong answer pass the check. True if the
-    /// method verified a minimiser (its inputs are then in `best_u`).
+    /// Newton step or a round each, or a decline; a wrong point cannot pass the certificate.
+    /// True if the polished point was certified (its inputs are then in `best_u`).
     fn polish(&mut self, budget: Budget) -> bool {
         let d = &self.data;
         let (s, z) = (&self.s, &self.z);
