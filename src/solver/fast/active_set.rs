@@ -253,17 +253,11 @@ impl ActiveSet {
         let mut smallest = f64::INFINITY;
         for k in 0..d.n {
             let m = k + 1;
-            let ax = if k == 0 { [0.0; 2] } else { mat_vec(&d.a, xm) };
-            xm = [
-                ax[0] + d.b[0] * u[k] + d.e[k][0],
-                ax[1] + d.b[1] * u[k] + d.e[k][1],
-            ];
+            xm = d.next_state(k, xm, u[k]);
             x[k] = xm;
             phi += d.r * u[k].abs();
             let (wa, wb) = d.soc_mats(m);
-            let va = mat_vec(wa, xm);
-            let vb0 = mat_vec(wb, xm);
-            let vb = [vb0[0] - d.wr[k][0], vb0[1] - d.wr[k][1]];
+            let (va, vb) = d.norm_args(m, xm);
             let mut g = [0.0; 2];
             for (t, (w, v)) in [(wa, va), (wb, vb)].into_iter().enumerate() {
                 let rho = (v[0] * v[0] + v[1] * v[1]).sqrt();

@@ -15,7 +15,7 @@
 //! `z_lo − z_hi = g − Rδ`, each only at its own bound; soft pairs `(θw, (1−θ)w)` with θ = 1
 //! where violated, 0 where satisfied and the active set's multiplier where tight.
 
-use super::data::{dot2, mat_t_vec, mat_vec};
+use super::data::{dot2, mat_t_vec};
 use super::FastSolver;
 
 impl FastSolver {
@@ -59,20 +59,13 @@ impl FastSolver {
         let mut x = [0.0; 2];
         for (k, &uk) in u.iter().enumerate().take(n) {
             let m = k + 1;
-            let ax = if k == 0 { [0.0; 2] } else { mat_vec(&d.a, x) };
-            x = [
-                ax[0] + d.b[0] * uk + d.e[k][0],
-                ax[1] + d.b[1] * uk + d.e[k][1],
-            ];
+            x = d.next_state(k, x, uk);
             y.u[k] = uk;
             y.x[k] = x;
             if d.has_abs {
                 y.ta[k] = d.r * uk.abs();
             }
-            let (wa, wb) = d.soc_mats(m);
-            let va = mat_vec(wa, x);
-            let vb0 = mat_vec(wb, x);
-            let vb = [vb0[0] - d.wr[k][0], vb0[1] - d.wr[k][1]];
+            let (va, vb) = d.norm_args(m, x);
             let (ra, rb) = (va[0].hypot(va[1]), vb[0].hypot(vb[1]));
             y.ts[k] = [ra, rb];
             // z = (1, −v/‖v‖): on the boundary opposite s, so sᵀz = 0.

@@ -270,6 +270,31 @@ impl Data {
         }
     }
 
+    /// `x_{k+1} = A x_k + B u_k + e_k` from `x_k = prev` (x₀ is folded into e₀, so `prev` is
+    /// ignored at k = 0).
+    #[inline(always)]
+    pub fn next_state(&self, k: usize, prev: V2, u: f64) -> V2 {
+        let ax = if k == 0 {
+            [0.0; 2]
+        } else {
+            mat_vec(&self.a, prev)
+        };
+        [
+            ax[0] + self.b[0] * u + self.e[k][0],
+            ax[1] + self.b[1] * u + self.e[k][1],
+        ]
+    }
+
+    /// The vectors under the two norms of stage m at state x: `(W_a x, W_b x − W_b r_m)`.
+    #[inline(always)]
+    pub fn norm_args(&self, m: usize, x: V2) -> (V2, V2) {
+        let (wa, wb) = self.soc_mats(m);
+        let va = mat_vec(wa, x);
+        let w = mat_vec(wb, x);
+        let r = self.wr[m - 1];
+        (va, [w[0] - r[0], w[1] - r[1]])
+    }
+
     /// Barrier degree (each SOC counts 1).
     pub fn degree(&self) -> usize {
         2 * self.n + 2 * self.ab_len() + self.hard.len() + 2 * self.soft.len() + 2 * self.n

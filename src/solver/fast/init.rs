@@ -15,7 +15,7 @@
 //!
 //! The start is thus primal feasible (except for violated hard constraints) and dual feasible.
 
-use super::data::{dot2, mat_t_vec, mat_vec};
+use super::data::{dot2, mat_t_vec};
 use super::FastSolver;
 
 impl FastSolver {
@@ -40,17 +40,9 @@ impl FastSolver {
                 lo
             };
             cost += d.r * uk.abs();
-            let ax = if m == 1 { [0.0; 2] } else { mat_vec(&d.a, x) };
-            x = [
-                ax[0] + d.b[0] * uk + d.e[k][0],
-                ax[1] + d.b[1] * uk + d.e[k][1],
-            ];
-            let (wa, wb) = d.soc_mats(m);
-            let va = mat_vec(wa, x);
-            let vb = mat_vec(wb, x);
-            let r = d.wr[k];
-            cost += (va[0] * va[0] + va[1] * va[1]).sqrt()
-                + ((vb[0] - r[0]).powi(2) + (vb[1] - r[1]).powi(2)).sqrt();
+            x = d.next_state(k, x, uk);
+            let (va, vb) = d.norm_args(m, x);
+            cost += (va[0] * va[0] + va[1] * va[1]).sqrt() + (vb[0] * vb[0] + vb[1] * vb[1]).sqrt();
             while js < d.soft.len() && d.soft[js].stage == m {
                 let c = &d.soft[js];
                 cost += d.w * (c.h - dot2(c.g, x)).max(0.0);
@@ -84,11 +76,7 @@ impl FastSolver {
                 lo
             };
             y.u[k] = u;
-            let ax = if k == 0 { [0.0; 2] } else { mat_vec(&d.a, xp) };
-            let xn = [
-                ax[0] + d.b[0] * u + d.e[k][0],
-                ax[1] + d.b[1] * u + d.e[k][1],
-            ];
+            let xn = d.next_state(k, xp, u);
             y.x[k] = xn;
             xp = xn;
         }
@@ -104,13 +92,7 @@ impl FastSolver {
         // SOC epigraphs.
         for m in 1..=n {
             let x = y.x[m - 1];
-            let (wa, wb) = d.soc_mats(m);
-            let va = mat_vec(wa, x);
-            let vb = {
-                let w = mat_vec(wb, x);
-                let r = d.wr[m - 1];
-                [w[0] - r[0], w[1] - r[1]]
-            };
+            let (va, vb) = d.norm_args(m, x);
             let mut ts = [0.0; 2];
             for (c, v) in [(0usize, va), (1usize, vb)] {
                 let nv2 = v[0] * v[0] + v[1] * v[1];

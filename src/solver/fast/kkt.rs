@@ -518,8 +518,7 @@ impl Kkt {
                 0.5 * (lo + hi)
             };
             *u_slot = u;
-            let ax = mat_vec(a, x);
-            x = [ax[0] + b[0] * u + d.e[m][0], ax[1] + b[1] * u + d.e[m][1]];
+            x = d.next_state(m, x, u);
         }
         true
     }

@@ -838,15 +838,7 @@ impl FastSolver {
         let mut j = 0;
         for m in 1..=d.n {
             let u = (self.y.u[m - 1] * ti).clamp(d.lo[m - 1], d.hi[m - 1]);
-            let ax = if m == 1 {
-                [0.0; 2]
-            } else {
-                data::mat_vec(&d.a, x)
-            };
-            x = [
-                ax[0] + d.b[0] * u + d.e[m - 1][0],
-                ax[1] + d.b[1] * u + d.e[m - 1][1],
-            ];
+            x = d.next_state(m - 1, x, u);
             while j < d.hard.len() && d.hard[j].stage == m {
                 let c = &d.hard[j];
                 if c.h - data::dot2(c.g, x) > 5.0 * tol * (1.0 + 1e-3 * c.h.abs()) {
