@@ -23,10 +23,7 @@ impl FastSolver {
     /// `tight[j] = Some(θ·w)`) in place of the iterate and runs the convergence test on it.
     /// True if it passes; otherwise the iterate and its residuals are restored.
     pub(super) fn certify(&mut self, u: &[f64], tight: &[Option<f64>]) -> bool {
-        std::mem::swap(&mut self.y, &mut self.cert.y);
-        std::mem::swap(&mut self.nu, &mut self.cert.nu);
-        std::mem::swap(&mut self.s, &mut self.cert.s);
-        std::mem::swap(&mut self.z, &mut self.cert.z);
+        self.swap_certificate();
         let (tau, kappa) = (self.tau, self.kappa);
         self.tau = 1.0;
         self.kappa = 0.0;
@@ -36,15 +33,20 @@ impl FastSolver {
         let st = &self.settings;
         let ok = Self::is_solved(&info, (st.tol_gap_abs, st.tol_gap_rel), st.tol_feas);
         if !ok {
-            std::mem::swap(&mut self.y, &mut self.cert.y);
-            std::mem::swap(&mut self.nu, &mut self.cert.nu);
-            std::mem::swap(&mut self.s, &mut self.cert.s);
-            std::mem::swap(&mut self.z, &mut self.cert.z);
+            self.swap_certificate();
             self.tau = tau;
             self.kappa = kappa;
             self.residuals();
         }
         ok
+    }
+
+    /// Exchanges the iterate (y, ν, s, z) with the certificate's buffers.
+    fn swap_certificate(&mut self) {
+        std::mem::swap(&mut self.y, &mut self.cert.y);
+        std::mem::swap(&mut self.nu, &mut self.cert.nu);
+        std::mem::swap(&mut self.s, &mut self.cert.s);
+        std::mem::swap(&mut self.z, &mut self.cert.z);
     }
 
     fn build_point(&mut self, u: &[f64], tight: &[Option<f64>]) {
