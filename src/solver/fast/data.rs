@@ -207,6 +207,20 @@ impl CVec {
         axpy2(a, &x.sf, &mut self.sf);
         axpy3(a, &x.sc, &mut self.sc);
     }
+    pub fn scale(&mut self, a: f64) {
+        for v in [&mut self.bx, &mut self.ab, &mut self.sf] {
+            v.iter_mut().for_each(|x| {
+                x[0] *= a;
+                x[1] *= a
+            });
+        }
+        self.hd.iter_mut().for_each(|x| *x *= a);
+        self.sc.iter_mut().for_each(|x| {
+            x[0] *= a;
+            x[1] *= a;
+            x[2] *= a
+        });
+    }
     pub fn copy_from(&mut self, o: &CVec) {
         self.bx.copy_from_slice(&o.bx);
         self.ab.copy_from_slice(&o.ab);

@@ -707,7 +707,7 @@ impl FastSolver {
             self.linear_rhs(1.0);
             self.r3.copy_from(&self.rz);
             self.r3.axpy(1.0, &self.s);
-            scale_cvec(&mut self.r3, -1.0);
+            self.r3.scale(-1.0);
             // Refined too: although it only sets σ and the second-order term, skipping it was
             // measured to cost iterations and accuracy on hard instances.
             self.kkt_solve(false, refine);
@@ -896,27 +896,6 @@ impl FastSolver {
         self.last_method = Method::InteriorPoint;
         self.iterate(warm_u)
     }
-}
-
-fn scale_cvec(v: &mut CVec, a: f64) {
-    v.bx.iter_mut().for_each(|x| {
-        x[0] *= a;
-        x[1] *= a
-    });
-    v.ab.iter_mut().for_each(|x| {
-        x[0] *= a;
-        x[1] *= a
-    });
-    v.hd.iter_mut().for_each(|x| *x *= a);
-    v.sf.iter_mut().for_each(|x| {
-        x[0] *= a;
-        x[1] *= a
-    });
-    v.sc.iter_mut().for_each(|x| {
-        x[0] *= a;
-        x[1] *= a;
-        x[2] *= a
-    });
 }
 
 impl HorizonSolver for FastSolver {
