@@ -120,7 +120,8 @@ pub struct Budget {
     pub free: usize,
 }
 
-/// Reusable buffers of the method (sized on first use, then reused: no allocation per step).
+/// Reusable buffers of the method (sized on first use, then reused; a Newton step allocates only
+/// when tight soft constraints add their small Schur system).
 #[derive(Debug, Default)]
 pub struct ActiveSet {
     state: Vec<InputState>,

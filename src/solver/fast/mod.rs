@@ -20,8 +20,8 @@
 //! method's own convergence test, else the iterations go on.
 //!
 //! All buffers live in the solver and are only resized when the problem structure grows; an
-//! interior-point iteration allocates nothing (the polish's small dense Newton systems reuse
-//! their storage through nalgebra's owned matrices).
+//! interior-point iteration allocates nothing. The polish reuses its dense Newton storage through
+//! nalgebra's owned matrices, except for the few-row Schur systems of tight soft constraints.
 
 pub mod active_set;
 mod certify;
