@@ -913,3 +913,64 @@ fn polished_solves_agree_with_the_interior_point_method_alone() {
     );
     assert!(flat <= compared / 50, "too many non-unique minimisers");
 }
+
+/// The feasible phase (the plain mode's residuals held at zero while the iterate keeps the linear
+/// equations) against residuals evaluated every iteration, with and without the polish: the same
+/// status, the same answer to well within the tolerances, and the phase actually used.
+#[test]
+fn feasible_phase_changes_no_answer() {
+    let settings = SolverSettings::for_backend(Backend::Fast);
+    let mut rng = ChaCha8Rng::seed_from_u64(0x00FE_A51B);
+    let mut problems: Vec<HorizonProblem> = (0..300).map(|_| random_instance(&mut rng)).collect();
+    problems.extend((0..150).map(|seed| instances::typical(seed, 40)));
+    for polish in [false, true] {
+        let mut lazy = FastSolver::new(settings.clone());
+        let mut eager = FastSolver::new(settings.clone());
+        lazy.active_set_enabled = polish;
+        eager.active_set_enabled = polish;
+        eager.feasible_phase_enabled = false;
+        let (mut used, mut compared) = (0usize, 0usize);
+        let mut failures = Vec::new();
+        for (i, p) in problems.iter().enumerate() {
+            let a = lazy.solve(p, None);
+            let phase = lazy.last_feasible_iterations;
+            let b = eager.solve(p, None);
+            assert_eq!(eager.last_feasible_iterations, 0);
+            if a.status != b.status {
+                failures.push(format!("instance {i}: {:?} vs {:?}", a.status, b.status));
+                continue;
+            }
+            if a.status != SolveStatus::Solved {
+                continue;
+            }
+            compared += 1;
+            used += usize::from(phase > 0);
+            let scale = b.objective.abs().max(1.0);
+            if (a.objective - b.objective).abs() > 1e-8 * scale {
+                failures.push(format!(
+                    "instance {i}: objective {:.12e} vs {:.12e}",
+                    a.objective, b.objective
+                ));
+            }
+            if (a.u[0] - b.u[0]).abs() > 1e-6 {
+                failures.push(format!("instance {i}: u0 {} vs {}", a.u[0], b.u[0]));
+            }
+            if a.iterations.abs_diff(b.iterations) > 2 {
+                failures.push(format!(
+                    "instance {i}: {} vs {} iterations",
+                    a.iterations, b.iterations
+                ));
+            }
+        }
+        println!("polish {polish}: feasible phase in {used} of {compared} solved instances");
+        assert!(
+            failures.is_empty(),
+            "polish {polish}:\n{}",
+            failures.join("\n")
+        );
+        assert!(
+            used >= compared / 2,
+            "the feasible phase ran in only {used} of {compared}"
+        );
+    }
+}

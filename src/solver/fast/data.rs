@@ -163,6 +163,13 @@ impl YVec {
         self.copy_from(x);
         self.scale(a);
     }
+    pub fn set_zero(&mut self) {
+        self.u.fill(0.0);
+        self.x.fill([0.0; 2]);
+        self.ta.fill(0.0);
+        self.ts.fill([0.0; 2]);
+        self.sg.fill(0.0);
+    }
     pub fn scale(&mut self, a: f64) {
         self.u.iter_mut().for_each(|v| *v *= a);
         self.x.iter_mut().for_each(|v| {
@@ -220,6 +227,13 @@ impl CVec {
             x[1] *= a;
             x[2] *= a
         });
+    }
+    pub fn set_zero(&mut self) {
+        self.bx.fill([0.0; 2]);
+        self.ab.fill([0.0; 2]);
+        self.hd.fill(0.0);
+        self.sf.fill([0.0; 2]);
+        self.sc.fill([0.0; 3]);
     }
     pub fn copy_from(&mut self, o: &CVec) {
         self.bx.copy_from_slice(&o.bx);

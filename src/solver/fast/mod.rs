@@ -11,7 +11,9 @@
 //! * **Plain infeasible-start** (τ ≡ 1, κ ≡ 0) otherwise: the problem is then feasible by
 //!   construction (non-empty input boxes, soft constraints absorbed by their slacks) and bounded
 //!   (the objective is ≥ 0), so the certificate machinery is dead weight. Its slack directions
-//!   come from the linearised primal rows, so its KKT solves need no iterative refinement.
+//!   come from the linearised primal rows, so its KKT solves need no iterative refinement; and
+//!   as its start and its steps keep the linear equations to rounding, it does not evaluate
+//!   their residuals until the gap nears the stopping test (the *feasible phase*).
 //!
 //! In the plain mode, once the relative gap is below 1e-3, the iterate's structure (which inputs
 //! sit on the kink of |R u| or on a bound, which soft constraints are violated) is handed to
@@ -64,6 +66,9 @@ const MARGIN: f64 = 0.02;
 /// receding-horizon sequences; larger μ or margins lose that gain).
 const WARM_MU0: f64 = 0.01;
 const WARM_MARGIN: f64 = 0.01;
+/// The start counts as feasible (and the feasible phase begins) when both scaled residuals
+/// (see [`FastSolver::info`]) are below this.
+const FEASIBLE_START: f64 = 1e-12;
 /// Polish (plain mode): once the relative gap is below `POLISH_GAP`, the iterate's structure is
 /// handed once to the active-set Newton method within `POLISH_BUDGET` (at most 6 free inputs:
 /// programs with more are left to the interior-point method, where a failed attempt would cost
@@ -124,6 +129,9 @@ pub struct FastSolver {
     /// accepted only through `certify`) on programs without hard constraints (on by default;
     /// switchable so that the interior-point method can be tested and measured alone).
     pub active_set_enabled: bool,
+    /// Lets the plain mode skip the residual evaluation while its iterate is feasible (see
+    /// [`FastSolver::iterate`]; on by default, switchable to test that it changes nothing).
+    pub feasible_phase_enabled: bool,
     /// Which method produced the last solution.
     pub last_method: Method,
     active: ActiveSet,
@@ -147,6 +155,9 @@ pub struct FastSolver {
     tau: f64,
     kappa: f64,
     lam: CVec,
+    /// The linear residuals are zero to rounding and not evaluated (r_y, r_ν, r_z, r1, r2 are
+    /// held at zero).
+    feasible_phase: bool,
     // residuals
     ry: YVec,
     rnu: Vec<V2>,
@@ -171,6 +182,8 @@ pub struct FastSolver {
     has_best: bool,
     /// KKT refinement steps taken in the last solve (diagnostics).
     pub last_refinements: u32,
+    /// Iterations of the last solve taken in the feasible phase (diagnostics).
+    pub last_feasible_iterations: u32,
 }
 
 impl FastSolver {
@@ -179,6 +192,7 @@ impl FastSolver {
             settings,
             presolve_enabled: true,
             active_set_enabled: true,
+            feasible_phase_enabled: true,
             ..Default::default()
         }
     }
@@ -328,10 +342,25 @@ impl FastSolver {
             qb[1] -= wr[0] * tau + sb[1];
             qb[2] -= wr[1] * tau + sb[2];
         }
-        let cy = d.dot_c(&self.y);
-        let bz = d.dot_e(&self.nu) + d.dot_f(&self.z);
+        let (cy, bz) = self.objectives();
         self.rtau = cy - bz + self.kappa;
         (cy, bz)
+    }
+
+    /// `(cᵀy, eᵀν + fᵀz)` at the current iterate.
+    fn objectives(&self) -> (f64, f64) {
+        let d = &self.data;
+        (d.dot_c(&self.y), d.dot_e(&self.nu) + d.dot_f(&self.z))
+    }
+
+    /// Holds the residuals and the linear right-hand sides at zero (feasible phase).
+    fn clear_residuals(&mut self) {
+        self.ry.set_zero();
+        self.r1.set_zero();
+        self.rnu.fill([0.0; 2]);
+        self.r2.fill([0.0; 2]);
+        self.rz.set_zero();
+        self.rtau = 0.0;
     }
 
     /// Convergence measures, from the residuals and the `(cᵀy, eᵀν + fᵀz)` that
@@ -343,9 +372,15 @@ impl FastSolver {
         let dcost = bz * ti + d.constant;
         let gap_abs = (cy - bz).abs() * ti;
         let gap_rel = gap_abs / pcost.abs().min(dcost.abs()).max(1.0);
-        let res_p = data::inf_norm_v2(&self.rnu).max(self.rz.inf_norm()) * ti
-            / (1.0 + d.norm_e.max(d.norm_f));
-        let res_d = self.ry.inf_norm() * ti / (1.0 + d.norm_c);
+        let (res_p, res_d) = if self.feasible_phase {
+            (0.0, 0.0)
+        } else {
+            (
+                data::inf_norm_v2(&self.rnu).max(self.rz.inf_norm()) * ti
+                    / (1.0 + d.norm_e.max(d.norm_f)),
+                self.ry.inf_norm() * ti / (1.0 + d.norm_c),
+            )
+        };
         let ktratio = self.kappa * ti;
         // Farkas certificate: Eᵀν + Mᵀz ≈ 0 with z ∈ K* and eᵀν + fᵀz > 0.
         let mut infeasible = false;
@@ -420,7 +455,9 @@ impl FastSolver {
     fn recover_ds(&mut self, factor: f64) {
         if !self.hsde {
             self.data.mul_m(&self.d2.y, &mut self.ds);
-            self.ds.axpy(factor, &self.rz);
+            if !self.feasible_phase {
+                self.ds.axpy(factor, &self.rz);
+            }
             return;
         }
         self.recover_ds_complementarity(factor);
@@ -573,6 +610,9 @@ impl FastSolver {
 
     /// The right-hand side `(−f·r_y, −f·r_ν)` of the linear equations.
     fn linear_rhs(&mut self, f: f64) {
+        if self.feasible_phase {
+            return;
+        }
         self.r1.scaled_from(-f, &self.ry);
         for (r, v) in self.r2.iter_mut().zip(&self.rnu) {
             *r = [-f * v[0], -f * v[1]];
@@ -636,13 +676,37 @@ impl FastSolver {
         let mut du_prev = f64::INFINITY;
         let mut polished = false;
         let mut polish_steps = 0;
+        // Feasible phase (plain mode): the structured start satisfies the linear equations to
+        // rounding, and every step keeps them (exact Riccati directions, ds = M dy). So once the
+        // start is checked, the residuals are held at zero and not evaluated, until the gap
+        // nears the stopping test; from then on they are evaluated every iteration, and their
+        // (rounding-level) drift is corrected by the right-hand sides and checked by the test.
+        let endgame = (tol.0.max(reduced.0), tol.1.max(reduced.1));
+        self.feasible_phase = false;
         loop {
-            let objectives = self.residuals();
+            let mut objectives = if self.feasible_phase {
+                self.objectives()
+            } else {
+                self.residuals()
+            };
             let mu = (self.s.dot(&self.z) + self.tau * self.kappa) / deg;
+            let mut info = self.info(objectives);
             if iter == 0 {
                 mu0 = mu;
+                if !self.hsde
+                    && self.feasible_phase_enabled
+                    && info.res_p <= FEASIBLE_START
+                    && info.res_d <= FEASIBLE_START
+                {
+                    self.feasible_phase = true;
+                    self.clear_residuals();
+                }
             }
-            let info = self.info(objectives);
+            if self.feasible_phase && (info.gap_abs < endgame.0 || info.gap_rel < endgame.1) {
+                self.feasible_phase = false;
+                objectives = self.residuals();
+                info = self.info(objectives);
+            }
             if !(mu.is_finite() && info.res_p.is_finite() && info.res_d.is_finite()) {
                 return (self.failure(SolveStatus::NumericalError), iter);
             }
@@ -668,6 +732,10 @@ impl FastSolver {
                     self.last_method = Method::Polish;
                     return (SolveStatus::Solved, iter + polish_steps);
                 }
+                if self.feasible_phase {
+                    // The refused certificate left the iterate's residuals evaluated.
+                    self.clear_residuals();
+                }
             }
             if Self::is_solved(&info, reduced, st.reduced_tol_feas) {
                 self.save_best();
@@ -675,6 +743,7 @@ impl FastSolver {
             if iter >= st.max_iterations {
                 return (self.failure(SolveStatus::MaxIterations), iter);
             }
+            self.last_feasible_iterations += u32::from(self.feasible_phase);
             if !self.update_scaling() || !self.kkt.factor(&self.data, &self.sc) {
                 return (self.failure(SolveStatus::NumericalError), iter);
             }
@@ -705,8 +774,10 @@ impl FastSolver {
 
             // Predictor (affine scaling): σ = 0, W(λ\(−λ∘λ)) = −s.
             self.linear_rhs(1.0);
-            self.r3.copy_from(&self.rz);
-            self.r3.axpy(1.0, &self.s);
+            self.r3.copy_from(&self.s);
+            if !self.feasible_phase {
+                self.r3.axpy(1.0, &self.rz);
+            }
             self.r3.scale(-1.0);
             // Refined too: although it only sets σ and the second-order term, skipping it was
             // measured to cost iterations and accuracy on hard instances.
@@ -865,6 +936,7 @@ impl FastSolver {
         warm: Option<&HorizonSolution>,
     ) -> (SolveStatus, u32) {
         self.last_method = Method::Inspection;
+        self.last_feasible_iterations = 0;
         if p.u_lo.iter().zip(&p.u_hi).any(|(lo, hi)| lo > hi) {
             return (SolveStatus::Infeasible, 0);
         }
