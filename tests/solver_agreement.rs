@@ -955,7 +955,9 @@ fn feasible_phase_changes_no_answer() {
             if (a.u[0] - b.u[0]).abs() > 1e-6 {
                 failures.push(format!("instance {i}: u0 {} vs {}", a.u[0], b.u[0]));
             }
-            if a.iterations.abs_diff(b.iterations) > 2 {
+            // (With the polish, a rounding-level difference can flip whether it is accepted,
+            // and its Newton steps count as iterations: there only the answers are compared.)
+            if !polish && a.iterations.abs_diff(b.iterations) > 2 {
                 failures.push(format!(
                     "instance {i}: {} vs {} iterations",
                     a.iterations, b.iterations

@@ -24,9 +24,10 @@
 //! minimiser is not unique), or it has not settled within its budget. It is only used without
 //! hard constraints.
 
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+use nalgebra::{Cholesky, DMatrix, DVector};
 
-use super::data::{dot2, mat_t_vec, mat_vec, Data, V2};
+use super::data::{dot2, mat_t_vec, Data, V2};
+use super::newton_lq::NewtonLq;
 
 /// Newton stops when the decrement `ΔᵀHΔ` is below this times `1 + φ`, after taking that last
 /// step: in the quadratic regime the remaining error is then the square of that step's.
@@ -101,7 +102,8 @@ pub enum Decline {
     Apex,
     /// The reduced Hessian or the tight constraints are singular: no unique Newton step.
     Singular,
-    /// More free inputs than the budget allows (a Newton step would cost more than it saves).
+    /// More free inputs than the budget allows (the structure guessed from the iterate is then
+    /// seldom right within the round budget).
     TooManyFree,
     /// No verified point within the round or Newton budget.
     Budget,
@@ -138,13 +140,15 @@ pub struct ActiveSet {
     du: Vec<f64>,
     free: Vec<usize>,
     tight: Vec<usize>,
-    /// Sensitivities ∂x_m/∂u_free, stage-major (`sens[(m − 1)·f + i]`).
-    sens: Vec<V2>,
-    proj: Vec<f64>,
+    /// Per stage, the curvature `Q_m` of its norm terms (symmetric 2×2).
+    stage_q: Vec<[f64; 3]>,
+    /// The Newton system's Riccati factorisation and its last solve.
+    lq: NewtonLq,
+    /// The gradient over all inputs (0 on fixed ones) handed to the Riccati solve.
+    grad_u: Vec<f64>,
     /// Multipliers of the tight constraints (in `tight` order) from the last Newton step.
     lambda: Vec<f64>,
-    // Dense storage recycled through nalgebra's owned matrices.
-    hess: Vec<f64>,
+    // Storage recycled through nalgebra's owned matrices (tight constraints only).
     rhs: Vec<f64>,
     cols: Vec<f64>,
     schur: Vec<f64>,
@@ -470,135 +474,99 @@ impl ActiveSet {
         }
     }
 
-    /// `g·(∂x_m/∂u_F) Δ` for soft constraint j: the rate at which the step changes `g·x`.
+    /// `g·δx_stage` for soft constraint j along the last Newton step: the rate at which the step
+    /// changes `g·x`.
     fn soft_rate(&self, d: &Data, j: usize) -> f64 {
         let c = &d.soft[j];
-        let f = self.free.len();
-        let row = (c.stage - 1) * f;
-        (0..f)
-            .map(|i| dot2(c.g, self.sens[row + i]) * self.step[i])
-            .sum()
+        dot2(c.g, self.lq.dx[c.stage - 1])
+    }
+
+    /// Per stage, the curvature `Q_m = Σ t tᵀ/ρ` of its two norm terms.
+    fn stage_curvatures(&mut self) {
+        self.stage_q.clear();
+        self.stage_q.extend(self.curv.iter().map(|terms| {
+            let mut q = [0.0; 3];
+            for &(t, rho) in terms {
+                let inv = 1.0 / rho;
+                q[0] += t[0] * t[0] * inv;
+                q[1] += t[0] * t[1] * inv;
+                q[2] += t[1] * t[1] * inv;
+            }
+            q
+        }));
     }
 
     /// The Newton step over the free inputs with the tight constraints as equalities:
-    /// `[H Cᵀ; C 0] [Δ; λ] = [−g; r]` by the Schur complement `C H⁻¹ Cᵀ`. Leaves Δ in `step`
-    /// and λ in `lambda`.
+    /// `[H Cᵀ; C 0] [Δ; λ] = [−g; r]` by the Schur complement `C H⁻¹ Cᵀ`, every `H⁻¹` applied
+    /// by the Riccati recursion of [`NewtonLq`] in O(n). Leaves Δ in `step` (free inputs, in
+    /// `free` order), λ in `lambda` and the step's rollout in `lq.dx`.
     fn newton_step(&mut self, d: &Data) -> Result<Step, Decline> {
         let f = self.free.len();
-        let n = d.n;
-        let first = self.free[0];
-        // Sensitivities: ∂x_m/∂u_k = A^{m−1−k} B for m > k, 0 before.
-        self.sens.clear();
-        self.sens.resize(n * f, [0.0; 2]);
-        for m in (first + 1)..=n {
-            for i in 0..f {
-                let k = self.free[i];
-                let v = if m == k + 1 {
-                    d.b
-                } else if m > k + 1 {
-                    mat_vec(&d.a, self.sens[(m - 2) * f + i])
-                } else {
-                    continue;
-                };
-                self.sens[(m - 1) * f + i] = v;
-            }
-        }
-        // H = Σ_m Σ_terms (Sᵀt)(Sᵀt)ᵀ/ρ (lower triangle, then mirrored).
-        let mut hess = std::mem::take(&mut self.hess);
-        hess.clear();
-        hess.resize(f * f, 0.0);
-        self.proj.resize(f, 0.0);
-        for m in (first + 1)..=n {
-            let row = (m - 1) * f;
-            for term in 0..2 {
-                let (tv, rho) = self.curv[m - 1][term];
-                let inv = 1.0 / rho;
-                for i in 0..f {
-                    self.proj[i] = dot2(tv, self.sens[row + i]);
-                }
-                for i in 0..f {
-                    let pi = self.proj[i] * inv;
-                    if pi == 0.0 {
-                        continue;
-                    }
-                    for j in 0..=i {
-                        hess[j * f + i] += pi * self.proj[j];
-                    }
-                }
-            }
-        }
-        let mut diag_max: f64 = 0.0;
-        for i in 0..f {
-            diag_max = diag_max.max(hess[i * f + i]);
-            for j in 0..i {
-                hess[i * f + j] = hess[j * f + i];
-            }
-        }
-        let chol = Cholesky::new(DMatrix::from_vec(f, f, hess)).ok_or(Decline::Singular)?;
-        let pivot_ok = {
-            let l = chol.l_dirty();
-            (0..f).all(|i| l[(i, i)] * l[(i, i)] > PIVOT_TOL * diag_max)
-        };
-        let result = if pivot_ok {
-            self.solve_kkt(d, &chol)
-        } else {
-            Err(Decline::Singular)
-        };
-        self.hess = chol.unpack_dirty().data.into();
-        result
-    }
-
-    fn solve_kkt(&mut self, d: &Data, chol: &Cholesky<f64, Dyn>) -> Result<Step, Decline> {
-        let f = self.free.len();
         let t = self.tight.len();
-        let mut g = vec_take(&mut self.step, f);
-        for (i, &k) in self.free.iter().enumerate() {
-            g[i] = self.du[k] + d.r * self.state[k].sign();
+        let n = d.n;
+        self.stage_curvatures();
+        if !self.lq.factor(d, &self.free, &self.stage_q, PIVOT_TOL) {
+            return Err(Decline::Singular);
         }
-        // w = H⁻¹ g; without tight constraints Δ = −w and ΔᵀHΔ = gᵀw.
-        let mut w = DVector::from_vec(vec_take(&mut self.rhs, f));
-        w.as_mut_slice().copy_from_slice(&g);
-        chol.solve_mut(&mut w);
-        let mut decrement: f64 = g.iter().zip(w.iter()).map(|(a, b)| a * b).sum();
-        let mut step = g;
-        for i in 0..f {
-            step[i] = -w[i];
+        // g on the free inputs (0 elsewhere); w = H⁻¹g is minus the solve's step.
+        self.grad_u.clear();
+        self.grad_u.resize(n, 0.0);
+        for &k in &self.free {
+            self.grad_u[k] = self.du[k] + d.r * self.state[k].sign();
+        }
+        self.lq.solve(d, &self.grad_u, None);
+        let mut step = vec_take(&mut self.step, f);
+        let mut decrement = 0.0;
+        for (i, &k) in self.free.iter().enumerate() {
+            step[i] = self.lq.du[k];
+            decrement -= self.grad_u[k] * self.lq.du[k];
         }
         if t > 0 {
-            // C's rows: g_j·∂x_m/∂u_F. Y = H⁻¹Cᵀ, Schur M = C Y, M λ = −r − C w, Δ = −w − Yλ;
-            // then ΔᵀHΔ = gᵀw + 2λᵀCw + λᵀMλ.
-            let mut y = DMatrix::from_vec(f, t, vec_take(&mut self.cols, f * t));
-            for (jj, &j) in self.tight.iter().enumerate() {
+            // C_a = g_a·S_{m_a}. With w = −step: C_a w = −g_a·δx_{m_a}. Y = H⁻¹Cᵀ column by
+            // column (a state gradient g_b at stage m_b), M = C Y, M λ = −r − C w,
+            // Δ = −w − Yλ and ΔᵀHΔ = gᵀw + 2λᵀCw + λᵀMλ.
+            let mut cw = DVector::zeros(t);
+            for (a, &j) in self.tight.iter().enumerate() {
                 let c = &d.soft[j];
-                let row = (c.stage - 1) * f;
-                for i in 0..f {
-                    y[(i, jj)] = dot2(c.g, self.sens[row + i]);
+                cw[a] = -dot2(c.g, self.lq.dx[c.stage - 1]);
+            }
+            let zero = vec_take(&mut self.rhs, n);
+            let mut y = DMatrix::from_vec(f, t, vec_take(&mut self.cols, f * t));
+            let mut m = DMatrix::from_vec(t, t, vec_take(&mut self.schur, t * t));
+            for (b, &jb) in self.tight.iter().enumerate() {
+                let cb = &d.soft[jb];
+                self.lq.solve(d, &zero, Some((cb.stage, cb.g)));
+                for (i, &k) in self.free.iter().enumerate() {
+                    y[(i, b)] = -self.lq.du[k];
+                }
+                for (a, &ja) in self.tight.iter().enumerate() {
+                    let ca = &d.soft[ja];
+                    m[(a, b)] = -dot2(ca.g, self.lq.dx[ca.stage - 1]);
                 }
             }
-            let crow = y.clone();
-            chol.solve_mut(&mut y);
-            let mut m = DMatrix::from_vec(t, t, vec_take(&mut self.schur, t * t));
+            // M is symmetric in exact arithmetic; the Cholesky factor reads one triangle.
             let mut lam = DVector::zeros(t);
-            let mut cw = DVector::zeros(t);
             for a in 0..t {
-                for b in 0..t {
-                    m[(a, b)] = (0..f).map(|i| crow[(i, a)] * y[(i, b)]).sum();
-                }
                 let r = Self::soft_residual(d, &self.x, self.tight[a]);
-                cw[a] = (0..f).map(|i| crow[(i, a)] * w[i]).sum();
                 lam[a] = -r - cw[a];
             }
             let mchol = Cholesky::new(m.clone()).ok_or(Decline::Singular)?;
             mchol.solve_mut(&mut lam);
             for i in 0..f {
-                step[i] -= (0..t).map(|jj| y[(i, jj)] * lam[jj]).sum::<f64>();
+                step[i] -= (0..t).map(|b| y[(i, b)] * lam[b]).sum::<f64>();
             }
             decrement += 2.0 * lam.dot(&cw) + lam.dot(&(&m * &lam));
             self.lambda.copy_from_slice(lam.as_slice());
+            self.rhs = zero;
             self.cols = y.data.into();
             self.schur = m.data.into();
+            // The rollout of the combined step (for the soft constraints' rates).
+            self.grad_u.fill(0.0);
+            for (i, &k) in self.free.iter().enumerate() {
+                self.grad_u[k] = step[i];
+            }
+            self.lq.rollout(d, &self.grad_u);
         }
-        self.rhs = w.data.into();
         self.step = step;
         if !decrement.is_finite() || self.step.iter().any(|v| !v.is_finite()) {
             return Err(Decline::NotFinite);
@@ -760,6 +728,7 @@ fn fixed_state_at(at: f64, lo: f64, hi: f64) -> InputState {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::fast::data::mat_vec;
     use crate::solver::instances::typical;
     use crate::solver::problem::HorizonProblem;
     use crate::solver::{finish, Backend, FastSolver, HorizonSolver, SolveStatus, SolverSettings};
@@ -826,6 +795,143 @@ mod tests {
         }
         println!("{found} of 20 cold starts settled on the optimum");
         assert!(found >= 5, "only {found} of 20 cold starts settled");
+    }
+
+    /// The dense Newton system `[H Cᵀ; C 0]` formed from the sensitivities `S_m = ∂x_m/∂u_F` and
+    /// solved by nalgebra's Cholesky: the reference the Riccati solve is checked against.
+    /// Returns (Δ, λ, ΔᵀHΔ).
+    fn dense_newton_step(a: &ActiveSet, d: &Data) -> (Vec<f64>, Vec<f64>, f64) {
+        let (n, f, t) = (d.n, a.free.len(), a.tight.len());
+        let mut sens = vec![[0.0; 2]; n * f];
+        for m in 1..=n {
+            for (i, &k) in a.free.iter().enumerate() {
+                if m == k + 1 {
+                    sens[(m - 1) * f + i] = d.b;
+                } else if m > k + 1 {
+                    sens[(m - 1) * f + i] = mat_vec(&d.a, sens[(m - 2) * f + i]);
+                }
+            }
+        }
+        let mut h = DMatrix::<f64>::zeros(f, f);
+        for m in 1..=n {
+            for &(tv, rho) in &a.curv[m - 1] {
+                let proj: Vec<f64> = (0..f).map(|i| dot2(tv, sens[(m - 1) * f + i])).collect();
+                for i in 0..f {
+                    for j in 0..f {
+                        h[(i, j)] += proj[i] * proj[j] / rho;
+                    }
+                }
+            }
+        }
+        let mut kkt = DMatrix::<f64>::zeros(f + t, f + t);
+        let mut rhs = DVector::<f64>::zeros(f + t);
+        kkt.view_mut((0, 0), (f, f)).copy_from(&h);
+        for (i, &k) in a.free.iter().enumerate() {
+            rhs[i] = -(a.du[k] + d.r * a.state[k].sign());
+        }
+        for (jj, &j) in a.tight.iter().enumerate() {
+            let c = &d.soft[j];
+            for i in 0..f {
+                let v = dot2(c.g, sens[(c.stage - 1) * f + i]);
+                kkt[(f + jj, i)] = v;
+                kkt[(i, f + jj)] = v;
+            }
+            rhs[f + jj] = ActiveSet::soft_residual(d, &a.x, j);
+        }
+        let sol = kkt.lu().solve(&rhs).expect("a regular dense Newton system");
+        let step: Vec<f64> = sol.as_slice()[..f].to_vec();
+        let hs = &h * DVector::from_column_slice(&step);
+        let dec = step.iter().zip(hs.iter()).map(|(x, y)| x * y).sum();
+        (step, sol.as_slice()[f..].to_vec(), dec)
+    }
+
+    #[test]
+    fn riccati_newton_step_matches_the_dense_system() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x0DE5_5E5E);
+        let (mut compared, mut with_tight) = (0, 0);
+        for seed in 0..40 {
+            let p = typical(seed, 40);
+            let d = load(&p);
+            let mut a = ActiveSet::default();
+            // A random interior plan, each input free with probability 1/2 (never none).
+            let u: Vec<f64> = (0..d.n)
+                .map(|k| rng.random_range(d.lo[k]..d.hi[k]))
+                .collect();
+            let mut inputs: Vec<InputState> = u
+                .iter()
+                .map(|&v| {
+                    if rng.random_bool(0.5) {
+                        InputState::free_with(v)
+                    } else {
+                        InputState::Zero
+                    }
+                })
+                .collect();
+            inputs[rng.random_range(0..d.n)] = InputState::free_with(u[0]);
+            // Up to two tight soft constraints, at distinct stages after the first free input
+            // (where the step can move them); the others satisfied.
+            let frees: Vec<usize> = (0..d.n).filter(|&k| inputs[k].is_free()).collect();
+            let first = frees[frees.len().min(4) - 1];
+            let mut soft = vec![SoftState::Satisfied; d.soft.len()];
+            let mut stages = Vec::new();
+            for (j, c) in d.soft.iter().enumerate() {
+                if seed % 3 != 0
+                    && stages.len() < 2
+                    && c.stage > first + 1
+                    && !stages.contains(&c.stage)
+                {
+                    soft[j] = SoftState::Tight;
+                    stages.push(c.stage);
+                }
+            }
+            a.start(&d, &u, &inputs, &soft);
+            a.free = (0..d.n).filter(|&k| a.state[k].is_free()).collect();
+            a.tight = (0..d.soft.len())
+                .filter(|&j| a.soft[j] == SoftState::Tight)
+                .collect();
+            a.lambda = vec![0.0; a.tight.len()];
+            if a.evaluate(&d).is_err() {
+                continue;
+            }
+            let (step, lambda, dec) = dense_newton_step(&a, &d);
+            let got = a.newton_step(&d).expect("a regular Newton system");
+            let scale = 1.0 + step.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (i, (x, y)) in a.step.iter().zip(&step).enumerate() {
+                assert!(
+                    (x - y).abs() <= 1e-7 * scale,
+                    "seed {seed}, input {i}: {x} vs {y}"
+                );
+            }
+            for (x, y) in a.lambda.iter().zip(&lambda) {
+                assert!(
+                    (x - y).abs() <= 1e-7 * (1.0 + y.abs()),
+                    "seed {seed}: λ {x} vs {y}"
+                );
+            }
+            assert!(
+                (got.decrement - dec).abs() <= 1e-7 * (1.0 + dec.abs()),
+                "seed {seed}: decrement {} vs {dec}",
+                got.decrement
+            );
+            // The rollout left for the soft constraints' rates is the step's.
+            let mut full = vec![0.0; d.n];
+            for (i, &k) in a.free.iter().enumerate() {
+                full[k] = a.step[i];
+            }
+            let dx = a.lq.dx.clone();
+            a.lq.rollout(&d, &full);
+            for (x, y) in dx.iter().zip(&a.lq.dx) {
+                assert!((x[0] - y[0]).abs() + (x[1] - y[1]).abs() <= 1e-9 * scale);
+            }
+            compared += 1;
+            with_tight += usize::from(!a.tight.is_empty());
+        }
+        assert!(compared >= 30, "only {compared} of 40 instances compared");
+        assert!(
+            with_tight >= 10,
+            "only {with_tight} instances with tight constraints"
+        );
     }
 
     #[test]

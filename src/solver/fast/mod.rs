@@ -22,8 +22,9 @@
 //! method's own convergence test, else the iterations go on.
 //!
 //! All buffers live in the solver and are only resized when the problem structure grows; an
-//! interior-point iteration allocates nothing. The polish reuses its dense Newton storage through
-//! nalgebra's owned matrices, except for the few-row Schur systems of tight soft constraints.
+//! interior-point iteration allocates nothing. The polish's Newton steps are Riccati solves in
+//! O(n) on reused buffers ([`newton_lq`]); only tight soft constraints add a few-row Schur system
+//! (nalgebra's owned matrices, recycled, and a small Cholesky factor).
 
 pub mod active_set;
 mod certify;
@@ -31,6 +32,7 @@ pub mod cones;
 pub mod data;
 mod init;
 pub mod kkt;
+mod newton_lq;
 pub mod presolve;
 
 use self::active_set::{ActiveSet, Budget, InputState, SoftState};
@@ -70,18 +72,20 @@ const WARM_MARGIN: f64 = 0.01;
 /// (see [`FastSolver::info`]) are below this.
 const FEASIBLE_START: f64 = 1e-12;
 /// Polish (plain mode): once the relative gap is below `POLISH_GAP`, the iterate's structure is
-/// handed once to the active-set Newton method within `POLISH_BUDGET` (at most 6 free inputs:
-/// programs with more are left to the interior-point method, where a failed attempt would cost
-/// more than it saves). `POLISH_NEAR` and `POLISH_THETA` read the structure (see
-/// [`FastSolver::polish`]). Chosen on the captured closed-loop programs by instruction counts
-/// (callgrind): polishing once beat two or three attempts, a gap of 1e-3 beat 1e-2 and 1e-4.
+/// handed once to the active-set Newton method within `POLISH_BUDGET` (at most 12 free inputs:
+/// with more, the structure read at that gap is seldom right within the round budget, and the
+/// failed attempt costs more than it saves). `POLISH_NEAR` and `POLISH_THETA` read the structure
+/// (see [`FastSolver::polish`]). Chosen on the captured closed-loop programs by instruction
+/// counts (callgrind): polishing once beat two or three attempts (and a second attempt at a gap
+/// of 1e-4 to 1e-6 saved under 2%), a gap of 1e-3 beat 1e-2 and 1e-4, a cap of 12 free inputs
+/// beat 6, 9 and 16 (by 0.5–1.8%), and 40 was worse.
 const POLISH_GAP: f64 = 1e-3;
 const POLISH_NEAR: f64 = 1e-2;
 const POLISH_THETA: f64 = 0.05;
 const POLISH_BUDGET: Budget = Budget {
     rounds: 6,
     newton: 10,
-    free: 6,
+    free: 12,
 };
 
 /// Convergence measures of the current iterate.
