@@ -976,3 +976,63 @@ fn feasible_phase_changes_no_answer() {
         );
     }
 }
+
+/// The polish from a warm start's structure (before any interior-point iteration) against the
+/// interior-point method alone: receding-horizon pairs (the shifted plan of a program as the
+/// warm start of the same program from a moved state) and arbitrary warm starts. The same
+/// answers, and the warm polish decides many of the pairs.
+#[test]
+fn warm_polished_solves_agree_with_the_interior_point_method_alone() {
+    let settings = SolverSettings::for_backend(Backend::Fast);
+    let mut fast = FastSolver::new(settings.clone());
+    let mut ipm = FastSolver::new(settings);
+    ipm.active_set_enabled = false;
+    let mut rng = ChaCha8Rng::seed_from_u64(0x0057_A27E);
+    let (mut warm_polished, mut pairs) = (0, 0);
+    let mut failures = Vec::new();
+    for seed in 0..240u64 {
+        let first = instances::typical(seed, 40);
+        let prev = ipm.solve(&first, None);
+        assert_eq!(prev.status, SolveStatus::Solved);
+        let mut p = first.clone();
+        p.x0 = prev.x[1];
+        p.x0[0] += uniform(&mut rng, -0.05, 0.05);
+        let mut warm = prev.clone();
+        if seed % 4 == 3 {
+            // An arbitrary plan: the certificate, not the guess, decides.
+            warm.u = (0..p.horizon)
+                .map(|k| uniform(&mut rng, p.u_lo[k], p.u_hi[k]))
+                .collect();
+        } else {
+            warm.u.remove(0);
+            warm.u.push(*warm.u.last().unwrap());
+        }
+        let a = fast.solve(&p, Some(&warm));
+        let b = ipm.solve(&p, None);
+        pairs += 1;
+        if fast.last_method == Method::WarmPolish {
+            warm_polished += 1;
+        }
+        if a.status != SolveStatus::Solved || b.status != SolveStatus::Solved {
+            failures.push(format!("seed {seed}: {:?} vs {:?}", a.status, b.status));
+            continue;
+        }
+        match compare(&p, &a, &b) {
+            Outcome::Agree | Outcome::ReferenceLimited | Outcome::Flat => {}
+            Outcome::Disagree(why) => failures.push(format!("seed {seed}: {why}")),
+        }
+        let scale = b.objective.abs().max(1.0);
+        if a.objective > b.objective + 1e-7 * scale {
+            failures.push(format!(
+                "seed {seed}: objective {:.12e} above the interior point's {:.12e}",
+                a.objective, b.objective
+            ));
+        }
+    }
+    println!("warm polish decided {warm_polished} of {pairs} solves");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(
+        warm_polished >= pairs / 4,
+        "the warm polish decided only {warm_polished} of {pairs}"
+    );
+}

@@ -87,6 +87,21 @@ const POLISH_BUDGET: Budget = Budget {
     newton: 10,
     free: 12,
 };
+/// With a warm start (plain mode), its structure is first handed to the active-set method
+/// within `WARM_POLISH_BUDGET`, before any interior-point iteration. The shifted previous plan
+/// often differs from the new optimum in ten or more inputs (receding-horizon plans alternate),
+/// so the budget is wide; measured on the captured closed-loop programs with their warm starts
+/// (callgrind), 30 rounds beat 6, 12, 15 and 20 and matched 40: about 85% certified, and
+/// −7 % / 0 % / −24 % instructions (dry / wet / snow).
+const WARM_POLISH_BUDGET: Budget = Budget {
+    rounds: 30,
+    newton: 60,
+    free: 40,
+};
+/// A warm start's input counts as at 0 or at a bound within this fraction of its interval.
+const WARM_AT: f64 = 1e-7;
+/// A warm start's soft constraint counts as tight within this times `1 + |h|`.
+const WARM_TIGHT: f64 = 1e-7;
 
 /// Convergence measures of the current iterate.
 #[derive(Debug, Clone, Copy, Default)]
@@ -110,6 +125,9 @@ pub enum Method {
     /// The interior-point method to a moderate gap, then the active-set Newton method from the
     /// structure of its iterate.
     Polish,
+    /// The active-set Newton method from the structure of the warm start, before any
+    /// interior-point iteration.
+    WarmPolish,
 }
 
 /// Buffers of the primal–dual point built by [`certify`].
@@ -144,6 +162,8 @@ pub struct FastSolver {
     plan_inputs: Vec<InputState>,
     plan_soft: Vec<SoftState>,
     plan_tight: Vec<Option<f64>>,
+    /// The rollout of a warm start's plan (its soft constraints' sides).
+    plan_x: Vec<V2>,
     /// The certified point's buffers (swapped with the iterate's while it is tested).
     cert: Certificate,
     data: Data,
@@ -638,6 +658,15 @@ impl FastSolver {
         let tol = (st.tol_gap_abs, st.tol_gap_rel);
         let reduced = (st.reduced_tol_gap, st.reduced_tol_gap);
         self.has_best = false;
+        let mut polish_steps = 0;
+        if let Some(w) = warm_u.filter(|_| !self.hsde && self.active_set_enabled) {
+            let found = self.polish_from_plan(w, WARM_POLISH_BUDGET);
+            polish_steps = self.active.newton_steps;
+            if found {
+                self.last_method = Method::WarmPolish;
+                return (SolveStatus::Solved, polish_steps);
+            }
+        }
         // Starting inputs: the LQ surrogate, or the warm start when it is at least as good
         // (a poor guess would cost more iterations than it saves).
         let mut guess = std::mem::take(&mut self.guess);
@@ -679,7 +708,6 @@ impl FastSolver {
         let mut du_last = f64::INFINITY;
         let mut du_prev = f64::INFINITY;
         let mut polished = false;
-        let mut polish_steps = 0;
         // Feasible phase (plain mode): the structured start satisfies the linear equations to
         // rounding, and every step keeps them (exact Riccati directions, ds = M dy). So once the
         // start is checked, the residuals are held at zero and not evaluated, until the gap
@@ -879,6 +907,56 @@ impl FastSolver {
                 SoftState::Tight
             });
         }
+        self.run_polish(budget)
+    }
+
+    /// Hands the structure of a plan `u` (a warm start) to the active-set method: an input is at
+    /// 0 or at a bound within `WARM_AT` of its interval, a soft constraint violated, satisfied
+    /// or (within `WARM_TIGHT`) tight by its residual along the rollout. True if the polished
+    /// point was certified (its inputs are then in `best_u`).
+    fn polish_from_plan(&mut self, u: &[f64], budget: Budget) -> bool {
+        let d = &self.data;
+        self.plan.clear();
+        self.plan_inputs.clear();
+        self.plan_x.clear();
+        let mut x = [0.0; 2];
+        for (k, &uk) in u.iter().enumerate().take(d.n) {
+            let (lo, hi) = (d.lo[k], d.hi[k]);
+            let v = uk.clamp(lo, hi);
+            let at = WARM_AT * (hi - lo);
+            self.plan_inputs.push(if v - lo <= at {
+                InputState::Lower
+            } else if hi - v <= at {
+                InputState::Upper
+            } else if v.abs() <= at {
+                InputState::Zero
+            } else if v < 0.0 {
+                InputState::Negative
+            } else {
+                InputState::Positive
+            });
+            self.plan.push(v);
+            x = d.next_state(k, x, v);
+            self.plan_x.push(x);
+        }
+        self.plan_soft.clear();
+        for c in &d.soft {
+            let res = c.h - data::dot2(c.g, self.plan_x[c.stage - 1]);
+            let tight = WARM_TIGHT * (1.0 + c.h.abs());
+            self.plan_soft.push(if res > tight {
+                SoftState::Violated
+            } else if res < -tight {
+                SoftState::Satisfied
+            } else {
+                SoftState::Tight
+            });
+        }
+        self.run_polish(budget)
+    }
+
+    /// Runs the active-set method on the structure in `plan*` and certifies its point.
+    fn run_polish(&mut self, budget: Budget) -> bool {
+        let d = &self.data;
         let res = self
             .active
             .solve(d, &self.plan, &self.plan_inputs, &self.plan_soft, budget);
