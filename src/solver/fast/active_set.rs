@@ -26,7 +26,7 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector};
 
-use super::data::{dot2, mat_t_vec, Data, V2};
+use super::data::{dot2, mat_t_vec, mat_vec, Data, V2};
 use super::newton_lq::NewtonLq;
 
 /// Newton stops when the decrement `ΔᵀHΔ` is below this times `1 + φ`, after taking that last
@@ -243,33 +243,68 @@ impl ActiveSet {
 
     /// Rolls out `u` into `x` and returns the merit: the model objective (norms, |R|·|u|, the
     /// violated soft constraints priced by their residual) plus the slack weight times the
-    /// tight constraints' |residual|. With `curv`, also stores the curvature data, and returns
-    /// NaN when a norm term is at its apex.
-    fn merit(
+    /// tight constraints' |residual|. The line search's evaluation: no derivatives.
+    fn merit(d: &Data, u: &[f64], soft: &[SoftState], x: &mut [V2]) -> f64 {
+        Self::merit_impl::<false>(d, u, soft, x, &mut [], &mut [])
+    }
+
+    /// [`Self::merit`] (the same value to the bit) that also stores `∂φ/∂x_m` of the model in
+    /// `grad` and the curvature data of the norm terms in `curv`, and returns NaN when a norm
+    /// term is at its apex.
+    fn merit_with_derivatives(
         d: &Data,
         u: &[f64],
         soft: &[SoftState],
         x: &mut [V2],
-        mut grad: Option<(&mut [V2], &mut [Curvature])>,
+        grad: &mut [V2],
+        curv: &mut [Curvature],
     ) -> f64 {
+        Self::merit_impl::<true>(d, u, soft, x, grad, curv)
+    }
+
+    /// Both merits, monomorphised so that the line search's carries no derivative work; every
+    /// per-stage array is sliced to its exact length first (bounds checks fold away).
+    #[inline(always)]
+    fn merit_impl<const DERIV: bool>(
+        d: &Data,
+        u: &[f64],
+        soft: &[SoftState],
+        x: &mut [V2],
+        grad: &mut [V2],
+        curv: &mut [Curvature],
+    ) -> f64 {
+        let n = d.n;
+        let (u, x, e, wr) = (&u[..n], &mut x[..n], &d.e[..n], &d.wr[..n]);
+        let (grad, curv) = if DERIV {
+            (&mut grad[..n], &mut curv[..n])
+        } else {
+            (grad, curv)
+        };
+        let soft_at = &d.soft_at[..n + 2];
+        let (a, b, r, w) = (&d.a, d.b, d.r, d.w);
         let mut xm = [0.0; 2];
         let mut phi = 0.0;
         let mut largest: f64 = 0.0;
         let mut smallest = f64::INFINITY;
-        for k in 0..d.n {
+        for k in 0..n {
             let m = k + 1;
-            xm = d.next_state(k, xm, u[k]);
+            // x_{k+1} = A x_k + B u_k + e_k and (W_a x, W_b x − W_b r), as in
+            // `Data::next_state` and `Data::norm_args`.
+            let ax = if k == 0 { [0.0; 2] } else { mat_vec(a, xm) };
+            xm = [ax[0] + b[0] * u[k] + e[k][0], ax[1] + b[1] * u[k] + e[k][1]];
             x[k] = xm;
-            phi += d.r * u[k].abs();
+            phi += r * u[k].abs();
             let (wa, wb) = d.soc_mats(m);
-            let (va, vb) = d.norm_args(m, xm);
+            let va = mat_vec(wa, xm);
+            let wx = mat_vec(wb, xm);
+            let vb = [wx[0] - wr[k][0], wx[1] - wr[k][1]];
             let mut g = [0.0; 2];
             for (t, (w, v)) in [(wa, va), (wb, vb)].into_iter().enumerate() {
                 let rho = (v[0] * v[0] + v[1] * v[1]).sqrt();
                 phi += rho;
-                largest = largest.max(rho);
-                smallest = smallest.min(rho);
-                if let Some((_, curv)) = grad.as_mut() {
+                if DERIV {
+                    largest = largest.max(rho);
+                    smallest = smallest.min(rho);
                     let inv = if rho > 0.0 { 1.0 / rho } else { 0.0 };
                     let h = [v[0] * inv, v[1] * inv];
                     let gt = mat_t_vec(w, h);
@@ -279,24 +314,26 @@ impl ActiveSet {
                     curv[k][t] = (mat_t_vec(w, [-h[1], h[0]]), rho);
                 }
             }
-            let (j0, j1) = (d.soft_at[m], d.soft_at[m + 1]);
+            let (j0, j1) = (soft_at[m], soft_at[m + 1]);
             for (c, side) in d.soft[j0..j1].iter().zip(&soft[j0..j1]) {
                 let res = c.h - dot2(c.g, xm);
                 match side {
                     SoftState::Satisfied => {}
                     SoftState::Violated => {
-                        phi += d.w * res;
-                        g[0] -= d.w * c.g[0];
-                        g[1] -= d.w * c.g[1];
+                        phi += w * res;
+                        if DERIV {
+                            g[0] -= w * c.g[0];
+                            g[1] -= w * c.g[1];
+                        }
                     }
-                    SoftState::Tight => phi += d.w * res.abs(),
+                    SoftState::Tight => phi += w * res.abs(),
                 }
             }
-            if let Some((gx, _)) = grad.as_mut() {
-                gx[k] = g;
+            if DERIV {
+                grad[k] = g;
             }
         }
-        if grad.is_some() && smallest < APEX_TOL * largest.max(f64::MIN_POSITIVE) {
+        if DERIV && smallest < APEX_TOL * largest.max(f64::MIN_POSITIVE) {
             return f64::NAN;
         }
         phi
@@ -304,12 +341,13 @@ impl ActiveSet {
 
     /// The merit at the current point with gradients and curvatures; ∂φ/∂u by the adjoint.
     fn evaluate(&mut self, d: &Data) -> Result<f64, Decline> {
-        let phi = Self::merit(
+        let phi = Self::merit_with_derivatives(
             d,
             &self.u,
             &self.soft,
             &mut self.x,
-            Some((&mut self.grad_x, &mut self.curv)),
+            &mut self.grad_x,
+            &mut self.curv,
         );
         if phi.is_nan() {
             return Err(Decline::Apex);
@@ -445,7 +483,7 @@ impl ActiveSet {
                         d.hi[k],
                     );
                 }
-                let value = Self::merit(d, &self.trial, &self.soft, &mut self.x, None);
+                let value = Self::merit(d, &self.trial, &self.soft, &mut self.x);
                 if !value.is_finite() {
                     return Err(Decline::NotFinite);
                 }
@@ -728,7 +766,6 @@ fn fixed_state_at(at: f64, lo: f64, hi: f64) -> InputState {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::fast::data::mat_vec;
     use crate::solver::instances::typical;
     use crate::solver::problem::HorizonProblem;
     use crate::solver::{finish, Backend, FastSolver, HorizonSolver, SolveStatus, SolverSettings};
@@ -743,13 +780,7 @@ mod tests {
     fn zero_start(d: &Data) -> (Vec<f64>, Vec<InputState>, Vec<SoftState>) {
         let u = vec![0.0; d.n];
         let mut x = vec![[0.0; 2]; d.n];
-        ActiveSet::merit(
-            d,
-            &u,
-            &vec![SoftState::Satisfied; d.soft.len()],
-            &mut x,
-            None,
-        );
+        ActiveSet::merit(d, &u, &vec![SoftState::Satisfied; d.soft.len()], &mut x);
         let soft = (0..d.soft.len())
             .map(|j| {
                 if ActiveSet::soft_residual(d, &x, j) > 0.0 {
@@ -932,6 +963,27 @@ mod tests {
             with_tight >= 10,
             "only {with_tight} instances with tight constraints"
         );
+    }
+
+    #[test]
+    fn the_merit_with_derivatives_has_the_same_value_to_the_bit() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x3E21_7000);
+        for seed in 0..20 {
+            let d = load(&typical(seed, 40));
+            let u: Vec<f64> = (0..d.n)
+                .map(|k| rng.random_range(d.lo[k]..d.hi[k]))
+                .collect();
+            let soft: Vec<SoftState> = (0..d.soft.len())
+                .map(|j| [SoftState::Satisfied, SoftState::Violated, SoftState::Tight][j % 3])
+                .collect();
+            let (mut xa, mut xb) = (vec![[0.0; 2]; d.n], vec![[0.0; 2]; d.n]);
+            let (mut grad, mut curv) = (vec![[0.0; 2]; d.n], vec![[([0.0; 2], 0.0); 2]; d.n]);
+            let a = ActiveSet::merit(&d, &u, &soft, &mut xa);
+            let b = ActiveSet::merit_with_derivatives(&d, &u, &soft, &mut xb, &mut grad, &mut curv);
+            assert_eq!(a.to_bits(), b.to_bits(), "seed {seed}: {a} vs {b}");
+            assert_eq!(xa, xb);
+        }
     }
 
     #[test]
