@@ -155,6 +155,13 @@ pub struct ActiveSet {
     step: Vec<f64>,
     /// Newton steps of the last call.
     pub newton_steps: u32,
+    /// The merit at `u` if `x`, `grad_x`, `curv` and `du` are current for `u` and `soft` (a
+    /// round that only frees an input keeps them: its point is unchanged).
+    evaluated: Option<f64>,
+    /// `du` carries the tight constraints' forces (see [`Self::check`]).
+    du_with_forces: bool,
+    /// The tight constraints' forces handed to the input gradient.
+    forces: Vec<(usize, f64)>,
 }
 
 /// A Newton direction over the free inputs.
@@ -204,6 +211,8 @@ impl ActiveSet {
 
     fn start(&mut self, d: &Data, u: &[f64], inputs: &[InputState], soft: &[SoftState]) {
         let n = d.n;
+        self.evaluated = None;
+        self.du_with_forces = false;
         self.state.clear();
         self.u.clear();
         for k in 0..n {
@@ -341,6 +350,13 @@ impl ActiveSet {
 
     /// The merit at the current point with gradients and curvatures; ∂φ/∂u by the adjoint.
     fn evaluate(&mut self, d: &Data) -> Result<f64, Decline> {
+        if let Some(phi) = self.evaluated {
+            if self.du_with_forces {
+                self.input_gradient(d, &[]);
+                self.du_with_forces = false;
+            }
+            return Ok(phi);
+        }
         let phi = Self::merit_with_derivatives(
             d,
             &self.u,
@@ -356,6 +372,8 @@ impl ActiveSet {
             return Err(Decline::NotFinite);
         }
         self.input_gradient(d, &[]);
+        self.evaluated = Some(phi);
+        self.du_with_forces = false;
         Ok(phi)
     }
 
@@ -424,6 +442,7 @@ impl ActiveSet {
                     self.u[k] =
                         clamp_region(self.state[k], self.u[k] + self.step[i], d.lo[k], d.hi[k]);
                 }
+                self.evaluated = None;
                 self.evaluate(d)?;
                 return Ok(());
             }
@@ -499,6 +518,7 @@ impl ActiveSet {
                 return Err(Decline::Budget);
             }
             std::mem::swap(&mut self.u, &mut self.trial);
+            self.evaluated = None;
             if alpha >= full && alpha_max <= 1.0 {
                 match blocking {
                     Blocking::Input(k, at) => {
@@ -653,17 +673,17 @@ impl ActiveSet {
         }
         if let Some((j, s, _)) = worst {
             self.soft[j] = s;
+            self.evaluated = None;
             return Ok(false);
         }
         // Input conditions with the tight constraints' forces folded into the gradient.
         if !self.tight.is_empty() {
-            let extra: Vec<(usize, f64)> = self
-                .tight
-                .iter()
-                .zip(&self.lambda)
-                .map(|(&j, &l)| (j, l))
-                .collect();
-            self.input_gradient(d, &extra);
+            let mut forces = std::mem::take(&mut self.forces);
+            forces.clear();
+            forces.extend(self.tight.iter().zip(&self.lambda).map(|(&j, &l)| (j, l)));
+            self.input_gradient(d, &forces);
+            self.forces = forces;
+            self.du_with_forces = true;
         }
         // Change only the input that violates its condition most: at the minimiser over the
         // other free inputs, freeing one input gives a Newton direction of the right sign (H⁻¹
