@@ -970,8 +970,9 @@ fn feasible_phase_changes_no_answer() {
             "polish {polish}:\n{}",
             failures.join("\n")
         );
+        // (With the polish most solves end at the start, before any interior-point iteration.)
         assert!(
-            used >= compared / 2,
+            polish || used >= compared / 2,
             "the feasible phase ran in only {used} of {compared}"
         );
     }

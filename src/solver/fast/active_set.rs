@@ -1,10 +1,11 @@
-//! Active-set Newton: the fast path's finish on the plain program.
+//! Active-set Newton: the fast path's exact method on the plain program.
 //!
 //! At the optimum of these programs most inputs sit exactly on the kink of `|R u|` (u = 0) or on
 //! a bound, and only a few are free (on the closed-loop programs typically 1–6 of 40). The
 //! interior-point method reaches such a point only in the limit μ → 0 and spends its last
-//! iterations pinning the kinks. Once its iterate shows the structure, this method takes it:
-//! which inputs are fixed (at 0, `lo` or `hi`), which are free and with which sign, and which
+//! iterations pinning the kinks. This method starts from a guessed structure (that of a warm
+//! start, of the interior-point start, or of an iterate at a moderate gap): which inputs are
+//! fixed (at 0, `lo` or `hi`), which are free and with which sign, and which
 //! soft constraints are satisfied, violated or exactly tight. The objective is then smooth in the
 //! free inputs (the tight constraints are linear equalities), and Newton's method minimises it.
 //! At the result it checks the optimality conditions of the whole program:
@@ -19,7 +20,8 @@
 //! repeats. A point that passes is the minimiser (the program is convex and these are its
 //! subgradient conditions) to Newton accuracy, beyond what the interior-point method reaches at
 //! its stopping gap. The fast path still does not take this method's word for it: it accepts the
-//! point only through the certificate of the `certify` module. The method declines, and the interior-point method carries on, when a norm
+//! point only through the certificate of the `certify` module. The method declines, and the
+//! interior-point method carries on, when a norm
 //! term comes near zero (a cone at its apex: not smooth), the reduced Hessian is singular (the
 //! minimiser is not unique), or it has not settled within its budget. It is only used without
 //! hard constraints.

@@ -15,15 +15,18 @@
 //!   as its start and its steps keep the linear equations to rounding, it does not evaluate
 //!   their residuals until the gap nears the stopping test (the *feasible phase*).
 //!
-//! In the plain mode, once the relative gap is below 1e-3, the iterate's structure (which inputs
-//! sit on the kink of |R u| or on a bound, which soft constraints are violated) is handed to
-//! an active-set Newton method ([`active_set`]) that finishes the solve exactly; its point is
-//! accepted only if the primal–dual certificate built from it (`certify`) passes this
-//! method's own convergence test, else the iterations go on.
+//! In the plain mode a structure (which inputs sit on the kink of |R u| or on a bound, which soft
+//! constraints are violated) is handed to an active-set Newton method ([`active_set`]) that
+//! solves the program exactly from it: first that of the warm start, or without one that of the
+//! interior-point start; then, if refused, that of the iterate once the relative gap is below
+//! 1e-2. Its point is accepted only if the primal–dual certificate built from it (`certify`)
+//! passes this method's own convergence test, else the iterations go on. On the closed-loop
+//! programs the first attempt decides most solves, so the interior-point method is chiefly the
+//! fallback that makes the answer certain (and the embedding's infeasibility detector).
 //!
 //! All buffers live in the solver and are only resized when the problem structure grows; an
 //! interior-point iteration allocates nothing. The polish's Newton steps are Riccati solves in
-//! O(n) on reused buffers ([`newton_lq`]); only tight soft constraints add a few-row Schur system
+//! O(n) on reused buffers (`newton_lq`); only tight soft constraints add a few-row Schur system
 //! (nalgebra's owned matrices, recycled, and a small Cholesky factor).
 
 pub mod active_set;
@@ -71,32 +74,26 @@ const WARM_MARGIN: f64 = 0.01;
 /// The start counts as feasible (and the feasible phase begins) when both scaled residuals
 /// (see [`FastSolver::info`]) are below this.
 const FEASIBLE_START: f64 = 1e-12;
-/// Polish (plain mode): once the relative gap is below `POLISH_GAP`, the iterate's structure is
-/// handed once to the active-set Newton method within `POLISH_BUDGET` (at most 12 free inputs:
-/// with more, the structure read at that gap is seldom right within the round budget, and the
-/// failed attempt costs more than it saves). `POLISH_NEAR` and `POLISH_THETA` read the structure
-/// (see [`FastSolver::polish`]). Chosen on the captured closed-loop programs by instruction
-/// counts (callgrind): polishing once beat two or three attempts (and a second attempt at a gap
-/// of 1e-4 to 1e-6 saved under 2%), a gap of 1e-3 beat 1e-2 and 1e-4, a cap of 12 free inputs
-/// beat 6, 9 and 16 (by 0.5–1.8%), and 40 was worse.
-const POLISH_GAP: f64 = 1e-3;
+/// Polish (plain mode). A structure is handed to the active-set Newton method (accepted only
+/// through the certificate) at most twice per solve: first that of the warm start before any
+/// interior-point iteration, or without one that of the interior-point start (where the LQ
+/// guess puts it); then, if that was refused, that of the iterate once the relative gap is below
+/// `POLISH_GAP`. `POLISH_NEAR` and `POLISH_THETA` read an iterate's structure (see
+/// [`FastSolver::polish`]). Each attempt may take `POLISH_BUDGET`: with Newton steps in O(n)
+/// (a fifth of an interior-point iteration) a wide budget pays, as the structure of the start
+/// or of the shifted previous plan often differs from the optimum's in ten inputs or more
+/// (receding-horizon plans alternate). Chosen on the captured closed-loop programs by instruction
+/// counts (callgrind), against the IPM at a gap of 1e-3 with 6 rounds (the earlier scheme):
+/// −20 / −15 / −19 % without a warm start, −24 / −25 / −38 % with one (dry / wet / snow); 30 and
+/// 40 rounds were worse than 60, 80 to 200 no better; a second attempt at 1e-2 matched 1e-3 and
+/// 1e-1, and one at the start beat it after a refused warm attempt.
+const POLISH_GAP: f64 = 1e-2;
 const POLISH_NEAR: f64 = 1e-2;
 const POLISH_THETA: f64 = 0.05;
 const POLISH_BUDGET: Budget = Budget {
-    rounds: 6,
-    newton: 10,
-    free: 12,
-};
-/// With a warm start (plain mode), its structure is first handed to the active-set method
-/// within `WARM_POLISH_BUDGET`, before any interior-point iteration. The shifted previous plan
-/// often differs from the new optimum in ten or more inputs (receding-horizon plans alternate),
-/// so the budget is wide; measured on the captured closed-loop programs with their warm starts
-/// (callgrind), 30 rounds beat 6, 12, 15 and 20 and matched 40: about 85% certified, and
-/// −7 % / 0 % / −24 % instructions (dry / wet / snow).
-const WARM_POLISH_BUDGET: Budget = Budget {
-    rounds: 30,
-    newton: 60,
-    free: 40,
+    rounds: 60,
+    newton: 120,
+    free: usize::MAX,
 };
 /// A warm start's input counts as at 0 or at a bound within this fraction of its interval.
 const WARM_AT: f64 = 1e-7;
@@ -122,8 +119,8 @@ pub enum Method {
     Inspection,
     /// The interior-point method.
     InteriorPoint,
-    /// The interior-point method to a moderate gap, then the active-set Newton method from the
-    /// structure of its iterate.
+    /// The active-set Newton method from the structure of an interior-point iterate: its start
+    /// or (after a refused first attempt) an iterate at a moderate gap.
     Polish,
     /// The active-set Newton method from the structure of the warm start, before any
     /// interior-point iteration.
@@ -151,8 +148,9 @@ pub struct FastSolver {
     /// accepted only through `certify`) on programs without hard constraints (on by default;
     /// switchable so that the interior-point method can be tested and measured alone).
     pub active_set_enabled: bool,
-    /// Lets the plain mode skip the residual evaluation while its iterate is feasible (see
-    /// [`FastSolver::iterate`]; on by default, switchable to test that it changes nothing).
+    /// Lets the plain mode skip the residual evaluation while its iterate is feasible (the
+    /// feasible phase of the module docs; on by default, switchable to test that it changes
+    /// nothing).
     pub feasible_phase_enabled: bool,
     /// Which method produced the last solution.
     pub last_method: Method,
@@ -659,8 +657,9 @@ impl FastSolver {
         let reduced = (st.reduced_tol_gap, st.reduced_tol_gap);
         self.has_best = false;
         let mut polish_steps = 0;
-        if let Some(w) = warm_u.filter(|_| !self.hsde && self.active_set_enabled) {
-            let found = self.polish_from_plan(w, WARM_POLISH_BUDGET);
+        let warm_tried = warm_u.is_some() && !self.hsde && self.active_set_enabled;
+        if let Some(w) = warm_u.filter(|_| warm_tried) {
+            let found = self.polish_from_plan(w, Self::polish_budget(st.max_iterations));
             polish_steps = self.active.newton_steps;
             if found {
                 self.last_method = Method::WarmPolish;
@@ -707,7 +706,12 @@ impl FastSolver {
         let mut prev = Info::default();
         let mut du_last = f64::INFINITY;
         let mut du_prev = f64::INFINITY;
-        let mut polished = false;
+        // The next polish attempt: at the start (no warm start was tried), then at `POLISH_GAP`.
+        let mut next_polish = Some(if warm_tried {
+            POLISH_GAP
+        } else {
+            f64::INFINITY
+        });
         // Feasible phase (plain mode): the structured start satisfies the linear equations to
         // rounding, and every step keeps them (exact Riccati directions, ds = M dy). So once the
         // start is checked, the residuals are held at zero and not evaluated, until the gap
@@ -756,9 +760,14 @@ impl FastSolver {
             if info.infeasible {
                 return (SolveStatus::Infeasible, iter);
             }
-            if !self.hsde && self.active_set_enabled && info.gap_rel < POLISH_GAP && !polished {
-                polished = true;
-                let found = self.polish(POLISH_BUDGET);
+            let due = next_polish.is_some_and(|gap| info.gap_rel < gap);
+            if !self.hsde && self.active_set_enabled && due {
+                next_polish = next_polish
+                    .filter(|&gap| gap == f64::INFINITY)
+                    .map(|_| POLISH_GAP);
+                let spent = iter + polish_steps;
+                let found =
+                    self.polish(Self::polish_budget(st.max_iterations.saturating_sub(spent)));
                 polish_steps += self.active.newton_steps;
                 if found {
                     self.last_method = Method::Polish;
@@ -860,6 +869,15 @@ impl FastSolver {
                 self.tau += alpha * dtau;
                 self.kappa += alpha * dkappa;
             }
+        }
+    }
+
+    /// `POLISH_BUDGET` with at most `left` Newton steps: they count as iterations, so the
+    /// iteration limit bounds a solve's work whichever method does it.
+    fn polish_budget(left: u32) -> Budget {
+        Budget {
+            newton: POLISH_BUDGET.newton.min(left),
+            ..POLISH_BUDGET
         }
     }
 
