@@ -46,6 +46,10 @@ const APEX_TOL: f64 = 1e-7;
 const PIVOT_TOL: f64 = 1e-12;
 /// A tight constraint's residual `h − g·x` counts as zero below this times `1 + |h|`.
 const TIGHT_TOL: f64 = 1e-11;
+/// Inputs whose conditions a round's check changes (the worst violations first). Measured by
+/// callgrind on the captured programs, against one: −9 / −11 / −1 % instructions without a warm
+/// start and −6 / −11 / −1 % with one (dry / wet / snow); three lost on snow.
+const CHANGES_PER_ROUND: usize = 2;
 
 /// Per stage, the rank-one curvature `(t, ρ)` of each norm term: `t tᵀ/ρ` with `t = Wᵀĥ⊥`.
 type Curvature = [(V2, f64); 2];
@@ -687,11 +691,14 @@ impl ActiveSet {
             self.forces = forces;
             self.du_with_forces = true;
         }
-        // Change only the input that violates its condition most: at the minimiser over the
-        // other free inputs, freeing one input gives a Newton direction of the right sign (H⁻¹
-        // is positive definite), so the round makes progress; freeing several at once does not.
+        // Change the `CHANGES_PER_ROUND` inputs that violate their conditions most. Freeing one
+        // input at the minimiser over the others gives a Newton direction of the right sign (H⁻¹
+        // is positive definite), so such a round always makes progress; freeing two may send
+        // one the wrong way (the next step then fixes it again), but it halves the rounds where
+        // the guessed structure is off in many inputs, and more than two was measured to lose.
         let r = d.r;
-        let mut worst: Option<(usize, InputState, f64)> = None;
+        let mut worst: [Option<(usize, InputState, f64)>; CHANGES_PER_ROUND] =
+            [None; CHANGES_PER_ROUND];
         for k in 0..d.n {
             let g = self.du[k];
             let tol = DUAL_TOL * (1.0 + r + g.abs());
@@ -729,16 +736,22 @@ impl ActiveSet {
                 }
             };
             if let Some((state, by)) = candidate {
-                if worst.is_none_or(|w| by > w.2) {
-                    worst = Some((k, state, by));
+                // Insert into the descending list of the largest violations.
+                let mut item = Some((k, state, by));
+                for slot in worst.iter_mut() {
+                    if slot.is_none_or(|w| item.is_some_and(|it| it.2 > w.2)) {
+                        std::mem::swap(slot, &mut item);
+                    }
                 }
             }
         }
-        if let Some((k, state, _)) = worst {
-            self.state[k] = state;
-            return Ok(false);
+        if worst[0].is_none() {
+            return Ok(true);
         }
-        Ok(true)
+        for (k, state, _) in worst.into_iter().flatten() {
+            self.state[k] = state;
+        }
+        Ok(false)
     }
 }
 
