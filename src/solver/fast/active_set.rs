@@ -16,8 +16,8 @@
 //!   active-set method);
 //! * a tight soft constraint's multiplier lies in `[0, slack weight]`.
 //!
-//! A failed condition changes the guess (the input or constraint that fails most) and the round
-//! repeats. A point that passes is the minimiser (the program is convex and these are its
+//! A failed condition changes the guess (the soft constraint that fails most, or the two inputs
+//! that fail most) and the round repeats. A point that passes is the minimiser (the program is convex and these are its
 //! subgradient conditions) to Newton accuracy, beyond what the interior-point method reaches at
 //! its stopping gap. The fast path still does not take this method's word for it: it accepts the
 //! point only through the certificate of the `certify` module. The method declines, and the
