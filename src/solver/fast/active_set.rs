@@ -168,6 +168,10 @@ pub struct ActiveSet {
     du_with_forces: bool,
     /// The tight constraints' forces handed to the input gradient.
     forces: Vec<(usize, f64)>,
+    /// The line search's trial point: its states, state gradient and curvatures.
+    trial_x: Vec<V2>,
+    trial_grad: Vec<V2>,
+    trial_curv: Vec<Curvature>,
 }
 
 /// A Newton direction over the free inputs.
@@ -247,6 +251,9 @@ impl ActiveSet {
         self.x.resize(n, [0.0; 2]);
         self.grad_x.resize(n, [0.0; 2]);
         self.curv.resize(n, [([0.0; 2], 0.0); 2]);
+        self.trial_x.resize(n, [0.0; 2]);
+        self.trial_grad.resize(n, [0.0; 2]);
+        self.trial_curv.resize(n, [([0.0; 2], 0.0); 2]);
         self.du.resize(n, 0.0);
     }
 
@@ -497,6 +504,10 @@ impl ActiveSet {
                 40
             };
             let mut accepted = false;
+            // The trial point's derivatives are computed with its merit, so that an accepted
+            // step needs no second pass (at an apex only the value is, and `evaluate` declines).
+            let mut with_derivatives = false;
+            let mut value = f64::NAN;
             for attempt in 0..tries {
                 self.trial.copy_from_slice(&self.u);
                 for i in 0..f {
@@ -508,7 +519,18 @@ impl ActiveSet {
                         d.hi[k],
                     );
                 }
-                let value = Self::merit(d, &self.trial, &self.soft, &mut self.x);
+                value = Self::merit_with_derivatives(
+                    d,
+                    &self.trial,
+                    &self.soft,
+                    &mut self.trial_x,
+                    &mut self.trial_grad,
+                    &mut self.trial_curv,
+                );
+                with_derivatives = !value.is_nan();
+                if !with_derivatives {
+                    value = Self::merit(d, &self.trial, &self.soft, &mut self.trial_x);
+                }
                 if !value.is_finite() {
                     return Err(Decline::NotFinite);
                 }
@@ -524,14 +546,28 @@ impl ActiveSet {
                 return Err(Decline::Budget);
             }
             std::mem::swap(&mut self.u, &mut self.trial);
+            std::mem::swap(&mut self.x, &mut self.trial_x);
             self.evaluated = None;
+            if with_derivatives {
+                std::mem::swap(&mut self.grad_x, &mut self.trial_grad);
+                std::mem::swap(&mut self.curv, &mut self.trial_curv);
+                self.input_gradient(d, &[]);
+                self.evaluated = Some(value);
+                self.du_with_forces = false;
+            }
             if alpha >= full && alpha_max <= 1.0 {
                 match blocking {
                     Blocking::Input(k, at) => {
+                        if self.u[k] != at {
+                            self.evaluated = None;
+                        }
                         self.u[k] = at;
                         self.state[k] = fixed_state_at(at, d.lo[k], d.hi[k]);
                     }
-                    Blocking::Soft(j) => self.soft[j] = SoftState::Tight,
+                    Blocking::Soft(j) => {
+                        self.soft[j] = SoftState::Tight;
+                        self.evaluated = None;
+                    }
                     Blocking::None => {}
                 }
             }
