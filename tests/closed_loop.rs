@@ -233,14 +233,23 @@ fn parallel_followers_give_the_same_run_as_one_core() {
         par.parallel_followers = true;
         let mut seq = par;
         seq.parallel_followers = false;
+        // From this thread the followers' share goes to lockstep helpers; inside a rayon pool
+        // (as in a study's parallel runs) through rayon.
         let (a, b) = (sim::run(&s, par).unwrap(), sim::run(&s, seq).unwrap());
-        assert_eq!(
-            sim::record::write_csv(&a.rows).unwrap(),
-            sim::record::write_csv(&b.rows).unwrap(),
-            "{c}"
-        );
-        assert_eq!(a.events, b.events, "{c}");
-        assert_eq!(a.counters, b.counters, "{c}");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let r = pool.install(|| sim::run(&s, par).unwrap());
+        for (other, path) in [(&b, "one thread"), (&r, "rayon")] {
+            assert_eq!(
+                sim::record::write_csv(&a.rows).unwrap(),
+                sim::record::write_csv(&other.rows).unwrap(),
+                "{c}: helpers vs {path}"
+            );
+            assert_eq!(a.events, other.events, "{c}: helpers vs {path}");
+            assert_eq!(a.counters, other.counters, "{c}: helpers vs {path}");
+        }
         assert!(a.counters.injected_solver_failures > 0);
     }
 }

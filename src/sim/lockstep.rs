@@ -1,0 +1,208 @@
+//! Helper threads that take a share of the followers' decisions in every control step, in
+//! lockstep with the stepping thread.
+//!
+//! A step's decisions are a fork–join of a few tasks of 20–100 µs. On the virtual machines this
+//! runs on, waking an idle core costs tens of µs, so rayon's fork–join (whose idle workers go to
+//! sleep between steps) gained only about 1.1× with three followers on two cores; measured on a
+//! synthetic step of three 22 µs tasks: 72.9 µs in sequence, 68.9 µs through rayon, 50.6 µs with
+//! a helper that waits actively between steps (the ideal is 49.5 µs). The helpers here wait by
+//! yielding while the stepping thread does the sequential phases (so that an oversubscribed
+//! machine still gets its cores back) and park after `SPIN_LIMIT` without work, so a step costs
+//! its longest share. Rayon stays the reference and the path inside a rayon pool (the parallel
+//! runs of a study): there waiting helpers would take the cores of the other runs.
+//!
+//! A job moves its inputs (the followers themselves, boxed) to the helper and back, so no state
+//! is shared; the results are the same as on one thread, in the same order.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// How long a helper spins for its next job before it parks between checks.
+const SPIN_LIMIT: Duration = Duration::from_millis(2);
+/// How long a parked helper sleeps before it checks again.
+const PARK: Duration = Duration::from_micros(200);
+
+/// One helper's job and result slots and their sequence numbers.
+struct Mailbox<J, R> {
+    job: Mutex<Option<J>>,
+    result: Mutex<Option<R>>,
+    posted: AtomicUsize,
+    done: AtomicUsize,
+}
+
+/// The stepping thread's side: hands jobs to the helpers and collects their results.
+pub struct Helpers<'b, J, R> {
+    boxes: &'b [Mailbox<J, R>],
+    threads: Vec<std::thread::Thread>,
+}
+
+impl<J, R> Helpers<'_, J, R> {
+    /// Number of helper threads.
+    pub fn len(&self) -> usize {
+        self.boxes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.boxes.is_empty()
+    }
+
+    /// Hands `job` to helper `i` (which must have returned its previous result).
+    pub fn post(&self, i: usize, job: J) {
+        let b = &self.boxes[i];
+        *b.job.lock().unwrap_or_else(|e| e.into_inner()) = Some(job);
+        b.posted.fetch_add(1, Ordering::Release);
+        self.threads[i].unpark();
+    }
+
+    /// Waits for helper `i`'s result of its last job.
+    pub fn wait(&self, i: usize) -> R {
+        let b = &self.boxes[i];
+        let target = b.posted.load(Ordering::Relaxed);
+        while b.done.load(Ordering::Acquire) < target {
+            std::thread::yield_now();
+        }
+        b.result
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+            .expect("a finished job leaves its result")
+    }
+}
+
+/// Sets the stop flag and wakes the helpers when the body returns or unwinds.
+struct StopOnDrop<'a>(&'a AtomicBool, Vec<std::thread::Thread>);
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
+        for t in &self.1 {
+            t.unpark();
+        }
+    }
+}
+
+/// Runs `body` with `n` helper threads that apply `work` to the jobs it posts; the helpers stop
+/// when `body` returns (or unwinds). With `n = 0`, `body` gets an empty set and no thread is
+/// started.
+pub fn with_helpers<J, R, T>(
+    n: usize,
+    work: impl Fn(J) -> R + Sync,
+    body: impl FnOnce(&Helpers<'_, J, R>) -> T,
+) -> T
+where
+    J: Send,
+    R: Send,
+{
+    let stop = AtomicBool::new(false);
+    let boxes: Vec<Mailbox<J, R>> = (0..n)
+        .map(|_| Mailbox {
+            job: Mutex::new(None),
+            result: Mutex::new(None),
+            posted: AtomicUsize::new(0),
+            done: AtomicUsize::new(0),
+        })
+        .collect();
+    std::thread::scope(|scope| {
+        let (work, stop, boxes) = (&work, &stop, &boxes[..]);
+        let threads: Vec<_> = boxes
+            .iter()
+            .map(|b| scope.spawn(move || serve(b, work, stop)).thread().clone())
+            .collect();
+        let _guard = StopOnDrop(stop, threads.clone());
+        body(&Helpers { boxes, threads })
+    })
+}
+
+/// A helper's loop: wait (spinning, then parking) for a job, run it, publish the result.
+fn serve<J, R>(b: &Mailbox<J, R>, work: &(impl Fn(J) -> R + Sync), stop: &AtomicBool) {
+    let mut seen = 0usize;
+    loop {
+        let idle_since = Instant::now();
+        let mut spins = 0u32;
+        while b.posted.load(Ordering::Acquire) == seen {
+            if stop.load(Ordering::Acquire) {
+                return;
+            }
+            spins = spins.wrapping_add(1);
+            if spins.is_multiple_of(64) && idle_since.elapsed() > SPIN_LIMIT {
+                std::thread::park_timeout(PARK);
+            } else {
+                // Yielding, not pure spinning: on an oversubscribed machine (several runs on
+                // their own threads) the waiting helper gives its core away.
+                std::thread::yield_now();
+            }
+        }
+        seen += 1;
+        let job = b
+            .job
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+            .expect("a posted job is in its slot");
+        let r = work(job);
+        *b.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+        b.done.store(seen, Ordering::Release);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn results_come_back_in_order_and_equal_to_one_thread() {
+        let work = |(k, v): (usize, Vec<u64>)| -> Vec<u64> {
+            v.iter().map(|x| x * x + k as u64).collect()
+        };
+        let out = with_helpers(2, work, |h| {
+            assert_eq!(h.len(), 2);
+            let mut all = Vec::new();
+            for k in 0..500usize {
+                let base = 10 * k as u64;
+                h.post(0, (k, vec![base, base + 1]));
+                h.post(1, (k, vec![base + 2]));
+                let mut mine: Vec<u64> = vec![base + 3];
+                mine = mine.iter().map(|x| x * x + k as u64).collect();
+                let mut step = h.wait(0);
+                step.extend(h.wait(1));
+                step.extend(mine);
+                all.push(step);
+            }
+            all
+        });
+        for (k, step) in out.iter().enumerate() {
+            let base = 10 * k as u64;
+            let want: Vec<u64> = [base, base + 1, base + 2, base + 3]
+                .iter()
+                .map(|x| x * x + k as u64)
+                .collect();
+            assert_eq!(step, &want, "step {k}");
+        }
+    }
+
+    #[test]
+    fn helpers_stop_when_the_body_returns_early_or_panics() {
+        // Returning without posting, and unwinding, must both end the helpers (else the scope
+        // would never join and the test would hang).
+        let n = with_helpers(
+            1,
+            |x: u32| x + 1,
+            |h| {
+                h.post(0, 1);
+                h.wait(0)
+            },
+        );
+        assert_eq!(n, 2);
+        assert_eq!(with_helpers(3, |x: u32| x, |_| 7), 7);
+        let unwound = std::panic::catch_unwind(|| {
+            with_helpers(
+                1,
+                |x: u32| x,
+                |_: &Helpers<'_, u32, u32>| -> u32 { panic!("body failed") },
+            )
+        });
+        assert!(unwound.is_err());
+        assert_eq!(with_helpers(0, |x: u32| x, |h| h.len()), 0);
+    }
+}
