@@ -26,7 +26,8 @@ const PARK: Duration = Duration::from_micros(200);
 /// One helper's job and result slots and their sequence numbers.
 struct Mailbox<J, R> {
     job: Mutex<Option<J>>,
-    result: Mutex<Option<R>>,
+    /// The job's result, or the payload of its panic (re-raised on the stepping thread).
+    result: Mutex<Option<std::thread::Result<R>>>,
     posted: AtomicUsize,
     done: AtomicUsize,
 }
@@ -55,18 +56,20 @@ impl<J, R> Helpers<'_, J, R> {
         self.threads[i].unpark();
     }
 
-    /// Waits for helper `i`'s result of its last job.
+    /// Waits for helper `i`'s result of its last job; a panic of the job is resumed here.
     pub fn wait(&self, i: usize) -> R {
         let b = &self.boxes[i];
         let target = b.posted.load(Ordering::Relaxed);
         while b.done.load(Ordering::Acquire) < target {
             std::thread::yield_now();
         }
-        b.result
+        let r = b
+            .result
             .lock()
             .unwrap_or_else(|e| e.into_inner())
             .take()
-            .expect("a finished job leaves its result")
+            .expect("a finished job leaves its result");
+        r.unwrap_or_else(|payload| std::panic::resume_unwind(payload))
     }
 }
 
@@ -140,9 +143,13 @@ fn serve<J, R>(b: &Mailbox<J, R>, work: &(impl Fn(J) -> R + Sync), stop: &Atomic
             .unwrap_or_else(|e| e.into_inner())
             .take()
             .expect("a posted job is in its slot");
-        let r = work(job);
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(job)));
+        let failed = r.is_err();
         *b.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
         b.done.store(seen, Ordering::Release);
+        if failed {
+            return;
+        }
     }
 }
 
@@ -204,5 +211,22 @@ mod tests {
         });
         assert!(unwound.is_err());
         assert_eq!(with_helpers(0, |x: u32| x, |h| h.len()), 0);
+    }
+
+    #[test]
+    fn a_panicking_job_panics_the_stepping_thread_instead_of_hanging_it() {
+        let unwound = std::panic::catch_unwind(|| {
+            with_helpers(
+                1,
+                |x: u32| if x == 3 { panic!("job failed") } else { x },
+                |h| {
+                    for x in 0..10 {
+                        h.post(0, x);
+                        h.wait(0);
+                    }
+                },
+            )
+        });
+        assert!(unwound.is_err());
     }
 }
