@@ -27,6 +27,9 @@ impl FastSolver {
         let (tau, kappa) = (self.tau, self.kappa);
         self.tau = 1.0;
         self.kappa = 0.0;
+        // The certificate's residuals are always evaluated and tested, whatever phase the
+        // interior-point method is in (its feasible phase reports them as zero).
+        let phase = std::mem::replace(&mut self.feasible_phase, false);
         self.build_point(u, tight);
         let objectives = self.residuals();
         let info = self.info(objectives);
@@ -38,6 +41,7 @@ impl FastSolver {
             self.kappa = kappa;
             self.residuals();
         }
+        self.feasible_phase = phase;
         ok
     }
 
@@ -209,5 +213,29 @@ mod tests {
             );
             assert_eq!(fast.y.u, y_before, "the iterate was not restored");
         }
+    }
+
+    /// A free input set to 0 changes the gap by nothing the gap test sees (sᵀz stays 0 and the
+    /// primal rows hold): only the dual residual refuses it. The certificate must test that
+    /// residual even while the interior-point method is in its feasible phase, and leave the
+    /// phase as it found it.
+    #[test]
+    fn the_dual_residual_is_tested_in_the_feasible_phase_too() {
+        let (mut fast, u) = polished();
+        let none = vec![None; fast.data.soft.len()];
+        let free = (0..u.len())
+            .find(|&k| u[k] != 0.0 && u[k] > fast.data.lo[k] && u[k] < fast.data.hi[k])
+            .expect("a free input");
+        let mut w = u.clone();
+        w[free] = 0.0;
+        for phase in [false, true] {
+            fast.feasible_phase = phase;
+            assert!(
+                !fast.certify(&w, &none),
+                "phase {phase}: a free input at 0 was certified"
+            );
+            assert_eq!(fast.feasible_phase, phase);
+        }
+        fast.feasible_phase = false;
     }
 }

@@ -86,7 +86,7 @@ const FEASIBLE_START: f64 = 1e-12;
 /// counts (callgrind), against the IPM at a gap of 1e-3 with 6 rounds (the earlier scheme):
 /// −20 / −15 / −19 % without a warm start, −24 / −25 / −38 % with one (dry / wet / snow); 30 and
 /// 40 rounds were worse than 60, 80 to 200 no better; a second attempt at 1e-2 matched 1e-3 and
-/// 1e-1, and one at the start beat it after a refused warm attempt.
+/// 1e-1, and after a refused warm attempt another one at the start cost more than it saved.
 const POLISH_GAP: f64 = 1e-2;
 const POLISH_NEAR: f64 = 1e-2;
 const POLISH_THETA: f64 = 0.05;
@@ -656,6 +656,8 @@ impl FastSolver {
         let tol = (st.tol_gap_abs, st.tol_gap_rel);
         let reduced = (st.reduced_tol_gap, st.reduced_tol_gap);
         self.has_best = false;
+        // (Set for the interior-point iterations below; never during a polish's certificate.)
+        self.feasible_phase = false;
         let mut polish_steps = 0;
         let warm_tried = warm_u.is_some() && !self.hsde && self.active_set_enabled;
         if let Some(w) = warm_u.filter(|_| warm_tried) {
@@ -718,7 +720,6 @@ impl FastSolver {
         // nears the stopping test; from then on they are evaluated every iteration, and their
         // (rounding-level) drift is corrected by the right-hand sides and checked by the test.
         let endgame = (tol.0.max(reduced.0), tol.1.max(reduced.1));
-        self.feasible_phase = false;
         loop {
             let mut objectives = if self.feasible_phase {
                 self.objectives()
@@ -744,7 +745,10 @@ impl FastSolver {
                 info = self.info(objectives);
             }
             if !(mu.is_finite() && info.res_p.is_finite() && info.res_d.is_finite()) {
-                return (self.failure(SolveStatus::NumericalError), iter);
+                return (
+                    self.failure(SolveStatus::NumericalError),
+                    iter + polish_steps,
+                );
             }
             // Input test: the remaining error in u₀ if the last steps keep contracting at the
             // observed rate, and in any case a last step ≤ 10·tol_input.
@@ -755,19 +759,18 @@ impl FastSolver {
                 && self.hard_ok(st.tol_feas)
             {
                 self.save_best();
-                return (SolveStatus::Solved, iter);
+                return (SolveStatus::Solved, iter + polish_steps);
             }
             if info.infeasible {
-                return (SolveStatus::Infeasible, iter);
+                return (SolveStatus::Infeasible, iter + polish_steps);
             }
             let due = next_polish.is_some_and(|gap| info.gap_rel < gap);
             if !self.hsde && self.active_set_enabled && due {
                 next_polish = next_polish
                     .filter(|&gap| gap == f64::INFINITY)
                     .map(|_| POLISH_GAP);
-                let spent = iter + polish_steps;
-                let found =
-                    self.polish(Self::polish_budget(st.max_iterations.saturating_sub(spent)));
+                let left = st.max_iterations.saturating_sub(polish_steps);
+                let found = self.polish(Self::polish_budget(left));
                 polish_steps += self.active.newton_steps;
                 if found {
                     self.last_method = Method::Polish;
@@ -782,11 +785,17 @@ impl FastSolver {
                 self.save_best();
             }
             if iter >= st.max_iterations {
-                return (self.failure(SolveStatus::MaxIterations), iter);
+                return (
+                    self.failure(SolveStatus::MaxIterations),
+                    iter + polish_steps,
+                );
             }
             self.last_feasible_iterations += u32::from(self.feasible_phase);
             if !self.update_scaling() || !self.kkt.factor(&self.data, &self.sc) {
-                return (self.failure(SolveStatus::NumericalError), iter);
+                return (
+                    self.failure(SolveStatus::NumericalError),
+                    iter + polish_steps,
+                );
             }
             iter += 1;
             // Exact directions shrink the linear residuals every step; growth means the Riccati
@@ -847,7 +856,10 @@ impl FastSolver {
             let alpha =
                 (STEP_FRACTION * self.step_length(dtau, dkappa, 1.0 / STEP_FRACTION)).min(1.0);
             if alpha <= 1e-10 || alpha.is_nan() {
-                return (self.failure(SolveStatus::NumericalError), iter);
+                return (
+                    self.failure(SolveStatus::NumericalError),
+                    iter + polish_steps,
+                );
             }
             let (tau_old, tau_new) = (
                 self.tau,
@@ -872,8 +884,11 @@ impl FastSolver {
         }
     }
 
-    /// `POLISH_BUDGET` with at most `left` Newton steps: they count as iterations, so the
-    /// iteration limit bounds a solve's work whichever method does it.
+    /// `POLISH_BUDGET` with at most `left` Newton steps. The Newton steps of all attempts count
+    /// in the reported iterations and together stay within the iteration limit; the
+    /// interior-point iterations have the same limit of their own (a refused polish must not
+    /// cut the method that makes the answer certain), so a solve does at most twice the
+    /// limit's work.
     fn polish_budget(left: u32) -> Budget {
         Budget {
             newton: POLISH_BUDGET.newton.min(left),
