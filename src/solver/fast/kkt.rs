@@ -18,16 +18,17 @@ use super::cones::SocScaling;
 use super::data::{dot2, mat_t_vec, mat_vec, CVec, Data, YVec, V2};
 use crate::solver::problem::Mat2;
 
-type Sym2 = [f64; 3];
+/// A symmetric 2×2 matrix `[p00, p01, p11]`.
+pub(super) type Sym2 = [f64; 3];
 
 #[inline(always)]
-fn sym_vec(p: &Sym2, v: V2) -> V2 {
+pub(super) fn sym_vec(p: &Sym2, v: V2) -> V2 {
     [p[0] * v[0] + p[1] * v[1], p[1] * v[0] + p[2] * v[1]]
 }
 
 /// `h += Wᵀ S W` for symmetric S.
 #[inline(always)]
-fn add_congruence(h: &mut Sym2, w: &Mat2, s: &Sym2) {
+pub(super) fn add_congruence(h: &mut Sym2, w: &Mat2, s: &Sym2) {
     let sw00 = s[0] * w[0][0] + s[1] * w[1][0];
     let sw10 = s[1] * w[0][0] + s[2] * w[1][0];
     let sw01 = s[0] * w[0][1] + s[1] * w[1][1];

@@ -11,23 +11,13 @@
 //! forward sweep. The dense form stays in the tests as the reference this is checked against.
 
 use super::data::{dot2, mat_t_vec, mat_vec, Data, V2};
-
-/// A symmetric 2×2 matrix `[p00, p01, p11]`.
-type Sym2 = [f64; 3];
-
-fn sym_vec(p: &Sym2, v: V2) -> V2 {
-    [p[0] * v[0] + p[1] * v[1], p[1] * v[0] + p[2] * v[1]]
-}
+use super::kkt::{add_congruence, sym_vec, Sym2};
 
 /// `Aᵀ P A` for symmetric P.
 fn congruence(a: &[[f64; 2]; 2], p: &Sym2) -> Sym2 {
-    let c0 = sym_vec(p, [a[0][0], a[1][0]]);
-    let c1 = sym_vec(p, [a[0][1], a[1][1]]);
-    [
-        a[0][0] * c0[0] + a[1][0] * c0[1],
-        a[0][0] * c1[0] + a[1][0] * c1[1],
-        a[0][1] * c1[0] + a[1][1] * c1[1],
-    ]
+    let mut h = [0.0; 3];
+    add_congruence(&mut h, a, p);
+    h
 }
 
 /// Factorisation of the reduced Newton system and the workspace of its solves.
