@@ -1054,6 +1054,14 @@ mod tests {
             let b = ActiveSet::merit_with_derivatives(&d, &u, &soft, &mut xb, &mut grad, &mut curv);
             assert_eq!(a.to_bits(), b.to_bits(), "seed {seed}: {a} vs {b}");
             assert_eq!(xa, xb);
+            // The merit writes the state step out on its exact-length slices (measured: ~2 %
+            // of a solve against calling `Data::next_state`); it must stay that step, to the
+            // bit, or the certificate's rollout would disagree with it.
+            let mut xm = [0.0; 2];
+            for k in 0..d.n {
+                xm = d.next_state(k, xm, u[k]);
+                assert_eq!(xa[k], xm, "seed {seed}, stage {}", k + 1);
+            }
         }
     }
 
