@@ -15,7 +15,7 @@
 //! is shared; the results are the same as on one thread, in the same order.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 /// How long a helper spins for its next job before it parks between checks.
@@ -30,6 +30,12 @@ struct Mailbox<J, R> {
     result: Mutex<Option<std::thread::Result<R>>>,
     posted: AtomicUsize,
     done: AtomicUsize,
+}
+
+/// Locks a slot. No lock is held while a job runs (its panic is caught first), so even a
+/// poisoned slot guards valid data.
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 /// The stepping thread's side: hands jobs to the helpers and collects their results.
@@ -51,7 +57,7 @@ impl<J, R> Helpers<'_, J, R> {
     /// Hands `job` to helper `i` (which must have returned its previous result).
     pub fn post(&self, i: usize, job: J) {
         let b = &self.boxes[i];
-        *b.job.lock().unwrap_or_else(|e| e.into_inner()) = Some(job);
+        *lock(&b.job) = Some(job);
         b.posted.fetch_add(1, Ordering::Release);
         self.threads[i].unpark();
     }
@@ -63,10 +69,7 @@ impl<J, R> Helpers<'_, J, R> {
         while b.done.load(Ordering::Acquire) < target {
             std::thread::yield_now();
         }
-        let r = b
-            .result
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
+        let r = lock(&b.result)
             .take()
             .expect("a finished job leaves its result");
         r.unwrap_or_else(|payload| std::panic::resume_unwind(payload))
@@ -137,15 +140,10 @@ fn serve<J, R>(b: &Mailbox<J, R>, work: &(impl Fn(J) -> R + Sync), stop: &Atomic
             }
         }
         seen += 1;
-        let job = b
-            .job
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .take()
-            .expect("a posted job is in its slot");
+        let job = lock(&b.job).take().expect("a posted job is in its slot");
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(job)));
         let failed = r.is_err();
-        *b.result.lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+        *lock(&b.result) = Some(r);
         b.done.store(seen, Ordering::Release);
         if failed {
             return;
