@@ -80,7 +80,7 @@ const FEASIBLE_START: f64 = 1e-12;
 /// guess puts it); then, if that was refused, that of the iterate once the relative gap is below
 /// `POLISH_GAP`. `POLISH_NEAR` and `POLISH_THETA` read an iterate's structure (see
 /// [`FastSolver::polish`]). Each attempt may take `POLISH_BUDGET`: with Newton steps in O(n)
-/// (a fifth of an interior-point iteration) a wide budget pays, as the structure of the start
+/// (about a seventh of an interior-point iteration) a wide budget pays, as the structure of the start
 /// or of the shifted previous plan often differs from the optimum's in ten inputs or more
 /// (receding-horizon plans alternate). Chosen on the captured closed-loop programs by instruction
 /// counts (callgrind), against the IPM at a gap of 1e-3 with 6 rounds (the earlier scheme):
@@ -766,9 +766,7 @@ impl FastSolver {
             }
             let due = next_polish.is_some_and(|gap| info.gap_rel < gap);
             if !self.hsde && self.active_set_enabled && due {
-                next_polish = next_polish
-                    .filter(|&gap| gap == f64::INFINITY)
-                    .map(|_| POLISH_GAP);
+                next_polish = (next_polish == Some(f64::INFINITY)).then_some(POLISH_GAP);
                 let left = st.max_iterations.saturating_sub(polish_steps);
                 let found = self.polish(Self::polish_budget(left));
                 polish_steps += self.active.newton_steps;
