@@ -46,10 +46,18 @@ const APEX_TOL: f64 = 1e-7;
 const PIVOT_TOL: f64 = 1e-12;
 /// A tight constraint's residual `h − g·x` counts as zero below this times `1 + |h|`.
 const TIGHT_TOL: f64 = 1e-11;
-/// Inputs whose conditions a round's check changes (the worst violations first). Measured by
-/// callgrind on the captured programs, against one: −9 / −11 / −1 % instructions without a warm
-/// start and −6 / −11 / −1 % with one (dry / wet / snow); three lost on snow.
-const CHANGES_PER_ROUND: usize = 2;
+/// Inputs whose conditions a round's check changes (the worst violations first), at most this
+/// many and each more than `CHANGE_SEPARATION` stages from the others: neighbouring inputs move
+/// the plan almost alike, so freeing both usually sends one straight back to its kink (a wasted
+/// Newton step). Measured by callgrind on the captured programs against two changes without a
+/// separation: −2 / −12 / −4 % instructions without a warm start (dry / wet / snow).
+const CHANGES_PER_ROUND: usize = 3;
+const CHANGE_SEPARATION: usize = 2;
+/// A backtracking step shrinks α by the minimiser of the cubic through φ and φ′ at 0 and at α
+/// (both known: the trial's derivatives are computed with its merit), kept within these
+/// fractions of α; halving when the cubic is not usable.
+const BACKTRACK_MIN: f64 = 0.01;
+const BACKTRACK_MAX: f64 = 0.5;
 
 /// Per stage, the rank-one curvature `(t, ρ)` of each norm term: `t tᵀ/ρ` with `t = Wᵀĥ⊥`.
 type Curvature = [(V2, f64); 2];
@@ -77,7 +85,7 @@ impl InputState {
             _ => 0.0,
         }
     }
-    fn is_free(self) -> bool {
+    pub fn is_free(self) -> bool {
         matches!(self, InputState::Positive | InputState::Negative)
     }
     /// The state of a free input whose value is `u` (the sign; 0 counts as positive).
@@ -172,6 +180,8 @@ pub struct ActiveSet {
     trial_x: Vec<V2>,
     trial_grad: Vec<V2>,
     trial_curv: Vec<Curvature>,
+    /// The failing input conditions of the last check.
+    candidates: Vec<Change>,
 }
 
 /// A Newton direction over the free inputs.
@@ -432,12 +442,30 @@ impl ActiveSet {
             self.lambda.clear();
             self.lambda.resize(self.tight.len(), 0.0);
             if self.free.is_empty() {
+                if self.tight.is_empty() {
+                    return Ok(());
+                }
+                // A guess of tight that the fixed inputs do not meet (typically a constraint
+                // the interior-point start has half active, with every input at its kink) goes
+                // to the side its residual is on; the check then frees what it needs.
+                let mut moved = false;
+                for &j in &self.tight {
+                    let res = Self::soft_residual(d, &self.x, j);
+                    if res.abs() > TIGHT_TOL * (1.0 + d.soft[j].h.abs()) {
+                        self.soft[j] = if res > 0.0 {
+                            SoftState::Violated
+                        } else {
+                            SoftState::Satisfied
+                        };
+                        moved = true;
+                    }
+                }
+                if moved {
+                    self.evaluated = None;
+                    continue;
+                }
                 // With nothing to move, a tight constraint's multiplier is undetermined.
-                return if self.tight.is_empty() {
-                    Ok(())
-                } else {
-                    Err(Decline::Singular)
-                };
+                return Err(Decline::Singular);
             }
             if self.newton_steps >= budget.newton {
                 return Err(Decline::Budget);
@@ -497,6 +525,14 @@ impl ActiveSet {
                 }
             }
             let full = alpha_max.clamp(0.0, 1.0);
+            if let Blocking::Input(k, at) = blocking {
+                if full == 0.0 && self.u[k] == at {
+                    // Blocked where it stands (an input just freed from its kink that the joint
+                    // step sends the other way): the point and its derivatives are unchanged.
+                    self.state[k] = fixed_state_at(at, d.lo[k], d.hi[k]);
+                    continue;
+                }
+            }
             let mut alpha = full;
             let tries = if step.decrement <= FULL_STEP_TOL * (1.0 + phi) {
                 1
@@ -539,7 +575,11 @@ impl ActiveSet {
                     break;
                 }
                 if attempt + 1 < tries {
-                    alpha *= 0.5;
+                    alpha *= if with_derivatives && self.tight.is_empty() {
+                        self.backtrack_fraction(d, phi, value, alpha)
+                    } else {
+                        0.5
+                    };
                 }
             }
             if !accepted {
@@ -572,6 +612,23 @@ impl ActiveSet {
                 }
             }
         }
+    }
+
+    /// The fraction of α the line search backtracks to, from φ at 0 and α and the directional
+    /// derivatives there: `∇φ·Δ` at the current point (∂φ/∂u of the free inputs with the sign
+    /// terms, in `grad_u`), and at the trial from its state gradient along the step's rollout
+    /// (`lq.dx`; without tight constraints the rollout of Δ itself).
+    fn backtrack_fraction(&self, d: &Data, phi: f64, value: f64, alpha: f64) -> f64 {
+        let mut d0 = 0.0;
+        let mut d1 = 0.0;
+        for (&k, &dk) in self.free.iter().zip(&self.step) {
+            d0 += self.grad_u[k] * dk;
+            d1 += d.r * self.state[k].sign() * dk;
+        }
+        for (g, dx) in self.trial_grad[..d.n].iter().zip(&self.lq.dx[..d.n]) {
+            d1 += dot2(*g, *dx);
+        }
+        cubic_backtrack(phi, d0 * alpha, value, d1 * alpha)
     }
 
     /// `g·δx_stage` for soft constraint j along the last Newton step: the rate at which the step
@@ -727,14 +784,14 @@ impl ActiveSet {
             self.forces = forces;
             self.du_with_forces = true;
         }
-        // Change the `CHANGES_PER_ROUND` inputs that violate their conditions most. Freeing one
-        // input at the minimiser over the others gives a Newton direction of the right sign (H⁻¹
-        // is positive definite), so such a round always makes progress; freeing two may send
-        // one the wrong way (the next step then fixes it again), but it halves the rounds where
-        // the guessed structure is off in many inputs, and more than two was measured to lose.
+        // Change the inputs that violate their conditions most (see `CHANGES_PER_ROUND`).
+        // Freeing one input at the minimiser over the others gives a Newton direction of the
+        // right sign (H⁻¹ is positive definite), so such a round always makes progress; freeing
+        // several may send one the wrong way (the next step then fixes it again), but it cuts
+        // the rounds where the guessed structure is off in many inputs.
         let r = d.r;
-        let mut worst: [Option<(usize, InputState, f64)>; CHANGES_PER_ROUND] =
-            [None; CHANGES_PER_ROUND];
+        let mut candidates = std::mem::take(&mut self.candidates);
+        candidates.clear();
         for k in 0..d.n {
             let g = self.du[k];
             let tol = DUAL_TOL * (1.0 + r + g.abs());
@@ -772,23 +829,54 @@ impl ActiveSet {
                 }
             };
             if let Some((state, by)) = candidate {
-                // Insert into the descending list of the largest violations.
-                let mut item = Some((k, state, by));
-                for slot in worst.iter_mut() {
-                    if slot.is_none_or(|w| item.is_some_and(|it| it.2 > w.2)) {
-                        std::mem::swap(slot, &mut item);
-                    }
-                }
+                candidates.push(Change {
+                    input: k,
+                    to: state,
+                    by,
+                });
             }
         }
-        if worst[0].is_none() {
+        let picked = pick_changes(&candidates);
+        self.candidates = candidates;
+        if picked[0].is_none() {
             return Ok(true);
         }
-        for (k, state, _) in worst.into_iter().flatten() {
-            self.state[k] = state;
+        for c in picked.into_iter().flatten() {
+            self.state[c.input] = c.to;
         }
         Ok(false)
     }
+}
+
+/// A fixed input whose condition fails: the state it goes to and by how much it fails.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Change {
+    input: usize,
+    to: InputState,
+    by: f64,
+}
+
+/// The largest violations, greedily: each pick is the largest remaining one (the first of
+/// equals) more than `CHANGE_SEPARATION` stages from every earlier pick.
+fn pick_changes(candidates: &[Change]) -> [Option<Change>; CHANGES_PER_ROUND] {
+    let mut picked = [None; CHANGES_PER_ROUND];
+    for slot in 0..CHANGES_PER_ROUND {
+        let mut best: Option<Change> = None;
+        for c in candidates {
+            let apart = picked[..slot]
+                .iter()
+                .flatten()
+                .all(|p: &Change| p.input.abs_diff(c.input) > CHANGE_SEPARATION);
+            if apart && best.is_none_or(|b| c.by > b.by) {
+                best = Some(*c);
+            }
+        }
+        match best {
+            Some(b) => picked[slot] = Some(b),
+            None => break,
+        }
+    }
+    picked
 }
 
 /// What stopped a Newton step short.
@@ -799,6 +887,24 @@ enum Blocking {
     Input(usize, f64),
     /// Soft constraint j reached `g·x = h`.
     Soft(usize),
+}
+
+/// The minimiser t ∈ [`BACKTRACK_MIN`, `BACKTRACK_MAX`] of the cubic through `φ(0) = p0`,
+/// `φ′(0) = g0`, `φ(1) = p1`, `φ′(1) = g1` (Nocedal & Wright, eq. 3.59, on [0, 1]);
+/// `BACKTRACK_MAX` when the cubic has no usable minimiser.
+fn cubic_backtrack(p0: f64, g0: f64, p1: f64, g1: f64) -> f64 {
+    let e1 = g0 + g1 - 3.0 * (p1 - p0);
+    let disc = e1 * e1 - g0 * g1;
+    if disc < 0.0 {
+        return BACKTRACK_MAX;
+    }
+    let e2 = disc.sqrt();
+    let t = 1.0 - (g1 + e2 - e1) / (g1 - g0 + 2.0 * e2);
+    if t.is_finite() {
+        t.clamp(BACKTRACK_MIN, BACKTRACK_MAX)
+    } else {
+        BACKTRACK_MAX
+    }
 }
 
 /// A vector of length `len` from a recycled buffer.
@@ -1063,6 +1169,210 @@ mod tests {
                 assert_eq!(xa[k], xm, "seed {seed}, stage {}", k + 1);
             }
         }
+    }
+
+    #[test]
+    fn the_cubic_backtrack_finds_a_quadratic_minimiser_and_stays_in_its_bracket() {
+        // φ(t) = (t − c)² through φ(0), φ′(0), φ(1), φ′(1): the cubic is φ itself.
+        for c in [0.02, 0.1, 0.3, 0.45] {
+            let t = cubic_backtrack(c * c, -2.0 * c, (1.0 - c) * (1.0 - c), 2.0 * (1.0 - c));
+            assert!((t - c).abs() < 1e-12, "c = {c}: {t}");
+        }
+        // Minimisers outside the bracket are clamped to it.
+        let (c, far) = (0.9, 1e-4);
+        assert_eq!(
+            cubic_backtrack(c * c, -2.0 * c, 0.01, 0.2),
+            BACKTRACK_MAX,
+            "near 1"
+        );
+        let t = cubic_backtrack(far * far, -2.0 * far, 1.0, 2.0);
+        assert_eq!(t, BACKTRACK_MIN, "near 0");
+        // No real minimiser (and a flat cubic): halve.
+        assert_eq!(cubic_backtrack(0.0, 1.0, 0.0, 1.0), BACKTRACK_MAX);
+        assert_eq!(cubic_backtrack(0.0, 0.0, 0.0, 0.0), BACKTRACK_MAX);
+    }
+
+    #[test]
+    fn the_line_search_derivatives_match_finite_differences_of_the_merit() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0xBAC7_7AC4);
+        let mut compared = 0;
+        for seed in 0..30 {
+            let d = load(&typical(seed, 40));
+            let u: Vec<f64> = (0..d.n)
+                .map(|k| rng.random_range(d.lo[k]..d.hi[k]))
+                .collect();
+            let inputs: Vec<InputState> = u
+                .iter()
+                .map(|&v| {
+                    if rng.random_bool(0.3) {
+                        InputState::free_with(v)
+                    } else {
+                        InputState::Zero
+                    }
+                })
+                .collect();
+            let soft: Vec<SoftState> = (0..d.soft.len())
+                .map(|j| [SoftState::Satisfied, SoftState::Violated][j % 2])
+                .collect();
+            let mut a = ActiveSet::default();
+            a.start(&d, &u, &inputs, &soft);
+            a.free = (0..d.n).filter(|&k| a.state[k].is_free()).collect();
+            if a.free.is_empty() || a.evaluate(&d).is_err() {
+                continue;
+            }
+            let phi = a.evaluated.unwrap();
+            if a.newton_step(&d).is_err() {
+                continue;
+            }
+            // A short trial along the step (inside every free input's region).
+            let room = a
+                .free
+                .iter()
+                .zip(&a.step)
+                .map(|(&k, &dk)| {
+                    let (lo, hi) = region(a.state[k], d.lo[k], d.hi[k]);
+                    if dk > 0.0 {
+                        (hi - a.u[k]) / dk
+                    } else if dk < 0.0 {
+                        (lo - a.u[k]) / dk
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .fold(1.0f64, f64::min);
+            let alpha = 0.5 * room;
+            let along = |a: &ActiveSet, t: f64| -> Vec<f64> {
+                let mut v = a.u.clone();
+                for (&k, &dk) in a.free.iter().zip(&a.step) {
+                    v[k] += t * dk;
+                }
+                v
+            };
+            let trial = along(&a, alpha);
+            let mut x = vec![[0.0; 2]; d.n];
+            let (mut grad, mut curv) = (a.trial_grad.clone(), a.trial_curv.clone());
+            let value = ActiveSet::merit_with_derivatives(
+                &d, &trial, &a.soft, &mut x, &mut grad, &mut curv,
+            );
+            if value.is_nan() {
+                continue;
+            }
+            a.trial_grad = grad;
+            // backtrack_fraction's slopes, recovered from the cubic it fits: compare them
+            // directly with central differences of the merit along the step.
+            let h = 1e-6 * alpha;
+            let fd = |t: f64| {
+                let (plus, minus) = (along(&a, t + h), along(&a, t - h));
+                let mut xx = vec![[0.0; 2]; d.n];
+                (ActiveSet::merit(&d, &plus, &a.soft, &mut xx)
+                    - ActiveSet::merit(&d, &minus, &a.soft, &mut xx))
+                    / (2.0 * h)
+            };
+            let (mut d0, mut d1) = (0.0, 0.0);
+            for (&k, &dk) in a.free.iter().zip(&a.step) {
+                d0 += a.grad_u[k] * dk;
+                d1 += d.r * a.state[k].sign() * dk;
+            }
+            for (g, dx) in a.trial_grad.iter().zip(&a.lq.dx) {
+                d1 += dot2(*g, *dx);
+            }
+            let (f0, f1) = (fd(h), fd(alpha));
+            let scale = 1.0 + d0.abs();
+            assert!(
+                (d0 - f0).abs() < 1e-4 * scale,
+                "seed {seed}: φ′(0) {d0} vs {f0}"
+            );
+            assert!(
+                (d1 - f1).abs() < 1e-4 * scale,
+                "seed {seed}: φ′(α) {d1} vs {f1}"
+            );
+            // The Newton direction descends, and the fraction is the one the search uses.
+            assert!(d0 < 0.0, "seed {seed}: not a descent direction ({d0})");
+            let t = a.backtrack_fraction(&d, phi, value, alpha);
+            assert_eq!(t, cubic_backtrack(phi, d0 * alpha, value, d1 * alpha));
+            compared += 1;
+        }
+        assert!(compared >= 15, "only {compared} of 30 directions compared");
+    }
+
+    #[test]
+    fn changes_are_the_largest_violations_apart_from_each_other() {
+        let c = |input: usize, by: f64| Change {
+            input,
+            to: InputState::Positive,
+            by,
+        };
+        // 5 is the largest; 6 and 4 are its neighbours; then 9, then 0.
+        let list = [
+            c(0, 1.0),
+            c(4, 7.0),
+            c(5, 9.0),
+            c(6, 8.0),
+            c(9, 3.0),
+            c(11, 2.5),
+        ];
+        let picked = pick_changes(&list);
+        let got: Vec<usize> = picked.iter().flatten().map(|p| p.input).collect();
+        assert_eq!(got, vec![5, 9, 0]);
+        // Equal violations: the first stage wins; fewer candidates than slots leave slots empty.
+        let picked = pick_changes(&[c(3, 1.0), c(2, 1.0)]);
+        assert_eq!(picked[0].map(|p| p.input), Some(3));
+        assert!(picked[1].is_none());
+        assert!(pick_changes(&[]).iter().all(Option::is_none));
+    }
+
+    #[test]
+    fn a_tight_guess_the_fixed_inputs_cannot_meet_is_moved_to_its_side() {
+        let mut ipm = FastSolver::new(SolverSettings::for_backend(Backend::Fast));
+        ipm.active_set_enabled = false;
+        let big = Budget {
+            rounds: 100,
+            newton: 400,
+            free: 40,
+        };
+        let (mut tried, mut found) = (0, 0);
+        for seed in 0..30 {
+            let p = typical(seed, 40);
+            let d = load(&p);
+            let (u, inputs, mut soft) = zero_start(&d);
+            // Every input at its kink, and the soft constraint the zero plan misses most
+            // guessed tight: nothing can be moved to meet it.
+            let mut x = vec![[0.0; 2]; d.n];
+            ActiveSet::merit(&d, &u, &soft, &mut x);
+            let Some(j) = (0..d.soft.len()).max_by(|&a, &b| {
+                let ra = ActiveSet::soft_residual(&d, &x, a).abs();
+                ra.total_cmp(&ActiveSet::soft_residual(&d, &x, b).abs())
+            }) else {
+                continue;
+            };
+            if ActiveSet::soft_residual(&d, &x, j).abs() < 1e-6 {
+                continue;
+            }
+            soft[j] = SoftState::Tight;
+            tried += 1;
+            let mut a = ActiveSet::default();
+            match a.solve(&d, &u, &inputs, &soft, big) {
+                Err(Decline::Singular) => panic!("seed {seed}: declined as singular"),
+                Err(_) => continue,
+                Ok(()) => {}
+            }
+            found += 1;
+            let reference = ipm.solve(&p, None);
+            let mine = finish(&p, Some(a.inputs()), SolveStatus::Solved, 0, 1e-4);
+            let rel = (mine.objective - reference.objective).abs() / reference.objective.max(1.0);
+            assert!(
+                rel < 1e-8,
+                "seed {seed}: {} vs {}",
+                mine.objective,
+                reference.objective
+            );
+        }
+        assert!(
+            tried >= 10,
+            "only {tried} instances with a missed soft constraint"
+        );
+        assert!(found >= tried / 3, "only {found} of {tried} settled");
     }
 
     #[test]
