@@ -766,9 +766,10 @@ impl FastSolver {
             }
             let due = next_polish.is_some_and(|gap| info.gap_rel < gap);
             if !self.hsde && self.active_set_enabled && due {
-                next_polish = (next_polish == Some(f64::INFINITY)).then_some(POLISH_GAP);
+                let at_start = next_polish == Some(f64::INFINITY);
+                next_polish = at_start.then_some(POLISH_GAP);
                 let left = st.max_iterations.saturating_sub(polish_steps);
-                let found = self.polish(Self::polish_budget(left));
+                let found = self.polish(Self::polish_budget(left), at_start);
                 polish_steps += self.active.newton_steps;
                 if found {
                     self.last_method = Method::Polish;
@@ -902,8 +903,12 @@ impl FastSolver {
     /// soft constraint by its dual's share θ = z/w of the slack weight: satisfied below
     /// `POLISH_THETA`, violated above `1 − POLISH_THETA`, tight between. Wrong guesses cost a
     /// Newton step or a round each, or a decline; a wrong point cannot pass the certificate.
+    /// At the interior-point start (`at_start`), a reading with every input free carries no
+    /// structure (the LQ guess is smooth and nowhere at a kink) and would cost a blocked Newton
+    /// step per input to undo, so the inputs start at their kinks instead (measured against the
+    /// all-free reading: −4 / −3 / −14 % instructions per cold solve, dry / wet / snow).
     /// True if the polished point was certified (its inputs are then in `best_u`).
-    fn polish(&mut self, budget: Budget) -> bool {
+    fn polish(&mut self, budget: Budget, at_start: bool) -> bool {
         let d = &self.data;
         let (s, z) = (&self.s, &self.z);
         let bind = |s: f64, z: f64| s < z;
@@ -926,6 +931,13 @@ impl FastSolver {
                 InputState::Positive
             };
             self.plan_inputs.push(state);
+        }
+        if at_start && self.plan_inputs.iter().all(|s| s.is_free()) {
+            for (k, s) in self.plan_inputs.iter_mut().enumerate() {
+                if d.lo[k] < 0.0 && 0.0 < d.hi[k] {
+                    *s = InputState::Zero;
+                }
+            }
         }
         self.plan_soft.clear();
         for zv in &z.sf {
