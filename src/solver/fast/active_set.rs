@@ -337,7 +337,9 @@ impl ActiveSet {
                 if DERIV {
                     largest = largest.max(rho);
                     smallest = smallest.min(rho);
-                    let inv = if rho > 0.0 { 1.0 / rho } else { 0.0 };
+                    // ρ = 0 makes ĥ non-finite, but then `smallest` is 0 and the merit
+                    // returns NaN (an apex) below, so nothing reads it.
+                    let inv = 1.0 / rho;
                     let h = [v[0] * inv, v[1] * inv];
                     let gt = mat_t_vec(w, h);
                     g[0] += gt[0];
