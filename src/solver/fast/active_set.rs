@@ -557,6 +557,13 @@ impl ActiveSet {
                         d.hi[k],
                     );
                 }
+                if let Blocking::Input(k, at) = blocking {
+                    if alpha >= full && alpha_max <= 1.0 {
+                        // The blocking input lands on its end exactly (not a rounding away),
+                        // so the point evaluated here is the one the step is fixed at.
+                        self.trial[k] = at;
+                    }
+                }
                 value = Self::merit_with_derivatives(
                     d,
                     &self.trial,

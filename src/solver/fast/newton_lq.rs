@@ -54,27 +54,30 @@ impl NewtonLq {
         }
         // P_{k+1} (cost-to-go) and G_{k+1} = Σ_{m>k} (A^{m−k−1})ᵀ Q_m A^{m−k−1}, whose BᵀGB is
         // H's diagonal entry of input k.
+        // Every per-stage array on its exact length first (the bounds checks fold away).
+        let (is_free, q) = (&self.free[..n], &q[..n]);
+        let (pbs, dinv) = (&mut self.pb[..n], &mut self.dinv[..n]);
         let mut p = q[n - 1];
         let mut g = q[n - 1];
         let mut diag_max: f64 = 0.0;
         let mut pivot_min = f64::INFINITY;
         for k in (0..n).rev() {
-            if self.free[k] {
+            if is_free[k] {
                 let pb = sym_vec(&p, b);
                 let piv = dot2(b, pb);
                 diag_max = diag_max.max(dot2(b, sym_vec(&g, b)));
                 pivot_min = pivot_min.min(piv);
-                self.pb[k] = pb;
-                self.dinv[k] = 1.0 / piv;
+                pbs[k] = pb;
+                dinv[k] = 1.0 / piv;
             }
             if k == 0 {
                 break;
             }
             let qk = &q[k - 1];
             let mut next = congruence(a, &p);
-            if self.free[k] {
-                let apb = mat_t_vec(a, self.pb[k]);
-                let di = self.dinv[k];
+            if is_free[k] {
+                let apb = mat_t_vec(a, pbs[k]);
+                let di = dinv[k];
                 next[0] -= apb[0] * apb[0] * di;
                 next[1] -= apb[0] * apb[1] * di;
                 next[2] -= apb[1] * apb[1] * di;
@@ -101,15 +104,18 @@ impl NewtonLq {
                 _ => [0.0; 2],
             }
         };
+        // Every per-stage array on its exact length first (the bounds checks fold away).
+        let (free, pb, dinv, q) = (&self.free[..n], &self.pb[..n], &self.dinv[..n], &q[..n]);
+        let (kff, du, dx) = (&mut self.kff[..n], &mut self.du[..n], &mut self.dx[..n]);
         // Backward: the affine part p_{k+1} of the cost-to-go.
         let mut p = lin(n);
         for k in (0..n).rev() {
             let mut carry = p;
-            if self.free[k] {
-                let kf = (dot2(b, p) + q[k]) * self.dinv[k];
-                self.kff[k] = kf;
-                let pb = self.pb[k];
-                carry = [p[0] - pb[0] * kf, p[1] - pb[1] * kf];
+            if free[k] {
+                let kf = (dot2(b, p) + q[k]) * dinv[k];
+                kff[k] = kf;
+                let pbk = pb[k];
+                carry = [p[0] - pbk[0] * kf, p[1] - pbk[1] * kf];
             }
             if k == 0 {
                 break;
@@ -122,14 +128,14 @@ impl NewtonLq {
         let mut x = [0.0; 2];
         for k in 0..n {
             let ax = mat_vec(a, x);
-            let u = if self.free[k] {
-                -dot2(self.pb[k], ax) * self.dinv[k] - self.kff[k]
+            let u = if free[k] {
+                -dot2(pb[k], ax) * dinv[k] - kff[k]
             } else {
                 0.0
             };
-            self.du[k] = u;
+            du[k] = u;
             x = [ax[0] + b[0] * u, ax[1] + b[1] * u];
-            self.dx[k] = x;
+            dx[k] = x;
         }
     }
 
