@@ -39,8 +39,30 @@ pub struct BenchReport {
 
 #[derive(Debug, Clone, Copy)]
 pub struct BenchOptions {
-    /// Skip the whole-reproduction row and the Clarabel closed loop (a quick look).
+    /// Skip the whole-reproduction row and the Clarabel closed loop, with fewer timing passes
+    /// (a quick look).
     pub quick: bool,
+}
+
+impl BenchOptions {
+    /// Timed passes over the captured instances: a solve's time is the median of its passes,
+    /// which are interleaved (pass after pass over all instances) so that a slow stretch of a
+    /// shared machine lands in one pass of many instances rather than in all passes of a few.
+    fn solve_passes(self) -> usize {
+        if self.quick {
+            2
+        } else {
+            5
+        }
+    }
+    /// Runs of the fast 2000-step closed loop (the row is the median run; Clarabel's runs once).
+    fn loop_runs(self) -> usize {
+        if self.quick {
+            1
+        } else {
+            3
+        }
+    }
 }
 
 fn quantile(v: &mut [f64], p: f64) -> f64 {
@@ -92,8 +114,14 @@ fn capture(s: &Scenario, c: ControllerKind, cond: RailCondition) -> Result<Vec<C
 }
 
 /// Times every instance with one backend (one solver object, reused), each solve given the warm
-/// start its controller handed over (`warm`) or none.
-fn time_solves(problems: &[CapturedSolve], backend: Backend, warm: bool) -> (Vec<f64>, Vec<f64>) {
+/// start its controller handed over (`warm`) or none, in `passes` interleaved passes; per
+/// instance the median of its passes (see [`BenchOptions`]) and its iterations.
+fn time_solves(
+    problems: &[CapturedSolve],
+    backend: Backend,
+    warm: bool,
+    passes: usize,
+) -> (Vec<f64>, Vec<f64>) {
     let mut solver = new_solver(backend, &SolverSettings::for_backend(backend));
     fn start(c: &CapturedSolve, warm: bool) -> Option<&HorizonSolution> {
         c.warm_start.as_ref().filter(|_| warm)
@@ -101,14 +129,20 @@ fn time_solves(problems: &[CapturedSolve], backend: Backend, warm: bool) -> (Vec
     for c in problems.iter().take(3) {
         solver.solve(&c.problem, start(c, warm));
     }
-    let mut times = Vec::with_capacity(problems.len());
+    let passes = passes.max(1);
+    let mut samples = vec![Vec::with_capacity(passes); problems.len()];
     let mut iters = Vec::with_capacity(problems.len());
-    for c in problems {
-        let t0 = Instant::now();
-        let sol = solver.solve(&c.problem, start(c, warm));
-        times.push(t0.elapsed().as_secs_f64());
-        iters.push(sol.iterations as f64);
+    for pass in 0..passes {
+        for (c, own) in problems.iter().zip(&mut samples) {
+            let t0 = Instant::now();
+            let sol = solver.solve(&c.problem, start(c, warm));
+            own.push(t0.elapsed().as_secs_f64());
+            if pass == 0 {
+                iters.push(sol.iterations as f64);
+            }
+        }
     }
+    let times = samples.iter_mut().map(|own| quantile(own, 0.5)).collect();
     (times, iters)
 }
 
@@ -136,12 +170,12 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
         ] {
             let problems = capture(s, c, cond)?;
             for backend in [Backend::Clarabel, Backend::Fast] {
-                let (mut t, mut i) = time_solves(&problems, backend, false);
+                let (mut t, mut i) = time_solves(&problems, backend, false, opts.solve_passes());
                 rows.push(row(name, backend, cond.name(), &mut t, &mut i, 0));
             }
             // The same programs with the warm start their controller handed over (the shifted
             // previous solution), as the fast path solves them in the closed loop.
-            let (mut t, mut i) = time_solves(&problems, Backend::Fast, true);
+            let (mut t, mut i) = time_solves(&problems, Backend::Fast, true, opts.solve_passes());
             rows.push(row(
                 &format!("{name}_warm"),
                 Backend::Fast,
@@ -159,11 +193,23 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
         }
         let mut sc = s.clone();
         sc.control.solver = backend;
-        // RunSpec records timing by default: the per-step times come from it.
-        let spec = RunSpec::new(ControllerKind::TubeMpc, RailCondition::Dry);
-        let t0 = Instant::now();
-        let r = run(&sc, spec)?;
-        let total = t0.elapsed().as_secs_f64();
+        // RunSpec records timing by default: the per-step times come from it. The fast loop
+        // runs `loop_runs` times and the median run is reported (runs are byte-identical but for
+        // their timing).
+        let runs = if backend == Backend::Fast {
+            opts.loop_runs()
+        } else {
+            1
+        };
+        let mut timed = Vec::with_capacity(runs);
+        for _ in 0..runs {
+            let spec = RunSpec::new(ControllerKind::TubeMpc, RailCondition::Dry);
+            let t0 = Instant::now();
+            let r = run(&sc, spec)?;
+            timed.push((t0.elapsed().as_secs_f64(), r));
+        }
+        timed.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (total, r) = timed.swap_remove(timed.len() / 2);
         let mut steps = r.step_times_s.clone();
         rows.push(row(
             "control_step",
