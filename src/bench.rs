@@ -48,9 +48,11 @@ impl BenchOptions {
     /// Timed passes over the captured instances: a solve's time is the median of its passes,
     /// which are interleaved (pass after pass over all instances) so that a slow stretch of a
     /// shared machine lands in one pass of many instances rather than in all passes of a few.
+    /// A row's median and p95 are then over these per-instance medians (a one-off spike of a
+    /// single solve no longer reaches the p95).
     fn solve_passes(self) -> usize {
         if self.quick {
-            2
+            3
         } else {
             5
         }

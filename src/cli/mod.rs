@@ -116,7 +116,7 @@ pub enum Command {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
-        /// Skip the whole-reproduction row and the Clarabel closed loop, with two timing passes
+        /// Skip the whole-reproduction row and the Clarabel closed loop, with three timing passes
         /// over the solver instances instead of five and one closed-loop run instead of three.
         #[arg(long)]
         quick: bool,

@@ -16,8 +16,8 @@
 //!   active-set method);
 //! * a tight soft constraint's multiplier lies in `[0, slack weight]`.
 //!
-//! A failed condition changes the guess (the soft constraint that fails most, or the two inputs
-//! that fail most) and the round repeats. A point that passes is the minimiser (the program is convex and these are its
+//! A failed condition changes the guess (the soft constraint that fails most, or up to three of
+//! the inputs that fail most, each more than two stages from the others) and the round repeats. A point that passes is the minimiser (the program is convex and these are its
 //! subgradient conditions) to Newton accuracy, beyond what the interior-point method reaches at
 //! its stopping gap. The fast path still does not take this method's word for it: it accepts the
 //! point only through the certificate of the `certify` module. The method declines, and the
@@ -579,6 +579,14 @@ impl ActiveSet {
                 if !value.is_finite() {
                     return Err(Decline::NotFinite);
                 }
+                if attempt > 0
+                    && alpha > 0.0
+                    && self.free.iter().all(|&k| self.trial[k] == self.u[k])
+                {
+                    // Backtracked below the rounding of u: accepting would repeat this same
+                    // step until the budget ran out.
+                    return Err(Decline::Budget);
+                }
                 if value <= phi - 1e-4 * alpha * step.decrement || alpha == 0.0 || tries == 1 {
                     accepted = true;
                     break;
@@ -626,8 +634,10 @@ impl ActiveSet {
     /// The fraction of α the line search backtracks to, from φ at 0 and α and the directional
     /// derivatives there: `∇φ·Δ` at the current point (∂φ/∂u of the free inputs with the sign
     /// terms, in `grad_u`), and at the trial from its state gradient along the step's rollout
-    /// (`lq.dx`; without tight constraints the rollout of Δ itself).
+    /// `lq.dx`. Only without tight constraints: with them `newton_step` leaves the step in
+    /// `grad_u` and the merit has their |residual| terms.
     fn backtrack_fraction(&self, d: &Data, phi: f64, value: f64, alpha: f64) -> f64 {
+        debug_assert!(self.tight.is_empty());
         let mut d0 = 0.0;
         let mut d1 = 0.0;
         for (&k, &dk) in self.free.iter().zip(&self.step) {

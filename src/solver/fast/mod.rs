@@ -905,8 +905,10 @@ impl FastSolver {
     /// Newton step or a round each, or a decline; a wrong point cannot pass the certificate.
     /// At the interior-point start (`at_start`), a reading with every input free carries no
     /// structure (the LQ guess is smooth and nowhere at a kink) and would cost a blocked Newton
-    /// step per input to undo, so the inputs start at their kinks instead (measured against the
-    /// all-free reading: −4 / −3 / −14 % instructions per cold solve, dry / wet / snow).
+    /// step per input to undo, so the inputs whose interval holds the kink start there instead
+    /// (the others stay free; without an |R u| term there is no kink and nothing changes).
+    /// Measured against the all-free reading: −4 / −3 / −14 % instructions per cold solve
+    /// (dry / wet / snow).
     /// True if the polished point was certified (its inputs are then in `best_u`).
     fn polish(&mut self, budget: Budget, at_start: bool) -> bool {
         let d = &self.data;
@@ -932,7 +934,7 @@ impl FastSolver {
             };
             self.plan_inputs.push(state);
         }
-        if at_start && self.plan_inputs.iter().all(|s| s.is_free()) {
+        if at_start && d.has_abs && self.plan_inputs.iter().all(|s| s.is_free()) {
             for (k, s) in self.plan_inputs.iter_mut().enumerate() {
                 if d.lo[k] < 0.0 && 0.0 < d.hi[k] {
                     *s = InputState::Zero;
@@ -1122,5 +1124,55 @@ impl HorizonSolver for FastSolver {
 
     fn backend(&self) -> Backend {
         Backend::Fast
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::instances::typical;
+
+    /// Loads `p` and builds the interior-point start from `guess` as `solve_valid` does.
+    fn started(p: &HorizonProblem, guess: &[f64]) -> FastSolver {
+        let mut s = FastSolver::new(SolverSettings::for_backend(Backend::Fast));
+        assert!(s.pre.run(p, true));
+        s.data.load(p, &s.pre.keep_hard, &s.pre.keep_soft);
+        s.reference.clear();
+        s.reference.extend_from_slice(&p.reference);
+        s.resize();
+        s.structured_start(Some(guess), MU0_MAX, MARGIN);
+        s
+    }
+
+    #[test]
+    fn an_all_free_start_is_handed_over_at_the_kinks() {
+        let budget = FastSolver::polish_budget(200);
+        for seed in 0..10 {
+            let p = typical(seed, 40);
+            // Every input well inside its interval and far from the kink: the start reads
+            // every input free.
+            let guess: Vec<f64> = (0..p.horizon)
+                .map(|k| 0.5 * p.u_lo[k].min(-1e-3).max(p.u_lo[k] * 0.5))
+                .collect();
+            let mut s = started(&p, &guess);
+            if !s.data.has_abs {
+                continue;
+            }
+            s.polish(budget, false);
+            assert!(
+                s.plan_inputs.iter().all(|i| i.is_free()),
+                "seed {seed}: the reading was not all free"
+            );
+            let mut s = started(&p, &guess);
+            s.polish(budget, true);
+            for (k, i) in s.plan_inputs.iter().enumerate() {
+                let kink = s.data.lo[k] < 0.0 && 0.0 < s.data.hi[k];
+                assert_eq!(
+                    *i == InputState::Zero,
+                    kink,
+                    "seed {seed}, input {k}: {i:?}"
+                );
+            }
+        }
     }
 }
