@@ -497,13 +497,7 @@ impl ActiveSet {
                 let k = self.free[i];
                 let (lo, hi) = region(self.state[k], d.lo[k], d.hi[k]);
                 let (u, du) = (self.u[k], self.step[i]);
-                let a = if du > 0.0 {
-                    (hi - u) / du
-                } else if du < 0.0 {
-                    (lo - u) / du
-                } else {
-                    f64::INFINITY
-                };
+                let a = room(u, du, lo, hi);
                 if a < alpha_max {
                     alpha_max = a;
                     blocking = Blocking::Input(k, if du > 0.0 { hi } else { lo });
@@ -637,6 +631,13 @@ impl ActiveSet {
     /// `lq.dx`. Only without tight constraints: with them `newton_step` leaves the step in
     /// `grad_u` and the merit has their |residual| terms.
     fn backtrack_fraction(&self, d: &Data, phi: f64, value: f64, alpha: f64) -> f64 {
+        let (d0, d1) = self.line_slopes(d);
+        cubic_backtrack(phi, d0 * alpha, value, d1 * alpha)
+    }
+
+    /// The merit's slopes `∇φ·Δ` along the step at the current point and at the trial (see
+    /// [`Self::backtrack_fraction`]; no tight constraints).
+    fn line_slopes(&self, d: &Data) -> (f64, f64) {
         debug_assert!(self.tight.is_empty());
         let mut d0 = 0.0;
         let mut d1 = 0.0;
@@ -647,7 +648,7 @@ impl ActiveSet {
         for (g, dx) in self.trial_grad[..d.n].iter().zip(&self.lq.dx[..d.n]) {
             d1 += dot2(*g, *dx);
         }
-        cubic_backtrack(phi, d0 * alpha, value, d1 * alpha)
+        (d0, d1)
     }
 
     /// `g·δx_stage` for soft constraint j along the last Newton step: the rate at which the step
@@ -948,6 +949,17 @@ fn clamp_region(state: InputState, v: f64, lo: f64, hi: f64) -> f64 {
     v.clamp(a, b)
 }
 
+/// How far along `du` (in multiples of it) `u` may move and stay in `[lo, hi]`.
+fn room(u: f64, du: f64, lo: f64, hi: f64) -> f64 {
+    if du > 0.0 {
+        (hi - u) / du
+    } else if du < 0.0 {
+        (lo - u) / du
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// The fixed state of an input that reached `at`, an end of its region.
 fn fixed_state_at(at: f64, lo: f64, hi: f64) -> InputState {
     if at <= lo {
@@ -970,6 +982,30 @@ mod tests {
         let mut d = Data::default();
         d.load(p, &vec![true; p.hard.len()], &vec![true; p.soft.len()]);
         d
+    }
+
+    /// A random interior plan and a structure with each input free (with its sign) with
+    /// probability `p_free`, else at its kink.
+    fn random_structure(
+        rng: &mut rand_chacha::ChaCha8Rng,
+        d: &Data,
+        p_free: f64,
+    ) -> (Vec<f64>, Vec<InputState>) {
+        use rand::RngExt;
+        let u: Vec<f64> = (0..d.n)
+            .map(|k| rng.random_range(d.lo[k]..d.hi[k]))
+            .collect();
+        let inputs = u
+            .iter()
+            .map(|&v| {
+                if rng.random_bool(p_free) {
+                    InputState::free_with(v)
+                } else {
+                    InputState::Zero
+                }
+            })
+            .collect();
+        (u, inputs)
     }
 
     /// Every input at 0 and the soft constraints on the side the zero plan puts them.
@@ -1082,19 +1118,7 @@ mod tests {
             let d = load(&p);
             let mut a = ActiveSet::default();
             // A random interior plan, each input free with probability 1/2 (never none).
-            let u: Vec<f64> = (0..d.n)
-                .map(|k| rng.random_range(d.lo[k]..d.hi[k]))
-                .collect();
-            let mut inputs: Vec<InputState> = u
-                .iter()
-                .map(|&v| {
-                    if rng.random_bool(0.5) {
-                        InputState::free_with(v)
-                    } else {
-                        InputState::Zero
-                    }
-                })
-                .collect();
+            let (u, mut inputs) = random_structure(&mut rng, &d, 0.5);
             inputs[rng.random_range(0..d.n)] = InputState::free_with(u[0]);
             // Up to two tight soft constraints, at distinct stages after the first free input
             // (where the step can move them); the others satisfied.
@@ -1213,24 +1237,12 @@ mod tests {
 
     #[test]
     fn the_line_search_derivatives_match_finite_differences_of_the_merit() {
-        use rand::{RngExt, SeedableRng};
+        use rand::SeedableRng;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0xBAC7_7AC4);
         let mut compared = 0;
         for seed in 0..30 {
             let d = load(&typical(seed, 40));
-            let u: Vec<f64> = (0..d.n)
-                .map(|k| rng.random_range(d.lo[k]..d.hi[k]))
-                .collect();
-            let inputs: Vec<InputState> = u
-                .iter()
-                .map(|&v| {
-                    if rng.random_bool(0.3) {
-                        InputState::free_with(v)
-                    } else {
-                        InputState::Zero
-                    }
-                })
-                .collect();
+            let (u, inputs) = random_structure(&mut rng, &d, 0.3);
             let soft: Vec<SoftState> = (0..d.soft.len())
                 .map(|j| [SoftState::Satisfied, SoftState::Violated][j % 2])
                 .collect();
@@ -1245,22 +1257,16 @@ mod tests {
                 continue;
             }
             // A short trial along the step (inside every free input's region).
-            let room = a
+            let inside = a
                 .free
                 .iter()
                 .zip(&a.step)
                 .map(|(&k, &dk)| {
                     let (lo, hi) = region(a.state[k], d.lo[k], d.hi[k]);
-                    if dk > 0.0 {
-                        (hi - a.u[k]) / dk
-                    } else if dk < 0.0 {
-                        (lo - a.u[k]) / dk
-                    } else {
-                        f64::INFINITY
-                    }
+                    room(a.u[k], dk, lo, hi)
                 })
                 .fold(1.0f64, f64::min);
-            let alpha = 0.5 * room;
+            let alpha = 0.5 * inside;
             let along = |a: &ActiveSet, t: f64| -> Vec<f64> {
                 let mut v = a.u.clone();
                 for (&k, &dk) in a.free.iter().zip(&a.step) {
@@ -1278,8 +1284,8 @@ mod tests {
                 continue;
             }
             a.trial_grad = grad;
-            // backtrack_fraction's slopes, recovered from the cubic it fits: compare them
-            // directly with central differences of the merit along the step.
+            // The slopes backtrack_fraction fits its cubic to, against central differences of
+            // the merit along the step.
             let h = 1e-6 * alpha;
             let fd = |t: f64| {
                 let (plus, minus) = (along(&a, t + h), along(&a, t - h));
@@ -1288,14 +1294,7 @@ mod tests {
                     - ActiveSet::merit(&d, &minus, &a.soft, &mut xx))
                     / (2.0 * h)
             };
-            let (mut d0, mut d1) = (0.0, 0.0);
-            for (&k, &dk) in a.free.iter().zip(&a.step) {
-                d0 += a.grad_u[k] * dk;
-                d1 += d.r * a.state[k].sign() * dk;
-            }
-            for (g, dx) in a.trial_grad.iter().zip(&a.lq.dx) {
-                d1 += dot2(*g, *dx);
-            }
+            let (d0, d1) = a.line_slopes(&d);
             let (f0, f1) = (fd(h), fd(alpha));
             let scale = 1.0 + d0.abs();
             assert!(
