@@ -1,0 +1,155 @@
+//! Command-line interface: argument parsing and printing only; the work is in the library.
+
+mod commands;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "heavyhaul",
+    version,
+    about = "Cooperative control of heavy-haul group trains: adhesion-dependent Tube-MPC, standard MPC and PID",
+    long_about = "heavyhaul simulates a platoon of virtually coupled ~5000 t freight trains over a gradient profile, \
+each follower under its own distributed controller, and reproduces the study of \"Robust Cooperative Control \
+for Heavy-Haul Group Trains via Tube-MPC Considering Wheel-Rail Adhesion\".\n\n\
+Start with `heavyhaul reproduce` (the whole study into results/), or `heavyhaul run scenarios/paper.toml \
+--controller tube-mpc --out out/` for one run. `heavyhaul check FILE` explains what is wrong with a scenario."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Print adhesion peaks, force limits, input limits at cruise speed and the disturbance bound η per rail condition.
+    Adhesion {
+        /// Use this scenario's consist, characteristics and adhesion curves instead of the defaults.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Check a scenario file: every problem with file, key, value and what is allowed.
+    Check {
+        /// The scenario file (TOML).
+        file: PathBuf,
+    },
+    /// Run one closed-loop simulation and write timeseries.csv and metrics.json.
+    Run {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// tube-mpc, mpc or pid.
+        #[arg(long, default_value = "tube-mpc")]
+        controller: String,
+        /// dry, wet or snow (default: the scenario's).
+        #[arg(long)]
+        condition: Option<String>,
+        /// Actual-to-design disturbance ratio (default: the scenario's).
+        #[arg(long)]
+        rho: Option<f64>,
+        /// Seed (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Solver backend: fast or clarabel (default: the scenario's).
+        #[arg(long)]
+        solver: Option<String>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Write zero solve times, so that the same scenario and seed give byte-identical files.
+        #[arg(long)]
+        no_timing: bool,
+    },
+    /// Reproduce the paper's study: every rail condition × ρ = 1, 1.5 × PID, MPC, Tube-MPC; report, figures, tables.
+    Reproduce {
+        /// Output folder.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Scenario file.
+        #[arg(long, default_value = "scenarios/paper.toml")]
+        scenario: PathBuf,
+        /// Parallel runs (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Only these rail conditions (comma-separated: dry,wet,snow).
+        #[arg(long, value_delimiter = ',')]
+        conditions: Option<Vec<String>>,
+        /// Shorter runs: this many steps instead of the scenario's duration.
+        #[arg(long)]
+        steps: Option<usize>,
+    },
+    /// Run N seeded simulations in parallel and print the distribution of every metric.
+    Montecarlo {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// Number of runs.
+        #[arg(long)]
+        runs: usize,
+        /// Actual-to-design disturbance ratio (default: the scenario's).
+        #[arg(long)]
+        rho: Option<f64>,
+        /// tube-mpc, mpc or pid.
+        #[arg(long, default_value = "tube-mpc")]
+        controller: String,
+        /// dry, wet or snow (default: the scenario's).
+        #[arg(long)]
+        condition: Option<String>,
+        /// Parallel runs (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Shorter runs: this many steps instead of the scenario's duration.
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Also write montecarlo.json (distributions) and runs.csv (per-run metrics) here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Benchmarks: per-train solves of both backends on real instances, closed-loop steps, scaling with the platoon size, the whole reproduction.
+    Bench {
+        /// Scenario file.
+        #[arg(long, default_value = "scenarios/paper.toml")]
+        scenario: PathBuf,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Skip the whole-reproduction row and the Clarabel closed loop, with three timing passes
+        /// over the solver instances instead of five and one closed-loop run instead of three.
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Write a synthetic track profile as CSV (how data/tracks/*.csv were made).
+    MakeTrack {
+        /// gentle (the default profile) or harsh.
+        #[arg(long, default_value = "gentle")]
+        preset: String,
+        /// Output CSV file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// Runs the command line; returns the process exit code (0 ok, 1 failure, 2 bad input).
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match commands::dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let code = match e.downcast_ref::<heavyhaul::error::Error>() {
+                Some(heavyhaul::error::Error::Input(_)) => 2,
+                _ if e.downcast_ref::<heavyhaul::error::InputErrors>().is_some() => 2,
+                _ => 1,
+            };
+            let text = format!("{e:#}");
+            if text.starts_with("error:") {
+                eprintln!("{text}");
+            } else {
+                eprintln!("error: {text}");
+            }
+            ExitCode::from(code)
+        }
+    }
+}

@@ -1,0 +1,79 @@
+//! Running many simulations at once: a rayon map over the jobs, in a pool of the requested size.
+//! Results keep the order of the jobs. The library draws nothing: a front end that wants a
+//! progress bar passes a [`Progress`] and is told about each finished job.
+
+use crate::error::{Error, Result};
+use rayon::prelude::*;
+use std::fmt;
+use std::sync::Arc;
+
+/// Told when a batch of jobs starts, when each job ends and when the batch is done.
+pub trait Progress: Send + Sync {
+    fn start(&self, _total: usize) {}
+    fn job_done(&self, _label: &str) {}
+    fn finish(&self) {}
+}
+
+/// A shared progress reporter, optional in every batch configuration.
+#[derive(Clone, Default)]
+pub struct ProgressHandle(pub Option<Arc<dyn Progress>>);
+
+impl ProgressHandle {
+    pub fn new(p: impl Progress + 'static) -> Self {
+        ProgressHandle(Some(Arc::new(p)))
+    }
+}
+
+impl fmt::Debug for ProgressHandle {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "Progress(on)"
+        } else {
+            "Progress(off)"
+        })
+    }
+}
+
+/// Maps `work` over `jobs` in parallel; the first error (in job order) is returned.
+/// `label` names a finished job for the progress reporter.
+pub fn map_jobs<J, T, F, L>(
+    jobs: &[J],
+    threads: Option<usize>,
+    progress: &ProgressHandle,
+    work: F,
+    label: L,
+) -> Result<Vec<T>>
+where
+    J: Sync,
+    T: Send,
+    F: Fn(&J) -> Result<T> + Sync,
+    L: Fn(&J) -> String + Sync,
+{
+    let report = progress.0.as_deref();
+    if let Some(p) = report {
+        p.start(jobs.len());
+    }
+    let run_all = || -> Vec<Result<T>> {
+        jobs.par_iter()
+            .map(|j| {
+                let r = work(j);
+                if let Some(p) = report {
+                    p.job_done(&label(j));
+                }
+                r
+            })
+            .collect()
+    };
+    let results = match threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| Error::Other(format!("cannot start {n} worker threads: {e}")))?
+            .install(run_all),
+        None => run_all(),
+    };
+    if let Some(p) = report {
+        p.finish();
+    }
+    results.into_iter().collect()
+}

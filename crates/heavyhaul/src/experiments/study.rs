@@ -1,0 +1,127 @@
+//! The study of the paper (SPEC §10): three rail conditions × the actual-to-design disturbance
+//! levels ρ = 1 and 1.5 × PID, MPC and Tube-MPC, every controller of a (condition, ρ) pair seeing
+//! the same disturbance draws. Runs go in parallel over a rayon pool; a front end may watch them
+//! through a [`ProgressHandle`].
+
+use super::parallel::{map_jobs, ProgressHandle};
+use crate::adhesion::summary::{summarise, ConditionSummary, SummaryInputs};
+use crate::adhesion::RailCondition;
+use crate::control::ControllerKind;
+use crate::error::Result;
+use crate::metrics::{compute, Metrics};
+use crate::scenario::Scenario;
+use crate::sim::{run, RunResult, RunSpec};
+use std::time::Instant;
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct StudyConfig {
+    pub conditions: Vec<RailCondition>,
+    pub rhos: Vec<f64>,
+    pub controllers: Vec<ControllerKind>,
+    /// Shorter runs than the scenario's duration (tests, quick looks).
+    pub steps: Option<usize>,
+    /// Worker threads (default: rayon's, i.e. one per core).
+    pub jobs: Option<usize>,
+    pub record_timing: bool,
+    /// Told about each finished run (the binary draws a bar with it).
+    pub progress: ProgressHandle,
+}
+
+impl Default for StudyConfig {
+    fn default() -> Self {
+        StudyConfig {
+            conditions: RailCondition::ALL.to_vec(),
+            rhos: vec![1.0, 1.5],
+            controllers: ControllerKind::ALL.to_vec(),
+            steps: None,
+            jobs: None,
+            record_timing: true,
+            progress: ProgressHandle::default(),
+        }
+    }
+}
+
+/// One run of the study.
+pub struct StudyRun {
+    pub controller: ControllerKind,
+    pub condition: RailCondition,
+    pub rho: f64,
+    pub metrics: Metrics,
+    pub result: RunResult,
+}
+
+/// The finished study.
+pub struct Study {
+    pub config: StudyConfig,
+    pub runs: Vec<StudyRun>,
+    pub adhesion: Vec<ConditionSummary>,
+    pub wall_time_s: f64,
+    pub steps: usize,
+}
+
+impl Study {
+    pub fn get(
+        &self,
+        controller: ControllerKind,
+        condition: RailCondition,
+        rho: f64,
+    ) -> Option<&StudyRun> {
+        self.runs.iter().find(|r| {
+            r.controller == controller && r.condition == condition && (r.rho - rho).abs() < 1e-12
+        })
+    }
+}
+
+/// Runs the study on a scenario.
+pub fn run_study(scenario: &Scenario, config: StudyConfig) -> Result<Study> {
+    let t0 = Instant::now();
+    let mut jobs = Vec::new();
+    for &condition in &config.conditions {
+        for &rho in &config.rhos {
+            for &controller in &config.controllers {
+                jobs.push((controller, condition, rho));
+            }
+        }
+    }
+    let steps = config.steps.unwrap_or_else(|| scenario.steps());
+    let runs = map_jobs(
+        &jobs,
+        config.jobs,
+        &config.progress,
+        |&(controller, condition, rho)| {
+            let mut spec = RunSpec::new(controller, condition);
+            spec.rho = Some(rho);
+            spec.steps = Some(steps);
+            spec.record_timing = config.record_timing;
+            let result = run(scenario, spec)?;
+            let metrics = compute(&result, scenario.metrics.steady_state_start_s);
+            Ok(StudyRun {
+                controller,
+                condition,
+                rho,
+                metrics,
+                result,
+            })
+        },
+        |&(controller, condition, rho)| {
+            format!("{} {} rho={rho}", controller.label(), condition.name())
+        },
+    )?;
+    let adhesion = summarise(&SummaryInputs {
+        loco: &scenario.locomotive,
+        mass_kg: scenario.train.mass_kg(),
+        curves: scenario.adhesion.curves,
+        actual_min_factor: scenario.adhesion.actual_min_factor,
+        eta_speed_range: scenario.adhesion.eta_speed_range,
+        cruise_speed_mps: scenario.leader.cruise_speed_mps,
+        global_bound: scenario.control.input_bound_mps2,
+    });
+    Ok(Study {
+        config,
+        runs,
+        adhesion,
+        wall_time_s: t0.elapsed().as_secs_f64(),
+        steps,
+    })
+}

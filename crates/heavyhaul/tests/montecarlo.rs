@@ -1,0 +1,53 @@
+//! Monte Carlo at the design disturbance level: no speed-tube and no safety violation over many
+//! seeds (the full 200-seed campaign is `heavyhaul montecarlo scenarios/paper.toml --runs 200
+//! --rho 1`, documented in the README; the suite runs a shorter one).
+
+use heavyhaul::adhesion::RailCondition;
+use heavyhaul::control::ControllerKind;
+use heavyhaul::experiments::montecarlo::{run_campaign, CampaignConfig};
+use std::path::Path;
+
+#[test]
+fn tube_mpc_campaign_at_rho_one_has_no_tube_or_safety_violation() {
+    let s = heavyhaul::scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"),
+    )
+    .unwrap();
+    for cond in RailCondition::ALL {
+        let cfg = CampaignConfig {
+            runs: 24,
+            controller: ControllerKind::TubeMpc,
+            condition: cond,
+            rho: 1.0,
+            steps: Some(500),
+            jobs: None,
+            progress: Default::default(),
+        };
+        let c = run_campaign(&s, &cfg).unwrap();
+        assert_eq!(c.metrics.len(), 24);
+        assert_eq!(c.speed_tube_violations, 0, "{cond}");
+        assert_eq!(c.safety_violations, 0, "{cond}");
+        assert_eq!(c.actuator_violations, 0, "{cond}");
+        let ratio = c
+            .distributions
+            .iter()
+            .find(|d| d.metric == "max_speed_tube_ratio")
+            .unwrap()
+            .distribution;
+        assert!(ratio.max <= 1.0 && ratio.max > 0.5, "{cond}: {ratio:?}");
+        let windowed = c
+            .distributions
+            .iter()
+            .find(|d| d.metric == "max_windowed_spacing_tube_ratio")
+            .unwrap()
+            .distribution;
+        assert!(windowed.max <= 1.0, "{cond}: {windowed:?}");
+        // Different seeds give different runs.
+        let errs: std::collections::BTreeSet<u64> = c
+            .metrics
+            .iter()
+            .map(|m| m.leader_referenced.max_speed_error_mps.to_bits())
+            .collect();
+        assert!(errs.len() > 20);
+    }
+}

@@ -1,0 +1,337 @@
+//! The per-train cone program built from real platoon states: every backend's solution satisfies
+//! every constraint it was given, and its objective matches an independent formulation of the same
+//! problem — built here a second way, with the states eliminated (condensed) and handed to
+//! Clarabel directly — to 1e-6. The built constraints are also checked against ϕ1–ϕ3 of eq. (28).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use heavyhaul::adhesion::RailCondition;
+use heavyhaul::control::design::ControlDesign;
+use heavyhaul::control::follower::FollowerObservation;
+use heavyhaul::control::horizon;
+use heavyhaul::control::leader::LeaderController;
+use heavyhaul::control::physics::Physics;
+use heavyhaul::control::plan::NominalTrajectory;
+use heavyhaul::control::tube::Tube;
+use heavyhaul::plant::TrainState;
+use heavyhaul::solver::problem::{HorizonProblem, Mat2};
+use heavyhaul::solver::{max_constraint_violation, new_solver, Backend, SolverSettings};
+use std::path::Path;
+
+fn mat_vec(m: &Mat2, x: [f64; 2]) -> [f64; 2] {
+    [
+        m[0][0] * x[0] + m[0][1] * x[1],
+        m[1][0] * x[0] + m[1][1] * x[1],
+    ]
+}
+
+/// Minimises the same objective with x_m = c_m + G_m·v substituted; returns the optimum.
+#[allow(clippy::needless_range_loop)]
+fn condensed_objective(p: &HorizonProblem) -> f64 {
+    let n = p.horizon;
+    // c_m and G_m (2 × n) by forward recursion.
+    let mut c = vec![p.x0];
+    let mut g: Vec<[Vec<f64>; 2]> = vec![[vec![0.0; n], vec![0.0; n]]];
+    for m in 0..n {
+        let cm = mat_vec(&p.a, c[m]);
+        c.push([cm[0] + p.affine[m][0], cm[1] + p.affine[m][1]]);
+        let mut gm = [vec![0.0; n], vec![0.0; n]];
+        for j in 0..n {
+            let col = mat_vec(&p.a, [g[m][0][j], g[m][1][j]]);
+            gm[0][j] = col[0];
+            gm[1][j] = col[1];
+        }
+        gm[0][m] += p.b[0];
+        gm[1][m] += p.b[1];
+        g.push(gm);
+    }
+    let ns = p.soft.len();
+    // Variables: v (n), τ (n), t for ‖Q x_m‖ and ‖F(x_m − r_m)‖ at m = 1..n−1 and the two terminal
+    // norms (2n), σ (ns).
+    let (iv, it, inorm, isig) = (0, n, 2 * n, 4 * n);
+    let nv = 4 * n + ns;
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    let mut b = Vec::new();
+    let mut cones = Vec::new();
+    let mut q = vec![0.0; nv];
+    let mut constant = 0.0;
+    let norm = |m: &Mat2, x: [f64; 2]| {
+        let y = mat_vec(m, x);
+        (y[0] * y[0] + y[1] * y[1]).sqrt()
+    };
+    constant += norm(&p.q, p.x0)
+        + norm(
+            &p.f,
+            [p.x0[0] - p.reference[0][0], p.x0[1] - p.reference[0][1]],
+        );
+    // Second-order cones: (t, W·(c_m − r + G_m v)) with s = b − A z.
+    let mut k = 0;
+    for m in 1..=n {
+        let pairs: Vec<(Mat2, [f64; 2])> = if m < n {
+            vec![(p.q, [0.0, 0.0]), (p.f, p.reference[m])]
+        } else {
+            vec![(p.p, [0.0, 0.0]), (p.p, p.reference[n])]
+        };
+        for (w, r) in pairs {
+            let t = inorm + k;
+            k += 1;
+            q[t] = 1.0;
+            let mut row = vec![0.0; nv];
+            row[t] = -1.0;
+            rows.push(row);
+            b.push(0.0);
+            let off = [c[m][0] - r[0], c[m][1] - r[1]];
+            for i in 0..2 {
+                let mut row = vec![0.0; nv];
+                for j in 0..n {
+                    row[iv + j] = -(w[i][0] * g[m][0][j] + w[i][1] * g[m][1][j]);
+                }
+                rows.push(row);
+                b.push(w[i][0] * off[0] + w[i][1] * off[1]);
+            }
+            cones.push(SupportedConeT::SecondOrderConeT(3));
+        }
+    }
+    // Nonnegative rows.
+    let mut nonneg = 0;
+    let mut push = |row: Vec<f64>, rhs: f64, rows: &mut Vec<Vec<f64>>, b: &mut Vec<f64>| {
+        rows.push(row);
+        b.push(rhs);
+        nonneg += 1;
+    };
+    for m in 0..n {
+        q[it + m] = 1.0;
+        for s in [1.0, -1.0] {
+            // τ ≥ ±R v  ⇔  s·R v − τ ≤ 0
+            let mut row = vec![0.0; nv];
+            row[iv + m] = s * p.r;
+            row[it + m] = -1.0;
+            push(row, 0.0, &mut rows, &mut b);
+        }
+        let mut row = vec![0.0; nv];
+        row[iv + m] = 1.0;
+        push(row, p.u_hi[m], &mut rows, &mut b);
+        let mut row = vec![0.0; nv];
+        row[iv + m] = -1.0;
+        push(row, -p.u_lo[m], &mut rows, &mut b);
+    }
+    for (j, sc) in p.soft.iter().enumerate() {
+        q[isig + j] = p.slack_weight;
+        // g·(c + G v) + σ ≥ h  ⇔  −g·G v − σ ≤ g·c − h
+        let mut row = vec![0.0; nv];
+        for l in 0..n {
+            row[iv + l] = -(sc.g[0] * g[sc.stage][0][l] + sc.g[1] * g[sc.stage][1][l]);
+        }
+        row[isig + j] = -1.0;
+        push(
+            row,
+            sc.g[0] * c[sc.stage][0] + sc.g[1] * c[sc.stage][1] - sc.h,
+            &mut rows,
+            &mut b,
+        );
+        let mut row = vec![0.0; nv];
+        row[isig + j] = -1.0;
+        push(row, 0.0, &mut rows, &mut b);
+    }
+    for sc in &p.hard {
+        let mut row = vec![0.0; nv];
+        for l in 0..n {
+            row[iv + l] = -(sc.g[0] * g[sc.stage][0][l] + sc.g[1] * g[sc.stage][1][l]);
+        }
+        push(
+            row,
+            sc.g[0] * c[sc.stage][0] + sc.g[1] * c[sc.stage][1] - sc.h,
+            &mut rows,
+            &mut b,
+        );
+    }
+    cones.push(SupportedConeT::NonnegativeConeT(nonneg));
+    let a = CscMatrix::from(rows.iter().map(|r| r.iter()));
+    let pm = CscMatrix::zeros((nv, nv));
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .build()
+        .unwrap();
+    let mut solver = DefaultSolver::new(&pm, &q, &a, &b, &cones, settings).unwrap();
+    solver.solve();
+    assert_eq!(solver.solution.status, SolverStatus::Solved);
+    solver.solution.obj_val + constant
+}
+
+struct Instance {
+    name: &'static str,
+    problem: HorizonProblem,
+}
+
+fn instances() -> Vec<Instance> {
+    let s = heavyhaul::scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"),
+    )
+    .unwrap();
+    let mut out = Vec::new();
+    for cond in RailCondition::ALL {
+        let design = ControlDesign::new(&s, cond).unwrap();
+        let phys = Physics::new(&s, &design);
+        let v1 = s.platoon.initial_speed_mps;
+        let lead = TrainState {
+            position_m: s.platoon.leader_start_m,
+            speed_mps: v1,
+        };
+        let gap = phys.desired_gap(v1);
+        let others: Vec<(f64, f64)> = (1..4)
+            .map(|j| (lead.position_m - j as f64 * gap, v1))
+            .collect();
+        let (plan, _) = LeaderController.plan(&phys, 0, lead, &others).unwrap();
+        let n = s.control.horizon_steps;
+        let pred = NominalTrajectory {
+            step: 0,
+            states: (0..=n)
+                .map(|m| [2.0 - 0.04 * m as f64, -0.1 + 0.002 * m as f64])
+                .collect(),
+            inputs: vec![0.0; n],
+        };
+        let cases: [(&'static str, usize, [f64; 2], bool, bool); 4] = [
+            ("initial transient, train 2", 2, [5.0, -0.5], false, true),
+            (
+                "train 3 against a moving predecessor",
+                3,
+                [1.0, 0.05],
+                true,
+                true,
+            ),
+            (
+                "too close: spacing constraint active",
+                3,
+                [-735.0, 0.0],
+                true,
+                true,
+            ),
+            (
+                "standard MPC, large speed error",
+                4,
+                [0.0, -2.5],
+                true,
+                false,
+            ),
+        ];
+        for (name, i, x0, with_pred, tube) in cases {
+            let t = if tube { design.tube } else { Tube::none(n) };
+            let obs = FollowerObservation {
+                step: 0,
+                index: i,
+                state: x0,
+                position_m: lead.position_m - (i - 1) as f64 * gap - x0[0],
+                speed_mps: v1 - x0[1],
+                leader: &plan,
+                predecessor: if with_pred { Some(&pred) } else { None },
+                predecessor_tube: if with_pred && tube {
+                    (design.tube.spacing_bound_m, design.tube.speed_bound_mps)
+                } else {
+                    (0.0, 0.0)
+                },
+                gap_m: 800.0,
+                safety_spacing_m: 110.0,
+                inject_solver_failure: false,
+            };
+            out.push(Instance {
+                name,
+                problem: horizon::build(&phys, &obs, x0, &t).unwrap().problem,
+            });
+        }
+    }
+    out
+}
+
+#[test]
+fn backends_match_an_independent_condensed_formulation() {
+    let mut active_slack = 0;
+    for inst in instances() {
+        let reference = condensed_objective(&inst.problem);
+        for backend in [Backend::Clarabel, Backend::Fast] {
+            let mut solver = new_solver(backend, &SolverSettings::default());
+            let sol = solver.solve(&inst.problem, None);
+            assert!(
+                sol.status.is_usable(),
+                "{} ({backend}): {:?}",
+                inst.name,
+                sol.status
+            );
+            let viol = max_constraint_violation(&inst.problem, &sol);
+            assert!(
+                viol < 1e-7,
+                "{} ({backend}): constraint violation {viol}",
+                inst.name
+            );
+            let rel = (sol.objective - reference).abs() / reference.abs().max(1.0);
+            assert!(
+                rel < 1e-6,
+                "{} ({backend}): objective {} vs condensed {reference} (rel {rel:.2e})",
+                inst.name,
+                sol.objective
+            );
+            if sol.slack.iter().any(|&s| s > 1e-6) {
+                active_slack += 1;
+            }
+        }
+    }
+    assert!(
+        active_slack >= 2,
+        "some instance must exercise the softened constraints"
+    );
+}
+
+/// The built soft constraints are ϕ1–ϕ3 of eq. (28): at x_i = x_{i−1} = 0 and the leader's speed,
+/// ϕ1 = t_d·v_1 + S_d − S_m minus the tightening, and so on.
+#[test]
+fn built_constraints_are_the_papers_phi() {
+    let s = heavyhaul::scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"),
+    )
+    .unwrap();
+    let design = ControlDesign::new(&s, RailCondition::Dry).unwrap();
+    let phys = Physics::new(&s, &design);
+    let v1 = s.platoon.initial_speed_mps;
+    let lead = TrainState {
+        position_m: s.platoon.leader_start_m,
+        speed_mps: v1,
+    };
+    let (plan, _) = LeaderController.plan(&phys, 0, lead, &[]).unwrap();
+    let obs = FollowerObservation {
+        step: 0,
+        index: 2,
+        state: [0.0, 0.0],
+        position_m: lead.position_m - phys.desired_gap(v1),
+        speed_mps: v1,
+        leader: &plan,
+        predecessor: None,
+        predecessor_tube: (0.0, 0.0),
+        gap_m: 800.0,
+        safety_spacing_m: 110.0,
+        inject_solver_failure: false,
+    };
+    let t = design.tube;
+    let p = horizon::build(&phys, &obs, [0.0, 0.0], &t).unwrap().problem;
+    let c1 = &p.soft[0];
+    assert_eq!(c1.stage, 1);
+    let v = plan.speed_mps[1];
+    let phi1 = s.platoon.time_headway_s * v + s.platoon.standstill_spacing_m
+        - s.platoon.safety_margin_m
+        - t.spacing_bound_m;
+    // g·0 − h is the constraint's value at zero error.
+    assert!((-c1.h - phi1).abs() < 1e-9, "{} vs {phi1}", -c1.h);
+    let c3 = &p.soft[2];
+    assert_eq!(c3.g, [0.0, 1.0]);
+    let phi3 = -v + 80.0 / 3.6 - t.speed_bound_mps;
+    assert!((-c3.h - phi3).abs() < 1e-9);
+    let c2 = &p.soft[1];
+    assert!(
+        c2.g[1] > 100.0,
+        "ϕ2 weighs Δv by −v_lim/U_min > 0: {:?}",
+        c2.g
+    );
+}

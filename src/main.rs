@@ -1,5 +1,0 @@
-//! The `heavyhaul` command: a thin shell over the library (see `heavyhaul --help`).
-
-fn main() -> std::process::ExitCode {
-    heavyhaul::cli::main()
-}
