@@ -171,6 +171,41 @@ fn reduced_reproduction_writes_a_complete_consistent_report() {
         assert_eq!(row[3], format!("{:.2}", f(&j["ours"], &["max_braking_kn"])));
         assert_eq!(row[7], format!("{:.2}", f(&j["ours"], &["min_spacing_m"])));
     }
+    // The CSV tables hold the same numbers in full (round-trip exact), units in the header.
+    let csv = |name: &str| -> Vec<Vec<String>> {
+        std::fs::read_to_string(out.join(name))
+            .unwrap()
+            .lines()
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    };
+    let t5_csv = csv("table5_tracking_errors.csv");
+    assert_eq!(
+        t5_csv[0].join(","),
+        "condition,controller,error_type,max_speed_error_mps,mean_speed_error_mps,\
+         max_spacing_error_m,mean_spacing_error_m,paper_max_speed_error_mps,\
+         paper_mean_speed_error_mps,paper_max_spacing_error_m,paper_mean_spacing_error_m"
+    );
+    assert_eq!(t5_csv.len(), t5.len() + 1);
+    for (row, j) in t5_csv[1..].iter().zip(t5) {
+        assert_eq!(row[0], j["condition"].as_str().unwrap());
+        assert_eq!(row[2], j["error_type"].as_str().unwrap());
+        let cell = |i: usize| row[i].parse::<f64>().unwrap();
+        assert_eq!(cell(3), f(&j["ours"], &["max_speed_error_mps"]));
+        assert_eq!(cell(6), f(&j["ours"], &["mean_spacing_error_m"]));
+        assert_eq!(cell(7), f(&j["paper"], &["max_speed_error_mps"]));
+    }
+    // Table 4: the paper's columns are empty where the paper has no value (ρ = 1), and the
+    // ρ column is printed as Rust prints it (`1`, `1.5`).
+    let t4_csv = csv("table4_tube_statistics.csv");
+    assert_eq!(t4_csv[0][..3].join(","), "condition,train,rho");
+    assert_eq!(t4_csv.len(), t4.len() + 1);
+    for (row, j) in t4_csv[1..].iter().zip(t4) {
+        let rho = f(j, &["rho"]);
+        assert_eq!(row[2], rho.to_string());
+        assert_eq!(row[7].is_empty(), j["paper"].is_null(), "{row:?}");
+        assert_eq!(row[7].is_empty(), rho != 1.5, "{row:?}");
+    }
     // Table 6 has both levels of both predictive controllers.
     assert_eq!(json["tables"]["table6"].as_array().unwrap().len(), 4);
     // One run per controller and disturbance level.

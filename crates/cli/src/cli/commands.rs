@@ -368,33 +368,10 @@ fn montecarlo(
             &dir.join("montecarlo.json"),
             &serde_json::to_vec_pretty(&c)?,
         )?;
-        let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record([
-            "seed",
-            "max_speed_error_mps",
-            "max_spacing_error_m",
-            "min_spacing_m",
-            "max_speed_tube_ratio",
-            "safety_violations",
-            "solver_fallbacks",
-        ])?;
-        for (seed, m) in c.seeds.iter().zip(&c.metrics) {
-            let ratio = m
-                .followers
-                .iter()
-                .map(|f| f.max_speed_tube_ratio)
-                .fold(0.0, f64::max);
-            w.write_record([
-                seed.to_string(),
-                m.leader_referenced.max_speed_error_mps.to_string(),
-                m.leader_referenced.max_spacing_error_m.to_string(),
-                m.min_spacing_m.to_string(),
-                ratio.to_string(),
-                m.safety_violations.to_string(),
-                m.solver_fallbacks.to_string(),
-            ])?;
-        }
-        write_atomic(&dir.join("runs.csv"), &w.into_inner()?)?;
+        write_atomic(
+            &dir.join("runs.csv"),
+            &crate::report::csv_tables::montecarlo_runs_csv(&c)?,
+        )?;
         println!(
             "wrote {}/montecarlo.json and {}/runs.csv",
             dir.display(),

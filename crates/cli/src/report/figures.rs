@@ -82,21 +82,50 @@ fn series_of(run: &StudyRun, j: usize, f: impl Fn(&Row) -> (f64, f64)) -> Vec<(f
     train_rows(run, j).map(f).collect()
 }
 
-pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<FigureFile>> {
-    std::fs::create_dir_all(dir)?;
-    let mut out = Vec::new();
-    let mut emit = |id: &str, caption: String, fig: Figure| -> Result<()> {
-        let (png, svg) = render(&fig, &dir.join(id))?;
-        out.push(FigureFile {
-            id: id.to_string(),
+/// A figure to draw, with the id (its file stem) and caption it is listed under.
+struct Planned {
+    id: String,
+    caption: String,
+    figure: Figure,
+}
+
+impl Planned {
+    fn new(id: impl Into<String>, caption: String, figure: Figure) -> Self {
+        Self {
+            id: id.into(),
             caption,
+            figure,
+        }
+    }
+
+    /// Renders `<dir>/<id>.png` and `.svg`.
+    fn write(self, dir: &Path) -> Result<FigureFile> {
+        let (png, svg) = render(&self.figure, &dir.join(&self.id))?;
+        Ok(FigureFile {
+            id: self.id,
+            caption: self.caption,
             png,
             svg,
-        });
-        Ok(())
-    };
+        })
+    }
+}
 
-    // Fig. 3: adhesion curves.
+/// Draws every figure the study has data for into `dir`, in the paper's order.
+pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<FigureFile>> {
+    std::fs::create_dir_all(dir)?;
+    let mut planned = vec![
+        adhesion_curves(scenario),
+        adhesion_limits(scenario),
+        gradient_profile(study, scenario),
+    ];
+    planned.extend(tube_figures(study, scenario));
+    planned.extend(group_figure(study));
+    planned.extend(controller_figures(study, scenario));
+    planned.into_iter().map(|p| p.write(dir)).collect()
+}
+
+/// Fig. 3: the adhesion curves with their peaks.
+fn adhesion_curves(scenario: &Scenario) -> Planned {
     let curves: Vec<Series> = RailCondition::ALL
         .iter()
         .enumerate()
@@ -132,7 +161,7 @@ pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<F
         curves,
     );
     p.series.extend(peaks);
-    emit(
+    Planned::new(
         "fig03_adhesion_curves",
         "Adhesion characteristic curves under the three rail conditions (Fig. 3).".into(),
         Figure {
@@ -141,9 +170,11 @@ pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<F
             columns: 1,
             panel_size: (900, 560),
         },
-    )?;
+    )
+}
 
-    // Fig. 4: adhesion limits vs characteristics.
+/// Fig. 4: adhesion limits against the locomotive characteristics.
+fn adhesion_limits(scenario: &Scenario) -> Planned {
     let loco = &scenario.locomotive;
     let speeds: Vec<f64> = (0..=800).map(|i| i as f64 * 0.1).collect();
     let mut tr = vec![line(
@@ -183,7 +214,7 @@ pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<F
             2,
         ));
     }
-    emit(
+    Planned::new(
         "fig04_adhesion_limits",
         "Maximum adhesion forces under the three rail conditions (dashed) against the SS4B traction and braking characteristics (solid) (Fig. 4).".into(),
         Figure {
@@ -195,9 +226,11 @@ pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<F
             columns: 2,
             panel_size: (760, 520),
         },
-    )?;
+    )
+}
 
-    // Fig. 5: gradient profile, with the stretch the runs covered.
+/// Fig. 5: the gradient profile, with the stretch the runs covered.
+fn gradient_profile(study: &Study, scenario: &Scenario) -> Planned {
     let steps = scenario.track.gradient_steps();
     let mut g = Vec::with_capacity(steps.len() * 2 + 1);
     for w in steps.windows(2) {
@@ -232,7 +265,7 @@ pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<F
         ));
     }
     p.y_range = Some((-4.6, 4.6));
-    emit(
+    Planned::new(
         "fig05_gradient_profile",
         format!(
             "Track gradient data: the synthetic profile `{}` (Fig. 5).",
@@ -244,9 +277,12 @@ pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<F
             columns: 1,
             panel_size: (1200, 450),
         },
-    )?;
+    )
+}
 
-    // Figs. 6–8: actual vs nominal with the tube, Tube-MPC, ρ = 1 (and the actual at ρ = 1.5).
+/// Figs. 6–8: actual against nominal with the tube, Tube-MPC, ρ = 1 (and the actual at ρ = 1.5).
+fn tube_figures(study: &Study, scenario: &Scenario) -> Vec<Planned> {
+    let mut planned = Vec::new();
     for (num, &c) in [6, 7, 8].iter().zip(RailCondition::ALL.iter()) {
         let Some(run) = study.get(ControllerKind::TubeMpc, c, 1.0) else {
             continue;
@@ -307,14 +343,18 @@ pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<F
                 panels.push(p);
             }
         }
-        emit(
-            &format!("fig{num:02}_tube_{}", c.name()),
+        planned.push(Planned::new(
+            format!("fig{num:02}_tube_{}", c.name()),
             format!("Actual and nominal trajectories relative to the error tube, {} rail, Tube-MPC (Fig. {num}); the vertical scale fits t ≥ {} s, the initial offsets (5 m, −0.5 m/s) are clipped.", c.label().to_lowercase(), scenario.metrics.steady_state_start_s),
             Figure { title: format!("Fig. {num} — error tube, {} rail", c.label().to_lowercase()), panels, columns: 2, panel_size: (760, 330) },
-        )?;
+        ));
     }
 
-    // Fig. 9: speed–position–time of the group, ρ = 1, Tube-MPC.
+    planned
+}
+
+/// Fig. 9: speed–position–time of the group, ρ = 1, Tube-MPC.
+fn group_figure(study: &Study) -> Option<Planned> {
     let mut panels = Vec::new();
     for &c in &study.config.conditions {
         let Some(run) = study.get(ControllerKind::TubeMpc, c, 1.0) else {
@@ -351,8 +391,8 @@ pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<F
             by_time,
         ));
     }
-    if !panels.is_empty() {
-        emit(
+    (!panels.is_empty()).then(|| {
+        Planned::new(
             "fig09_speed_position_time",
             "Speed–position–time trajectories of the group, Tube-MPC, ρ = 1 (Fig. 9).".into(),
             Figure {
@@ -361,10 +401,13 @@ pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<F
                 columns: 2,
                 panel_size: (760, 360),
             },
-        )?;
-    }
+        )
+    })
+}
 
-    // Figs. 10–12: adjacent-train errors of the three controllers.
+/// Figs. 10–12: adjacent-train errors of the three controllers.
+fn controller_figures(study: &Study, scenario: &Scenario) -> Vec<Planned> {
+    let mut planned = Vec::new();
     for (num, &c) in [10, 11, 12].iter().zip(RailCondition::ALL.iter()) {
         let mut panels = Vec::new();
         for &k in &[
@@ -422,11 +465,11 @@ pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<F
         if panels.is_empty() {
             continue;
         }
-        emit(
-            &format!("fig{num:02}_controllers_{}", c.name()),
+        planned.push(Planned::new(
+            format!("fig{num:02}_controllers_{}", c.name()),
             format!("Speed and spacing errors between train units under PID, MPC and Tube-MPC, {} rail, ρ = 1 (Fig. {num}); the vertical scale fits t ≥ {} s, the initial offsets are clipped.", c.label().to_lowercase(), scenario.metrics.steady_state_start_s),
             Figure { title: format!("Fig. {num} — controllers compared, {} rail", c.label().to_lowercase()), panels, columns: 2, panel_size: (760, 330) },
-        )?;
+        ));
     }
-    Ok(out)
+    planned
 }

@@ -1,8 +1,10 @@
 //! The report of a study: `report.md` with our tables beside the paper's, the figures (PNG and
 //! SVG), every table as CSV and the whole result as `results.json`. Files are written atomically.
 
+pub mod csv_tables;
 pub mod figures;
 pub mod markdown;
+pub mod paper;
 
 use anyhow::Result;
 use heavyhaul::experiments::study::Study;
@@ -105,11 +107,12 @@ pub struct ReportFiles {
 
 /// Writes the whole report of a study into `dir`.
 pub fn write_report(study: &Study, scenario: &Scenario, dir: &Path) -> Result<ReportFiles> {
+    let paper = paper::paper_reference()?;
     std::fs::create_dir_all(dir)?;
-    let tables = tables::build(study);
+    let tables = tables::build(study, &paper);
     let figs = figures::write_all(study, scenario, &dir.join("figures"))?;
     let settings = settings(study, scenario);
-    for (name, bytes) in markdown::tables_csv(&tables)? {
+    for (name, bytes) in csv_tables::tables_csv(&tables)? {
         write_atomic(&dir.join(name), &bytes)?;
     }
     let results = Results {
@@ -123,7 +126,7 @@ pub fn write_report(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Re
         &dir.join("results.json"),
         &serde_json::to_vec_pretty(&results)?,
     )?;
-    let md = markdown::report(study, &tables, &settings, &figs, dir);
+    let md = markdown::report(study, &tables, &settings, &paper, &figs, dir);
     let report_path = dir.join("report.md");
     write_atomic(&report_path, md.as_bytes())?;
     Ok(ReportFiles {

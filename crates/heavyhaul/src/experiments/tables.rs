@@ -1,10 +1,10 @@
 //! The paper's Tables 4–7 computed from a study, each row beside the paper's published value.
 
-use super::study::Study;
+use super::study::{Study, StudyRun};
 use crate::adhesion::RailCondition;
 use crate::control::ControllerKind;
 use crate::metrics::{MinMaxMean, TrackingErrors};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Table 4 entry: tube statistics of one follower (rates in %).
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
@@ -55,7 +55,7 @@ pub struct Table6Row {
     pub paper: MinMaxMean,
 }
 
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct ForceRow {
     pub max_traction_kn: f64,
     pub max_braking_kn: f64,
@@ -91,104 +91,177 @@ fn tube(s: f64, v: f64, rs: f64, rv: f64) -> TubeStats {
     }
 }
 
-/// Table 4 of the paper (ρ = 1.5), per condition and follower 2–4.
-pub fn paper_table4(c: RailCondition, train: usize) -> Option<TubeStats> {
-    let rows = match c {
-        RailCondition::Dry => [
-            tube(0.0, 19.25, 0.58, 2.06),
-            tube(13.22, 17.07, 1.25, 2.59),
-            tube(0.0, 18.52, 0.84, 2.29),
-        ],
-        RailCondition::Wet => [
-            tube(0.0, 19.25, 0.82, 1.96),
-            tube(0.0, 15.82, 0.45, 1.95),
-            tube(0.62, 16.65, 1.09, 2.07),
-        ],
-        RailCondition::Snow => [
-            tube(0.62, 19.46, 1.12, 1.98),
-            tube(0.0, 15.82, 0.51, 1.97),
-            tube(5.31, 17.79, 1.30, 4.57),
-        ],
-    };
-    (2..=4).contains(&train).then(|| rows[train - 2])
+/// The paper's published values, as typed rows of a data file (the binary embeds one); each
+/// table of [`build`] looks its paper column up here instead of hard-coding it.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PaperReference {
+    pub adhesion: Vec<PaperAdhesion>,
+    pub table4: Vec<PaperTubeStats>,
+    pub table5: Vec<PaperTrackingErrors>,
+    pub table6: Vec<PaperSolveTimes>,
+    pub table7: Vec<PaperForces>,
 }
 
-fn te(a: f64, b: f64, c: f64, d: f64) -> TrackingErrors {
-    TrackingErrors {
-        max_speed_error_mps: a,
-        mean_speed_error_mps: b,
-        max_spacing_error_m: c,
-        mean_spacing_error_m: d,
+/// The paper's adhesion force and disturbance bound η of one rail condition.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PaperAdhesion {
+    pub condition: RailCondition,
+    pub adhesion_force_kn: f64,
+    pub eta_mps2: f64,
+}
+
+/// One follower's row of the paper's Table 4.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PaperTubeStats {
+    pub condition: RailCondition,
+    pub train: usize,
+    pub rho: f64,
+    pub spacing_violation_rate_pct: f64,
+    pub speed_violation_rate_pct: f64,
+    pub max_spacing_ratio: f64,
+    pub max_speed_ratio: f64,
+}
+
+/// One (rail, controller, error type) row of the paper's Table 5.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PaperTrackingErrors {
+    pub condition: RailCondition,
+    pub controller: ControllerKind,
+    pub error_type: String,
+    pub max_speed_error_mps: f64,
+    pub mean_speed_error_mps: f64,
+    pub max_spacing_error_m: f64,
+    pub mean_spacing_error_m: f64,
+}
+
+/// One (controller, level) row of the paper's Table 6.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PaperSolveTimes {
+    pub controller: ControllerKind,
+    pub level: String,
+    pub min_s: f64,
+    pub max_s: f64,
+    pub mean_s: f64,
+}
+
+/// One rail condition's row of the paper's Table 7.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PaperForces {
+    pub condition: RailCondition,
+    pub max_traction_kn: f64,
+    pub max_braking_kn: f64,
+    pub adhesion_force_kn: f64,
+    pub min_spacing_m: f64,
+    pub actuator_violations: usize,
+}
+
+/// The two error types of Table 5, in the paper's order.
+pub const ERROR_TYPES: [&str; 2] = ["leader-referenced", "adjacent"];
+/// The two levels of Table 6.
+pub const SOLVE_LEVELS: [&str; 2] = ["single train", "train group"];
+/// The ρ at which the paper reports Table 4.
+pub const PAPER_TABLE4_RHO: f64 = 1.5;
+
+impl PaperReference {
+    pub fn adhesion(&self, c: RailCondition) -> Option<PaperAdhesion> {
+        self.adhesion.iter().find(|r| r.condition == c).copied()
     }
-}
 
-/// Table 5 of the paper: (leader-referenced, adjacent).
-pub fn paper_table5(c: RailCondition, k: ControllerKind) -> (TrackingErrors, TrackingErrors) {
-    use ControllerKind::*;
-    use RailCondition::*;
-    match (c, k) {
-        (Dry, Pid) => (
-            te(0.2053, 0.0404, 1.3847, 0.2907),
-            te(0.1731, 0.0407, 1.0756, 0.2816),
-        ),
-        (Dry, Mpc) => (
-            te(0.1508, 0.0294, 0.5807, 0.1117),
-            te(0.1380, 0.0273, 0.6098, 0.1323),
-        ),
-        (Dry, TubeMpc) => (
-            te(0.1130, 0.0163, 0.2299, 0.0601),
-            te(0.0568, 0.0109, 0.2937, 0.0831),
-        ),
-        (Wet, Pid) => (
-            te(0.1835, 0.0332, 1.0909, 0.2100),
-            te(0.1464, 0.0335, 0.7900, 0.1816),
-        ),
-        (Wet, Mpc) => (
-            te(0.1795, 0.0250, 0.4952, 0.1303),
-            te(0.1252, 0.0215, 0.4368, 0.0695),
-        ),
-        (Wet, TubeMpc) => (
-            te(0.0844, 0.0141, 0.1734, 0.0448),
-            te(0.0412, 0.0082, 0.1766, 0.0605),
-        ),
-        (Snow, Pid) => (
-            te(0.1534, 0.0327, 1.3470, 0.2572),
-            te(0.1488, 0.0344, 1.1277, 0.2642),
-        ),
-        (Snow, Mpc) => (
-            te(0.1531, 0.0187, 0.5955, 0.0674),
-            te(0.1171, 0.0166, 0.5955, 0.0786),
-        ),
-        (Snow, TubeMpc) => (
-            te(0.0854, 0.0105, 0.1856, 0.0535),
-            te(0.0385, 0.0064, 0.1885, 0.0872),
-        ),
+    /// Table 4 (ρ = 1.5 only), follower `train`.
+    pub fn table4(&self, c: RailCondition, train: usize, rho: f64) -> Option<TubeStats> {
+        self.table4
+            .iter()
+            .find(|r| r.condition == c && r.train == train && (r.rho - rho).abs() < 1e-12)
+            .map(|r| {
+                tube(
+                    r.spacing_violation_rate_pct,
+                    r.speed_violation_rate_pct,
+                    r.max_spacing_ratio,
+                    r.max_speed_ratio,
+                )
+            })
     }
-}
 
-/// Table 6 of the paper: (single train, train group), s.
-pub fn paper_table6(k: ControllerKind) -> Option<(MinMaxMean, MinMaxMean)> {
-    let m = |min, max, mean| MinMaxMean { min, max, mean };
-    match k {
-        ControllerKind::Mpc => Some((m(0.2085, 1.5430, 0.8117), m(0.6298, 4.3914, 2.4348))),
-        ControllerKind::TubeMpc => Some((m(0.3914, 1.3528, 0.9119), m(1.1745, 4.0473, 2.7356))),
-        ControllerKind::Pid => None,
+    pub fn table5(
+        &self,
+        c: RailCondition,
+        k: ControllerKind,
+        error: &str,
+    ) -> Option<TrackingErrors> {
+        self.table5
+            .iter()
+            .find(|r| r.condition == c && r.controller == k && r.error_type == error)
+            .map(|r| TrackingErrors {
+                max_speed_error_mps: r.max_speed_error_mps,
+                mean_speed_error_mps: r.mean_speed_error_mps,
+                max_spacing_error_m: r.max_spacing_error_m,
+                mean_spacing_error_m: r.mean_spacing_error_m,
+            })
     }
-}
 
-/// Table 7 of the paper (and its adhesion forces and 818.7 m minimum spacing).
-pub fn paper_table7(c: RailCondition) -> ForceRow {
-    let (t, b, a) = match c {
-        RailCondition::Dry => (330.44, 290.44, 524.73),
-        RailCondition::Wet => (293.92, 278.02, 293.92),
-        RailCondition::Snow => (173.11, 173.11, 173.11),
-    };
-    ForceRow {
-        max_traction_kn: t,
-        max_braking_kn: b,
-        adhesion_force_kn: a,
-        min_spacing_m: 818.7,
-        actuator_violations: 0,
+    pub fn table6(&self, k: ControllerKind, level: &str) -> Option<MinMaxMean> {
+        self.table6
+            .iter()
+            .find(|r| r.controller == k && r.level == level)
+            .map(|r| MinMaxMean {
+                min: r.min_s,
+                max: r.max_s,
+                mean: r.mean_s,
+            })
+    }
+
+    pub fn table7(&self, c: RailCondition) -> Option<ForceRow> {
+        self.table7
+            .iter()
+            .find(|r| r.condition == c)
+            .map(|r| ForceRow {
+                max_traction_kn: r.max_traction_kn,
+                max_braking_kn: r.max_braking_kn,
+                adhesion_force_kn: r.adhesion_force_kn,
+                min_spacing_m: r.min_spacing_m,
+                actuator_violations: r.actuator_violations,
+            })
+    }
+
+    /// Every paper cell the report prints that this reference lacks (empty when complete):
+    /// all rails for the adhesion summary and Tables 4, 5, 7, and MPC/Tube-MPC for Table 6.
+    pub fn missing_cells(&self) -> Vec<String> {
+        let mut missing = Vec::new();
+        for c in RailCondition::ALL {
+            let name = c.name();
+            if self.adhesion(c).is_none() {
+                missing.push(format!("adhesion {name}"));
+            }
+            for train in 2..=4 {
+                if self.table4(c, train, PAPER_TABLE4_RHO).is_none() {
+                    missing.push(format!("table4 {name} train {train}"));
+                }
+            }
+            for k in ControllerKind::ALL {
+                for e in ERROR_TYPES {
+                    if self.table5(c, k, e).is_none() {
+                        missing.push(format!("table5 {name} {} {e}", k.name()));
+                    }
+                }
+            }
+            if self.table7(c).is_none() {
+                missing.push(format!("table7 {name}"));
+            }
+        }
+        for k in [ControllerKind::Mpc, ControllerKind::TubeMpc] {
+            for level in SOLVE_LEVELS {
+                if self.table6(k, level).is_none() {
+                    missing.push(format!("table6 {} {level}", k.name()));
+                }
+            }
+        }
+        missing
     }
 }
 
@@ -200,112 +273,25 @@ fn reduction(base: f64, ours: f64) -> f64 {
     }
 }
 
-/// Builds every table the study has data for.
-pub fn build(study: &Study) -> Tables {
-    let mut t4 = Vec::new();
-    let mut t5 = Vec::new();
-    let mut red = Vec::new();
-    let mut t7 = Vec::new();
+/// Builds every table the study has data for, each row beside `paper`'s value (missing
+/// paper cells read as zero: check [`PaperReference::missing_cells`] first).
+pub fn build(study: &Study, paper: &PaperReference) -> Tables {
+    let mut tables = Tables {
+        table4: Vec::new(),
+        table5: Vec::new(),
+        table5_reductions: Vec::new(),
+        table6: Vec::new(),
+        table6_condition: String::new(),
+        table7: Vec::new(),
+    };
     for &c in &study.config.conditions {
-        for &rho in &study.config.rhos {
-            if let Some(run) = study.get(ControllerKind::TubeMpc, c, rho) {
-                for f in &run.metrics.followers {
-                    t4.push(Table4Row {
-                        condition: c.name().into(),
-                        train: f.train,
-                        rho,
-                        ours: tube(
-                            100.0 * f.spacing_tube_violation_rate,
-                            100.0 * f.speed_tube_violation_rate,
-                            f.max_spacing_tube_ratio,
-                            f.max_speed_tube_ratio,
-                        ),
-                        paper: if (rho - 1.5).abs() < 1e-12 {
-                            paper_table4(c, f.train)
-                        } else {
-                            None
-                        },
-                    });
-                }
-            }
-        }
-        for &k in &study.config.controllers {
-            if let Some(run) = study.get(k, c, 1.0) {
-                let (plr, padj) = paper_table5(c, k);
-                t5.push(Table5Row {
-                    condition: c.name().into(),
-                    controller: k.name().into(),
-                    error_type: "leader-referenced".into(),
-                    ours: run.metrics.leader_referenced,
-                    paper: plr,
-                });
-                t5.push(Table5Row {
-                    condition: c.name().into(),
-                    controller: k.name().into(),
-                    error_type: "adjacent".into(),
-                    ours: run.metrics.adjacent,
-                    paper: padj,
-                });
-            }
-        }
+        tables.table4.extend(table4_rows(study, paper, c));
+        tables.table5.extend(table5_rows(study, paper, c));
         if let Some(tm) = study.get(ControllerKind::TubeMpc, c, 1.0) {
-            for base in [ControllerKind::Pid, ControllerKind::Mpc] {
-                let Some(b) = study.get(base, c, 1.0) else {
-                    continue;
-                };
-                let (plr_t, padj_t) = paper_table5(c, ControllerKind::TubeMpc);
-                let (plr_b, padj_b) = paper_table5(c, base);
-                for (kind, ours_t, ours_b, pt, pb) in [
-                    (
-                        "adjacent",
-                        tm.metrics.adjacent,
-                        b.metrics.adjacent,
-                        padj_t,
-                        padj_b,
-                    ),
-                    (
-                        "leader-referenced",
-                        tm.metrics.leader_referenced,
-                        b.metrics.leader_referenced,
-                        plr_t,
-                        plr_b,
-                    ),
-                ] {
-                    red.push(Reduction {
-                        condition: c.name().into(),
-                        error_type: kind.into(),
-                        baseline: base.name().into(),
-                        ours_max_speed_pct: reduction(
-                            ours_b.max_speed_error_mps,
-                            ours_t.max_speed_error_mps,
-                        ),
-                        ours_max_spacing_pct: reduction(
-                            ours_b.max_spacing_error_m,
-                            ours_t.max_spacing_error_m,
-                        ),
-                        paper_max_speed_pct: reduction(
-                            pb.max_speed_error_mps,
-                            pt.max_speed_error_mps,
-                        ),
-                        paper_max_spacing_pct: reduction(
-                            pb.max_spacing_error_m,
-                            pt.max_spacing_error_m,
-                        ),
-                    });
-                }
-            }
-            let m = &tm.metrics;
-            t7.push(Table7Row {
-                condition: c.name().into(),
-                ours: ForceRow {
-                    max_traction_kn: m.max_traction_kn,
-                    max_braking_kn: m.max_braking_kn,
-                    adhesion_force_kn: m.adhesion_force_limit_kn,
-                    min_spacing_m: m.min_spacing_m,
-                    actuator_violations: m.actuator_violations,
-                },
-                paper: paper_table7(c),
-            });
+            tables
+                .table5_reductions
+                .extend(reduction_rows(study, paper, c, tm));
+            tables.table7.push(table7_row(paper, c, tm));
         }
     }
     let t6_cond = if study.config.conditions.contains(&RailCondition::Dry) {
@@ -313,30 +299,141 @@ pub fn build(study: &Study) -> Tables {
     } else {
         study.config.conditions[0]
     };
-    let mut t6 = Vec::new();
-    for k in [ControllerKind::Mpc, ControllerKind::TubeMpc] {
-        if let (Some(run), Some((ps, pg))) = (study.get(k, t6_cond, 1.0), paper_table6(k)) {
-            let st = &run.metrics.solve_time_s;
-            t6.push(Table6Row {
-                controller: k.name().into(),
-                level: "single train".into(),
-                ours: st.per_train,
-                paper: ps,
-            });
-            t6.push(Table6Row {
-                controller: k.name().into(),
-                level: "train group".into(),
-                ours: st.per_group_step,
-                paper: pg,
+    tables.table6 = table6_rows(study, paper, t6_cond);
+    tables.table6_condition = t6_cond.name().into();
+    tables
+}
+
+/// Table 4: Tube-MPC's followers at every ρ; the paper's column only at its ρ.
+fn table4_rows(study: &Study, paper: &PaperReference, c: RailCondition) -> Vec<Table4Row> {
+    let mut rows = Vec::new();
+    for &rho in &study.config.rhos {
+        let Some(run) = study.get(ControllerKind::TubeMpc, c, rho) else {
+            continue;
+        };
+        for f in &run.metrics.followers {
+            rows.push(Table4Row {
+                condition: c.name().into(),
+                train: f.train,
+                rho,
+                ours: tube(
+                    100.0 * f.spacing_tube_violation_rate,
+                    100.0 * f.speed_tube_violation_rate,
+                    f.max_spacing_tube_ratio,
+                    f.max_speed_tube_ratio,
+                ),
+                paper: paper.table4(c, f.train, rho),
             });
         }
     }
-    Tables {
-        table4: t4,
-        table5: t5,
-        table5_reductions: red,
-        table6: t6,
-        table6_condition: t6_cond.name().into(),
-        table7: t7,
+    rows
+}
+
+/// Table 5: both error types of every controller at ρ = 1.
+fn table5_rows(study: &Study, paper: &PaperReference, c: RailCondition) -> Vec<Table5Row> {
+    let mut rows = Vec::new();
+    for &k in &study.config.controllers {
+        let Some(run) = study.get(k, c, 1.0) else {
+            continue;
+        };
+        for (error_type, ours) in [
+            (ERROR_TYPES[0], run.metrics.leader_referenced),
+            (ERROR_TYPES[1], run.metrics.adjacent),
+        ] {
+            rows.push(Table5Row {
+                condition: c.name().into(),
+                controller: k.name().into(),
+                error_type: error_type.into(),
+                ours,
+                paper: paper.table5(c, k, error_type).unwrap_or_default(),
+            });
+        }
     }
+    rows
+}
+
+/// Tube-MPC's reductions of the maximum errors against PID and MPC, ours and the paper's.
+fn reduction_rows(
+    study: &Study,
+    paper: &PaperReference,
+    c: RailCondition,
+    tm: &StudyRun,
+) -> Vec<Reduction> {
+    let mut rows = Vec::new();
+    for base in [ControllerKind::Pid, ControllerKind::Mpc] {
+        let Some(b) = study.get(base, c, 1.0) else {
+            continue;
+        };
+        for (kind, ours_t, ours_b) in [
+            ("adjacent", tm.metrics.adjacent, b.metrics.adjacent),
+            (
+                "leader-referenced",
+                tm.metrics.leader_referenced,
+                b.metrics.leader_referenced,
+            ),
+        ] {
+            let pt = paper
+                .table5(c, ControllerKind::TubeMpc, kind)
+                .unwrap_or_default();
+            let pb = paper.table5(c, base, kind).unwrap_or_default();
+            rows.push(Reduction {
+                condition: c.name().into(),
+                error_type: kind.into(),
+                baseline: base.name().into(),
+                ours_max_speed_pct: reduction(
+                    ours_b.max_speed_error_mps,
+                    ours_t.max_speed_error_mps,
+                ),
+                ours_max_spacing_pct: reduction(
+                    ours_b.max_spacing_error_m,
+                    ours_t.max_spacing_error_m,
+                ),
+                paper_max_speed_pct: reduction(pb.max_speed_error_mps, pt.max_speed_error_mps),
+                paper_max_spacing_pct: reduction(pb.max_spacing_error_m, pt.max_spacing_error_m),
+            });
+        }
+    }
+    rows
+}
+
+/// Table 7: Tube-MPC's forces and spacing at ρ = 1.
+fn table7_row(paper: &PaperReference, c: RailCondition, tm: &StudyRun) -> Table7Row {
+    let m = &tm.metrics;
+    Table7Row {
+        condition: c.name().into(),
+        ours: ForceRow {
+            max_traction_kn: m.max_traction_kn,
+            max_braking_kn: m.max_braking_kn,
+            adhesion_force_kn: m.adhesion_force_limit_kn,
+            min_spacing_m: m.min_spacing_m,
+            actuator_violations: m.actuator_violations,
+        },
+        paper: paper.table7(c).unwrap_or_default(),
+    }
+}
+
+/// Table 6: solve times of the optimising controllers on one rail condition, for the
+/// controllers the paper timed.
+fn table6_rows(study: &Study, paper: &PaperReference, c: RailCondition) -> Vec<Table6Row> {
+    let mut rows = Vec::new();
+    for k in [ControllerKind::Mpc, ControllerKind::TubeMpc] {
+        let Some(run) = study.get(k, c, 1.0) else {
+            continue;
+        };
+        let st = &run.metrics.solve_time_s;
+        for (level, ours) in [
+            (SOLVE_LEVELS[0], st.per_train),
+            (SOLVE_LEVELS[1], st.per_group_step),
+        ] {
+            if let Some(p) = paper.table6(k, level) {
+                rows.push(Table6Row {
+                    controller: k.name().into(),
+                    level: level.into(),
+                    ours,
+                    paper: p,
+                });
+            }
+        }
+    }
+    rows
 }
