@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use heavyhaul_plot::{render, render_rgb, render_svg, Band, Figure, Panel, Series, PALETTE};
+use heavyhaul_plot::{render, render_rgb, render_svg, Band, Error, Figure, Panel, Series, PALETTE};
 
 fn demo_figure() -> Figure {
     let t: Vec<f64> = (0..500).map(|i| i as f64 * 0.2).collect();
@@ -260,9 +260,24 @@ fn empty_or_non_finite_data_is_an_error() {
         "no files written for bad input"
     );
 
+    // Errors say which panel is at fault, and why.
+    let fig = Figure::new("t", 1)
+        .with_panel(ok_panel())
+        .with_panel(Panel::new("second", "x", "y"));
+    let err = render_svg(&fig).unwrap_err();
+    assert!(
+        matches!(&err, Error::Panel { panel: 2, title, .. } if title == "second"),
+        "{err:?}"
+    );
+    assert_eq!(
+        err.to_string(),
+        "panel 2 (\"second\"): panel has no series and no bands"
+    );
+
     // I/O failure is an error too.
     let fig = Figure::new("t", 1).with_panel(ok_panel());
-    assert!(render(&fig, Path::new("/nonexistent-dir/for/sure/plot")).is_err());
+    let err = render(&fig, Path::new("/nonexistent-dir/for/sure/plot")).unwrap_err();
+    assert!(matches!(err, Error::Write { .. }), "{err:?}");
 
     // Partly non-finite, constant and single-point data are fine.
     let fig = Figure::new("", 3)
