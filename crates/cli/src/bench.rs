@@ -108,8 +108,8 @@ fn row(
 /// Real programs of a controller on a condition, with the warm starts they were solved from:
 /// every 5th step of a 600-step run.
 fn capture(s: &Scenario, c: ControllerKind, cond: RailCondition) -> Result<Vec<CapturedSolve>> {
-    let mut spec = RunSpec::new(c, cond);
-    spec.steps = Some(600.min(s.steps()));
+    let mut spec = RunSpec::new(s, c, cond);
+    spec.steps = 600.min(s.steps());
     spec.capture_problems_every = Some(5);
     spec.record_timing = false;
     Ok(run(s, spec)?.captured_problems)
@@ -205,7 +205,7 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
         };
         let mut timed = Vec::with_capacity(runs);
         for _ in 0..runs {
-            let spec = RunSpec::new(ControllerKind::TubeMpc, RailCondition::Dry);
+            let spec = RunSpec::new(&sc, ControllerKind::TubeMpc, RailCondition::Dry);
             let t0 = Instant::now();
             let r = run(&sc, spec)?;
             timed.push((t0.elapsed().as_secs_f64(), r));
@@ -237,8 +237,8 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
     for n in [4usize, 16, 64, 256] {
         let steps = 30;
         let sc = scaled(s, n, steps)?;
-        let mut spec = RunSpec::new(ControllerKind::TubeMpc, RailCondition::Dry);
-        spec.steps = Some(steps);
+        let mut spec = RunSpec::new(&sc, ControllerKind::TubeMpc, RailCondition::Dry);
+        spec.steps = steps;
         let r = run(&sc, spec)?;
         let mut t: Vec<f64> = r.step_times_s[5..].to_vec();
         rows.push(row(

@@ -2,6 +2,8 @@
 //! adjacent tracking errors (Table 5), solve times (Table 6), forces, limits and spacing
 //! (Table 7), and the counts of safety, actuator and solver events.
 
+use crate::adhesion::RailCondition;
+use crate::control::ControllerKind;
 use crate::sim::record::Row;
 use crate::sim::{RunCounters, RunResult};
 use serde::Serialize;
@@ -67,8 +69,8 @@ pub struct Window {
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Metrics {
-    pub controller: String,
-    pub condition: String,
+    pub controller: ControllerKind,
+    pub condition: RailCondition,
     pub rho: f64,
     pub seed: u64,
     pub eta_mps2: f64,
@@ -212,8 +214,8 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
         .collect();
     let f = &followers;
     Metrics {
-        controller: run.spec.controller.name().to_string(),
-        condition: run.spec.condition.name().to_string(),
+        controller: run.spec.controller,
+        condition: run.spec.condition,
         rho: run.rho,
         seed: run.seed,
         eta_mps2: run.design.eta_mps2,

@@ -6,6 +6,7 @@ use heavyhaul::adhesion::summary::{summarise, SummaryInputs};
 use heavyhaul::adhesion::{EtaSpeedRange, Locomotive, RailCondition};
 use heavyhaul::output::write_atomic;
 use heavyhaul::scenario::{self, Scenario};
+use heavyhaul::sim::Overrides;
 use heavyhaul::track::{load::write_track_csv, synthetic};
 use heavyhaul::units::kmh_to_mps;
 use std::path::Path;
@@ -25,22 +26,10 @@ pub fn dispatch(cmd: Command) -> Result<()> {
         Command::Montecarlo {
             scenario,
             runs,
-            rho,
-            controller,
-            condition,
+            overrides,
             jobs,
-            steps,
             out,
-        } => montecarlo(
-            &scenario,
-            runs,
-            rho,
-            &controller,
-            condition.as_deref(),
-            jobs,
-            steps,
-            out.as_deref(),
-        ),
+        } => montecarlo(&scenario, runs, (&overrides).into(), jobs, out.as_deref()),
         Command::Bench {
             scenario,
             json,
@@ -48,23 +37,10 @@ pub fn dispatch(cmd: Command) -> Result<()> {
         } => bench(&scenario, json, quick),
         Command::Run {
             scenario,
-            controller,
-            condition,
-            rho,
-            seed,
-            solver,
+            overrides,
             out,
             no_timing,
-        } => run(
-            &scenario,
-            &controller,
-            condition.as_deref(),
-            rho,
-            seed,
-            solver.as_deref(),
-            &out,
-            no_timing,
-        ),
+        } => run(&scenario, (&overrides).into(), &out, no_timing),
     }
 }
 
@@ -188,44 +164,18 @@ fn bad_arg(flag: &str, msg: String) -> anyhow::Error {
     ))
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run(
-    path: &Path,
-    controller: &str,
-    condition: Option<&str>,
-    rho: Option<f64>,
-    seed: Option<u64>,
-    solver: Option<&str>,
-    out: &Path,
-    no_timing: bool,
-) -> Result<()> {
-    let mut s = load(path)?;
-    let controller: heavyhaul::control::ControllerKind = controller
-        .parse()
-        .map_err(|e: String| bad_arg("--controller", e))?;
-    let condition = match condition {
-        Some(c) => c.parse().map_err(|e: String| bad_arg("--condition", e))?,
-        None => s.condition,
-    };
-    if let Some(r) = rho {
-        if !(r.is_finite() && (0.0..=100.0).contains(&r)) {
-            return Err(bad_arg(
-                "--rho",
-                format!("value `{r}` must lie in [0, 100]"),
-            ));
-        }
-    }
-    if let Some(b) = solver {
-        s.control.solver = b
-            .parse()
-            .map_err(|e: heavyhaul::solver::ParseBackendError| {
-                bad_arg("--solver", e.to_string())
-            })?;
-    }
+/// The command line's overrides checked against the scenario, with the flags' names in the
+/// messages.
+fn check_overrides(s: &Scenario, o: &Overrides) -> Result<()> {
+    o.validate_as(s, "command line", |field| format!("--{field}"))
+        .map_err(|e| anyhow::Error::new(heavyhaul::error::Error::Input(e)))
+}
+
+fn run(path: &Path, overrides: Overrides, out: &Path, no_timing: bool) -> Result<()> {
+    let s = load(path)?;
+    check_overrides(&s, &overrides)?;
     check_consistency(path, &s)?;
-    let mut spec = heavyhaul::sim::RunSpec::new(controller, condition);
-    spec.rho = rho;
-    spec.seed = seed;
+    let mut spec = overrides.resolve(&s);
     spec.record_timing = !no_timing;
     let result = heavyhaul::sim::run(&s, spec)?;
     let metrics = heavyhaul::metrics::compute(&result, s.metrics.steady_state_start_s);
@@ -234,7 +184,7 @@ fn run(
     if !result.events.is_empty() {
         let mut kinds: std::collections::BTreeMap<&str, usize> = std::collections::BTreeMap::new();
         for e in &result.events {
-            *kinds.entry(e.kind.as_str()).or_default() += 1;
+            *kinds.entry(e.kind.name()).or_default() += 1;
         }
         let list: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} ×{n}")).collect();
         eprintln!(
@@ -251,16 +201,9 @@ fn run(
     Ok(())
 }
 
-fn parse_condition(flag: &str, c: &str) -> Result<heavyhaul::adhesion::RailCondition> {
-    c.parse().map_err(|e: String| bad_arg(flag, e))
-}
-
-fn check_jobs_steps(jobs: Option<usize>, steps: Option<usize>) -> Result<()> {
+fn check_jobs(jobs: Option<usize>) -> Result<()> {
     if jobs == Some(0) {
         return Err(bad_arg("--jobs", "value `0` must be at least 1".into()));
-    }
-    if steps == Some(0) {
-        return Err(bad_arg("--steps", "value `0` must be at least 1".into()));
     }
     Ok(())
 }
@@ -269,34 +212,25 @@ fn reproduce(
     out: &Path,
     scenario: &Path,
     jobs: Option<usize>,
-    conditions: Option<Vec<String>>,
+    conditions: Option<Vec<super::ConditionArg>>,
     steps: Option<usize>,
 ) -> Result<()> {
-    check_jobs_steps(jobs, steps)?;
+    check_jobs(jobs)?;
     let s = load(scenario)?;
+    let overrides = Overrides {
+        steps,
+        ..Overrides::default()
+    };
+    check_overrides(&s, &overrides)?;
     check_consistency(scenario, &s)?;
-    if let Some(n) = steps {
-        if n > s.steps() {
-            return Err(bad_arg(
-                "--steps",
-                format!(
-                    "value `{n}` exceeds the scenario's {} steps (scenario.duration_s)",
-                    s.steps()
-                ),
-            ));
-        }
-    }
     let mut cfg = heavyhaul::experiments::study::StudyConfig {
         jobs,
-        steps,
+        overrides,
         progress: crate::progress::terminal_bar(),
         ..Default::default()
     };
     if let Some(list) = conditions {
-        cfg.conditions = list
-            .iter()
-            .map(|c| parse_condition("--conditions", c))
-            .collect::<Result<Vec<_>>>()?;
+        cfg.conditions = list.into_iter().map(Into::into).collect();
     }
     let study = heavyhaul::experiments::study::run_study(&s, cfg)?;
     let files = crate::report::write_report(&study, &s, out)?;
@@ -321,43 +255,23 @@ fn reproduce(
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
 fn montecarlo(
     path: &Path,
     runs: usize,
-    rho: Option<f64>,
-    controller: &str,
-    condition: Option<&str>,
+    overrides: Overrides,
     jobs: Option<usize>,
-    steps: Option<usize>,
     out: Option<&Path>,
 ) -> Result<()> {
-    check_jobs_steps(jobs, steps)?;
+    check_jobs(jobs)?;
     if runs == 0 {
         return Err(bad_arg("--runs", "value `0` must be at least 1".into()));
     }
     let s = load(path)?;
+    check_overrides(&s, &overrides)?;
     check_consistency(path, &s)?;
-    let controller: heavyhaul::control::ControllerKind = controller
-        .parse()
-        .map_err(|e: String| bad_arg("--controller", e))?;
-    let condition = match condition {
-        Some(c) => parse_condition("--condition", c)?,
-        None => s.condition,
-    };
-    let rho = rho.unwrap_or(s.disturbance.rho);
-    if !(rho.is_finite() && (0.0..=100.0).contains(&rho)) {
-        return Err(bad_arg(
-            "--rho",
-            format!("value `{rho}` must lie in [0, 100]"),
-        ));
-    }
     let cfg = heavyhaul::experiments::montecarlo::CampaignConfig {
         runs,
-        controller,
-        condition,
-        rho,
-        steps,
+        overrides,
         jobs,
         progress: crate::progress::terminal_bar(),
     };

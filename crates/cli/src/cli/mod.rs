@@ -2,7 +2,11 @@
 
 mod commands;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use heavyhaul::adhesion::RailCondition;
+use heavyhaul::control::ControllerKind;
+use heavyhaul::sim::Overrides;
+use heavyhaul::solver::Backend;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -42,21 +46,8 @@ pub enum Command {
     Run {
         /// The scenario file (TOML).
         scenario: PathBuf,
-        /// tube-mpc, mpc or pid.
-        #[arg(long, default_value = "tube-mpc")]
-        controller: String,
-        /// dry, wet or snow (default: the scenario's).
-        #[arg(long)]
-        condition: Option<String>,
-        /// Actual-to-design disturbance ratio (default: the scenario's).
-        #[arg(long)]
-        rho: Option<f64>,
-        /// Seed (default: the scenario's).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Solver backend: fast or clarabel (default: the scenario's).
-        #[arg(long)]
-        solver: Option<String>,
+        #[command(flatten)]
+        overrides: OverrideArgs,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
@@ -76,8 +67,8 @@ pub enum Command {
         #[arg(long)]
         jobs: Option<usize>,
         /// Only these rail conditions (comma-separated: dry,wet,snow).
-        #[arg(long, value_delimiter = ',')]
-        conditions: Option<Vec<String>>,
+        #[arg(long, value_enum, value_delimiter = ',')]
+        conditions: Option<Vec<ConditionArg>>,
         /// Shorter runs: this many steps instead of the scenario's duration.
         #[arg(long)]
         steps: Option<usize>,
@@ -89,21 +80,11 @@ pub enum Command {
         /// Number of runs.
         #[arg(long)]
         runs: usize,
-        /// Actual-to-design disturbance ratio (default: the scenario's).
-        #[arg(long)]
-        rho: Option<f64>,
-        /// tube-mpc, mpc or pid.
-        #[arg(long, default_value = "tube-mpc")]
-        controller: String,
-        /// dry, wet or snow (default: the scenario's).
-        #[arg(long)]
-        condition: Option<String>,
+        #[command(flatten)]
+        overrides: OverrideArgs,
         /// Parallel runs (default: one per core).
         #[arg(long)]
         jobs: Option<usize>,
-        /// Shorter runs: this many steps instead of the scenario's duration.
-        #[arg(long)]
-        steps: Option<usize>,
         /// Also write montecarlo.json (distributions) and runs.csv (per-run metrics) here.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -130,6 +111,102 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+/// What `run` and `montecarlo` may change of the scenario (the library's `Overrides`).
+#[derive(Args, Debug, Clone)]
+pub struct OverrideArgs {
+    /// The follower controller.
+    #[arg(long, value_enum, default_value = "tube-mpc")]
+    pub controller: ControllerArg,
+    /// Rail condition (default: the scenario's).
+    #[arg(long, value_enum)]
+    pub condition: Option<ConditionArg>,
+    /// Actual-to-design disturbance ratio (default: the scenario's).
+    #[arg(long)]
+    pub rho: Option<f64>,
+    /// Seed (default: the scenario's); montecarlo derives each run's seed from it.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Solver backend (default: the scenario's).
+    #[arg(long, value_enum, ignore_case = true)]
+    pub solver: Option<BackendArg>,
+    /// Shorter runs: this many steps instead of the scenario's duration.
+    #[arg(long)]
+    pub steps: Option<usize>,
+}
+
+impl From<&OverrideArgs> for Overrides {
+    fn from(a: &OverrideArgs) -> Self {
+        Overrides {
+            condition: a.condition.map(Into::into),
+            rho: a.rho,
+            seed: a.seed,
+            solver: a.solver.map(Into::into),
+            controller: Some(a.controller.into()),
+            steps: a.steps,
+        }
+    }
+}
+
+/// The follower controllers, as the command line spells them.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerArg {
+    /// Adhesion-dependent Tube-MPC (the paper's).
+    #[value(alias = "tube_mpc", alias = "tubempc")]
+    TubeMpc,
+    /// Standard MPC.
+    Mpc,
+    /// PID with the same feed-forward.
+    Pid,
+}
+
+impl From<ControllerArg> for ControllerKind {
+    fn from(a: ControllerArg) -> Self {
+        match a {
+            ControllerArg::TubeMpc => ControllerKind::TubeMpc,
+            ControllerArg::Mpc => ControllerKind::Mpc,
+            ControllerArg::Pid => ControllerKind::Pid,
+        }
+    }
+}
+
+/// The rail conditions of Table 3.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConditionArg {
+    Dry,
+    Wet,
+    /// Rain or snow.
+    #[value(alias = "rain", alias = "rain_snow")]
+    Snow,
+}
+
+impl From<ConditionArg> for RailCondition {
+    fn from(a: ConditionArg) -> Self {
+        match a {
+            ConditionArg::Dry => RailCondition::Dry,
+            ConditionArg::Wet => RailCondition::Wet,
+            ConditionArg::Snow => RailCondition::Snow,
+        }
+    }
+}
+
+/// The solver backends (the solver crate does not depend on clap).
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackendArg {
+    /// The structure-exploiting interior-point method.
+    Fast,
+    /// Clarabel (reference).
+    Clarabel,
+}
+
+impl From<BackendArg> for Backend {
+    fn from(a: BackendArg) -> Self {
+        match a {
+            BackendArg::Fast => Backend::Fast,
+            BackendArg::Clarabel => Backend::Clarabel,
+        }
+    }
 }
 
 /// Runs the command line; returns the process exit code (0 ok, 1 failure, 2 bad input).

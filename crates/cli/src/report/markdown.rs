@@ -130,7 +130,7 @@ pub fn report(study: &Study, t: &Tables, s: &Settings, figs: &[FigureFile], dir:
         .map(|r| {
             let p = r.paper;
             vec![
-                label(&r.condition).to_string(),
+                r.condition.label().to_string(),
                 format!("Train {}", r.train),
                 r.rho.to_string(),
                 f2(r.ours.spacing_violation_rate_pct),
@@ -219,8 +219,8 @@ pub fn report(study: &Study, t: &Tables, s: &Settings, figs: &[FigureFile], dir:
         .iter()
         .map(|r| {
             vec![
-                label(&r.condition).to_string(),
-                ctrl_label(&r.controller).to_string(),
+                r.condition.label().to_string(),
+                r.controller.label().to_string(),
                 r.error_type.clone(),
                 f4(r.ours.max_speed_error_mps),
                 f4(r.paper.max_speed_error_mps),
@@ -255,9 +255,9 @@ pub fn report(study: &Study, t: &Tables, s: &Settings, figs: &[FigureFile], dir:
         .iter()
         .map(|r| {
             vec![
-                label(&r.condition).to_string(),
+                r.condition.label().to_string(),
                 r.error_type.clone(),
-                ctrl_label(&r.baseline).to_string(),
+                r.baseline.label().to_string(),
                 f2(r.ours_max_speed_pct),
                 f2(r.paper_max_speed_pct),
                 f2(r.ours_max_spacing_pct),
@@ -291,7 +291,7 @@ pub fn report(study: &Study, t: &Tables, s: &Settings, figs: &[FigureFile], dir:
         .iter()
         .map(|r| {
             vec![
-                ctrl_label(&r.controller).to_string(),
+                r.controller.label().to_string(),
                 r.level.clone(),
                 format!("{:.3e}", r.ours.min),
                 f4(r.paper.min),
@@ -325,7 +325,7 @@ pub fn report(study: &Study, t: &Tables, s: &Settings, figs: &[FigureFile], dir:
         .iter()
         .map(|r| {
             vec![
-                label(&r.condition).to_string(),
+                r.condition.label().to_string(),
                 f2(r.ours.max_traction_kn),
                 f2(r.paper.max_traction_kn),
                 f2(r.ours.max_braking_kn),
@@ -373,7 +373,7 @@ fn ordering_paragraph(t: &Tables) -> String {
     let get = |c: &str, k: &str, e: &str| {
         t.table5
             .iter()
-            .find(|r| r.condition == c && r.controller == k && r.error_type == e)
+            .find(|r| r.condition.name() == c && r.controller.name() == k && r.error_type == e)
             .map(|r| r.ours)
     };
     let mut holds = Vec::new();
@@ -507,7 +507,7 @@ pub fn tables_csv(t: &Tables) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
             p.as_ref().map_or(String::new(), |p| f(p).to_string())
         };
         w.write_record([
-            r.condition.clone(),
+            r.condition.to_string(),
             r.train.to_string(),
             r.rho.to_string(),
             r.ours.spacing_violation_rate_pct.to_string(),
@@ -537,8 +537,8 @@ pub fn tables_csv(t: &Tables) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
     ])?;
     for r in &t.table5 {
         w.write_record([
-            r.condition.clone(),
-            r.controller.clone(),
+            r.condition.to_string(),
+            r.controller.to_string(),
             r.error_type.clone(),
             r.ours.max_speed_error_mps.to_string(),
             r.ours.mean_speed_error_mps.to_string(),
@@ -563,9 +563,9 @@ pub fn tables_csv(t: &Tables) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
     ])?;
     for r in &t.table5_reductions {
         w.write_record([
-            r.condition.clone(),
+            r.condition.to_string(),
             r.error_type.clone(),
-            r.baseline.clone(),
+            r.baseline.to_string(),
             r.ours_max_speed_pct.to_string(),
             r.ours_max_spacing_pct.to_string(),
             r.paper_max_speed_pct.to_string(),
@@ -586,7 +586,7 @@ pub fn tables_csv(t: &Tables) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
     ])?;
     for r in &t.table6 {
         w.write_record([
-            r.controller.clone(),
+            r.controller.to_string(),
             r.level.clone(),
             r.ours.min.to_string(),
             r.ours.max.to_string(),
@@ -612,7 +612,7 @@ pub fn tables_csv(t: &Tables) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
     ])?;
     for r in &t.table7 {
         w.write_record([
-            r.condition.clone(),
+            r.condition.to_string(),
             r.ours.max_traction_kn.to_string(),
             r.ours.max_braking_kn.to_string(),
             r.ours.adhesion_force_kn.to_string(),

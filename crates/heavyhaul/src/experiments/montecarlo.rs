@@ -7,16 +7,15 @@ use crate::control::ControllerKind;
 use crate::error::Result;
 use crate::metrics::{compute, Metrics};
 use crate::scenario::Scenario;
-use crate::sim::{disturbance::stream_seed, run, RunSpec};
+use crate::sim::{disturbance::stream_seed, run, Overrides, RunSpec};
 use serde::Serialize;
 
 #[derive(Debug, Clone)]
 pub struct CampaignConfig {
     pub runs: usize,
-    pub controller: ControllerKind,
-    pub condition: RailCondition,
-    pub rho: f64,
-    pub steps: Option<usize>,
+    /// Controller, condition, ρ, solver and steps of every run; the seed is the base from which
+    /// each run's seed is derived.
+    pub overrides: Overrides,
     pub jobs: Option<usize>,
     pub progress: ProgressHandle,
 }
@@ -61,8 +60,8 @@ pub struct MetricDistribution {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Campaign {
-    pub controller: String,
-    pub condition: String,
+    pub controller: ControllerKind,
+    pub condition: RailCondition,
     pub rho: f64,
     pub runs: usize,
     pub base_seed: u64,
@@ -129,19 +128,16 @@ const METRICS: &[(&str, Getter)] = &[
 ];
 
 pub fn run_campaign(scenario: &Scenario, cfg: &CampaignConfig) -> Result<Campaign> {
+    let base = cfg.overrides.run_spec(scenario)?;
     let seeds: Vec<u64> = (0..cfg.runs as u64)
-        .map(|k| stream_seed(scenario.seed, 1000 + k))
+        .map(|k| stream_seed(base.seed, 1000 + k))
         .collect();
     let metrics = map_jobs(
         &seeds,
         cfg.jobs,
         &cfg.progress,
         |&seed| {
-            let mut spec = RunSpec::new(cfg.controller, cfg.condition);
-            spec.rho = Some(cfg.rho);
-            spec.seed = Some(seed);
-            spec.steps = cfg.steps;
-            let r = run(scenario, spec)?;
+            let r = run(scenario, RunSpec { seed, ..base })?;
             Ok(compute(&r, scenario.metrics.steady_state_start_s))
         },
         |&seed| format!("seed {seed}"),
@@ -160,11 +156,11 @@ pub fn run_campaign(scenario: &Scenario, cfg: &CampaignConfig) -> Result<Campaig
             .sum()
     };
     Ok(Campaign {
-        controller: cfg.controller.name().into(),
-        condition: cfg.condition.name().into(),
-        rho: cfg.rho,
+        controller: base.controller,
+        condition: base.condition,
+        rho: base.rho,
         runs: cfg.runs,
-        base_seed: scenario.seed,
+        base_seed: base.seed,
         runs_with_safety_violations: metrics.iter().filter(|m| m.safety_violations > 0).count(),
         safety_violations: metrics.iter().map(|m| m.safety_violations).sum(),
         speed_tube_violations: metrics

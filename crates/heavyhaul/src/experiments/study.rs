@@ -10,7 +10,7 @@ use crate::control::ControllerKind;
 use crate::error::Result;
 use crate::metrics::{compute, Metrics};
 use crate::scenario::Scenario;
-use crate::sim::{run, RunResult, RunSpec};
+use crate::sim::{run, Overrides, RunResult};
 use std::time::Instant;
 
 /// What to run.
@@ -19,8 +19,9 @@ pub struct StudyConfig {
     pub conditions: Vec<RailCondition>,
     pub rhos: Vec<f64>,
     pub controllers: Vec<ControllerKind>,
-    /// Shorter runs than the scenario's duration (tests, quick looks).
-    pub steps: Option<usize>,
+    /// What every run changes of the scenario: seed, solver, steps (shorter runs for tests and
+    /// quick looks). Its controller, condition and ρ are replaced by each run's.
+    pub overrides: Overrides,
     /// Worker threads (default: rayon's, i.e. one per core).
     pub jobs: Option<usize>,
     pub record_timing: bool,
@@ -34,7 +35,7 @@ impl Default for StudyConfig {
             conditions: RailCondition::ALL.to_vec(),
             rhos: vec![1.0, 1.5],
             controllers: ControllerKind::ALL.to_vec(),
-            steps: None,
+            overrides: Overrides::default(),
             jobs: None,
             record_timing: true,
             progress: ProgressHandle::default(),
@@ -84,15 +85,19 @@ pub fn run_study(scenario: &Scenario, config: StudyConfig) -> Result<Study> {
             }
         }
     }
-    let steps = config.steps.unwrap_or_else(|| scenario.steps());
+    let steps = config.overrides.resolve(scenario).steps;
     let runs = map_jobs(
         &jobs,
         config.jobs,
         &config.progress,
         |&(controller, condition, rho)| {
-            let mut spec = RunSpec::new(controller, condition);
-            spec.rho = Some(rho);
-            spec.steps = Some(steps);
+            let mut spec = Overrides {
+                controller: Some(controller),
+                condition: Some(condition),
+                rho: Some(rho),
+                ..config.overrides
+            }
+            .run_spec(scenario)?;
             spec.record_timing = config.record_timing;
             let result = run(scenario, spec)?;
             let metrics = compute(&result, scenario.metrics.steady_state_start_s);

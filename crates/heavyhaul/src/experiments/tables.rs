@@ -17,7 +17,7 @@ pub struct TubeStats {
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table4Row {
-    pub condition: String,
+    pub condition: RailCondition,
     pub train: usize,
     pub rho: f64,
     pub ours: TubeStats,
@@ -26,8 +26,8 @@ pub struct Table4Row {
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table5Row {
-    pub condition: String,
-    pub controller: String,
+    pub condition: RailCondition,
+    pub controller: ControllerKind,
     /// `leader-referenced` or `adjacent`.
     pub error_type: String,
     pub ours: TrackingErrors,
@@ -37,9 +37,9 @@ pub struct Table5Row {
 /// Reduction of Tube-MPC's maximum errors against a baseline, %.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Reduction {
-    pub condition: String,
+    pub condition: RailCondition,
     pub error_type: String,
-    pub baseline: String,
+    pub baseline: ControllerKind,
     pub ours_max_speed_pct: f64,
     pub ours_max_spacing_pct: f64,
     pub paper_max_speed_pct: f64,
@@ -48,7 +48,7 @@ pub struct Reduction {
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table6Row {
-    pub controller: String,
+    pub controller: ControllerKind,
     /// `single train` or `train group`.
     pub level: String,
     pub ours: MinMaxMean,
@@ -66,7 +66,7 @@ pub struct ForceRow {
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table7Row {
-    pub condition: String,
+    pub condition: RailCondition,
     pub ours: ForceRow,
     pub paper: ForceRow,
 }
@@ -78,7 +78,7 @@ pub struct Tables {
     pub table5_reductions: Vec<Reduction>,
     pub table6: Vec<Table6Row>,
     /// The rail condition Table 6 was measured on.
-    pub table6_condition: String,
+    pub table6_condition: RailCondition,
     pub table7: Vec<Table7Row>,
 }
 
@@ -211,7 +211,7 @@ pub fn build(study: &Study) -> Tables {
             if let Some(run) = study.get(ControllerKind::TubeMpc, c, rho) {
                 for f in &run.metrics.followers {
                     t4.push(Table4Row {
-                        condition: c.name().into(),
+                        condition: c,
                         train: f.train,
                         rho,
                         ours: tube(
@@ -233,15 +233,15 @@ pub fn build(study: &Study) -> Tables {
             if let Some(run) = study.get(k, c, 1.0) {
                 let (plr, padj) = paper_table5(c, k);
                 t5.push(Table5Row {
-                    condition: c.name().into(),
-                    controller: k.name().into(),
+                    condition: c,
+                    controller: k,
                     error_type: "leader-referenced".into(),
                     ours: run.metrics.leader_referenced,
                     paper: plr,
                 });
                 t5.push(Table5Row {
-                    condition: c.name().into(),
-                    controller: k.name().into(),
+                    condition: c,
+                    controller: k,
                     error_type: "adjacent".into(),
                     ours: run.metrics.adjacent,
                     paper: padj,
@@ -272,9 +272,9 @@ pub fn build(study: &Study) -> Tables {
                     ),
                 ] {
                     red.push(Reduction {
-                        condition: c.name().into(),
+                        condition: c,
                         error_type: kind.into(),
-                        baseline: base.name().into(),
+                        baseline: base,
                         ours_max_speed_pct: reduction(
                             ours_b.max_speed_error_mps,
                             ours_t.max_speed_error_mps,
@@ -296,7 +296,7 @@ pub fn build(study: &Study) -> Tables {
             }
             let m = &tm.metrics;
             t7.push(Table7Row {
-                condition: c.name().into(),
+                condition: c,
                 ours: ForceRow {
                     max_traction_kn: m.max_traction_kn,
                     max_braking_kn: m.max_braking_kn,
@@ -318,13 +318,13 @@ pub fn build(study: &Study) -> Tables {
         if let (Some(run), Some((ps, pg))) = (study.get(k, t6_cond, 1.0), paper_table6(k)) {
             let st = &run.metrics.solve_time_s;
             t6.push(Table6Row {
-                controller: k.name().into(),
+                controller: k,
                 level: "single train".into(),
                 ours: st.per_train,
                 paper: ps,
             });
             t6.push(Table6Row {
-                controller: k.name().into(),
+                controller: k,
                 level: "train group".into(),
                 ours: st.per_group_step,
                 paper: pg,
@@ -336,7 +336,7 @@ pub fn build(study: &Study) -> Tables {
         table5: t5,
         table5_reductions: red,
         table6: t6,
-        table6_condition: t6_cond.name().into(),
+        table6_condition: t6_cond,
         table7: t7,
     }
 }

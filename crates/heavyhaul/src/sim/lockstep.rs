@@ -12,10 +12,13 @@
 //! runs of a study): there waiting helpers would take the cores of the other runs.
 //!
 //! A job moves its inputs (the followers themselves, boxed) to the helper and back, so no state
-//! is shared; the results are the same as on one thread, in the same order.
+//! is shared; the results are the same as on one thread, in the same order. The helpers live as
+//! long as their [`Helpers`] (a closed loop that is stepped by hand keeps them between steps);
+//! dropping it stops and joins them.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// How long a helper spins for its next job before it parks between checks.
@@ -39,12 +42,48 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 }
 
 /// The stepping thread's side: hands jobs to the helpers and collects their results.
-pub struct Helpers<'b, J, R> {
-    boxes: &'b [Mailbox<J, R>],
-    threads: Vec<std::thread::Thread>,
+pub struct Helpers<J, R> {
+    boxes: Vec<Arc<Mailbox<J, R>>>,
+    stop: Arc<AtomicBool>,
+    threads: Vec<JoinHandle<()>>,
 }
 
-impl<J, R> Helpers<'_, J, R> {
+impl<J: Send + 'static, R: Send + 'static> Helpers<J, R> {
+    /// Starts up to `n` helper threads that apply `work` to the jobs posted to them. Fewer start
+    /// when the system refuses a thread (the stepping thread then takes a larger share).
+    pub fn start(n: usize, work: impl Fn(J) -> R + Send + Sync + 'static) -> Self {
+        let work = Arc::new(work);
+        let stop = Arc::new(AtomicBool::new(false));
+        let mut boxes = Vec::with_capacity(n);
+        let mut threads = Vec::with_capacity(n);
+        for i in 0..n {
+            let b = Arc::new(Mailbox {
+                job: Mutex::new(None),
+                result: Mutex::new(None),
+                posted: AtomicUsize::new(0),
+                done: AtomicUsize::new(0),
+            });
+            let (bb, w, st) = (Arc::clone(&b), Arc::clone(&work), Arc::clone(&stop));
+            let spawned = std::thread::Builder::new()
+                .name(format!("follower-helper-{i}"))
+                .spawn(move || serve(&bb, &*w, &st));
+            match spawned {
+                Ok(t) => {
+                    boxes.push(b);
+                    threads.push(t);
+                }
+                Err(_) => break,
+            }
+        }
+        Helpers {
+            boxes,
+            stop,
+            threads,
+        }
+    }
+}
+
+impl<J, R> Helpers<J, R> {
     /// Number of helper threads.
     pub fn len(&self) -> usize {
         self.boxes.len()
@@ -59,7 +98,7 @@ impl<J, R> Helpers<'_, J, R> {
         let b = &self.boxes[i];
         *lock(&b.job) = Some(job);
         b.posted.fetch_add(1, Ordering::Release);
-        self.threads[i].unpark();
+        self.threads[i].thread().unpark();
     }
 
     /// Waits for helper `i`'s result of its last job; a panic of the job is resumed here.
@@ -76,52 +115,22 @@ impl<J, R> Helpers<'_, J, R> {
     }
 }
 
-/// Sets the stop flag and wakes the helpers when the body returns or unwinds.
-struct StopOnDrop<'a>(&'a AtomicBool, Vec<std::thread::Thread>);
-
-impl Drop for StopOnDrop<'_> {
+impl<J, R> Drop for Helpers<J, R> {
+    /// Stops the helpers (each finishes the job it holds) and joins them.
     fn drop(&mut self) {
-        self.0.store(true, Ordering::Release);
-        for t in &self.1 {
-            t.unpark();
+        self.stop.store(true, Ordering::Release);
+        for t in &self.threads {
+            t.thread().unpark();
+        }
+        for t in self.threads.drain(..) {
+            // A helper whose job panicked has already handed the panic over.
+            let _ = t.join();
         }
     }
 }
 
-/// Runs `body` with `n` helper threads that apply `work` to the jobs it posts; the helpers stop
-/// when `body` returns (or unwinds). With `n = 0`, `body` gets an empty set and no thread is
-/// started.
-pub fn with_helpers<J, R, T>(
-    n: usize,
-    work: impl Fn(J) -> R + Sync,
-    body: impl FnOnce(&Helpers<'_, J, R>) -> T,
-) -> T
-where
-    J: Send,
-    R: Send,
-{
-    let stop = AtomicBool::new(false);
-    let boxes: Vec<Mailbox<J, R>> = (0..n)
-        .map(|_| Mailbox {
-            job: Mutex::new(None),
-            result: Mutex::new(None),
-            posted: AtomicUsize::new(0),
-            done: AtomicUsize::new(0),
-        })
-        .collect();
-    std::thread::scope(|scope| {
-        let (work, stop, boxes) = (&work, &stop, &boxes[..]);
-        let threads: Vec<_> = boxes
-            .iter()
-            .map(|b| scope.spawn(move || serve(b, work, stop)).thread().clone())
-            .collect();
-        let _guard = StopOnDrop(stop, threads.clone());
-        body(&Helpers { boxes, threads })
-    })
-}
-
 /// A helper's loop: wait (spinning, then parking) for a job, run it, publish the result.
-fn serve<J, R>(b: &Mailbox<J, R>, work: &(impl Fn(J) -> R + Sync), stop: &AtomicBool) {
+fn serve<J, R>(b: &Mailbox<J, R>, work: &(impl Fn(J) -> R + ?Sized), stop: &AtomicBool) {
     let mut seen = 0usize;
     loop {
         let idle_since = Instant::now();
@@ -155,75 +164,52 @@ fn serve<J, R>(b: &Mailbox<J, R>, work: &(impl Fn(J) -> R + Sync), stop: &Atomic
 mod tests {
     use super::*;
 
+    fn square_plus(k: usize, v: &[u64]) -> Vec<u64> {
+        v.iter().map(|x| x * x + k as u64).collect()
+    }
+
     #[test]
     fn results_come_back_in_order_and_equal_to_one_thread() {
-        let work = |(k, v): (usize, Vec<u64>)| -> Vec<u64> {
-            v.iter().map(|x| x * x + k as u64).collect()
-        };
-        let out = with_helpers(2, work, |h| {
-            assert_eq!(h.len(), 2);
-            let mut all = Vec::new();
-            for k in 0..500usize {
-                let base = 10 * k as u64;
-                h.post(0, (k, vec![base, base + 1]));
-                h.post(1, (k, vec![base + 2]));
-                let mut mine: Vec<u64> = vec![base + 3];
-                mine = mine.iter().map(|x| x * x + k as u64).collect();
-                let mut step = h.wait(0);
-                step.extend(h.wait(1));
-                step.extend(mine);
-                all.push(step);
-            }
-            all
-        });
-        for (k, step) in out.iter().enumerate() {
+        let h = Helpers::start(2, |(k, v): (usize, Vec<u64>)| square_plus(k, &v));
+        assert_eq!(h.len(), 2);
+        for k in 0..500usize {
             let base = 10 * k as u64;
-            let want: Vec<u64> = [base, base + 1, base + 2, base + 3]
-                .iter()
-                .map(|x| x * x + k as u64)
-                .collect();
-            assert_eq!(step, &want, "step {k}");
+            h.post(0, (k, vec![base, base + 1]));
+            h.post(1, (k, vec![base + 2]));
+            let mine = square_plus(k, &[base + 3]);
+            let mut step = h.wait(0);
+            step.extend(h.wait(1));
+            step.extend(mine);
+            assert_eq!(step, square_plus(k, &[base, base + 1, base + 2, base + 3]));
         }
     }
 
     #[test]
-    fn helpers_stop_when_the_body_returns_early_or_panics() {
-        // Returning without posting, and unwinding, must both end the helpers (else the scope
-        // would never join and the test would hang).
-        let n = with_helpers(
-            1,
-            |x: u32| x + 1,
-            |h| {
-                h.post(0, 1);
-                h.wait(0)
-            },
-        );
-        assert_eq!(n, 2);
-        assert_eq!(with_helpers(3, |x: u32| x, |_| 7), 7);
+    fn helpers_stop_when_dropped_with_or_without_work() {
+        // Dropping must end the helpers (else the join would hang the test), whether they
+        // worked, idled, or never started.
+        let h = Helpers::start(1, |x: u32| x + 1);
+        h.post(0, 1);
+        assert_eq!(h.wait(0), 2);
+        drop(h);
+        drop(Helpers::start(3, |x: u32| x));
+        let none = Helpers::start(0, |x: u32| x);
+        assert!(none.is_empty());
         let unwound = std::panic::catch_unwind(|| {
-            with_helpers(
-                1,
-                |x: u32| x,
-                |_: &Helpers<'_, u32, u32>| -> u32 { panic!("body failed") },
-            )
+            let _h = Helpers::start(1, |x: u32| x);
+            panic!("the stepping thread failed");
         });
         assert!(unwound.is_err());
-        assert_eq!(with_helpers(0, |x: u32| x, |h| h.len()), 0);
     }
 
     #[test]
     fn a_panicking_job_panics_the_stepping_thread_instead_of_hanging_it() {
         let unwound = std::panic::catch_unwind(|| {
-            with_helpers(
-                1,
-                |x: u32| if x == 3 { panic!("job failed") } else { x },
-                |h| {
-                    for x in 0..10 {
-                        h.post(0, x);
-                        h.wait(0);
-                    }
-                },
-            )
+            let h = Helpers::start(1, |x: u32| if x == 3 { panic!("job failed") } else { x });
+            for x in 0..10 {
+                h.post(0, x);
+                h.wait(0);
+            }
         });
         assert!(unwound.is_err());
     }

@@ -1,0 +1,724 @@
+//! The closed loop as a value that is stepped: [`ClosedLoop::new`], then [`ClosedLoop::step`]
+//! until [`ClosedLoop::is_done`], then [`ClosedLoop::finish`]. A step runs its phases in order,
+//! each its own method: leader, broadcast, followers, apply, plant, monitor, nominal update.
+
+use super::comms::{Link, Network};
+use super::disturbance::{stream_seed, DisturbanceSequence};
+use super::events::{EdgeTrigger, Event, EventKind};
+use super::pool::{FollowerPool, Followers, Prepared, World};
+use super::record::Row;
+use super::{safety, status_name, RunCounters, RunResult, RunSpec};
+use crate::control::design::ControlDesign;
+use crate::control::follower::{
+    ControllerKind, Fallback, FollowerCommand, FollowerController, FollowerOptions, Realized,
+    SolveRecord,
+};
+use crate::control::leader::LeaderController;
+use crate::control::new_follower;
+use crate::control::physics::Physics;
+use crate::control::plan::{LeaderPlan, NominalTrajectory};
+use crate::control::tube::Tube;
+use crate::error::{Error, Result};
+use crate::plant::{Plant, TrainState};
+use crate::scenario::{FaultSettings, Scenario};
+use crate::solver::problem::{Mat2, Vec2};
+use crate::train::grade_map::GradeForceMap;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Deceleration a follower applies in safe-distance mode (no fresh messages), as a fraction of
+/// its braking authority.
+const SAFE_MODE_BRAKE_FRACTION: f64 = 0.5;
+
+/// What one step did, for all trains.
+#[derive(Debug, Clone, Copy)]
+pub struct StepRecord<'a> {
+    pub step: usize,
+    pub time_s: f64,
+    /// One row per train, leader first (the rows [`RunResult::rows`] gets).
+    pub rows: &'a [Row],
+    /// The events logged during the step, in order.
+    pub events: &'a [Event],
+    /// The leader's plan of the step, as broadcast.
+    pub leader_plan: &'a LeaderPlan,
+    /// No acceleration fitted every train this step (SPEC §5).
+    pub string_infeasible: bool,
+}
+
+/// One train's values of the current step, filled phase by phase.
+#[derive(Debug, Clone, Copy, Default)]
+struct TrainStep {
+    /// Measured and nominal errors (zero for the leader).
+    x: Vec2,
+    x_bar: Vec2,
+    u_nominal: f64,
+    u_commanded: f64,
+    solve: Option<SolveRecord>,
+    fallback: Option<Fallback>,
+    message_age: usize,
+    safe_mode: bool,
+    /// Tail-to-head gap to the predecessor and the safety spacing (25), at the step's start.
+    gap_m: f64,
+    safety_spacing_m: f64,
+    mu_actual: f64,
+    u_applied: f64,
+    w_mps2: f64,
+    /// The adhesion mismatch w_μ of eq. (17).
+    w_mu_mps2: f64,
+    force_n: f64,
+}
+
+/// The conditions logged on their edges.
+struct Edges {
+    string_infeasible: EdgeTrigger,
+    low_adhesion: EdgeTrigger,
+    /// Per train (index 0 unused).
+    safe_mode: Vec<EdgeTrigger>,
+}
+
+/// Buffers of one step, reused from step to step.
+#[derive(Default)]
+struct Scratch {
+    others: Vec<(f64, f64)>,
+    trains: Vec<TrainStep>,
+    prepared: Vec<Prepared>,
+    decided: Vec<Result<FollowerCommand>>,
+    broadcasts: Vec<Option<NominalTrajectory>>,
+    plan: Option<LeaderPlan>,
+    string_infeasible: bool,
+}
+
+/// A closed-loop run in progress.
+pub struct ClosedLoop {
+    world: Arc<World>,
+    spec: RunSpec,
+    step: usize,
+    trains: usize,
+    followers: Followers,
+    pool: FollowerPool,
+    /// The first follower's tube: what a follower assumes of its predecessor's errors.
+    tube: Option<Tube>,
+    /// A + B·K_f, to extend a predecessor's trajectory (eq. 37).
+    a_f: Mat2,
+    network: Network,
+    leader_links: Vec<Link<LeaderPlan>>,
+    traj_links: Vec<Link<NominalTrajectory>>,
+    fault_rng: ChaCha8Rng,
+    disturbance: DisturbanceSequence,
+    states: Vec<TrainState>,
+    next_states: Vec<TrainState>,
+    edges: Edges,
+    rows: Vec<Row>,
+    events: Vec<Event>,
+    counters: RunCounters,
+    step_times_s: Vec<f64>,
+    scratch: Scratch,
+}
+
+impl ClosedLoop {
+    /// A run of `spec` on `scenario` with the spec's controller on every follower.
+    pub fn new(scenario: &Scenario, spec: RunSpec) -> Result<Self> {
+        let kind = spec.controller;
+        Self::with_followers(scenario, spec, |phys, options| {
+            new_follower(kind, phys.scenario, phys.design, options)
+        })
+    }
+
+    /// A run whose followers `make` builds, one per follower in train order (a controller of
+    /// one's own). `spec.controller` still labels the run and its metrics.
+    pub fn with_followers(
+        scenario: &Scenario,
+        spec: RunSpec,
+        mut make: impl FnMut(&Physics, FollowerOptions) -> Box<dyn FollowerController>,
+    ) -> Result<Self> {
+        let mut scenario = scenario.clone();
+        scenario.control.solver = spec.solver;
+        let design = ControlDesign::new(&scenario, spec.condition)?;
+        let grade_map = GradeForceMap::new(&scenario.train, &scenario.track)?;
+        let world = Arc::new(World {
+            scenario,
+            design,
+            grade_map,
+        });
+        let sc = &world.scenario;
+        let trains = sc.platoon.trains;
+        let disturbance = DisturbanceSequence::draw(
+            sc,
+            world.design.eta_mps2,
+            spec.rho,
+            spec.seed,
+            spec.condition as u64,
+            spec.steps,
+            trains,
+        )
+        .map_err(Error::Input)?;
+        let options = FollowerOptions {
+            record_timing: spec.record_timing,
+            capture_every: spec.capture_problems_every,
+        };
+        let phys = world.phys();
+        let followers: Followers = (1..trains).map(|_| make(&phys, options)).collect();
+        let states = initial_states(&phys);
+        // PID followers decide in microseconds: a thread hand-off would cost more than it saves.
+        let parallel =
+            spec.parallel_followers && trains > 2 && spec.controller != ControllerKind::Pid;
+        let pool = FollowerPool::choose(parallel, followers.len(), &world);
+        let no_edge = EdgeTrigger::new(EventKind::SafeModeStart, EventKind::SafeModeEnd);
+        Ok(ClosedLoop {
+            spec,
+            step: 0,
+            trains,
+            tube: followers.first().map(|f| f.tube()),
+            a_f: world.design.terminal_matrix(),
+            network: Network::new(
+                &sc.faults,
+                sc.control.sampling_time_s,
+                stream_seed(spec.seed, 3),
+            ),
+            leader_links: (0..trains).map(|_| Link::default()).collect(),
+            traj_links: (0..trains).map(|_| Link::default()).collect(),
+            fault_rng: ChaCha8Rng::seed_from_u64(stream_seed(spec.seed, 4)),
+            disturbance,
+            next_states: states.clone(),
+            states,
+            edges: Edges {
+                string_infeasible: EdgeTrigger::new(
+                    EventKind::StringInfeasibleStart,
+                    EventKind::StringInfeasibleEnd,
+                ),
+                low_adhesion: EdgeTrigger::new(
+                    EventKind::AdhesionBelowDesignStart,
+                    EventKind::AdhesionBelowDesignEnd,
+                ),
+                safe_mode: vec![no_edge; trains],
+            },
+            rows: Vec::with_capacity(spec.steps * trains),
+            events: Vec::new(),
+            counters: RunCounters::default(),
+            step_times_s: Vec::with_capacity(if spec.record_timing { spec.steps } else { 0 }),
+            scratch: Scratch {
+                trains: vec![TrainStep::default(); trains],
+                broadcasts: vec![None; trains],
+                ..Scratch::default()
+            },
+            followers,
+            pool,
+            world,
+        })
+    }
+
+    pub fn spec(&self) -> &RunSpec {
+        &self.spec
+    }
+
+    /// The next step to run (0-based); equal to the spec's steps when done.
+    pub fn current_step(&self) -> usize {
+        self.step
+    }
+
+    pub fn is_done(&self) -> bool {
+        self.step >= self.spec.steps
+    }
+
+    /// The trains' positions and speeds now, leader first.
+    pub fn states(&self) -> &[TrainState] {
+        &self.states
+    }
+
+    /// The design the followers use (η, tube, terminal set).
+    pub fn design(&self) -> &ControlDesign {
+        &self.world.design
+    }
+
+    /// Runs one control step of every train.
+    pub fn step(&mut self) -> Result<StepRecord<'_>> {
+        if self.is_done() {
+            return Err(Error::Other(format!(
+                "the run is over: all {} steps are done",
+                self.spec.steps
+            )));
+        }
+        let started = Instant::now();
+        let (rows_before, events_before) = (self.rows.len(), self.events.len());
+        let plan = self.plan_leader()?;
+        self.watch_adhesion();
+        self.broadcast_leader(&plan);
+        self.decide_followers(&plan)?;
+        self.apply_inputs();
+        self.move_plants()?;
+        self.monitor();
+        self.update_nominal()?;
+        self.scratch.plan = Some(plan);
+        std::mem::swap(&mut self.states, &mut self.next_states);
+        if self.spec.record_timing {
+            self.step_times_s.push(started.elapsed().as_secs_f64());
+        }
+        let k = self.step;
+        self.step += 1;
+        Ok(StepRecord {
+            step: k,
+            time_s: self.time_s(k),
+            rows: &self.rows[rows_before..],
+            events: &self.events[events_before..],
+            leader_plan: self.scratch.plan.as_ref().expect("set above"),
+            string_infeasible: self.scratch.string_infeasible,
+        })
+    }
+
+    fn time_s(&self, k: usize) -> f64 {
+        k as f64 * self.world.scenario.control.sampling_time_s
+    }
+
+    fn log(&mut self, train: usize, kind: EventKind, detail: String) {
+        self.events.push(Event {
+            time_s: self.time_s(self.step),
+            step: self.step,
+            train,
+            kind,
+            detail,
+        });
+    }
+
+    /// Leader: plans its speed with the string-feasibility rule (SPEC §5).
+    fn plan_leader(&mut self) -> Result<LeaderPlan> {
+        let phys = self.world.phys();
+        let others = &mut self.scratch.others;
+        others.clear();
+        others.extend(self.states[1..].iter().map(|s| (s.position_m, s.speed_mps)));
+        let (plan, info) = LeaderController.plan(&phys, self.step, self.states[0], others)?;
+        self.counters.string_infeasible_steps += usize::from(info.string_infeasible);
+        self.scratch.string_infeasible = info.string_infeasible;
+        if let Some(kind) = self.edges.string_infeasible.update(info.string_infeasible) {
+            let detail = "no acceleration fits every train of the platoon".into();
+            self.log(1, kind, detail);
+        }
+        Ok(plan)
+    }
+
+    /// Logs the actual adhesion leaving (or re-entering) the design range; logged before the
+    /// followers' events of the step.
+    fn watch_adhesion(&mut self) {
+        let min_factor = self.world.scenario.adhesion.actual_min_factor;
+        let low = self.disturbance.mu_factor[self.step]
+            .iter()
+            .any(|&f| f < min_factor - 1e-12);
+        if let Some(kind) = self.edges.low_adhesion.update(low) {
+            self.log(0, kind, format!("actual adhesion below {min_factor}·mu0"));
+        }
+    }
+
+    /// Broadcast: the leader's plan goes to every follower.
+    fn broadcast_leader(&mut self, plan: &LeaderPlan) {
+        for link in self.leader_links.iter_mut().skip(1) {
+            self.network.send(link, self.step, 0, plan.clone());
+        }
+    }
+
+    /// Followers: what each observes (in train order: the links and the fault stream are
+    /// sequential state), their decisions (in parallel, see [`FollowerPool`]), then safe mode,
+    /// events and messages in train order.
+    fn decide_followers(&mut self, plan: &LeaderPlan) -> Result<()> {
+        self.measure_spacing();
+        self.observe_followers(plan);
+        let phys = self.world.phys();
+        let s = &mut self.scratch;
+        self.pool.decide_all(
+            &phys,
+            self.step,
+            &mut self.followers,
+            &mut s.prepared,
+            &mut s.decided,
+        );
+        let leader = &mut s.trains[0];
+        *leader = TrainStep {
+            u_nominal: plan.input_mps2[0],
+            u_commanded: plan.input_mps2[0],
+            ..TrainStep::default()
+        };
+        // Drained by value (the commands carry their trajectories), the buffer kept.
+        let mut decided = std::mem::take(&mut s.decided);
+        let result = decided
+            .drain(..)
+            .enumerate()
+            .try_for_each(|(n, cmd)| self.take_command(n, cmd?));
+        self.scratch.decided = decided;
+        result
+    }
+
+    /// The spacing of every follower to its predecessor, once per step (the followers see it,
+    /// the monitor checks it).
+    fn measure_spacing(&mut self) {
+        let phys = self.world.phys();
+        for j in 1..self.trains {
+            let (prev, own) = (self.states[j - 1], self.states[j]);
+            let (gap, safe) = safety::spacing(
+                &phys,
+                (prev.position_m, prev.speed_mps),
+                (own.position_m, own.speed_mps),
+            );
+            let t = &mut self.scratch.trains[j];
+            t.gap_m = gap;
+            t.safety_spacing_m = safe;
+        }
+        self.scratch.trains[0].gap_m = 0.0;
+        self.scratch.trains[0].safety_spacing_m = 0.0;
+    }
+
+    /// What every follower observes: its errors, the messages it has, an injected fault.
+    fn observe_followers(&mut self, plan: &LeaderPlan) {
+        let phys = self.world.phys();
+        let (k, dt) = (self.step, phys.delta_s());
+        let (s1, v1) = (self.states[0].position_m, self.states[0].speed_mps);
+        self.scratch.prepared.clear();
+        for i in 2..=self.trains {
+            let j = i - 1;
+            let st = self.states[j];
+            let d_i = (i - 1) as f64 * phys.desired_gap(v1);
+            let x = [s1 - st.position_m - d_i, v1 - st.speed_mps];
+            let (leader_known, leader_age) = match self.leader_links[j].receive(k) {
+                Some(m) => (m.payload.shifted(k - m.sent_step, dt), k - m.sent_step),
+                None => (plan.shifted(0, dt), k),
+            };
+            let (pred, pred_age) = if i == 2 {
+                (None, leader_age)
+            } else {
+                match self.traj_links[j].receive(k) {
+                    Some(m) => (
+                        Some(
+                            m.payload
+                                .shifted(k - m.payload.step, &self.a_f, phys.design.k_f),
+                        ),
+                        k - m.sent_step,
+                    ),
+                    None => (None, k),
+                }
+            };
+            let inject = draw_solver_failure(&mut self.fault_rng, &phys.scenario.faults, k);
+            self.counters.injected_solver_failures +=
+                u64::from(inject && self.spec.controller != ControllerKind::Pid);
+            let predecessor_tube = match (&pred, self.tube) {
+                (Some(_), Some(t)) => (t.spacing_bound_m, t.speed_bound_mps),
+                _ => (0.0, 0.0),
+            };
+            let t = &self.scratch.trains[j];
+            self.scratch.prepared.push(Prepared {
+                index: i,
+                state: x,
+                train: st,
+                leader: leader_known,
+                predecessor: pred,
+                predecessor_tube,
+                gap_m: t.gap_m,
+                safety_spacing_m: t.safety_spacing_m,
+                inject,
+                message_age: pred_age.max(leader_age),
+            });
+        }
+    }
+
+    /// One follower's command: safe mode when its messages are too old, its events, and the
+    /// trajectory it sends to its successor.
+    fn take_command(&mut self, n: usize, mut cmd: FollowerCommand) -> Result<()> {
+        let phys = self.world.phys();
+        let p = &self.scratch.prepared[n];
+        let (i, x, st, age, inject) = (p.index, p.state, p.train, p.message_age, p.inject);
+        let j = i - 1;
+        let faults = &self.world.scenario.faults;
+        let safe_after = (faults.safe_mode_after_s / phys.delta_s()).ceil() as usize;
+        let safe_mode = self.step >= safe_after.max(1) && age > safe_after;
+        if safe_mode {
+            // Safe-distance mode: no fresh information; brake moderately to open the gap.
+            self.counters.safe_mode_steps += 1;
+            let lim = phys.nominal_limits(st.speed_mps);
+            let passive = phys.passive_accel(st.position_m, st.speed_mps)?;
+            let target = SAFE_MODE_BRAKE_FRACTION * (lim.u_min + passive).min(0.0);
+            cmd.u_commanded = lim.saturate(target - passive);
+        }
+        if let Some(kind) = self.edges.safe_mode[j].update(safe_mode) {
+            let detail = format!("last message {age} steps old (limit {safe_after})");
+            self.log(i, kind, detail);
+        }
+        if let Some(f) = cmd.fallback {
+            let detail = format!(
+                "solve {} ({}), used {}",
+                cmd.solve.map_or("skipped", |s| status_name(s.status)),
+                if inject { "injected fault" } else { "solver" },
+                f.name()
+            );
+            self.log(i, EventKind::SolverFallback, detail);
+        }
+        // Every follower reports to its successor; controllers without a plan send their
+        // current state as a constant trajectory.
+        let n_h = self.world.scenario.control.horizon_steps;
+        self.scratch.broadcasts[j] = cmd.broadcast.take().or_else(|| {
+            Some(NominalTrajectory {
+                step: self.step,
+                states: vec![x; n_h + 1],
+                inputs: vec![cmd.u_commanded; n_h],
+            })
+        });
+        let t = &mut self.scratch.trains[j];
+        t.x = x;
+        t.x_bar = cmd.nominal_state;
+        t.u_nominal = cmd.u_nominal;
+        t.u_commanded = cmd.u_commanded;
+        t.solve = cmd.solve;
+        t.fallback = cmd.fallback;
+        t.message_age = age;
+        t.safe_mode = safe_mode;
+        Ok(())
+    }
+
+    /// Apply: the actual adhesion limits the commanded input (15); the mismatch is the
+    /// disturbance w_μ (17).
+    fn apply_inputs(&mut self) {
+        let phys = self.world.phys();
+        let mu0 = phys.design.mu0;
+        let mass = phys.scenario.train.mass_kg();
+        let min_factor = phys.scenario.adhesion.actual_min_factor;
+        let k = self.step;
+        for (j, t) in self.scratch.trains.iter_mut().enumerate() {
+            let factor = self.disturbance.mu_factor[k][j];
+            self.counters.adhesion_below_design_steps += u64::from(factor < min_factor - 1e-12);
+            let speed = self.states[j].speed_mps;
+            t.mu_actual = mu0 * factor;
+            let actual = phys.limits(t.mu_actual, speed);
+            let nominal = phys.nominal_limits(speed);
+            t.u_applied = actual.saturate(t.u_commanded);
+            t.w_mps2 = self.disturbance.w_mps2[k][j];
+            t.w_mu_mps2 = t.u_applied - nominal.saturate(t.u_commanded);
+            t.force_n = t.u_applied * mass;
+        }
+    }
+
+    /// Plant: every train moves under its applied force and the additive disturbance.
+    fn move_plants(&mut self) -> Result<()> {
+        let sc = &self.world.scenario;
+        let plant = Plant {
+            train: &sc.train,
+            track: &sc.track,
+            substep_s: sc.plant.substep_s,
+            grade_map: Some(&self.world.grade_map),
+        };
+        let dt = sc.control.sampling_time_s;
+        for (j, t) in self.scratch.trains.iter().enumerate() {
+            self.next_states[j] = plant
+                .advance(self.states[j], t.force_n, t.w_mps2, dt)
+                .map_err(|e| Error::Other(format!("train {} at step {}: {e}", j + 1, self.step)))?;
+        }
+        Ok(())
+    }
+
+    /// Monitor: speed, actuator and spacing checks; one row per train.
+    fn monitor(&mut self) {
+        let phys = self.world.phys();
+        for j in 0..self.trains {
+            let t = self.scratch.trains[j];
+            let st = self.states[j];
+            let (speed_violation, actuator_violation) = safety::check_train(
+                &phys,
+                st.position_m,
+                st.speed_mps,
+                t.u_commanded,
+                t.force_n,
+                t.mu_actual,
+            );
+            let spacing_violation = j > 0 && t.gap_m < t.safety_spacing_m;
+            if spacing_violation {
+                self.events.push(Event {
+                    time_s: self.time_s(self.step),
+                    step: self.step,
+                    train: j + 1,
+                    kind: EventKind::SafetyViolation,
+                    detail: format!(
+                        "gap {:.1} m below the safety spacing {:.1} m",
+                        t.gap_m, t.safety_spacing_m
+                    ),
+                });
+            }
+            let has_tube = j > 0 && self.spec.controller == ControllerKind::TubeMpc;
+            let checks = Checks {
+                speed_violation,
+                actuator_violation,
+                spacing_violation,
+                has_tube,
+            };
+            let row = row(&phys, self.time_s(self.step), self.step, j, st, &t, checks);
+            self.rows.push(row);
+        }
+    }
+
+    /// Nominal update: the followers' models learn what happened; their trajectories go out
+    /// for the next step.
+    fn update_nominal(&mut self) -> Result<()> {
+        let phys = self.world.phys();
+        let dt = phys.delta_s();
+        let leader_accel = (self.next_states[0].speed_mps - self.states[0].speed_mps) / dt;
+        for j in 1..self.trains {
+            let realized = Realized {
+                leader_accel_mps2: leader_accel,
+                leader_speed_mps: self.states[0].speed_mps,
+                grade_accel_mps2: phys.grade_accel(self.states[j].position_m)?,
+            };
+            self.followers[j - 1].observe(&phys, j + 1, &realized);
+            if let Some(b) = self.scratch.broadcasts[j].take() {
+                if j + 1 < self.trains {
+                    self.network
+                        .send(&mut self.traj_links[j + 1], self.step, 1, b);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The finished (or stopped) run: rows, events and counters so far.
+    pub fn finish(self) -> RunResult {
+        let ClosedLoop {
+            world,
+            spec,
+            trains,
+            mut followers,
+            pool,
+            leader_links,
+            traj_links,
+            disturbance,
+            rows,
+            events,
+            mut counters,
+            step_times_s,
+            ..
+        } = self;
+        // Stops the helpers, which hold the world.
+        drop(pool);
+        let captured_problems = followers
+            .iter_mut()
+            .flat_map(|f| f.take_captured())
+            .collect();
+        let link_counts = leader_links.iter().map(|l| (l.sent, l.lost));
+        for (sent, lost) in link_counts.chain(traj_links.iter().map(|l| (l.sent, l.lost))) {
+            counters.messages_sent += sent;
+            counters.messages_lost += lost;
+        }
+        let mu0 = world.design.mu0;
+        let nominal_adhesion_force_kn = world.scenario.locomotive.adhesion_force_n(mu0) / 1000.0;
+        let design = Arc::try_unwrap(world).map_or_else(|w| w.design.clone(), |w| w.design);
+        RunResult {
+            spec,
+            rho: spec.rho,
+            seed: spec.seed,
+            design,
+            rows,
+            counters,
+            events,
+            trains,
+            disturbance,
+            nominal_adhesion_force_kn,
+            step_times_s,
+            captured_problems,
+        }
+    }
+}
+
+/// Fault injection: a failure at the listed steps, and at random at the configured rate (one
+/// draw per follower and step from the seeded fault stream, listed steps included, so that the
+/// random pattern does not depend on the list).
+fn draw_solver_failure(rng: &mut ChaCha8Rng, faults: &FaultSettings, step: usize) -> bool {
+    let random =
+        faults.solver_failure_rate > 0.0 && rng.random::<f64>() < faults.solver_failure_rate;
+    random || faults.solver_failure_steps.contains(&(step as u64))
+}
+
+/// Initial states: Δv_i = v_1 − v_i, Δs_i = s_1 − s_i − d_i.
+fn initial_states(phys: &Physics) -> Vec<TrainState> {
+    let pl = &phys.scenario.platoon;
+    let v1 = pl.initial_speed_mps;
+    (0..pl.trains)
+        .map(|j| {
+            if j == 0 {
+                TrainState {
+                    position_m: pl.leader_start_m,
+                    speed_mps: v1,
+                }
+            } else {
+                TrainState {
+                    position_m: pl.leader_start_m
+                        - j as f64 * phys.desired_gap(v1)
+                        - pl.initial_spacing_error_m,
+                    speed_mps: v1 - pl.initial_speed_error_mps,
+                }
+            }
+        })
+        .collect()
+}
+
+/// The monitor's findings for one row.
+#[derive(Clone, Copy)]
+struct Checks {
+    speed_violation: bool,
+    actuator_violation: bool,
+    spacing_violation: bool,
+    has_tube: bool,
+}
+
+/// Train `j`'s row of step `k`, from its state at the step's start.
+fn row(
+    phys: &Physics,
+    time_s: f64,
+    k: usize,
+    j: usize,
+    st: TrainState,
+    t: &TrainStep,
+    c: Checks,
+) -> Row {
+    let tube = phys.design.tube;
+    let (x, x_bar, force) = (t.x, t.x_bar, t.force_n);
+    Row {
+        time_s,
+        step: k,
+        train: j + 1,
+        position_m: st.position_m,
+        speed_mps: st.speed_mps,
+        delta_s_m: x[0],
+        delta_v_mps: x[1],
+        nominal_delta_s_m: x_bar[0],
+        nominal_delta_v_mps: x_bar[1],
+        tube_error_s_m: x[0] - x_bar[0],
+        tube_error_v_mps: x[1] - x_bar[1],
+        tube_bound_s_m: if c.has_tube {
+            tube.spacing_bound_m
+        } else {
+            0.0
+        },
+        tube_bound_v_mps: if c.has_tube {
+            tube.speed_bound_mps
+        } else {
+            0.0
+        },
+        u_nominal_mps2: t.u_nominal,
+        u_commanded_mps2: t.u_commanded,
+        u_applied_mps2: t.u_applied,
+        force_kn: force / 1000.0,
+        traction_kn: force.max(0.0) / 1000.0,
+        braking_kn: (-force).max(0.0) / 1000.0,
+        mu_actual: t.mu_actual,
+        adhesion_limit_kn: phys.scenario.locomotive.adhesion_force_n(t.mu_actual) / 1000.0,
+        disturbance_mps2: t.w_mps2 + t.w_mu_mps2,
+        gap_m: t.gap_m,
+        safety_spacing_m: t.safety_spacing_m,
+        speed_limit_mps: phys.speed_limit(st.position_m),
+        solve_time_s: t.solve.map_or(0.0, |s| s.time_s),
+        solve_iterations: t.solve.map_or(0, |s| s.iterations),
+        solver_status: t
+            .solve
+            .map_or(String::new(), |s| status_name(s.status).to_string()),
+        fallback: t.fallback.map_or(String::new(), |f| f.name().to_string()),
+        max_slack: t.solve.map_or(0.0, |s| s.max_slack),
+        message_age_steps: t.message_age,
+        safe_mode: t.safe_mode,
+        safety_violation: c.spacing_violation,
+        speed_limit_violation: c.speed_violation,
+        actuator_violation: c.actuator_violation,
+    }
+}

@@ -1,0 +1,187 @@
+//! Where the followers of a step decide: on the stepping thread, through rayon, or with lockstep
+//! helper threads (see [`lockstep`](super::lockstep)). The path is chosen once per run; every
+//! path returns the decisions in train order, so the run does not depend on it.
+
+use super::lockstep::Helpers;
+use crate::control::design::ControlDesign;
+use crate::control::follower::{FollowerCommand, FollowerController, FollowerObservation};
+use crate::control::physics::Physics;
+use crate::control::plan::{LeaderPlan, NominalTrajectory};
+use crate::error::Result;
+use crate::plant::TrainState;
+use crate::scenario::Scenario;
+use crate::solver::problem::Vec2;
+use crate::train::grade_map::GradeForceMap;
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// What does not change during a run; shared with the helper threads.
+pub(crate) struct World {
+    pub scenario: Scenario,
+    pub design: ControlDesign,
+    pub grade_map: GradeForceMap,
+}
+
+impl World {
+    pub fn phys(&self) -> Physics<'_> {
+        Physics::new(&self.scenario, &self.design).with_grade_map(&self.grade_map)
+    }
+}
+
+pub(crate) type Followers = Vec<Box<dyn FollowerController>>;
+
+/// What one follower observes at a step (owned, so that the followers can decide in parallel).
+pub(crate) struct Prepared {
+    pub index: usize,
+    pub state: Vec2,
+    pub train: TrainState,
+    pub leader: LeaderPlan,
+    pub predecessor: Option<NominalTrajectory>,
+    pub predecessor_tube: (f64, f64),
+    pub gap_m: f64,
+    pub safety_spacing_m: f64,
+    pub inject: bool,
+    /// Steps since the older of its two messages was sent.
+    pub message_age: usize,
+}
+
+/// A helper's share of a step: the step, its followers (moved there and back) and what they
+/// observed.
+type HelperJob = (usize, Followers, Vec<Prepared>);
+type HelperDone = (Followers, Vec<Prepared>, Vec<Result<FollowerCommand>>);
+
+/// The followers' decision path of one run.
+pub(crate) enum FollowerPool {
+    /// On the stepping thread, one after the other.
+    Sequential,
+    /// Through rayon's pool (the path inside a study's parallel runs).
+    Rayon,
+    /// A share on each helper thread, the first share on the stepping thread.
+    Lockstep(Helpers<HelperJob, HelperDone>),
+}
+
+impl FollowerPool {
+    /// Outside a rayon pool (a single run) the followers' share goes to lockstep helpers, one
+    /// per spare core; inside one (the parallel runs of a study) through rayon, as waiting
+    /// helpers would take the cores of the other runs.
+    pub fn choose(parallel: bool, followers: usize, world: &Arc<World>) -> Self {
+        if !parallel {
+            return FollowerPool::Sequential;
+        }
+        if rayon::current_thread_index().is_some() {
+            return FollowerPool::Rayon;
+        }
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let n_helpers = (cores - 1).min(followers.saturating_sub(1));
+        if n_helpers == 0 {
+            return FollowerPool::Rayon;
+        }
+        let world = Arc::clone(world);
+        let helpers = Helpers::start(n_helpers, move |(k, mut fs, ps): HelperJob| {
+            let phys = world.phys();
+            let r = fs
+                .iter_mut()
+                .zip(&ps)
+                .map(|(f, p)| decide(&phys, k, f, p))
+                .collect();
+            (fs, ps, r)
+        });
+        if helpers.is_empty() {
+            FollowerPool::Rayon
+        } else {
+            FollowerPool::Lockstep(helpers)
+        }
+    }
+
+    /// The decisions of step `k` into `out`, in train order.
+    pub fn decide_all(
+        &self,
+        phys: &Physics,
+        k: usize,
+        followers: &mut Followers,
+        prepared: &mut Vec<Prepared>,
+        out: &mut Vec<Result<FollowerCommand>>,
+    ) {
+        out.clear();
+        match self {
+            FollowerPool::Sequential => out.extend(
+                followers
+                    .iter_mut()
+                    .zip(prepared.iter())
+                    .map(|(f, p)| decide(phys, k, f, p)),
+            ),
+            FollowerPool::Rayon => out.par_extend(
+                followers
+                    .par_iter_mut()
+                    .zip(prepared.par_iter())
+                    .map(|(f, p)| decide(phys, k, f, p)),
+            ),
+            FollowerPool::Lockstep(h) => decide_with_helpers(h, phys, k, followers, prepared, out),
+        }
+    }
+}
+
+/// One follower's decision at step k from what it observed.
+fn decide(
+    phys: &Physics,
+    k: usize,
+    f: &mut Box<dyn FollowerController>,
+    p: &Prepared,
+) -> Result<FollowerCommand> {
+    // Without a predecessor's trajectory for i > 2 the follower references zero error.
+    let obs = FollowerObservation {
+        step: k,
+        index: p.index,
+        state: p.state,
+        position_m: p.train.position_m,
+        speed_mps: p.train.speed_mps,
+        leader: &p.leader,
+        predecessor: p.predecessor.as_ref(),
+        predecessor_tube: p.predecessor_tube,
+        gap_m: p.gap_m,
+        safety_spacing_m: p.safety_spacing_m,
+        inject_solver_failure: p.inject,
+    };
+    f.command(phys, &obs)
+}
+
+/// The last followers go to the helpers in contiguous shares, the first ones are decided here;
+/// the results come back in train order.
+fn decide_with_helpers(
+    helpers: &Helpers<HelperJob, HelperDone>,
+    phys: &Physics,
+    k: usize,
+    followers: &mut Followers,
+    prepared: &mut Vec<Prepared>,
+    out: &mut Vec<Result<FollowerCommand>>,
+) {
+    let n = followers.len();
+    let share = n.div_ceil(helpers.len() + 1);
+    let mut posted = 0;
+    let mut end = n;
+    for i in (0..helpers.len()).rev() {
+        let start = end.saturating_sub(share);
+        if start == end {
+            break;
+        }
+        let fs: Vec<_> = followers.drain(start..).collect();
+        let ps = prepared.split_off(start);
+        helpers.post(i, (k, fs, ps));
+        posted += 1;
+        end = start;
+    }
+    out.extend(
+        followers
+            .iter_mut()
+            .zip(prepared.iter())
+            .map(|(f, p)| decide(phys, k, f, p)),
+    );
+    // Helpers were posted from the last share backwards: collect them forwards.
+    let first_posted = helpers.len() - posted;
+    for i in first_posted..helpers.len() {
+        let (fs, ps, r) = helpers.wait(i);
+        followers.extend(fs);
+        prepared.extend(ps);
+        out.extend(r);
+    }
+}
