@@ -16,9 +16,9 @@ fn metrics(backend: Backend, c: ControllerKind, cond: RailCondition, rho: f64) -
     )
     .unwrap();
     s.control.solver = backend;
-    let mut spec = RunSpec::new(c, cond);
-    spec.rho = Some(rho);
-    spec.steps = Some(400);
+    let mut spec = RunSpec::new(&s, c, cond);
+    spec.rho = rho;
+    spec.steps = 400;
     spec.record_timing = false;
     compute(&run(&s, spec).unwrap(), s.metrics.steady_state_start_s)
 }

@@ -3,7 +3,7 @@
 use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
 use heavyhaul::scenario::{self, DisturbanceKind, Scenario};
-use heavyhaul::sim::{self, RunSpec};
+use heavyhaul::sim::{self, Overrides, RunSpec};
 use proptest::prelude::*;
 use std::path::Path;
 
@@ -12,13 +12,26 @@ fn paper() -> Scenario {
         .unwrap()
 }
 
-fn spec(c: ControllerKind, cond: RailCondition, rho: f64, seed: u64, steps: usize) -> RunSpec {
-    let mut s = RunSpec::new(c, cond);
-    s.rho = Some(rho);
-    s.seed = Some(seed);
-    s.steps = Some(steps);
-    s.record_timing = false;
-    s
+fn spec(
+    s: &Scenario,
+    c: ControllerKind,
+    cond: RailCondition,
+    rho: f64,
+    seed: u64,
+    steps: usize,
+) -> RunSpec {
+    let o = Overrides {
+        controller: Some(c),
+        condition: Some(cond),
+        rho: Some(rho),
+        seed: Some(seed),
+        steps: Some(steps),
+        ..Overrides::default()
+    };
+    RunSpec {
+        record_timing: false,
+        ..o.resolve(s)
+    }
 }
 
 /// Checks the tube of Theorem 1 on a run: |ṽ| within its bound at every step, and the spacing
@@ -49,7 +62,7 @@ proptest! {
     fn tube_holds_for_bounded_disturbances(seed in 0u64..1_000_000, rho in 0.2f64..=1.0, cond_ix in 0usize..3) {
         let s = paper();
         let cond = RailCondition::ALL[cond_ix];
-        let run = sim::run(&s, spec(ControllerKind::TubeMpc, cond, rho, seed, 400)).unwrap();
+        let run = sim::run(&s, spec(&s, ControllerKind::TubeMpc, cond, rho, seed, 400)).unwrap();
         let (v, sp) = tube_excess(&run);
         prop_assert!(v <= 1.0 + 1e-9, "speed tube exceeded: ratio {v} ({cond}, seed {seed}, rho {rho})");
         prop_assert!(sp <= 1.0 + 1e-9, "windowed spacing tube exceeded: ratio {sp} ({cond}, seed {seed}, rho {rho})");
@@ -60,7 +73,7 @@ proptest! {
 fn tube_holds_in_every_condition_at_rho_one_over_a_long_run() {
     let s = paper();
     for cond in RailCondition::ALL {
-        let run = sim::run(&s, spec(ControllerKind::TubeMpc, cond, 1.0, 11, 1200)).unwrap();
+        let run = sim::run(&s, spec(&s, ControllerKind::TubeMpc, cond, 1.0, 11, 1200)).unwrap();
         let (v, sp) = tube_excess(&run);
         assert!(
             v <= 1.0 + 1e-9 && sp <= 1.0 + 1e-9,
@@ -78,7 +91,14 @@ fn mismatched_disturbance_breaks_the_tube() {
     let s = paper();
     let run = sim::run(
         &s,
-        spec(ControllerKind::TubeMpc, RailCondition::Dry, 1.5, 3, 2000),
+        spec(
+            &s,
+            ControllerKind::TubeMpc,
+            RailCondition::Dry,
+            1.5,
+            3,
+            2000,
+        ),
     )
     .unwrap();
     let m = heavyhaul::metrics::compute(&run, s.metrics.steady_state_start_s);
@@ -112,7 +132,7 @@ fn without_disturbance_every_follower_converges() {
     };
     s.track = heavyhaul::track::TrackProfile::new(&[seg], s.track.end_m()).unwrap();
     for c in [ControllerKind::TubeMpc, ControllerKind::Mpc] {
-        let run = sim::run(&s, spec(c, RailCondition::Dry, 1.0, 1, 1200)).unwrap();
+        let run = sim::run(&s, spec(&s, c, RailCondition::Dry, 1.0, 1, 1200)).unwrap();
         let n = run.trains;
         assert!(run.rows[n + 1].delta_v_mps.abs() > 0.3, "starts off");
         let tail = &run.rows[run.rows.len() - 100 * n..];
@@ -144,6 +164,7 @@ fn without_disturbance_errors_stay_small_on_the_default_line() {
     let run = sim::run(
         &s,
         spec(
+            &s,
             ControllerKind::TubeMpc,
             RailCondition::Dry,
             1.0,
@@ -175,7 +196,7 @@ fn default_scenario_is_safe_for_every_controller_and_condition() {
     let s = paper();
     for cond in RailCondition::ALL {
         for c in ControllerKind::ALL {
-            let run = sim::run(&s, spec(c, cond, 1.0, s.seed, s.steps())).unwrap();
+            let run = sim::run(&s, spec(&s, c, cond, 1.0, s.seed, s.steps())).unwrap();
             let m = heavyhaul::metrics::compute(&run, s.metrics.steady_state_start_s);
             assert_eq!(m.safety_violations, 0, "{c} {cond}");
             assert_eq!(m.actuator_violations, 0, "{c} {cond}");
@@ -198,17 +219,38 @@ fn same_seed_gives_byte_identical_timeseries() {
     let s = paper();
     let a = sim::run(
         &s,
-        spec(ControllerKind::TubeMpc, RailCondition::Wet, 1.0, 42, 300),
+        spec(
+            &s,
+            ControllerKind::TubeMpc,
+            RailCondition::Wet,
+            1.0,
+            42,
+            300,
+        ),
     )
     .unwrap();
     let b = sim::run(
         &s,
-        spec(ControllerKind::TubeMpc, RailCondition::Wet, 1.0, 42, 300),
+        spec(
+            &s,
+            ControllerKind::TubeMpc,
+            RailCondition::Wet,
+            1.0,
+            42,
+            300,
+        ),
     )
     .unwrap();
     let c = sim::run(
         &s,
-        spec(ControllerKind::TubeMpc, RailCondition::Wet, 1.0, 43, 300),
+        spec(
+            &s,
+            ControllerKind::TubeMpc,
+            RailCondition::Wet,
+            1.0,
+            43,
+            300,
+        ),
     )
     .unwrap();
     let (ca, cb, cc) = (
@@ -230,7 +272,7 @@ fn parallel_followers_give_the_same_run_as_one_core() {
     s.faults.solver_failure_rate = 0.1;
     s.faults.message_loss_rate = 0.2;
     for c in [ControllerKind::TubeMpc, ControllerKind::Mpc] {
-        let mut par = spec(c, RailCondition::Snow, 1.0, 7, 200);
+        let mut par = spec(&s, c, RailCondition::Snow, 1.0, 7, 200);
         par.parallel_followers = true;
         let mut seq = par;
         seq.parallel_followers = false;
@@ -260,7 +302,7 @@ fn controllers_in_a_comparison_see_identical_disturbances() {
     let s = paper();
     let runs: Vec<_> = ControllerKind::ALL
         .iter()
-        .map(|&c| sim::run(&s, spec(c, RailCondition::Snow, 1.0, 5, 200)).unwrap())
+        .map(|&c| sim::run(&s, spec(&s, c, RailCondition::Snow, 1.0, 5, 200)).unwrap())
         .collect();
     for r in &runs[1..] {
         assert_eq!(r.disturbance, runs[0].disturbance);
@@ -274,4 +316,150 @@ fn controllers_in_a_comparison_see_identical_disturbances() {
         .iter()
         .flatten()
         .any(|&w| w != 0.0));
+}
+
+/// Stepping a `ClosedLoop` by hand is `sim::run`: the same rows, events, counters and
+/// disturbance; each step's record holds exactly that step's rows and events.
+#[test]
+fn stepping_by_hand_gives_the_same_run_as_sim_run() {
+    let mut s = paper();
+    // Faults on, so that events, the fault stream and the links are exercised.
+    s.faults.solver_failure_rate = 0.05;
+    s.faults.message_loss_rate = 0.1;
+    s.faults.blackouts_s = vec![(20.0, 10.0)];
+    for c in ControllerKind::ALL {
+        let spec = spec(&s, c, RailCondition::Snow, 1.0, 9, 150);
+        let whole = sim::run(&s, spec).unwrap();
+        let mut lp = sim::ClosedLoop::new(&s, spec).unwrap();
+        let (mut rows, mut events) = (Vec::new(), Vec::new());
+        let mut k = 0;
+        while !lp.is_done() {
+            assert_eq!(lp.current_step(), k);
+            let rec = lp.step().unwrap();
+            assert_eq!((rec.step, rec.rows.len()), (k, s.platoon.trains));
+            assert!(rec.rows.iter().all(|r| r.step == k));
+            assert!(rec.events.iter().all(|e| e.step == k));
+            assert_eq!(rec.leader_plan.step, k);
+            rows.extend_from_slice(rec.rows);
+            events.extend_from_slice(rec.events);
+            k += 1;
+        }
+        assert_eq!(k, 150);
+        assert!(lp.step().is_err(), "{c}: a step past the end is an error");
+        let by_hand = lp.finish();
+        assert_eq!(rows, by_hand.rows, "{c}");
+        assert_eq!(events, by_hand.events, "{c}");
+        assert_eq!(
+            sim::record::write_csv(&whole.rows).unwrap(),
+            sim::record::write_csv(&by_hand.rows).unwrap(),
+            "{c}"
+        );
+        assert_eq!(whole.events, by_hand.events, "{c}");
+        assert_eq!(whole.counters, by_hand.counters, "{c}");
+        assert_eq!(whole.disturbance, by_hand.disturbance, "{c}");
+        assert_eq!((whole.rho, whole.seed), (by_hand.rho, by_hand.seed));
+        assert!(
+            !whole.events.is_empty(),
+            "{c}: the faults should log events"
+        );
+    }
+}
+
+/// Followers built by the caller (here the library's own, through `with_followers`) run the
+/// same loop as `ClosedLoop::new`.
+#[test]
+fn followers_plugged_in_by_the_caller_run_the_same_loop() {
+    let s = paper();
+    let spec = spec(&s, ControllerKind::Mpc, RailCondition::Wet, 1.0, 4, 60);
+    let mut plugged = sim::ClosedLoop::with_followers(&s, spec, |phys, options| {
+        heavyhaul::control::new_follower(ControllerKind::Mpc, phys.scenario, phys.design, options)
+    })
+    .unwrap();
+    while !plugged.is_done() {
+        plugged.step().unwrap();
+    }
+    let a = plugged.finish();
+    let b = sim::run(&s, spec).unwrap();
+    assert_eq!(
+        sim::record::write_csv(&a.rows).unwrap(),
+        sim::record::write_csv(&b.rows).unwrap()
+    );
+}
+
+/// Overrides resolve against the scenario: unset values are the scenario's; bad values are
+/// input errors naming the field, all of them in one pass.
+#[test]
+fn overrides_resolve_against_the_scenario_and_check_their_values() {
+    let s = paper();
+    let none = Overrides::default().run_spec(&s).unwrap();
+    assert_eq!(
+        (
+            none.controller,
+            none.condition,
+            none.rho,
+            none.seed,
+            none.solver,
+            none.steps
+        ),
+        (
+            Overrides::DEFAULT_CONTROLLER,
+            s.condition,
+            s.disturbance.rho,
+            s.seed,
+            s.control.solver,
+            s.steps()
+        )
+    );
+    assert_eq!(
+        RunSpec::new(&s, ControllerKind::Pid, RailCondition::Wet),
+        Overrides {
+            controller: Some(ControllerKind::Pid),
+            condition: Some(RailCondition::Wet),
+            ..Overrides::default()
+        }
+        .resolve(&s)
+    );
+    let o = Overrides {
+        rho: Some(1.5),
+        seed: Some(3),
+        solver: Some(heavyhaul::solver::Backend::Clarabel),
+        steps: Some(10),
+        ..Overrides::default()
+    };
+    let spec = o.run_spec(&s).unwrap();
+    assert_eq!((spec.rho, spec.seed, spec.steps), (1.5, 3, 10));
+    assert_eq!(spec.solver, heavyhaul::solver::Backend::Clarabel);
+    let bad = Overrides {
+        rho: Some(-2.0),
+        steps: Some(s.steps() + 1),
+        ..Overrides::default()
+    };
+    let e = bad.run_spec(&s).unwrap_err().to_string();
+    assert!(
+        e.contains("key `rho`") && e.contains("value `-2` must lie in [0, 100]"),
+        "{e}"
+    );
+    assert!(
+        e.contains("key `steps`") && e.contains("exceeds the scenario's"),
+        "{e}"
+    );
+    let zero = Overrides {
+        steps: Some(0),
+        ..Overrides::default()
+    };
+    let e = zero
+        .validate_as(&s, "command line", |f| format!("--{f}"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("command line: key `--steps`") && e.contains("at least 1"),
+        "{e}"
+    );
+    for rho in [f64::NAN, f64::INFINITY, 100.5] {
+        let o = Overrides {
+            rho: Some(rho),
+            ..Overrides::default()
+        };
+        assert!(o.validate(&s).is_err(), "rho {rho}");
+    }
 }

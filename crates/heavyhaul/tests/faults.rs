@@ -5,7 +5,7 @@ use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
 use heavyhaul::metrics::{compute, Metrics};
 use heavyhaul::scenario::{self, Scenario};
-use heavyhaul::sim::{self, RunResult, RunSpec};
+use heavyhaul::sim::{self, EventKind, RunResult, RunSpec};
 use std::path::Path;
 
 fn paper() -> Scenario {
@@ -14,8 +14,8 @@ fn paper() -> Scenario {
 }
 
 fn run(s: &Scenario, c: ControllerKind, steps: usize) -> (RunResult, Metrics) {
-    let mut spec = RunSpec::new(c, RailCondition::Dry);
-    spec.steps = Some(steps);
+    let mut spec = RunSpec::new(s, c, RailCondition::Dry);
+    spec.steps = steps;
     spec.record_timing = false;
     let r = sim::run(s, spec).unwrap();
     let m = compute(&r, s.metrics.steady_state_start_s);
@@ -51,7 +51,7 @@ fn solver_failures_at_20_percent_of_steps_are_survived_and_counted() {
         let logged = r
             .events
             .iter()
-            .filter(|e| e.kind == "solver_fallback")
+            .filter(|e| e.kind == EventKind::SolverFallback)
             .count();
         assert_eq!(logged, m.solver_fallbacks, "{c}: every fallback is logged");
         // The fallback keeps the follower close: no runaway error.
@@ -126,10 +126,26 @@ fn two_second_blackout_and_a_long_one_that_triggers_safe_mode() {
     let (r, m) = run(&s, ControllerKind::TubeMpc, 1000);
     assert_safe(&r, &m, "30 s blackout");
     assert!(r.counters.safe_mode_steps > 0);
-    assert!(
-        r.events.iter().any(|e| e.kind == "safe_mode_start")
-            && r.events.iter().any(|e| e.kind == "safe_mode_end")
-    );
+    // Edge-triggered: one start and one end per follower and safe-mode spell, not one per step.
+    for train in 2..=4 {
+        let rows: Vec<bool> = r
+            .rows
+            .iter()
+            .filter(|x| x.train == train)
+            .map(|x| x.safe_mode)
+            .collect();
+        let rising = rows.windows(2).filter(|w| !w[0] && w[1]).count() + usize::from(rows[0]);
+        let falling = rows.windows(2).filter(|w| w[0] && !w[1]).count();
+        let count = |kind| {
+            r.events
+                .iter()
+                .filter(|e| e.kind == kind && e.train == train)
+                .count()
+        };
+        assert!(rising >= 1, "train {train}: no safe-mode spell");
+        assert_eq!(count(EventKind::SafeModeStart), rising, "train {train}");
+        assert_eq!(count(EventKind::SafeModeEnd), falling, "train {train}");
+    }
     // In safe mode the followers brake and open the gap rather than close it.
     for train in 2..=4 {
         let during: Vec<_> = r
@@ -171,8 +187,8 @@ fn delayed_messages() {
 fn sudden_adhesion_drop_below_the_design_range() {
     let mut s = paper();
     s.faults.adhesion_drop = Some((200.0, 30.0, 0.4));
-    let mut spec = RunSpec::new(ControllerKind::TubeMpc, RailCondition::Snow);
-    spec.steps = Some(1000);
+    let mut spec = RunSpec::new(&s, ControllerKind::TubeMpc, RailCondition::Snow);
+    spec.steps = 1000;
     spec.record_timing = false;
     let r = sim::run(&s, spec).unwrap();
     let m = compute(&r, s.metrics.steady_state_start_s);
@@ -181,7 +197,7 @@ fn sudden_adhesion_drop_below_the_design_range() {
     assert!(r
         .events
         .iter()
-        .any(|e| e.kind == "adhesion_below_design_start"));
+        .any(|e| e.kind == EventKind::AdhesionBelowDesignStart));
     // The drop cuts the applied force: the disturbance leaves the design bound.
     let w = r
         .rows

@@ -130,8 +130,8 @@ proptest! {
                 if heavyhaul::control::design::check_report(&s).is_ok() {
                     // A few closed-loop steps must also end in Ok or a clean error.
                     for c in heavyhaul::control::ControllerKind::ALL {
-                        let mut spec = heavyhaul::sim::RunSpec::new(c, s.condition);
-                        spec.steps = Some(3);
+                        let mut spec = heavyhaul::sim::RunSpec::new(&s, c, s.condition);
+                        spec.steps = 3;
                         if let Ok(r) = heavyhaul::sim::run(&s, spec) {
                             prop_assert!(r.rows.iter().all(|x| x.u_applied_mps2.is_finite()));
                         }

@@ -5,6 +5,7 @@
 use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
 use heavyhaul::experiments::montecarlo::{run_campaign, CampaignConfig};
+use heavyhaul::sim::Overrides;
 use std::path::Path;
 
 #[test]
@@ -16,10 +17,13 @@ fn tube_mpc_campaign_at_rho_one_has_no_tube_or_safety_violation() {
     for cond in RailCondition::ALL {
         let cfg = CampaignConfig {
             runs: 24,
-            controller: ControllerKind::TubeMpc,
-            condition: cond,
-            rho: 1.0,
-            steps: Some(500),
+            overrides: Overrides {
+                controller: Some(ControllerKind::TubeMpc),
+                condition: Some(cond),
+                rho: Some(1.0),
+                steps: Some(500),
+                ..Overrides::default()
+            },
             jobs: None,
             progress: Default::default(),
         };
