@@ -78,6 +78,17 @@ struct Edges {
     safe_mode: Vec<EdgeTrigger>,
 }
 
+impl Edges {
+    fn new(trains: usize) -> Self {
+        use EventKind::*;
+        Edges {
+            string_infeasible: EdgeTrigger::new(StringInfeasibleStart, StringInfeasibleEnd),
+            low_adhesion: EdgeTrigger::new(AdhesionBelowDesignStart, AdhesionBelowDesignEnd),
+            safe_mode: vec![EdgeTrigger::new(SafeModeStart, SafeModeEnd); trains],
+        }
+    }
+}
+
 /// Buffers of one step, reused from step to step.
 #[derive(Default)]
 struct Scratch {
@@ -91,6 +102,30 @@ struct Scratch {
 }
 
 /// A closed-loop run in progress.
+///
+/// ```
+/// use heavyhaul::sim::{ClosedLoop, Overrides};
+/// use heavyhaul::control::ControllerKind;
+///
+/// let scenario = heavyhaul::scenario::load("../../scenarios/paper.toml".as_ref())?;
+/// let spec = Overrides {
+///     controller: Some(ControllerKind::Pid),
+///     steps: Some(20),
+///     ..Overrides::default()
+/// }
+/// .run_spec(&scenario)?;
+/// let mut sim = ClosedLoop::new(&scenario, spec)?;
+/// while !sim.is_done() {
+///     let step = sim.step()?;
+///     // One row per train, leader first.
+///     assert_eq!(step.rows.len(), scenario.platoon.trains);
+/// }
+/// let result = sim.finish();
+/// assert_eq!(result.rows.len(), 20 * scenario.platoon.trains);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
+/// After an error a step is left half done: finish or drop the run.
 pub struct ClosedLoop {
     world: Arc<World>,
     spec: RunSpec,
@@ -165,7 +200,6 @@ impl ClosedLoop {
         let parallel =
             spec.parallel_followers && trains > 2 && spec.controller != ControllerKind::Pid;
         let pool = FollowerPool::choose(parallel, followers.len(), &world);
-        let no_edge = EdgeTrigger::new(EventKind::SafeModeStart, EventKind::SafeModeEnd);
         Ok(ClosedLoop {
             spec,
             step: 0,
@@ -183,17 +217,7 @@ impl ClosedLoop {
             disturbance,
             next_states: states.clone(),
             states,
-            edges: Edges {
-                string_infeasible: EdgeTrigger::new(
-                    EventKind::StringInfeasibleStart,
-                    EventKind::StringInfeasibleEnd,
-                ),
-                low_adhesion: EdgeTrigger::new(
-                    EventKind::AdhesionBelowDesignStart,
-                    EventKind::AdhesionBelowDesignEnd,
-                ),
-                safe_mode: vec![no_edge; trains],
-            },
+            edges: Edges::new(trains),
             rows: Vec::with_capacity(spec.steps * trains),
             events: Vec::new(),
             counters: RunCounters::default(),

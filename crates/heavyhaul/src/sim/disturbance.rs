@@ -20,9 +20,12 @@ pub struct DisturbanceSequence {
     pub mu_factor: Vec<Vec<f64>>,
 }
 
-/// A seed for a named stream, so that streams do not overlap.
+/// The seed of a named stream of a run, so that streams do not overlap: every random stream is
+/// a `ChaCha8Rng` seeded with this. It is the SplitMix64 finaliser (a portable, well-mixed
+/// combination), used only to derive seeds, never as a generator. The streams: `16·c + 1` the
+/// uniform disturbance and `16·c + 2` the adhesion wander of rail condition `c`, 3 the message
+/// losses, 4 the injected solver failures, `1000 + k` the seed of a campaign's run `k`.
 pub fn stream_seed(seed: u64, stream: u64) -> u64 {
-    // SplitMix64 finaliser: a portable, well-mixed combination.
     let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
