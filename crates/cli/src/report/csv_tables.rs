@@ -5,6 +5,8 @@
 //! own float format, so the files read as they always have.
 
 use anyhow::Result;
+use heavyhaul::adhesion::RailCondition;
+use heavyhaul::control::ControllerKind;
 use heavyhaul::experiments::montecarlo::Campaign;
 use heavyhaul::experiments::tables::{Tables, TubeStats};
 use serde::{Serialize, Serializer};
@@ -44,8 +46,8 @@ fn to_csv<R: Serialize + Default>(rows: impl IntoIterator<Item = R>) -> Result<V
 }
 
 #[derive(Serialize, Default)]
-struct TubeStatsRow<'a> {
-    condition: &'a str,
+struct TubeStatsRow {
+    condition: RailCondition,
     train: usize,
     #[serde(serialize_with = "display")]
     rho: f64,
@@ -69,8 +71,8 @@ struct TubeStatsRow<'a> {
 
 #[derive(Serialize, Default)]
 struct TrackingErrorRow<'a> {
-    condition: &'a str,
-    controller: &'a str,
+    condition: RailCondition,
+    controller: ControllerKind,
     error_type: &'a str,
     #[serde(serialize_with = "display")]
     max_speed_error_mps: f64,
@@ -92,9 +94,9 @@ struct TrackingErrorRow<'a> {
 
 #[derive(Serialize, Default)]
 struct ReductionRow<'a> {
-    condition: &'a str,
+    condition: RailCondition,
     error_type: &'a str,
-    baseline: &'a str,
+    baseline: ControllerKind,
     #[serde(serialize_with = "display")]
     max_speed_reduction_pct: f64,
     #[serde(serialize_with = "display")]
@@ -107,7 +109,7 @@ struct ReductionRow<'a> {
 
 #[derive(Serialize, Default)]
 struct SolveTimeRow<'a> {
-    controller: &'a str,
+    controller: ControllerKind,
     level: &'a str,
     #[serde(serialize_with = "display")]
     min_s: f64,
@@ -124,8 +126,8 @@ struct SolveTimeRow<'a> {
 }
 
 #[derive(Serialize, Default)]
-struct ForceRow<'a> {
-    condition: &'a str,
+struct ForceRow {
+    condition: RailCondition,
     #[serde(serialize_with = "display")]
     max_traction_kn: f64,
     #[serde(serialize_with = "display")]
@@ -164,7 +166,7 @@ struct MonteCarloRunRow {
 fn table4_csv(t: &Tables) -> Result<Vec<u8>> {
     let paper = |p: Option<TubeStats>, f: fn(&TubeStats) -> f64| p.as_ref().map(f);
     to_csv(t.table4.iter().map(|r| TubeStatsRow {
-        condition: &r.condition,
+        condition: r.condition,
         train: r.train,
         rho: r.rho,
         spacing_violation_rate_pct: r.ours.spacing_violation_rate_pct,
@@ -180,8 +182,8 @@ fn table4_csv(t: &Tables) -> Result<Vec<u8>> {
 
 fn table5_csv(t: &Tables) -> Result<Vec<u8>> {
     to_csv(t.table5.iter().map(|r| TrackingErrorRow {
-        condition: &r.condition,
-        controller: &r.controller,
+        condition: r.condition,
+        controller: r.controller,
         error_type: &r.error_type,
         max_speed_error_mps: r.ours.max_speed_error_mps,
         mean_speed_error_mps: r.ours.mean_speed_error_mps,
@@ -196,9 +198,9 @@ fn table5_csv(t: &Tables) -> Result<Vec<u8>> {
 
 fn reductions_csv(t: &Tables) -> Result<Vec<u8>> {
     to_csv(t.table5_reductions.iter().map(|r| ReductionRow {
-        condition: &r.condition,
+        condition: r.condition,
         error_type: &r.error_type,
-        baseline: &r.baseline,
+        baseline: r.baseline,
         max_speed_reduction_pct: r.ours_max_speed_pct,
         max_spacing_reduction_pct: r.ours_max_spacing_pct,
         paper_max_speed_reduction_pct: r.paper_max_speed_pct,
@@ -208,7 +210,7 @@ fn reductions_csv(t: &Tables) -> Result<Vec<u8>> {
 
 fn table6_csv(t: &Tables) -> Result<Vec<u8>> {
     to_csv(t.table6.iter().map(|r| SolveTimeRow {
-        controller: &r.controller,
+        controller: r.controller,
         level: &r.level,
         min_s: r.ours.min,
         max_s: r.ours.max,
@@ -221,7 +223,7 @@ fn table6_csv(t: &Tables) -> Result<Vec<u8>> {
 
 fn table7_csv(t: &Tables) -> Result<Vec<u8>> {
     to_csv(t.table7.iter().map(|r| ForceRow {
-        condition: &r.condition,
+        condition: r.condition,
         max_traction_kn: r.ours.max_traction_kn,
         max_braking_kn: r.ours.max_braking_kn,
         adhesion_force_kn: r.ours.adhesion_force_kn,

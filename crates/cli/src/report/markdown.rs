@@ -163,7 +163,7 @@ fn tube_section(o: &mut String, t: &Tables, figs: &FigureLinks) {
         .map(|r| {
             let p = r.paper;
             vec![
-                label(&r.condition).to_string(),
+                r.condition.label().to_string(),
                 format!("Train {}", r.train),
                 r.rho.to_string(),
                 f2(r.ours.spacing_violation_rate_pct),
@@ -256,8 +256,8 @@ fn controllers_section(o: &mut String, t: &Tables, figs: &FigureLinks) {
         .iter()
         .map(|r| {
             vec![
-                label(&r.condition).to_string(),
-                ctrl_label(&r.controller).to_string(),
+                r.condition.label().to_string(),
+                r.controller.label().to_string(),
                 r.error_type.clone(),
                 f4(r.ours.max_speed_error_mps),
                 f4(r.paper.max_speed_error_mps),
@@ -300,9 +300,9 @@ fn reductions_table(o: &mut String, t: &Tables) {
         .iter()
         .map(|r| {
             vec![
-                label(&r.condition).to_string(),
+                r.condition.label().to_string(),
                 r.error_type.clone(),
-                ctrl_label(&r.baseline).to_string(),
+                r.baseline.label().to_string(),
                 f2(r.ours_max_speed_pct),
                 f2(r.paper_max_speed_pct),
                 f2(r.ours_max_spacing_pct),
@@ -334,7 +334,7 @@ fn solve_time_section(o: &mut String, t: &Tables, s: &Settings) {
         .iter()
         .map(|r| {
             vec![
-                ctrl_label(&r.controller).to_string(),
+                r.controller.label().to_string(),
                 r.level.clone(),
                 format!("{:.3e}", r.ours.min),
                 f4(r.paper.min),
@@ -370,7 +370,7 @@ fn forces_section(o: &mut String, t: &Tables) {
         .iter()
         .map(|r| {
             vec![
-                label(&r.condition).to_string(),
+                r.condition.label().to_string(),
                 f2(r.ours.max_traction_kn),
                 f2(r.paper.max_traction_kn),
                 f2(r.ours.max_braking_kn),
@@ -418,7 +418,7 @@ fn differences_section(o: &mut String) {
 fn ours(t: &Tables, c: &str, k: &str, e: &str) -> Option<TrackingErrors> {
     t.table5
         .iter()
-        .find(|r| r.condition == c && r.controller == k && r.error_type == e)
+        .find(|r| r.condition.name() == c && r.controller.name() == k && r.error_type == e)
         .map(|r| r.ours)
 }
 

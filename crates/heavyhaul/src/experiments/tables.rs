@@ -17,7 +17,7 @@ pub struct TubeStats {
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table4Row {
-    pub condition: String,
+    pub condition: RailCondition,
     pub train: usize,
     pub rho: f64,
     pub ours: TubeStats,
@@ -26,8 +26,8 @@ pub struct Table4Row {
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table5Row {
-    pub condition: String,
-    pub controller: String,
+    pub condition: RailCondition,
+    pub controller: ControllerKind,
     /// `leader-referenced` or `adjacent`.
     pub error_type: String,
     pub ours: TrackingErrors,
@@ -37,9 +37,9 @@ pub struct Table5Row {
 /// Reduction of Tube-MPC's maximum errors against a baseline, %.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Reduction {
-    pub condition: String,
+    pub condition: RailCondition,
     pub error_type: String,
-    pub baseline: String,
+    pub baseline: ControllerKind,
     pub ours_max_speed_pct: f64,
     pub ours_max_spacing_pct: f64,
     pub paper_max_speed_pct: f64,
@@ -48,7 +48,7 @@ pub struct Reduction {
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table6Row {
-    pub controller: String,
+    pub controller: ControllerKind,
     /// `single train` or `train group`.
     pub level: String,
     pub ours: MinMaxMean,
@@ -66,7 +66,7 @@ pub struct ForceRow {
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table7Row {
-    pub condition: String,
+    pub condition: RailCondition,
     pub ours: ForceRow,
     pub paper: ForceRow,
 }
@@ -78,7 +78,7 @@ pub struct Tables {
     pub table5_reductions: Vec<Reduction>,
     pub table6: Vec<Table6Row>,
     /// The rail condition Table 6 was measured on.
-    pub table6_condition: String,
+    pub table6_condition: RailCondition,
     pub table7: Vec<Table7Row>,
 }
 
@@ -281,7 +281,7 @@ pub fn build(study: &Study, paper: &PaperReference) -> Tables {
         table5: Vec::new(),
         table5_reductions: Vec::new(),
         table6: Vec::new(),
-        table6_condition: String::new(),
+        table6_condition: RailCondition::Dry,
         table7: Vec::new(),
     };
     for &c in &study.config.conditions {
@@ -300,7 +300,7 @@ pub fn build(study: &Study, paper: &PaperReference) -> Tables {
         study.config.conditions[0]
     };
     tables.table6 = table6_rows(study, paper, t6_cond);
-    tables.table6_condition = t6_cond.name().into();
+    tables.table6_condition = t6_cond;
     tables
 }
 
@@ -313,7 +313,7 @@ fn table4_rows(study: &Study, paper: &PaperReference, c: RailCondition) -> Vec<T
         };
         for f in &run.metrics.followers {
             rows.push(Table4Row {
-                condition: c.name().into(),
+                condition: c,
                 train: f.train,
                 rho,
                 ours: tube(
@@ -341,8 +341,8 @@ fn table5_rows(study: &Study, paper: &PaperReference, c: RailCondition) -> Vec<T
             (ERROR_TYPES[1], run.metrics.adjacent),
         ] {
             rows.push(Table5Row {
-                condition: c.name().into(),
-                controller: k.name().into(),
+                condition: c,
+                controller: k,
                 error_type: error_type.into(),
                 ours,
                 paper: paper.table5(c, k, error_type).unwrap_or_default(),
@@ -377,9 +377,9 @@ fn reduction_rows(
                 .unwrap_or_default();
             let pb = paper.table5(c, base, kind).unwrap_or_default();
             rows.push(Reduction {
-                condition: c.name().into(),
+                condition: c,
                 error_type: kind.into(),
-                baseline: base.name().into(),
+                baseline: base,
                 ours_max_speed_pct: reduction(
                     ours_b.max_speed_error_mps,
                     ours_t.max_speed_error_mps,
@@ -400,7 +400,7 @@ fn reduction_rows(
 fn table7_row(paper: &PaperReference, c: RailCondition, tm: &StudyRun) -> Table7Row {
     let m = &tm.metrics;
     Table7Row {
-        condition: c.name().into(),
+        condition: c,
         ours: ForceRow {
             max_traction_kn: m.max_traction_kn,
             max_braking_kn: m.max_braking_kn,
@@ -427,7 +427,7 @@ fn table6_rows(study: &Study, paper: &PaperReference, c: RailCondition) -> Vec<T
         ] {
             if let Some(p) = paper.table6(k, level) {
                 rows.push(Table6Row {
-                    controller: k.name().into(),
+                    controller: k,
                     level: level.into(),
                     ours,
                     paper: p,
