@@ -24,15 +24,17 @@ impl Characteristic {
         }
     }
 
-    /// SS4-family traction: linear 627.8 kN at 0 to 447 kN at 51.5 km/h, and 6400 kW.
+    /// SS4-family traction, the `[traction]` defaults: linear 627.8 kN at 0 to 447 kN at
+    /// 51.5 km/h, and 6400 kW.
     pub fn ss4b_traction() -> Self {
-        Self::from_table(&[0.0, 51.5], &[627.8, 447.0], Some(6400.0))
+        crate::scenario::TractionConfig::default().characteristic()
     }
 
-    /// SS4-family electric braking: 400 kN and 5570 kW above 10 km/h, faded linearly to zero at
-    /// standstill below 10 km/h (electric braking vanishes as the motor speed goes to zero).
+    /// SS4-family electric braking, the `[braking]` defaults: 400 kN and 5570 kW above 10 km/h,
+    /// faded linearly to zero at standstill below 10 km/h (electric braking vanishes as the
+    /// motor speed goes to zero).
     pub fn ss4b_braking() -> Self {
-        Self::from_table(&[0.0, 10.0], &[0.0, 400.0], Some(5570.0))
+        crate::scenario::BrakingConfig::default().characteristic()
     }
 
     /// Table validity: equal lengths, at least one point, increasing speeds, finite non-negative

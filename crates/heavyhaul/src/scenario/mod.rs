@@ -1,21 +1,48 @@
-//! The scenario file (TOML): every parameter of the paper's Table 2 and SPEC's defaults, units in
-//! the keys, unknown keys rejected, every value range-checked. [`load`] reads and checks a file
-//! into a [`Scenario`], SI inside; `check` reports all problems at once.
+//! The scenario: every parameter of the paper's Table 2 and SPEC's defaults.
+//!
+//! Two forms. [`ScenarioConfig`] (module [`config`]) is the TOML file as data: one struct per
+//! section, units in the keys, defaults beside the fields. [`Scenario`] is what the rest of the
+//! code uses: checked, SI units, the track loaded. A Scenario serializes as its file form, so it
+//! can be built in code, written back with [`Scenario::to_toml`] and read again to an equal value.
+//!
+//! The track: a file names it by `scenario.track_file`, relative to the scenario file.
+//! [`Scenario::new`] takes a [`TrackProfile`] in memory instead (the config's `track_file` may
+//! then be empty); writing such a scenario back writes `track_file` as configured, so it reads
+//! back equal once that file holds the profile (`track::load::write_track_csv`). A Scenario read
+//! through serde alone (not [`load`]) resolves `track_file` against the working directory.
+//!
+//! Checks (module `check`) run on the configuration, whether read or built: ranges, cross-field
+//! rules, then the rules that need the track; all problems are reported at once, with the file,
+//! the key, the value and what is allowed. For a file, a first pass over its table (`shape`)
+//! finds unknown keys ("did you mean") and values of the wrong type before serde reads the rest.
 
+mod back;
+mod build;
+mod check;
+mod checker;
+pub mod config;
 mod load;
-pub mod reader;
+mod shape;
 
-pub use load::{load, parse};
+pub use config::{
+    AdhesionConfig, BrakingConfig, ConsistConfig, ControlConfig, DisturbanceConfig,
+    DisturbanceModel, EtaRange, FaultsConfig, LeaderConfig, PlatoonConfig, ResistanceConfig,
+    ScenarioConfig, ScenarioSection, TractionConfig,
+};
+pub use load::{line_of, load, parse};
 
 use crate::adhesion::{AdhesionCurve, EtaSpeedRange, Locomotive, RailCondition};
+use crate::error::InputErrors;
 use crate::solver::Backend;
 use crate::track::TrackProfile;
 use crate::train::Train;
-use serde::Serialize;
-use std::path::PathBuf;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
-/// A fully checked scenario, SI units.
-#[derive(Debug, Clone, Serialize)]
+/// A fully checked scenario, SI units. Serializes as (and deserializes from) its file form,
+/// [`ScenarioConfig`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(into = "ScenarioConfig", try_from = "ScenarioConfig")]
 pub struct Scenario {
     pub name: String,
     pub description: String,
@@ -23,7 +50,6 @@ pub struct Scenario {
     pub source: PathBuf,
     /// The track file, resolved relative to the scenario file.
     pub track_file: PathBuf,
-    #[serde(skip)]
     pub track: TrackProfile,
     pub seed: u64,
     pub duration_s: f64,
@@ -40,9 +66,29 @@ pub struct Scenario {
     pub faults: FaultSettings,
     pub plant: PlantSettings,
     pub metrics: MetricsSettings,
+    /// The configuration it was built from: how to spell its values when written back.
+    config: Spelling,
 }
 
-#[derive(Debug, Clone, Serialize)]
+/// The configuration a Scenario was built from. Not part of its value: two scenarios with the
+/// same SI values are equal however their files spelled them.
+#[derive(Debug, Clone)]
+struct Spelling(ScenarioConfig);
+
+impl PartialEq for Spelling {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::ops::Deref for Spelling {
+    type Target = ScenarioConfig;
+    fn deref(&self) -> &ScenarioConfig {
+        &self.0
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AdhesionSettings {
     /// Curves per condition, indexed like [`RailCondition::ALL`].
     pub curves: [AdhesionCurve; 3],
@@ -62,7 +108,7 @@ impl AdhesionSettings {
     }
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlatoonSettings {
     /// N, leader included.
     pub trains: usize,
@@ -83,7 +129,7 @@ pub struct PlatoonSettings {
     pub leader_start_m: f64,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LeaderSettings {
     pub cruise_speed_mps: f64,
     /// Proportional gain of the leader's speed loop, 1/s.
@@ -97,7 +143,7 @@ pub struct LeaderSettings {
     pub follower_reserve_mps2: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TerminalWeight {
     /// P from the discrete algebraic Riccati equation (default).
@@ -106,7 +152,7 @@ pub enum TerminalWeight {
     Paper,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Discretisation {
     /// Forward Euler, the paper's model (9).
@@ -115,7 +161,7 @@ pub enum Discretisation {
     Zoh,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ControlSettings {
     /// δ, s.
     pub sampling_time_s: f64,
@@ -137,7 +183,9 @@ pub struct ControlSettings {
     pub linearisation_speed_mps: f64,
 }
 
-#[derive(Debug, Clone, Copy, Serialize)]
+/// `[pid]` in the file, as is.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct PidGains {
     pub kp: f64,
     pub ki: f64,
@@ -161,7 +209,7 @@ pub enum DisturbanceKind {
     },
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DisturbanceSettings {
     pub kind: DisturbanceKind,
     /// Actual-to-design bound ratio ρ.
@@ -169,7 +217,7 @@ pub struct DisturbanceSettings {
     pub disturb_leader: bool,
 }
 
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FaultSettings {
     /// Steps at which every follower's solver fails.
     pub solver_failure_steps: Vec<u64>,
@@ -187,21 +235,80 @@ pub struct FaultSettings {
     pub adhesion_drop: Option<(f64, f64, f64)>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+/// `[plant]` in the file, as is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct PlantSettings {
     /// RK4 sub-step, s.
     pub substep_s: f64,
 }
 
-#[derive(Debug, Clone, Serialize)]
+/// `[metrics]` in the file, as is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct MetricsSettings {
     /// Statistics use t ≥ this (the initial transient is excluded), s.
     pub steady_state_start_s: f64,
 }
 
+impl Default for FaultSettings {
+    /// No faults: the `[faults]` defaults.
+    fn default() -> Self {
+        (&FaultsConfig::default()).into()
+    }
+}
+
 impl Scenario {
+    /// Checks a configuration and builds its scenario on a track given in memory; `source`
+    /// names the scenario in messages and anchors relative file names (`replay_file`).
+    pub fn new(
+        config: ScenarioConfig,
+        track: TrackProfile,
+        source: impl AsRef<Path>,
+    ) -> Result<Scenario, InputErrors> {
+        load::from_config(&config, Some(track), source.as_ref())
+    }
+
+    /// Checks a configuration and builds its scenario, loading `scenario.track_file` relative
+    /// to `source` (where the scenario file is or would be).
+    pub fn from_config(
+        config: ScenarioConfig,
+        source: impl AsRef<Path>,
+    ) -> Result<Scenario, InputErrors> {
+        load::from_config(&config, None, source.as_ref())
+    }
+
+    /// [`parse`]: scenario text, `path` naming it and anchoring its track file.
+    pub fn from_toml_str(text: &str, path: impl AsRef<Path>) -> Result<Scenario, InputErrors> {
+        parse(text, path.as_ref())
+    }
+
+    /// The file form of this scenario (its values as they are now, in file units).
+    pub fn to_config(&self) -> ScenarioConfig {
+        back::file_form(self)
+    }
+
+    /// The scenario as TOML text; read back (same path) it gives an equal scenario.
+    pub fn to_toml(&self) -> String {
+        self.to_config().to_toml()
+    }
+
     /// Number of control steps of a run.
     pub fn steps(&self) -> usize {
         (self.duration_s / self.control.sampling_time_s).round() as usize
+    }
+}
+
+impl From<Scenario> for ScenarioConfig {
+    fn from(s: Scenario) -> Self {
+        s.to_config()
+    }
+}
+
+impl TryFrom<ScenarioConfig> for Scenario {
+    type Error = InputErrors;
+    /// Loads the track file relative to the working directory.
+    fn try_from(config: ScenarioConfig) -> Result<Self, InputErrors> {
+        Scenario::from_config(config, Path::new("scenario.toml"))
     }
 }

@@ -18,10 +18,10 @@ pub struct Consist {
 }
 
 impl Default for Consist {
-    /// SPEC §3.1: SS4B (184 t, 32.8 m) + 54 C80 (100 t, 12.1 m): 5584 t, M_μ = 184 t. The lengths
-    /// sum to 686.2 m, not the 686.4 m of Table 2; geometry uses the consist's own length.
+    /// The `[consist]` defaults, SPEC §3.1: SS4B + 54 C80, 5584 t, M_μ = 184 t. The lengths sum
+    /// to 686.2 m, not the 686.4 m of Table 2; geometry uses the consist's own length.
     fn default() -> Self {
-        Consist::uniform(184.0, 32.8, 184.0, 54, 100.0, 12.1)
+        crate::scenario::ConsistConfig::default().consist()
     }
 }
 

@@ -15,13 +15,9 @@ pub struct Davis {
 }
 
 impl Default for Davis {
-    /// Table 2: 0.92 + 0.0048 V + 0.000125 V² N/kN (V in km/h), in m/s.
+    /// The `[resistance]` defaults (Table 2).
     fn default() -> Self {
-        Davis {
-            c0: 0.9163,
-            c1: 0.01721,
-            c2: 0.001614,
-        }
+        crate::scenario::ResistanceConfig::default().davis()
     }
 }
 

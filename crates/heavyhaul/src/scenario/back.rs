@@ -1,0 +1,259 @@
+//! SI form → file form, for writing a [`Scenario`] back. Each value keeps the spelling of the
+//! configuration the scenario was built from when that spelling still gives the SI value; a value
+//! changed in SI (e.g. `scenario.platoon.trains = 6`) is converted back to file units (rounded
+//! to the nearest double, so a km/h value set in m/s may read back one ulp away).
+
+use super::build::{horizon_steps, placement};
+use super::check::resolve;
+use super::config::*;
+use super::*;
+use crate::adhesion::Characteristic;
+use crate::train::Consist;
+use crate::units::{kmh_to_mps, mps_to_kmh, n_to_kn, tonnes_to_kg};
+use std::path::Path;
+
+/// `hint` when it converts to `si`, else `si` converted back.
+fn keep(hint: f64, si: f64, to_si: fn(f64) -> f64, from_si: fn(f64) -> f64) -> f64 {
+    if to_si(hint) == si {
+        hint
+    } else {
+        from_si(si)
+    }
+}
+
+fn kmh(hint: f64, si_mps: f64) -> f64 {
+    keep(hint, si_mps, kmh_to_mps, mps_to_kmh)
+}
+
+fn tonnes(hint: f64, si_kg: f64) -> f64 {
+    keep(hint, si_kg, tonnes_to_kg, |kg| kg / 1000.0)
+}
+
+/// The configuration that builds `s` (see the module doc for what "builds" means after changes).
+pub(super) fn file_form(s: &Scenario) -> ScenarioConfig {
+    let hint = &s.config;
+    let mut c = ScenarioConfig {
+        scenario: ScenarioSection {
+            name: s.name.clone(),
+            description: s.description.clone(),
+            track_file: track_name(s),
+            seed: s.seed,
+            duration_s: s.duration_s,
+            condition: s.condition,
+        },
+        consist: consist(&hint.consist, &s.train.consist),
+        resistance: ResistanceConfig {
+            c0_n_per_kn: s.train.resistance.c0,
+            c1_n_per_kn_per_mps: s.train.resistance.c1,
+            c2_n_per_kn_per_mps2: s.train.resistance.c2,
+        },
+        traction: table(&hint.traction.characteristic(), &s.locomotive.traction).map_or(
+            hint.traction.clone(),
+            |(speed_kmh, force_kn, power_kw)| TractionConfig {
+                speed_kmh,
+                force_kn,
+                power_kw,
+            },
+        ),
+        braking: table(&hint.braking.characteristic(), &s.locomotive.braking).map_or(
+            hint.braking.clone(),
+            |(speed_kmh, force_kn, power_kw)| BrakingConfig {
+                speed_kmh,
+                force_kn,
+                power_kw,
+            },
+        ),
+        adhesion: adhesion(&hint.adhesion, &s.adhesion),
+        platoon: platoon(&hint.platoon, &s.platoon, s.train.length_m()),
+        leader: leader(&hint.leader, &s.leader),
+        control: control(&hint.control, &s.control),
+        pid: s.pid,
+        disturbance: disturbance(&hint.disturbance, &s.disturbance, &s.source),
+        faults: faults(&hint.faults, &s.faults),
+        plant: s.plant.clone(),
+        metrics: s.metrics.clone(),
+    };
+    // `None` (derived) when the derived start is the scenario's.
+    let start = s.platoon.leader_start_m;
+    if hint.platoon.leader_start_m != Some(start) {
+        c.platoon.leader_start_m = None;
+        if placement(&c, &s.train, &s.track).1 != start {
+            c.platoon.leader_start_m = Some(start);
+        }
+    }
+    c
+}
+
+fn track_name(s: &Scenario) -> String {
+    let hint = &s.config.scenario.track_file;
+    if resolve(&s.source, hint) == s.track_file {
+        hint.clone()
+    } else {
+        s.track_file.display().to_string()
+    }
+}
+
+fn consist(hint: &ConsistConfig, si: &Consist) -> ConsistConfig {
+    if hint.consist() == *si {
+        return hint.clone();
+    }
+    let loco = si.vehicles[0];
+    let wagon = si
+        .vehicles
+        .get(1)
+        .copied()
+        .unwrap_or(crate::train::Vehicle {
+            mass_kg: tonnes_to_kg(hint.wagon_mass_t),
+            length_m: hint.wagon_length_m,
+        });
+    let locomotive_mass_t = tonnes(hint.locomotive_mass_t, loco.mass_kg);
+    let adhesive_mass_t = tonnes(hint.adhesive_mass_t(), si.adhesive_mass_kg);
+    ConsistConfig {
+        locomotive_mass_t,
+        locomotive_length_m: loco.length_m,
+        adhesive_mass_t: (adhesive_mass_t != locomotive_mass_t).then_some(adhesive_mass_t),
+        wagon_count: si.vehicles.len() - 1,
+        wagon_mass_t: tonnes(hint.wagon_mass_t, wagon.mass_kg),
+        wagon_length_m: wagon.length_m,
+    }
+}
+
+/// A characteristic's table in file units, `None` when `hint` (the configured one) is it.
+fn table(hint: &Characteristic, si: &Characteristic) -> Option<(Vec<f64>, Vec<f64>, f64)> {
+    if hint == si {
+        return None;
+    }
+    Some((
+        si.speed_mps.iter().map(|&v| mps_to_kmh(v)).collect(),
+        si.force_n.iter().map(|&f| n_to_kn(f)).collect(),
+        si.power_w.map_or(0.0, |w| w / 1000.0),
+    ))
+}
+
+fn adhesion(hint: &AdhesionConfig, si: &AdhesionSettings) -> AdhesionConfig {
+    let [dry, wet, snow] = si.curves;
+    let (eta_speed_range, operating_band_kmh) = match si.eta_speed_range {
+        EtaSpeedRange::Full { .. } => (EtaRange::Full, hint.operating_band_kmh),
+        EtaSpeedRange::Band { lo_mps, hi_mps } => {
+            let [lo, hi] = hint.operating_band_kmh;
+            (EtaRange::Band, [kmh(lo, lo_mps), kmh(hi, hi_mps)])
+        }
+    };
+    AdhesionConfig {
+        actual_min_factor: si.actual_min_factor,
+        eta_speed_range,
+        operating_band_kmh,
+        dry,
+        wet,
+        snow,
+    }
+}
+
+fn platoon(hint: &PlatoonConfig, si: &PlatoonSettings, consist_length_m: f64) -> PlatoonConfig {
+    let own_length = match hint.train_length_m {
+        Some(x) => x == si.train_length_m,
+        None => si.train_length_m == consist_length_m,
+    };
+    PlatoonConfig {
+        trains: si.trains,
+        initial_speed_kmh: kmh(hint.initial_speed_kmh, si.initial_speed_mps),
+        initial_speed_error_mps: si.initial_speed_error_mps,
+        initial_spacing_error_m: si.initial_spacing_error_m,
+        standstill_spacing_m: si.standstill_spacing_m,
+        safety_margin_m: si.safety_margin_m,
+        time_headway_s: si.time_headway_s,
+        train_length_m: if own_length {
+            hint.train_length_m
+        } else {
+            Some(si.train_length_m)
+        },
+        leader_start_m: hint.leader_start_m,
+    }
+}
+
+fn leader(hint: &LeaderConfig, si: &LeaderSettings) -> LeaderConfig {
+    LeaderConfig {
+        cruise_speed_kmh: kmh(hint.cruise_speed_kmh, si.cruise_speed_mps),
+        speed_gain_per_s: si.speed_gain_per_s,
+        speed_limit_margin_kmh: kmh(hint.speed_limit_margin_kmh, si.speed_limit_margin_mps),
+        string_feasibility: si.string_feasibility,
+        follower_reserve_mps2: si.follower_reserve_mps2,
+    }
+}
+
+fn control(hint: &ControlConfig, si: &ControlSettings) -> ControlConfig {
+    let mut c = ControlConfig {
+        sampling_time_s: si.sampling_time_s,
+        horizon_s: hint.horizon_s,
+        q: si.q_diag,
+        f: si.f_diag,
+        p: si.p_diag,
+        r: si.r,
+        terminal_weight: si.terminal_weight,
+        k_tube: si.k_tube,
+        input_bound_mps2: si.input_bound_mps2,
+        slack_weight: si.slack_weight,
+        solver: si.solver,
+        discretisation: si.discretisation,
+        linearisation_speed_kmh: kmh(hint.linearisation_speed_kmh, si.linearisation_speed_mps),
+    };
+    if horizon_steps(&c) != si.horizon_steps {
+        c.horizon_s = si.horizon_steps as f64 * si.sampling_time_s;
+    }
+    c
+}
+
+fn disturbance(
+    hint: &DisturbanceConfig,
+    si: &DisturbanceSettings,
+    source: &Path,
+) -> DisturbanceConfig {
+    let mut d = DisturbanceConfig {
+        kind: DisturbanceModel::None,
+        rho: si.rho,
+        adhesion_correlation_s: hint.adhesion_correlation_s,
+        replay_file: hint.replay_file.clone(),
+        disturb_leader: si.disturb_leader,
+    };
+    match &si.kind {
+        DisturbanceKind::None => {}
+        DisturbanceKind::Uniform => d.kind = DisturbanceModel::Uniform,
+        DisturbanceKind::Adhesion { correlation_s } => {
+            d.kind = DisturbanceModel::Adhesion;
+            d.adhesion_correlation_s = *correlation_s;
+        }
+        DisturbanceKind::Replay { file } => {
+            d.kind = DisturbanceModel::Replay;
+            let same =
+                hint.replay_file.as_deref().map(|f| resolve(source, f)) == Some(file.clone());
+            if !same {
+                d.replay_file = Some(file.display().to_string());
+            }
+        }
+    }
+    d
+}
+
+fn faults(hint: &FaultsConfig, si: &FaultSettings) -> FaultsConfig {
+    let (starts, lengths) = si.blackouts_s.iter().copied().unzip();
+    let (drop_start, drop_length, drop_factor) = match si.adhesion_drop {
+        Some((s, l, f)) => (Some(s), l, f),
+        None => (
+            None,
+            hint.adhesion_drop_duration_s,
+            hint.adhesion_drop_factor,
+        ),
+    };
+    FaultsConfig {
+        solver_failure_steps: si.solver_failure_steps.clone(),
+        solver_failure_rate: si.solver_failure_rate,
+        message_loss_rate: si.message_loss_rate,
+        message_delay_steps: si.message_delay_steps,
+        blackout_start_s: starts,
+        blackout_duration_s: lengths,
+        safe_mode_after_s: si.safe_mode_after_s,
+        adhesion_drop_start_s: drop_start,
+        adhesion_drop_duration_s: drop_length,
+        adhesion_drop_factor: drop_factor,
+    }
+}

@@ -1,0 +1,238 @@
+//! File form ⇄ SI form. [`build`] turns a checked configuration and its track into a
+//! [`Scenario`]; [`file_form`] turns a Scenario back into a configuration, keeping each value as
+//! the configuration it was built from spelled it when that still gives the SI value (so an
+//! unchanged scenario writes back exactly), else converting the SI value back to file units.
+
+use super::check::{characteristic_of, resolve};
+use super::checker::Checker;
+use super::config::*;
+use super::*;
+use crate::adhesion::Characteristic;
+use crate::train::{Consist, Davis};
+use crate::units::{kmh_to_mps, tonnes_to_kg};
+use std::path::Path;
+
+impl ConsistConfig {
+    pub fn consist(&self) -> Consist {
+        Consist::uniform(
+            self.locomotive_mass_t,
+            self.locomotive_length_m,
+            self.adhesive_mass_t(),
+            self.wagon_count,
+            self.wagon_mass_t,
+            self.wagon_length_m,
+        )
+    }
+}
+
+impl ResistanceConfig {
+    pub fn davis(&self) -> Davis {
+        Davis {
+            c0: self.c0_n_per_kn,
+            c1: self.c1_n_per_kn_per_mps,
+            c2: self.c2_n_per_kn_per_mps2,
+        }
+    }
+}
+
+impl TractionConfig {
+    pub fn characteristic(&self) -> Characteristic {
+        characteristic_of(&self.speed_kmh, &self.force_kn, self.power_kw)
+    }
+}
+
+impl BrakingConfig {
+    pub fn characteristic(&self) -> Characteristic {
+        characteristic_of(&self.speed_kmh, &self.force_kn, self.power_kw)
+    }
+}
+
+/// The highest speed limit of a track, m/s.
+fn top_speed_mps(track: &TrackProfile) -> f64 {
+    track
+        .segments()
+        .iter()
+        .map(|s| kmh_to_mps(s.speed_limit_kmh))
+        .fold(0.0, f64::max)
+}
+
+/// Where the platoon starts: (track the platoon needs behind the leader's head, the leader's
+/// head position), m.
+pub(super) fn placement(c: &ScenarioConfig, train: &Train, track: &TrackProfile) -> (f64, f64) {
+    let p = &c.platoon;
+    let train_length_m = p.train_length_m.unwrap_or(train.length_m());
+    let gap = p.time_headway_s * kmh_to_mps(p.initial_speed_kmh)
+        + p.standstill_spacing_m
+        + train_length_m;
+    let needed_behind =
+        train.length_m() + (p.trains as f64 - 1.0) * gap + p.initial_spacing_error_m.abs() + 10.0;
+    let leader_start_m = p
+        .leader_start_m
+        .unwrap_or(track.start_m() + needed_behind + 100.0);
+    (needed_behind, leader_start_m)
+}
+
+pub(super) fn horizon_steps(c: &ControlConfig) -> usize {
+    (c.horizon_s / c.sampling_time_s).round() as usize
+}
+
+/// The rules that need the track: the platoon must start on it and the run must end on it.
+pub(super) fn check_geometry(ch: &mut Checker, c: &ScenarioConfig, track: &TrackProfile) {
+    let train = Train::new(c.consist.consist(), c.resistance.davis());
+    let (needed_behind, leader_start_m) = placement(c, &train, track);
+    let root = ch.root();
+    let sec = |name: &str| root.detached(name);
+    if leader_start_m - needed_behind < track.start_m() {
+        let message = format!(
+            "the platoon's last train would start off the track: the leader must start at least {:.1} m into it (track starts at {:.1} m)",
+            needed_behind,
+            track.start_m()
+        );
+        ch.error(&sec("platoon"), "leader_start_m", leader_start_m, message);
+    }
+    let v_lim_max = top_speed_mps(track);
+    let duration_s = c.scenario.duration_s;
+    let preview =
+        v_lim_max * horizon_steps(&c.control) as f64 * c.control.sampling_time_s * 1.5 + 200.0;
+    let reach = leader_start_m + v_lim_max * duration_s + preview;
+    if reach > track.end_m() {
+        let message = format!(
+            "too long for the track: at up to {:.0} km/h the leader and its preview would reach {:.0} m, past the end of the track at {:.0} m (at most {:.0} s fit)",
+            v_lim_max * 3.6,
+            reach,
+            track.end_m(),
+            ((track.end_m() - preview - leader_start_m) / v_lim_max).max(0.0)
+        );
+        ch.error(&sec("scenario"), "duration_s", duration_s, message);
+    }
+}
+
+/// The SI scenario of a checked configuration.
+pub(super) fn build(c: ScenarioConfig, track: TrackProfile, source: &Path) -> Scenario {
+    let train = Train::new(c.consist.consist(), c.resistance.davis());
+    let (_, leader_start_m) = placement(&c, &train, &track);
+    let locomotive = Locomotive {
+        traction: c.traction.characteristic(),
+        braking: c.braking.characteristic(),
+        adhesive_mass_kg: tonnes_to_kg(c.consist.adhesive_mass_t()),
+    };
+    let band = c.adhesion.operating_band_kmh;
+    let eta_speed_range = match c.adhesion.eta_speed_range {
+        EtaRange::Full => EtaSpeedRange::Full {
+            v_lim_mps: top_speed_mps(&track),
+        },
+        EtaRange::Band => EtaSpeedRange::Band {
+            lo_mps: kmh_to_mps(band[0]),
+            hi_mps: kmh_to_mps(band[1]),
+        },
+    };
+    let p = &c.platoon;
+    let platoon = PlatoonSettings {
+        trains: p.trains,
+        initial_speed_mps: kmh_to_mps(p.initial_speed_kmh),
+        initial_speed_error_mps: p.initial_speed_error_mps,
+        initial_spacing_error_m: p.initial_spacing_error_m,
+        standstill_spacing_m: p.standstill_spacing_m,
+        safety_margin_m: p.safety_margin_m,
+        time_headway_s: p.time_headway_s,
+        train_length_m: p.train_length_m.unwrap_or(train.length_m()),
+        leader_start_m,
+    };
+    Scenario {
+        name: c.scenario.name.clone(),
+        description: c.scenario.description.clone(),
+        source: source.to_path_buf(),
+        track_file: resolve(source, &c.scenario.track_file),
+        track,
+        seed: c.scenario.seed,
+        duration_s: c.scenario.duration_s,
+        condition: c.scenario.condition,
+        train,
+        locomotive,
+        adhesion: AdhesionSettings {
+            curves: c.adhesion.curves(),
+            actual_min_factor: c.adhesion.actual_min_factor,
+            eta_speed_range,
+        },
+        platoon,
+        leader: leader(&c.leader),
+        control: control(&c.control),
+        pid: c.pid,
+        disturbance: disturbance(&c.disturbance, source),
+        faults: faults(&c.faults),
+        plant: c.plant.clone(),
+        metrics: c.metrics.clone(),
+        config: Spelling(c),
+    }
+}
+
+fn leader(l: &LeaderConfig) -> LeaderSettings {
+    LeaderSettings {
+        cruise_speed_mps: kmh_to_mps(l.cruise_speed_kmh),
+        speed_gain_per_s: l.speed_gain_per_s,
+        speed_limit_margin_mps: kmh_to_mps(l.speed_limit_margin_kmh),
+        string_feasibility: l.string_feasibility,
+        follower_reserve_mps2: l.follower_reserve_mps2,
+    }
+}
+
+fn control(c: &ControlConfig) -> ControlSettings {
+    ControlSettings {
+        sampling_time_s: c.sampling_time_s,
+        horizon_steps: horizon_steps(c),
+        q_diag: c.q,
+        f_diag: c.f,
+        p_diag: c.p,
+        r: c.r,
+        terminal_weight: c.terminal_weight,
+        k_tube: c.k_tube,
+        input_bound_mps2: c.input_bound_mps2,
+        slack_weight: c.slack_weight,
+        solver: c.solver,
+        discretisation: c.discretisation,
+        linearisation_speed_mps: kmh_to_mps(c.linearisation_speed_kmh),
+    }
+}
+
+fn disturbance(d: &DisturbanceConfig, source: &Path) -> DisturbanceSettings {
+    let kind = match d.kind {
+        DisturbanceModel::None => DisturbanceKind::None,
+        DisturbanceModel::Uniform => DisturbanceKind::Uniform,
+        DisturbanceModel::Adhesion => DisturbanceKind::Adhesion {
+            correlation_s: d.adhesion_correlation_s,
+        },
+        DisturbanceModel::Replay => DisturbanceKind::Replay {
+            file: resolve(source, d.replay_file.as_deref().unwrap_or_default()),
+        },
+    };
+    DisturbanceSettings {
+        kind,
+        rho: d.rho,
+        disturb_leader: d.disturb_leader,
+    }
+}
+
+impl From<&FaultsConfig> for FaultSettings {
+    fn from(f: &FaultsConfig) -> Self {
+        faults(f)
+    }
+}
+
+fn faults(f: &FaultsConfig) -> FaultSettings {
+    FaultSettings {
+        solver_failure_steps: f.solver_failure_steps.clone(),
+        solver_failure_rate: f.solver_failure_rate,
+        message_loss_rate: f.message_loss_rate,
+        message_delay_steps: f.message_delay_steps,
+        blackouts_s: f
+            .blackout_start_s
+            .iter()
+            .copied()
+            .zip(f.blackout_duration_s.iter().copied())
+            .collect(),
+        safe_mode_after_s: f.safe_mode_after_s,
+        adhesion_drop: f
+            .adhesion_drop_start_s
+            .map(|s| (s, f.adhesion_drop_duration_s, f.adhesion_drop_factor)),
+    }
+}

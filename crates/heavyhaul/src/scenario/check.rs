@@ -1,0 +1,682 @@
+//! Every range and cross-field rule of a scenario, section by section, in one pass over a
+//! [`ScenarioConfig`] (from a file or built in code). A value out of range is reported and
+//! replaced by its section default in the returned copy, so that the cross-field rules judge
+//! what the rest of the file says, and every problem is reported at once.
+
+use super::checker::{Checker, Sec};
+use super::config::*;
+use super::{MetricsSettings, PidGains, PlantSettings};
+use crate::adhesion::{AdhesionCurve, Characteristic, RailCondition};
+use crate::solver::Backend;
+use std::path::{Path, PathBuf};
+
+/// Checks everything but the track; returns the configuration with bad values at their defaults.
+/// `track_given`: the track comes as a profile, so `track_file` may be empty.
+pub(super) fn check_config(
+    c: &mut Checker,
+    config: &ScenarioConfig,
+    track_given: bool,
+) -> ScenarioConfig {
+    let mut s = config.clone();
+    let root = c.root();
+    let sc = c.section(&root, "scenario");
+    let has_track = scenario(c, &sc, &mut s.scenario, track_given);
+    let cs = c.section(&root, "consist");
+    consist(c, &cs, &mut s.consist);
+    let rs = c.section(&root, "resistance");
+    resistance(c, &rs, &mut s.resistance);
+    let tr = c.section(&root, "traction");
+    let (t, d) = (&mut s.traction, TractionConfig::default());
+    let default = (d.speed_kmh, d.force_kn, d.power_kw);
+    characteristic(
+        c,
+        &tr,
+        (&mut t.speed_kmh, &mut t.force_kn, &mut t.power_kw),
+        default,
+    );
+    let br = c.section(&root, "braking");
+    let (b, d) = (&mut s.braking, BrakingConfig::default());
+    let default = (d.speed_kmh, d.force_kn, d.power_kw);
+    characteristic(
+        c,
+        &br,
+        (&mut b.speed_kmh, &mut b.force_kn, &mut b.power_kw),
+        default,
+    );
+    let ad = c.section(&root, "adhesion");
+    adhesion(c, &ad, &mut s.adhesion);
+    let pl = c.section(&root, "platoon");
+    platoon(c, &pl, &mut s.platoon);
+    let ld = c.section(&root, "leader");
+    leader(c, &ld, &mut s.leader);
+    let ct = c.section(&root, "control");
+    control(c, &ct, &mut s.control);
+    let pd = c.section(&root, "pid");
+    pid(c, &pd, &mut s.pid);
+    let ds = c.section(&root, "disturbance");
+    disturbance(c, &ds, &mut s.disturbance);
+    let fl = c.section(&root, "faults");
+    faults(c, &fl, &mut s.faults);
+    let pt = c.section(&root, "plant");
+    plant(c, &pt, &mut s.plant);
+    let mt = c.section(&root, "metrics");
+    metrics(c, &mt, &mut s.metrics, s.scenario.duration_s);
+    c.finish(&root);
+    if !has_track {
+        s.scenario.track_file.clear();
+    }
+    s
+}
+
+/// `[scenario]`; whether it names a track file.
+fn scenario<'a>(
+    c: &mut Checker<'a>,
+    sec: &Sec<'a>,
+    s: &mut ScenarioSection,
+    track_given: bool,
+) -> bool {
+    c.text(sec, "name");
+    c.text(sec, "description");
+    let seed_default = ScenarioSection::default().seed;
+    c.whole(sec, "seed", &mut s.seed, seed_default, 0, u64::MAX >> 1);
+    c.number_required(sec, "duration_s", &mut s.duration_s, (1.0, 1.0e6), "s");
+    c.choice::<RailCondition>(sec, "condition");
+    let what = "the path of a track CSV, relative to this file";
+    let ok = (track_given && s.track_file.is_empty())
+        || c.text_required(sec, "track_file", &s.track_file, what);
+    c.finish(sec);
+    ok
+}
+
+fn consist<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ConsistConfig) {
+    let d = ConsistConfig::default();
+    let loco = &mut s.locomotive_mass_t;
+    c.number(
+        sec,
+        "locomotive_mass_t",
+        loco,
+        d.locomotive_mass_t,
+        1.0,
+        1000.0,
+        "t",
+    );
+    let length = &mut s.locomotive_length_m;
+    c.number(
+        sec,
+        "locomotive_length_m",
+        length,
+        d.locomotive_length_m,
+        1.0,
+        100.0,
+        "m",
+    );
+    let loco = s.locomotive_mass_t;
+    let mut adhesive = s.adhesive_mass_t.unwrap_or(loco);
+    c.number(
+        sec,
+        "adhesive_mass_t",
+        &mut adhesive,
+        loco,
+        1.0,
+        1000.0,
+        "t",
+    );
+    s.adhesive_mass_t = s.adhesive_mass_t.map(|_| adhesive);
+    c.whole(
+        sec,
+        "wagon_count",
+        &mut s.wagon_count,
+        d.wagon_count,
+        0,
+        500,
+    );
+    c.number(
+        sec,
+        "wagon_mass_t",
+        &mut s.wagon_mass_t,
+        d.wagon_mass_t,
+        1.0,
+        200.0,
+        "t",
+    );
+    let length = &mut s.wagon_length_m;
+    c.number(
+        sec,
+        "wagon_length_m",
+        length,
+        d.wagon_length_m,
+        1.0,
+        50.0,
+        "m",
+    );
+    c.finish(sec);
+    if adhesive > loco {
+        let message = format!("cannot exceed the locomotive mass ({loco} t)");
+        c.error(sec, "adhesive_mass_t", adhesive, message);
+    }
+}
+
+fn resistance<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ResistanceConfig) {
+    let d = ResistanceConfig::default();
+    c.number(
+        sec,
+        "c0_n_per_kn",
+        &mut s.c0_n_per_kn,
+        d.c0_n_per_kn,
+        0.0,
+        20.0,
+        "N/kN",
+    );
+    let (c1, c1_default) = (&mut s.c1_n_per_kn_per_mps, d.c1_n_per_kn_per_mps);
+    c.number(
+        sec,
+        "c1_n_per_kn_per_mps",
+        c1,
+        c1_default,
+        0.0,
+        1.0,
+        "N/kN per m/s",
+    );
+    let (c2, c2_default) = (&mut s.c2_n_per_kn_per_mps2, d.c2_n_per_kn_per_mps2);
+    let unit = "N/kN per (m/s)²";
+    c.number(sec, "c2_n_per_kn_per_mps2", c2, c2_default, 0.0, 0.1, unit);
+    c.finish(sec);
+}
+
+/// A `[traction]` or `[braking]` table: (speeds km/h, forces kN, power kW); all three back at
+/// `default` when the table is not a valid characteristic.
+type Table<'t> = (&'t mut Vec<f64>, &'t mut Vec<f64>, &'t mut f64);
+
+fn characteristic<'a>(
+    c: &mut Checker<'a>,
+    sec: &Sec<'a>,
+    t: Table,
+    default: (Vec<f64>, Vec<f64>, f64),
+) {
+    let (speeds, forces, power) = t;
+    let v = c.numbers(sec, "speed_kmh", speeds, (1, 1000), 0.0, 1000.0, "km/h");
+    *speeds = v.unwrap_or_else(|| default.0.clone());
+    let f = c.numbers(sec, "force_kn", forces, (1, 1000), 0.0, 1.0e5, "kN");
+    *forces = f.unwrap_or_else(|| default.1.clone());
+    c.number(sec, "power_kw", power, default.2, 0.0, 1.0e6, "kW");
+    c.finish(sec);
+    if let Err(msg) = characteristic_of(speeds, forces, *power).check() {
+        c.error(sec, "speed_kmh", format!("{speeds:?}"), msg);
+        (*speeds, *forces, *power) = default;
+    }
+}
+
+/// The characteristic of a table (power 0: no power limit).
+pub(super) fn characteristic_of(
+    speed_kmh: &[f64],
+    force_kn: &[f64],
+    power_kw: f64,
+) -> Characteristic {
+    let power = (power_kw > 0.0).then_some(power_kw);
+    Characteristic::from_table(speed_kmh, force_kn, power)
+}
+
+fn adhesion<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut AdhesionConfig) {
+    let d = AdhesionConfig::default();
+    let (factor, unit) = (&mut s.actual_min_factor, "(fraction of μ0)");
+    c.number(
+        sec,
+        "actual_min_factor",
+        factor,
+        d.actual_min_factor,
+        0.05,
+        1.0,
+        unit,
+    );
+    c.choice::<EtaRange>(sec, "eta_speed_range");
+    let band = &mut s.operating_band_kmh;
+    c.pair(
+        sec,
+        "operating_band_kmh",
+        band,
+        d.operating_band_kmh,
+        0.0,
+        400.0,
+        "km/h",
+    );
+    for cond in RailCondition::ALL {
+        let cs = c.section(sec, cond.name());
+        curve(c, &cs, s.curve_mut(cond), cond);
+    }
+    c.finish(sec);
+    let band = s.operating_band_kmh;
+    if band[0] >= band[1] {
+        let message = "must be [low, high] with low < high";
+        c.error(sec, "operating_band_kmh", format!("{band:?}"), message);
+    }
+}
+
+/// `[adhesion.<condition>]`: a peaked curve.
+fn curve<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, k: &mut AdhesionCurve, cond: RailCondition) {
+    let d = cond.default_curve();
+    c.number(sec, "a", &mut k.a, d.a, -1e3, 1e3, "");
+    c.number(sec, "b", &mut k.b, d.b, -1e3, 1e3, "");
+    c.number(sec, "c", &mut k.c, d.c, -1e3, 1e3, "");
+    c.number(sec, "d", &mut k.d, d.d, -1e3, 1e3, "");
+    c.finish(sec);
+    if let Err(msg) = k.check() {
+        let message = format!("adhesion curve for {cond} has no positive peak: {msg}");
+        c.error(sec, "a", format!("{k:?}"), message);
+    }
+}
+
+fn platoon<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PlatoonConfig) {
+    let d = PlatoonConfig::default();
+    c.whole(sec, "trains", &mut s.trains, d.trains, 1, 1024);
+    let v0 = &mut s.initial_speed_kmh;
+    c.number(
+        sec,
+        "initial_speed_kmh",
+        v0,
+        d.initial_speed_kmh,
+        1.0,
+        300.0,
+        "km/h",
+    );
+    let dv = &mut s.initial_speed_error_mps;
+    c.number(
+        sec,
+        "initial_speed_error_mps",
+        dv,
+        d.initial_speed_error_mps,
+        -10.0,
+        10.0,
+        "m/s",
+    );
+    let ds = &mut s.initial_spacing_error_m;
+    c.number(
+        sec,
+        "initial_spacing_error_m",
+        ds,
+        d.initial_spacing_error_m,
+        -500.0,
+        500.0,
+        "m",
+    );
+    let sd = &mut s.standstill_spacing_m;
+    c.number(
+        sec,
+        "standstill_spacing_m",
+        sd,
+        d.standstill_spacing_m,
+        0.0,
+        1.0e5,
+        "m",
+    );
+    let sm = &mut s.safety_margin_m;
+    c.number(
+        sec,
+        "safety_margin_m",
+        sm,
+        d.safety_margin_m,
+        0.0,
+        1.0e4,
+        "m",
+    );
+    let td = &mut s.time_headway_s;
+    c.number(sec, "time_headway_s", td, d.time_headway_s, 0.0, 600.0, "s");
+    if s.train_length_m.is_some() || c.raw(sec, "train_length_m").is_some() {
+        // Wrong: the consist's own length, as when absent.
+        let mut sl = s.train_length_m.unwrap_or(f64::NAN);
+        c.number(sec, "train_length_m", &mut sl, f64::NAN, 1.0, 1.0e4, "m");
+        s.train_length_m = Some(sl).filter(|x| !x.is_nan());
+    }
+    c.number_opt(
+        sec,
+        "leader_start_m",
+        &mut s.leader_start_m,
+        -1.0e9,
+        1.0e9,
+        "m",
+    );
+    c.finish(sec);
+    if s.safety_margin_m > s.standstill_spacing_m {
+        let message = format!("must not exceed standstill_spacing_m ({} m): the desired gap would violate the safety spacing", s.standstill_spacing_m);
+        c.error(sec, "safety_margin_m", s.safety_margin_m, message);
+    }
+}
+
+fn leader<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut LeaderConfig) {
+    let d = LeaderConfig::default();
+    let v = &mut s.cruise_speed_kmh;
+    c.number(
+        sec,
+        "cruise_speed_kmh",
+        v,
+        d.cruise_speed_kmh,
+        1.0,
+        300.0,
+        "km/h",
+    );
+    let k = &mut s.speed_gain_per_s;
+    c.number(
+        sec,
+        "speed_gain_per_s",
+        k,
+        d.speed_gain_per_s,
+        0.0,
+        2.0,
+        "1/s",
+    );
+    let m = &mut s.speed_limit_margin_kmh;
+    c.number(
+        sec,
+        "speed_limit_margin_kmh",
+        m,
+        d.speed_limit_margin_kmh,
+        0.0,
+        50.0,
+        "km/h",
+    );
+    c.flag(sec, "string_feasibility");
+    let r = &mut s.follower_reserve_mps2;
+    c.number(
+        sec,
+        "follower_reserve_mps2",
+        r,
+        d.follower_reserve_mps2,
+        0.0,
+        1.0,
+        "m/s²",
+    );
+    c.finish(sec);
+}
+
+fn control<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ControlConfig) {
+    let d = ControlConfig::default();
+    let dt = &mut s.sampling_time_s;
+    c.number(
+        sec,
+        "sampling_time_s",
+        dt,
+        d.sampling_time_s,
+        0.01,
+        10.0,
+        "s",
+    );
+    c.number(
+        sec,
+        "horizon_s",
+        &mut s.horizon_s,
+        d.horizon_s,
+        0.0,
+        600.0,
+        "s",
+    );
+    let steps = (s.horizon_s / s.sampling_time_s).round() as usize;
+    if steps == 0 || steps > 400 {
+        let message = format!(
+            "must give 1 to 400 steps of sampling_time_s ({} s); it gives {steps}",
+            s.sampling_time_s
+        );
+        c.error(sec, "horizon_s", s.horizon_s, message);
+    }
+    c.pair(sec, "q", &mut s.q, d.q, 0.0, 1e6, "(diagonal of Q)");
+    c.pair(sec, "f", &mut s.f, d.f, 0.0, 1e6, "(diagonal of F)");
+    c.pair(
+        sec,
+        "p",
+        &mut s.p,
+        d.p,
+        0.0,
+        1e6,
+        "(diagonal of the paper's P)",
+    );
+    c.number(sec, "r", &mut s.r, d.r, 0.0, 1e6, "");
+    c.choice::<super::TerminalWeight>(sec, "terminal_weight");
+    c.number(sec, "k_tube", &mut s.k_tube, d.k_tube, -1e3, 1e3, "1/s");
+    let u = &mut s.input_bound_mps2;
+    c.number(
+        sec,
+        "input_bound_mps2",
+        u,
+        d.input_bound_mps2,
+        1e-4,
+        10.0,
+        "m/s²",
+    );
+    let w = &mut s.slack_weight;
+    c.number(sec, "slack_weight", w, d.slack_weight, 1.0, 1.0e9, "");
+    c.choice::<Backend>(sec, "solver");
+    c.choice::<super::Discretisation>(sec, "discretisation");
+    let vr = &mut s.linearisation_speed_kmh;
+    c.number(
+        sec,
+        "linearisation_speed_kmh",
+        vr,
+        d.linearisation_speed_kmh,
+        0.0,
+        400.0,
+        "km/h",
+    );
+    c.finish(sec);
+    if s.q.iter().chain(&s.p).all(|&x| x == 0.0) {
+        let message = "Q and P cannot both be zero: nothing would be regulated";
+        c.error(sec, "q", format!("{:?}", s.q.to_vec()), message);
+    }
+}
+
+fn pid<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PidGains) {
+    let d = PidGains::default();
+    c.number(sec, "kp", &mut s.kp, d.kp, 0.0, 100.0, "1/s²");
+    c.number(sec, "ki", &mut s.ki, d.ki, 0.0, 100.0, "1/s³");
+    c.number(sec, "kd", &mut s.kd, d.kd, 0.0, 100.0, "1/s");
+    c.finish(sec);
+}
+
+fn disturbance<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut DisturbanceConfig) {
+    let d = DisturbanceConfig::default();
+    c.choice::<DisturbanceModel>(sec, "kind");
+    c.number(
+        sec,
+        "rho",
+        &mut s.rho,
+        d.rho,
+        0.0,
+        100.0,
+        "(actual/design bound)",
+    );
+    let tau = &mut s.adhesion_correlation_s;
+    c.number(
+        sec,
+        "adhesion_correlation_s",
+        tau,
+        d.adhesion_correlation_s,
+        0.01,
+        1.0e5,
+        "s",
+    );
+    c.text(sec, "replay_file");
+    if c.raw(sec, "replay_file").is_some() && s.replay_file.is_none() {
+        s.replay_file = Some(String::new());
+    }
+    c.flag(sec, "disturb_leader");
+    if s.kind == DisturbanceModel::Replay {
+        match &s.replay_file {
+            Some(f) => {
+                let file = resolve(c.file, f);
+                if !file.is_file() {
+                    let message = format!("no such file ({})", file.display());
+                    c.error(sec, "replay_file", format!("\"{f}\""), message);
+                }
+            }
+            None => {
+                let message =
+                    "is missing: kind = \"replay\" needs a CSV file of w per step and train";
+                c.error(sec, "replay_file", "", message);
+                s.kind = DisturbanceModel::None;
+            }
+        }
+    }
+    c.finish(sec);
+}
+
+fn faults<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut FaultsConfig) {
+    let d = FaultsConfig::default();
+    let typed: Vec<f64> = s.solver_failure_steps.iter().map(|&k| k as f64).collect();
+    let steps = c.numbers(
+        sec,
+        "solver_failure_steps",
+        &typed,
+        (0, 100_000),
+        0.0,
+        1e9,
+        "(step numbers)",
+    );
+    if steps.is_none() {
+        s.solver_failure_steps.clear();
+    }
+    let steps = steps.unwrap_or_default();
+    let starts = c.numbers(
+        sec,
+        "blackout_start_s",
+        &s.blackout_start_s,
+        (0, 1000),
+        0.0,
+        1e7,
+        "s",
+    );
+    s.blackout_start_s = starts.unwrap_or_default();
+    let lengths = c.numbers(
+        sec,
+        "blackout_duration_s",
+        &s.blackout_duration_s,
+        (0, 1000),
+        0.0,
+        1e7,
+        "s",
+    );
+    s.blackout_duration_s = lengths.unwrap_or_default();
+    if s.blackout_start_s.len() != s.blackout_duration_s.len() {
+        let message = format!(
+            "must have one entry per blackout_start_s ({} given)",
+            s.blackout_start_s.len()
+        );
+        c.error(
+            sec,
+            "blackout_duration_s",
+            format!("{:?}", s.blackout_duration_s),
+            message,
+        );
+    }
+    c.number_opt(
+        sec,
+        "adhesion_drop_start_s",
+        &mut s.adhesion_drop_start_s,
+        0.0,
+        1e7,
+        "s",
+    );
+    let len = &mut s.adhesion_drop_duration_s;
+    c.number(
+        sec,
+        "adhesion_drop_duration_s",
+        len,
+        d.adhesion_drop_duration_s,
+        0.0,
+        1e7,
+        "s",
+    );
+    let k = &mut s.adhesion_drop_factor;
+    c.number(
+        sec,
+        "adhesion_drop_factor",
+        k,
+        d.adhesion_drop_factor,
+        0.0,
+        1.0,
+        "(μ'/μ0)",
+    );
+    let p = &mut s.solver_failure_rate;
+    c.number(
+        sec,
+        "solver_failure_rate",
+        p,
+        d.solver_failure_rate,
+        0.0,
+        1.0,
+        "(probability)",
+    );
+    let p = &mut s.message_loss_rate;
+    c.number(
+        sec,
+        "message_loss_rate",
+        p,
+        d.message_loss_rate,
+        0.0,
+        1.0,
+        "(probability)",
+    );
+    let n = &mut s.message_delay_steps;
+    c.whole(
+        sec,
+        "message_delay_steps",
+        n,
+        d.message_delay_steps,
+        0,
+        1000,
+    );
+    let t = &mut s.safe_mode_after_s;
+    c.number(
+        sec,
+        "safe_mode_after_s",
+        t,
+        d.safe_mode_after_s,
+        0.0,
+        1e6,
+        "s",
+    );
+    c.finish(sec);
+    if steps.iter().any(|k| k.fract() != 0.0) {
+        let message = "must hold whole step numbers";
+        c.error(sec, "solver_failure_steps", format!("{steps:?}"), message);
+    }
+}
+
+fn plant<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PlantSettings) {
+    let d = PlantSettings::default();
+    c.number(
+        sec,
+        "substep_s",
+        &mut s.substep_s,
+        d.substep_s,
+        1e-4,
+        0.1,
+        "s",
+    );
+    c.finish(sec);
+}
+
+fn metrics<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut MetricsSettings, duration_s: f64) {
+    let d = MetricsSettings::default();
+    let t0 = &mut s.steady_state_start_s;
+    c.number(
+        sec,
+        "steady_state_start_s",
+        t0,
+        d.steady_state_start_s,
+        0.0,
+        1e7,
+        "s",
+    );
+    c.finish(sec);
+    if s.steady_state_start_s >= duration_s {
+        let message = format!("must be below scenario.duration_s ({duration_s} s): the statistics window would be empty");
+        c.error(sec, "steady_state_start_s", s.steady_state_start_s, message);
+    }
+}
+
+/// A path relative to the scenario file's folder.
+pub(super) fn resolve(scenario: &Path, name: &str) -> PathBuf {
+    let p = Path::new(name);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        scenario.parent().unwrap_or(Path::new(".")).join(p)
+    }
+}

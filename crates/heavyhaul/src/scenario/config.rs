@@ -1,0 +1,501 @@
+//! The scenario file as data: one struct per TOML section, field names = file keys (units in the
+//! names), each section's defaults in its one `Default` impl. Missing keys take those defaults,
+//! unknown keys are refused. Nothing here is range-checked: [`ScenarioConfig::validate`] and
+//! [`Scenario::new`](super::Scenario::new) do that, all problems at once.
+//!
+//! Optional keys whose default depends on other values (`adhesive_mass_t`, `train_length_m`,
+//! `leader_start_m`, ...) are `Option`s: `None` means "derive it", as when the key is absent.
+
+use super::{Discretisation, MetricsSettings, PidGains, PlantSettings, TerminalWeight};
+use crate::adhesion::{AdhesionCurve, RailCondition};
+use crate::solver::Backend;
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// The whole file. `ScenarioConfig::default()` is the paper's setup (Table 2) without a track file.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ScenarioConfig {
+    pub scenario: ScenarioSection,
+    pub consist: ConsistConfig,
+    pub resistance: ResistanceConfig,
+    pub traction: TractionConfig,
+    pub braking: BrakingConfig,
+    pub adhesion: AdhesionConfig,
+    pub platoon: PlatoonConfig,
+    pub leader: LeaderConfig,
+    pub control: ControlConfig,
+    pub pid: PidGains,
+    pub disturbance: DisturbanceConfig,
+    pub faults: FaultsConfig,
+    pub plant: PlantSettings,
+    pub metrics: MetricsSettings,
+}
+
+/// `[scenario]`. A file must give `track_file` and `duration_s`; in code they default to none
+/// (the track is then handed over as a profile) and 1000 s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ScenarioSection {
+    pub name: String,
+    pub description: String,
+    /// The track CSV, relative to the scenario file.
+    pub track_file: String,
+    pub seed: u64,
+    pub duration_s: f64,
+    /// The rail condition used when none is given on the command line.
+    pub condition: RailCondition,
+}
+
+impl Default for ScenarioSection {
+    fn default() -> Self {
+        ScenarioSection {
+            name: "unnamed".into(),
+            description: String::new(),
+            track_file: String::new(),
+            seed: 1,
+            duration_s: 1000.0,
+            condition: RailCondition::Dry,
+        }
+    }
+}
+
+/// `[consist]`: a locomotive and identical wagons (SPEC §3.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ConsistConfig {
+    pub locomotive_mass_t: f64,
+    pub locomotive_length_m: f64,
+    /// M_μ; `None`: the locomotive's whole mass.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adhesive_mass_t: Option<f64>,
+    pub wagon_count: usize,
+    pub wagon_mass_t: f64,
+    pub wagon_length_m: f64,
+}
+
+impl Default for ConsistConfig {
+    /// SS4B (184 t, 32.8 m) + 54 C80 (100 t, 12.1 m): 5584 t, 686.2 m (Table 2 says 686.4 m;
+    /// the vehicles decide).
+    fn default() -> Self {
+        ConsistConfig {
+            locomotive_mass_t: 184.0,
+            locomotive_length_m: 32.8,
+            adhesive_mass_t: None,
+            wagon_count: 54,
+            wagon_mass_t: 100.0,
+            wagon_length_m: 12.1,
+        }
+    }
+}
+
+impl ConsistConfig {
+    /// M_μ in t: the given one or the locomotive's mass.
+    pub fn adhesive_mass_t(&self) -> f64 {
+        self.adhesive_mass_t.unwrap_or(self.locomotive_mass_t)
+    }
+}
+
+/// `[resistance]`: Davis coefficients in N/kN of train weight, v in m/s (SPEC §3.2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ResistanceConfig {
+    pub c0_n_per_kn: f64,
+    pub c1_n_per_kn_per_mps: f64,
+    pub c2_n_per_kn_per_mps2: f64,
+}
+
+impl Default for ResistanceConfig {
+    /// Table 2: 0.92 + 0.0048 V + 0.000125 V² N/kN (V in km/h), in m/s.
+    fn default() -> Self {
+        ResistanceConfig {
+            c0_n_per_kn: 0.9163,
+            c1_n_per_kn_per_mps: 0.01721,
+            c2_n_per_kn_per_mps2: 0.001614,
+        }
+    }
+}
+
+/// `[traction]`: force table (km/h, kN) capped by constant power (0 kW: no cap).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TractionConfig {
+    pub speed_kmh: Vec<f64>,
+    pub force_kn: Vec<f64>,
+    pub power_kw: f64,
+}
+
+impl Default for TractionConfig {
+    /// SS4-family: 627.8 kN at 0 to 447 kN at 51.5 km/h, and 6400 kW.
+    fn default() -> Self {
+        TractionConfig {
+            speed_kmh: vec![0.0, 51.5],
+            force_kn: vec![627.8, 447.0],
+            power_kw: 6400.0,
+        }
+    }
+}
+
+/// `[braking]`: like `[traction]`, its own defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BrakingConfig {
+    pub speed_kmh: Vec<f64>,
+    pub force_kn: Vec<f64>,
+    pub power_kw: f64,
+}
+
+impl Default for BrakingConfig {
+    /// SS4-family electric braking: 400 kN and 5570 kW above 10 km/h, faded to zero below.
+    fn default() -> Self {
+        BrakingConfig {
+            speed_kmh: vec![0.0, 10.0],
+            force_kn: vec![0.0, 400.0],
+            power_kw: 5570.0,
+        }
+    }
+}
+
+/// `adhesion.eta_speed_range`: which speeds η is maximised over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EtaRange {
+    /// [0, the track's highest speed limit]: the paper's η.
+    Full,
+    /// `operating_band_kmh` only.
+    Band,
+}
+
+/// `[adhesion]` with `[adhesion.dry|wet|snow]` (Table 3 curves; a partial curve section takes
+/// the rest from its own condition's curve).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AdhesionConfig {
+    /// μ' ∈ [factor·μ0, μ0].
+    pub actual_min_factor: f64,
+    pub eta_speed_range: EtaRange,
+    pub operating_band_kmh: [f64; 2],
+    #[serde(deserialize_with = "dry_curve")]
+    pub dry: AdhesionCurve,
+    #[serde(deserialize_with = "wet_curve")]
+    pub wet: AdhesionCurve,
+    #[serde(deserialize_with = "snow_curve")]
+    pub snow: AdhesionCurve,
+}
+
+impl Default for AdhesionConfig {
+    fn default() -> Self {
+        AdhesionConfig {
+            actual_min_factor: 0.8,
+            eta_speed_range: EtaRange::Full,
+            operating_band_kmh: [60.0, 80.0],
+            dry: RailCondition::Dry.default_curve(),
+            wet: RailCondition::Wet.default_curve(),
+            snow: RailCondition::Snow.default_curve(),
+        }
+    }
+}
+
+impl AdhesionConfig {
+    /// The curves indexed like [`RailCondition::ALL`].
+    pub fn curves(&self) -> [AdhesionCurve; 3] {
+        [self.dry, self.wet, self.snow]
+    }
+
+    pub fn curve_mut(&mut self, c: RailCondition) -> &mut AdhesionCurve {
+        match c {
+            RailCondition::Dry => &mut self.dry,
+            RailCondition::Wet => &mut self.wet,
+            RailCondition::Snow => &mut self.snow,
+        }
+    }
+}
+
+/// A curve section where each missing parameter keeps the condition's own value.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartialCurve {
+    a: Option<f64>,
+    b: Option<f64>,
+    c: Option<f64>,
+    d: Option<f64>,
+}
+
+fn curve_over<'de, D: Deserializer<'de>>(
+    d: D,
+    cond: RailCondition,
+) -> Result<AdhesionCurve, D::Error> {
+    let p = PartialCurve::deserialize(d)?;
+    let base = cond.default_curve();
+    Ok(AdhesionCurve {
+        a: p.a.unwrap_or(base.a),
+        b: p.b.unwrap_or(base.b),
+        c: p.c.unwrap_or(base.c),
+        d: p.d.unwrap_or(base.d),
+    })
+}
+
+fn dry_curve<'de, D: Deserializer<'de>>(d: D) -> Result<AdhesionCurve, D::Error> {
+    curve_over(d, RailCondition::Dry)
+}
+fn wet_curve<'de, D: Deserializer<'de>>(d: D) -> Result<AdhesionCurve, D::Error> {
+    curve_over(d, RailCondition::Wet)
+}
+fn snow_curve<'de, D: Deserializer<'de>>(d: D) -> Result<AdhesionCurve, D::Error> {
+    curve_over(d, RailCondition::Snow)
+}
+
+/// `[platoon]`: formation and initial state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlatoonConfig {
+    /// N, leader included.
+    pub trains: usize,
+    pub initial_speed_kmh: f64,
+    /// Δv_i(0) = v_1 − v_i of every follower.
+    pub initial_speed_error_mps: f64,
+    /// Δs_i(0) of every follower.
+    pub initial_spacing_error_m: f64,
+    /// S_d.
+    pub standstill_spacing_m: f64,
+    /// S_m.
+    pub safety_margin_m: f64,
+    /// t_d.
+    pub time_headway_s: f64,
+    /// S_l of the geometry (eq. 7); `None`: the consist's length.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub train_length_m: Option<f64>,
+    /// The leader's head at t = 0; `None`: far enough into the track for the whole platoon.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leader_start_m: Option<f64>,
+}
+
+impl Default for PlatoonConfig {
+    fn default() -> Self {
+        PlatoonConfig {
+            trains: 4,
+            initial_speed_kmh: 68.0,
+            initial_speed_error_mps: -0.5,
+            initial_spacing_error_m: 5.0,
+            standstill_spacing_m: 800.0,
+            safety_margin_m: 110.0,
+            time_headway_s: 1.0,
+            train_length_m: None,
+            leader_start_m: None,
+        }
+    }
+}
+
+/// `[leader]`: the leader's speed loop (SPEC §5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LeaderConfig {
+    pub cruise_speed_kmh: f64,
+    pub speed_gain_per_s: f64,
+    /// The desired speed stays this far below the line limit.
+    pub speed_limit_margin_kmh: f64,
+    pub string_feasibility: bool,
+    /// Authority left to the followers beyond the tube margin.
+    pub follower_reserve_mps2: f64,
+}
+
+impl Default for LeaderConfig {
+    fn default() -> Self {
+        LeaderConfig {
+            cruise_speed_kmh: 68.0,
+            speed_gain_per_s: 0.05,
+            speed_limit_margin_kmh: 2.0,
+            string_feasibility: true,
+            follower_reserve_mps2: 0.004,
+        }
+    }
+}
+
+/// `[control]`: the followers' controllers (Table 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControlConfig {
+    /// δ.
+    pub sampling_time_s: f64,
+    /// T_p; n_p = T_p/δ rounded.
+    pub horizon_s: f64,
+    /// Diagonal of Q.
+    pub q: [f64; 2],
+    /// Diagonal of F.
+    pub f: [f64; 2],
+    /// Diagonal of the paper's P (used with `terminal_weight = "paper"`).
+    pub p: [f64; 2],
+    pub r: f64,
+    pub terminal_weight: TerminalWeight,
+    /// K_tube, 1/s.
+    pub k_tube: f64,
+    pub input_bound_mps2: f64,
+    pub slack_weight: f64,
+    pub solver: Backend,
+    pub discretisation: Discretisation,
+    /// v_r of the linearisation (eq. 5).
+    pub linearisation_speed_kmh: f64,
+}
+
+impl Default for ControlConfig {
+    fn default() -> Self {
+        ControlConfig {
+            sampling_time_s: 0.5,
+            horizon_s: 20.0,
+            q: [0.5, 0.5],
+            f: [0.5, 0.5],
+            p: [4.0, 4.0],
+            r: 50.0,
+            terminal_weight: TerminalWeight::Riccati,
+            k_tube: 1.0,
+            input_bound_mps2: 0.1,
+            slack_weight: 1.0e4,
+            solver: Backend::Fast,
+            discretisation: Discretisation::Zoh,
+            linearisation_speed_kmh: 68.0,
+        }
+    }
+}
+
+impl Default for PidGains {
+    fn default() -> Self {
+        PidGains {
+            kp: 0.02,
+            ki: 0.0003,
+            kd: 0.35,
+        }
+    }
+}
+
+/// `disturbance.kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DisturbanceModel {
+    None,
+    /// w i.i.d. uniform in [−ρη, ρη].
+    Uniform,
+    /// μ' wanders (Ornstein–Uhlenbeck, `adhesion_correlation_s`); w arises through saturation.
+    Adhesion,
+    /// w per train and step from `replay_file`.
+    Replay,
+}
+
+/// `[disturbance]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DisturbanceConfig {
+    pub kind: DisturbanceModel,
+    /// Actual-to-design bound ratio ρ.
+    pub rho: f64,
+    pub adhesion_correlation_s: f64,
+    /// CSV of `step, train, w_mps2`, relative to the scenario file (needed by `kind = "replay"`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replay_file: Option<String>,
+    pub disturb_leader: bool,
+}
+
+impl Default for DisturbanceConfig {
+    fn default() -> Self {
+        DisturbanceConfig {
+            kind: DisturbanceModel::Uniform,
+            rho: 1.0,
+            adhesion_correlation_s: 20.0,
+            replay_file: None,
+            disturb_leader: true,
+        }
+    }
+}
+
+/// `[faults]`: injected failures (none by default).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FaultsConfig {
+    /// Steps at which every follower's solver fails.
+    pub solver_failure_steps: Vec<u64>,
+    pub solver_failure_rate: f64,
+    pub message_loss_rate: f64,
+    pub message_delay_steps: u64,
+    /// Blackout starts, one duration each.
+    pub blackout_start_s: Vec<f64>,
+    pub blackout_duration_s: Vec<f64>,
+    pub safe_mode_after_s: f64,
+    /// A sudden drop of the actual adhesion; `None`: no drop.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adhesion_drop_start_s: Option<f64>,
+    pub adhesion_drop_duration_s: f64,
+    /// μ'/μ0 during the drop.
+    pub adhesion_drop_factor: f64,
+}
+
+impl Default for FaultsConfig {
+    fn default() -> Self {
+        FaultsConfig {
+            solver_failure_steps: Vec::new(),
+            solver_failure_rate: 0.0,
+            message_loss_rate: 0.0,
+            message_delay_steps: 0,
+            blackout_start_s: Vec::new(),
+            blackout_duration_s: Vec::new(),
+            safe_mode_after_s: 5.0,
+            adhesion_drop_start_s: None,
+            adhesion_drop_duration_s: 10.0,
+            adhesion_drop_factor: 0.5,
+        }
+    }
+}
+
+impl Default for PlantSettings {
+    fn default() -> Self {
+        PlantSettings { substep_s: 0.1 }
+    }
+}
+
+impl Default for MetricsSettings {
+    fn default() -> Self {
+        MetricsSettings {
+            steady_state_start_s: 60.0,
+        }
+    }
+}
+
+impl ScenarioConfig {
+    /// Every key a file may hold: the default with each optional key set, as a TOML table. The
+    /// unknown-key check and the type check of a file are made against it.
+    pub(crate) fn schema() -> toml::Table {
+        let mut c = ScenarioConfig::default();
+        c.consist.adhesive_mass_t = Some(c.consist.locomotive_mass_t);
+        c.platoon.train_length_m = Some(1.0);
+        c.platoon.leader_start_m = Some(0.0);
+        c.disturbance.replay_file = Some(String::new());
+        c.faults.adhesion_drop_start_s = Some(0.0);
+        toml::Table::try_from(&c).expect("the default configuration serializes")
+    }
+
+    /// The configuration as TOML text (every key, defaults included).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a configuration always serializes")
+    }
+}
+
+/// A word of the file that selects a variant; `NAMES` in the order messages list them.
+pub(crate) trait Choice: Copy + Serialize {
+    const NAMES: &'static [&'static str];
+}
+
+impl Choice for RailCondition {
+    const NAMES: &'static [&'static str] = &["dry", "wet", "snow"];
+}
+impl Choice for TerminalWeight {
+    const NAMES: &'static [&'static str] = &["riccati", "paper"];
+}
+impl Choice for Discretisation {
+    const NAMES: &'static [&'static str] = &["euler", "zoh"];
+}
+impl Choice for Backend {
+    const NAMES: &'static [&'static str] = &["fast", "clarabel"];
+}
+impl Choice for DisturbanceModel {
+    const NAMES: &'static [&'static str] = &["none", "uniform", "adhesion", "replay"];
+}
+impl Choice for EtaRange {
+    const NAMES: &'static [&'static str] = &["full", "band"];
+}
