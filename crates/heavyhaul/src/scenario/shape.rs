@@ -57,7 +57,7 @@ fn sift_table(
                 sift_table(sub, schema, path, &mut kept_sub, shape);
                 kept.insert(key.clone(), Value::Table(kept_sub));
             }
-            (Some(_), _) if accepts(schema, path, value) => {
+            (Some(expected), _) if same_kind(expected, value) && accepts(schema, path, value) => {
                 kept.insert(key.clone(), value.clone());
             }
             (Some(_), _) => {
@@ -65,6 +65,15 @@ fn sift_table(
             }
         }
         path.pop();
+    }
+}
+
+/// Whether a TOML value has the kind the schema has there (serde alone would read a date as a
+/// string, or an integer as a float, which is fine).
+fn same_kind(expected: &Value, value: &Value) -> bool {
+    match expected {
+        Value::Float(_) => matches!(value, Value::Float(_) | Value::Integer(_)),
+        other => other.type_str() == value.type_str(),
     }
 }
 

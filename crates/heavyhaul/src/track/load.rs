@@ -34,203 +34,261 @@ pub fn load_track_csv(path: &Path) -> Result<TrackProfile, InputErrors> {
 
 /// Parses CSV bytes; `origin` names the source in error messages.
 pub fn parse_track_csv(bytes: &[u8], origin: &Path) -> Result<TrackProfile, InputErrors> {
-    let err = |loc: Location, value: &str, msg: String| InputError::new(origin, loc, value, msg);
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
         .from_reader(bytes);
+    let columns = read_header(&mut reader, origin)?;
+    let rows = read_rows(&mut reader, &columns, origin)?;
+    close_profile(rows, origin)
+}
+
+/// Where each known column is in the file, and how many columns the header has.
+struct Columns {
+    index: [Option<usize>; 4],
+    width: usize,
+}
+
+fn error_at(origin: &Path, loc: Location, value: &str, message: impl Into<String>) -> InputError {
+    InputError::new(origin, loc, value, message)
+}
+
+/// The header line: every column known, none twice, the required ones present.
+fn read_header(reader: &mut csv::Reader<&[u8]>, origin: &Path) -> Result<Columns, InputErrors> {
+    let line1 = Location::Line(1);
     let headers = reader
         .headers()
         .map_err(|e| {
-            err(
-                Location::Line(1),
+            error_at(
+                origin,
+                line1.clone(),
                 "",
                 format!("cannot read the header: {e}"),
             )
         })?
         .clone();
     if headers.is_empty() || (headers.len() == 1 && headers[0].is_empty()) {
-        return Err(err(
-            Location::File,
-            "",
-            format!(
-                "the track file is empty: expected a header with columns {}",
-                COLUMNS[..2].join(", ")
-            ),
-        )
-        .into());
+        let message = format!(
+            "the track file is empty: expected a header with columns {}",
+            COLUMNS[..2].join(", ")
+        );
+        return Err(error_at(origin, Location::File, "", message).into());
     }
-    let mut col = [None; 4];
+    let mut index = [None; 4];
     let mut errors = Vec::new();
     for (i, name) in headers.iter().enumerate() {
         match COLUMNS.iter().position(|c| *c == name) {
-            Some(k) if col[k].is_some() => {
-                errors.push(err(Location::Line(1), name, "column appears twice".into()))
-            }
-            Some(k) => col[k] = Some(i),
-            None => errors.push(err(
-                Location::Line(1),
+            Some(k) if index[k].is_some() => errors.push(error_at(
+                origin,
+                line1.clone(),
                 name,
-                format!(
+                "column appears twice",
+            )),
+            Some(k) => index[k] = Some(i),
+            None => {
+                let message = format!(
                     "unknown column{}; allowed: {}",
                     did_you_mean(name, &COLUMNS),
                     COLUMNS.join(", ")
-                ),
-            )),
+                );
+                errors.push(error_at(origin, line1.clone(), name, message));
+            }
         }
     }
-    for k in 0..2 {
-        if col[k].is_none() {
-            errors.push(err(
-                Location::Line(1),
-                "",
-                format!("missing required column `{}`", COLUMNS[k]),
-            ));
+    for (k, column) in COLUMNS.iter().enumerate().take(2) {
+        if index[k].is_none() {
+            let message = format!("missing required column `{column}`");
+            errors.push(error_at(origin, line1.clone(), "", message));
         }
     }
-    if !errors.is_empty() {
-        return Err(InputErrors(errors));
+    match errors.is_empty() {
+        true => Ok(Columns {
+            index,
+            width: headers.len(),
+        }),
+        false => Err(InputErrors(errors)),
     }
+}
 
+/// The data rows as (line, segment), positions strictly increasing; every problem reported.
+fn read_rows(
+    reader: &mut csv::Reader<&[u8]>,
+    columns: &Columns,
+    origin: &Path,
+) -> Result<Vec<(usize, Segment)>, InputErrors> {
     let mut rows: Vec<(usize, Segment)> = Vec::new();
+    let mut errors = Vec::new();
     for record in reader.records() {
         let record = match record {
             Ok(r) => r,
             Err(e) => {
                 let line = e.position().map_or(0, |p| p.line() as usize);
-                errors.push(err(Location::Line(line), "", format!("malformed CSV: {e}")));
+                let message = format!("malformed CSV: {e}");
+                errors.push(error_at(origin, Location::Line(line), "", message));
                 continue;
             }
         };
         let line = record.position().map_or(0, |p| p.line() as usize);
-        if record.iter().all(|f| f.is_empty()) {
-            continue;
-        }
-        if record.len() != headers.len() {
-            errors.push(err(
-                Location::Line(line),
-                &record.iter().collect::<Vec<_>>().join(","),
-                format!(
-                    "expected {} fields as in the header, found {}",
-                    headers.len(),
-                    record.len()
-                ),
-            ));
-            continue;
-        }
-        let mut field = |k: usize, required: bool| -> Option<Option<f64>> {
-            let Some(i) = col[k] else { return Some(None) };
-            let text = &record[i];
-            if text.is_empty() {
-                if required {
-                    errors.push(err(
-                        Location::Line(line),
-                        "",
-                        format!("`{}` is empty: a number is required", COLUMNS[k]),
-                    ));
-                    return None;
-                }
-                return Some(None);
-            }
-            match text.parse::<f64>() {
-                Ok(v) if v.is_finite() => Some(Some(v)),
-                _ => {
-                    errors.push(err(
-                        Location::Line(line),
-                        text,
-                        format!("`{}` must be a finite number", COLUMNS[k]),
-                    ));
-                    None
-                }
-            }
+        let mut row = Row {
+            origin,
+            line,
+            errors: &mut errors,
         };
+        let Some(segment) = row.segment(&record, columns) else {
+            continue;
+        };
+        if let Some(&(prev_line, prev)) = rows.last() {
+            if segment.start_m <= prev.start_m {
+                let message = format!(
+                    "`position_m` must increase strictly: line {prev_line} has {}",
+                    prev.start_m
+                );
+                row.error(&segment.start_m.to_string(), message);
+                continue;
+            }
+        }
+        rows.push((line, segment));
+    }
+    match errors.is_empty() {
+        true => Ok(rows),
+        false => Err(InputErrors(errors)),
+    }
+}
+
+/// One data line being read; its problems go to `errors`.
+struct Row<'a> {
+    origin: &'a Path,
+    line: usize,
+    errors: &'a mut Vec<InputError>,
+}
+
+impl Row<'_> {
+    fn error(&mut self, value: &str, message: impl Into<String>) {
+        let e = error_at(self.origin, Location::Line(self.line), value, message);
+        self.errors.push(e);
+    }
+
+    /// The segment a line starts; `None` when it is blank or cannot give one.
+    fn segment(&mut self, record: &csv::StringRecord, columns: &Columns) -> Option<Segment> {
+        if record.iter().all(|f| f.is_empty()) {
+            return None;
+        }
+        if record.len() != columns.width {
+            let message = format!(
+                "expected {} fields as in the header, found {}",
+                columns.width,
+                record.len()
+            );
+            self.error(&record.iter().collect::<Vec<_>>().join(","), message);
+            return None;
+        }
+        let mut field =
+            |k: usize, required: bool| self.field(record, columns.index[k], k, required);
         let (Some(pos), Some(grad), Some(radius), Some(limit)) = (
             field(0, true),
             field(1, true),
             field(2, false),
             field(3, false),
         ) else {
-            continue;
+            return None;
         };
         let (pos, grad) = (pos.expect("required"), grad.expect("required"));
-        if grad.abs() > MAX_GRADIENT_PERMILLE {
-            errors.push(err(
-                Location::Line(line),
-                &grad.to_string(),
-                format!(
-                    "`gradient_permille` must lie in [-{MAX_GRADIENT_PERMILLE}, {MAX_GRADIENT_PERMILLE}] ‰ (per mille, not percent)"
-                ),
-            ));
+        Some(Segment {
+            start_m: pos,
+            gradient_permille: self.gradient(grad),
+            curve_radius_m: self.radius(radius),
+            speed_limit_kmh: self.speed_limit(limit),
+        })
+    }
+
+    /// Column `k` (at `index` in the record): `Some(None)` when absent or empty and optional,
+    /// `None` when wrong.
+    fn field(
+        &mut self,
+        record: &csv::StringRecord,
+        index: Option<usize>,
+        k: usize,
+        required: bool,
+    ) -> Option<Option<f64>> {
+        let Some(i) = index else { return Some(None) };
+        let text = &record[i];
+        if text.is_empty() {
+            if !required {
+                return Some(None);
+            }
+            self.error(
+                "",
+                format!("`{}` is empty: a number is required", COLUMNS[k]),
+            );
+            return None;
         }
-        // 0 or empty radius means straight track.
-        let radius = match radius {
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() => Some(Some(v)),
+            _ => {
+                self.error(text, format!("`{}` must be a finite number", COLUMNS[k]));
+                None
+            }
+        }
+    }
+
+    fn gradient(&mut self, grad: f64) -> f64 {
+        if grad.abs() > MAX_GRADIENT_PERMILLE {
+            let message = format!(
+                "`gradient_permille` must lie in [-{MAX_GRADIENT_PERMILLE}, {MAX_GRADIENT_PERMILLE}] ‰ (per mille, not percent)"
+            );
+            self.error(&grad.to_string(), message);
+        }
+        grad
+    }
+
+    /// 0 or empty means straight track.
+    fn radius(&mut self, radius: Option<f64>) -> Option<f64> {
+        match radius {
             Some(0.0) => None,
             Some(r) if r < MIN_CURVE_RADIUS_M => {
-                errors.push(err(
-                    Location::Line(line),
-                    &r.to_string(),
-                    format!(
-                        "`curve_radius_m` must be 0 (straight) or at least {MIN_CURVE_RADIUS_M} m"
-                    ),
-                ));
+                let message = format!(
+                    "`curve_radius_m` must be 0 (straight) or at least {MIN_CURVE_RADIUS_M} m"
+                );
+                self.error(&r.to_string(), message);
                 None
             }
             r => r,
-        };
-        let limit = match limit {
+        }
+    }
+
+    fn speed_limit(&mut self, limit: Option<f64>) -> f64 {
+        match limit {
             Some(v) if !(v > 0.0 && v <= 400.0) => {
-                errors.push(err(
-                    Location::Line(line),
+                self.error(
                     &v.to_string(),
-                    "`speed_limit_kmh` must lie in (0, 400] km/h".into(),
-                ));
+                    "`speed_limit_kmh` must lie in (0, 400] km/h",
+                );
                 DEFAULT_SPEED_LIMIT_KMH
             }
             Some(v) => v,
             None => DEFAULT_SPEED_LIMIT_KMH,
-        };
-        if let Some(&(prev_line, prev)) = rows.last() {
-            if pos <= prev.start_m {
-                errors.push(err(
-                    Location::Line(line),
-                    &pos.to_string(),
-                    format!(
-                        "`position_m` must increase strictly: line {prev_line} has {}",
-                        prev.start_m
-                    ),
-                ));
-                continue;
-            }
         }
-        rows.push((
-            line,
-            Segment {
-                start_m: pos,
-                gradient_permille: grad,
-                curve_radius_m: radius,
-                speed_limit_kmh: limit,
-            },
-        ));
     }
-    if !errors.is_empty() {
-        return Err(InputErrors(errors));
-    }
+}
+
+/// The profile of the rows: the last one only closes it.
+fn close_profile(
+    mut rows: Vec<(usize, Segment)>,
+    origin: &Path,
+) -> Result<TrackProfile, InputErrors> {
     if rows.len() < 2 {
-        return Err(err(
-            Location::File,
-            "",
-            format!(
-                "a track profile needs at least 2 data rows (the last one closes the profile), found {}",
-                rows.len()
-            ),
-        )
-        .into());
+        let message = format!(
+            "a track profile needs at least 2 data rows (the last one closes the profile), found {}",
+            rows.len()
+        );
+        return Err(error_at(origin, Location::File, "", message).into());
     }
     let end = rows.pop().expect("two rows").1.start_m;
     let segments: Vec<Segment> = rows.into_iter().map(|(_, s)| s).collect();
-    TrackProfile::new(&segments, end).map_err(|e| err(Location::File, "", e.to_string()).into())
+    TrackProfile::new(&segments, end)
+        .map_err(|e| error_at(origin, Location::File, "", e.to_string()).into())
 }
 
 /// Writes a profile as CSV (the same format the loader reads), closing row included.
