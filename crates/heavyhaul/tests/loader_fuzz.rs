@@ -1,6 +1,6 @@
 //! Property tests: random (also absurd) scenario values and random CSV bytes given to the loaders
-//! give `Ok` or a clean error, never a panic; a scenario that loads also passes or fails the
-//! consistency check cleanly.
+//! give `Ok` or a clean error, never a panic; a scenario that loads writes back to an equal one,
+//! and passes or fails the consistency check cleanly.
 
 use heavyhaul::scenario;
 use heavyhaul::track::load::parse_track_csv;
@@ -127,6 +127,9 @@ proptest! {
         let text = substitute(&paper(), section, key, &value);
         match scenario::parse(&text, &scenario_path()) {
             Ok(s) => {
+                // Whatever loads writes back to an equal scenario.
+                let again = scenario::parse(&s.to_toml(), &scenario_path());
+                prop_assert_eq!(again.as_ref(), Ok(&s));
                 if heavyhaul::control::design::check_report(&s).is_ok() {
                     // A few closed-loop steps must also end in Ok or a clean error.
                     for c in heavyhaul::control::ControllerKind::ALL {

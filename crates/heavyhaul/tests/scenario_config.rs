@@ -215,9 +215,16 @@ fn a_wrong_type_is_reported_for_every_key() {
     assert!(keys.len() > 70, "{}", keys.len());
     let sections: Vec<Vec<String>> = full.keys().map(|k| vec![k.clone()]).collect();
     let wrong = toml::Value::Table(toml::toml! { wrong = 1 });
-    let a_date: toml::Value = "1979-05-27".parse::<toml::value::Datetime>().unwrap().into();
+    let a_date: toml::Value = "1979-05-27"
+        .parse::<toml::value::Datetime>()
+        .unwrap()
+        .into();
     for path in keys.iter().chain(&sections) {
-        let value = if path.len() == 1 { a_date.clone() } else { wrong.clone() };
+        let value = if path.len() == 1 {
+            a_date.clone()
+        } else {
+            wrong.clone()
+        };
         let mut t = full.clone();
         set(&mut t, path, value);
         let text = toml::to_string(&t).unwrap();

@@ -96,8 +96,7 @@ fn consist<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ConsistConfig) {
         "locomotive_mass_t",
         loco,
         d.locomotive_mass_t,
-        1.0,
-        1000.0,
+        (1.0, 1000.0),
         "t",
     );
     let length = &mut s.locomotive_length_m;
@@ -106,8 +105,7 @@ fn consist<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ConsistConfig) {
         "locomotive_length_m",
         length,
         d.locomotive_length_m,
-        1.0,
-        100.0,
+        (1.0, 100.0),
         "m",
     );
     let loco = s.locomotive_mass_t;
@@ -117,8 +115,7 @@ fn consist<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ConsistConfig) {
         "adhesive_mass_t",
         &mut adhesive,
         loco,
-        1.0,
-        1000.0,
+        (1.0, 1000.0),
         "t",
     );
     s.adhesive_mass_t = s.adhesive_mass_t.map(|_| adhesive);
@@ -135,8 +132,7 @@ fn consist<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ConsistConfig) {
         "wagon_mass_t",
         &mut s.wagon_mass_t,
         d.wagon_mass_t,
-        1.0,
-        200.0,
+        (1.0, 200.0),
         "t",
     );
     let length = &mut s.wagon_length_m;
@@ -145,8 +141,7 @@ fn consist<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ConsistConfig) {
         "wagon_length_m",
         length,
         d.wagon_length_m,
-        1.0,
-        50.0,
+        (1.0, 50.0),
         "m",
     );
     c.finish(sec);
@@ -163,8 +158,7 @@ fn resistance<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ResistanceConfig) 
         "c0_n_per_kn",
         &mut s.c0_n_per_kn,
         d.c0_n_per_kn,
-        0.0,
-        20.0,
+        (0.0, 20.0),
         "N/kN",
     );
     let (c1, c1_default) = (&mut s.c1_n_per_kn_per_mps, d.c1_n_per_kn_per_mps);
@@ -173,13 +167,19 @@ fn resistance<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ResistanceConfig) 
         "c1_n_per_kn_per_mps",
         c1,
         c1_default,
-        0.0,
-        1.0,
+        (0.0, 1.0),
         "N/kN per m/s",
     );
     let (c2, c2_default) = (&mut s.c2_n_per_kn_per_mps2, d.c2_n_per_kn_per_mps2);
     let unit = "N/kN per (m/s)²";
-    c.number(sec, "c2_n_per_kn_per_mps2", c2, c2_default, 0.0, 0.1, unit);
+    c.number(
+        sec,
+        "c2_n_per_kn_per_mps2",
+        c2,
+        c2_default,
+        (0.0, 0.1),
+        unit,
+    );
     c.finish(sec);
 }
 
@@ -194,11 +194,11 @@ fn characteristic<'a>(
     default: (Vec<f64>, Vec<f64>, f64),
 ) {
     let (speeds, forces, power) = t;
-    let v = c.numbers(sec, "speed_kmh", speeds, (1, 1000), 0.0, 1000.0, "km/h");
+    let v = c.numbers(sec, "speed_kmh", speeds, ((1, 1000), (0.0, 1000.0)), "km/h");
     *speeds = v.unwrap_or_else(|| default.0.clone());
-    let f = c.numbers(sec, "force_kn", forces, (1, 1000), 0.0, 1.0e5, "kN");
+    let f = c.numbers(sec, "force_kn", forces, ((1, 1000), (0.0, 1.0e5)), "kN");
     *forces = f.unwrap_or_else(|| default.1.clone());
-    c.number(sec, "power_kw", power, default.2, 0.0, 1.0e6, "kW");
+    c.number(sec, "power_kw", power, default.2, (0.0, 1.0e6), "kW");
     c.finish(sec);
     if let Err(msg) = characteristic_of(speeds, forces, *power).check() {
         c.error(sec, "speed_kmh", format!("{speeds:?}"), msg);
@@ -224,8 +224,7 @@ fn adhesion<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut AdhesionConfig) {
         "actual_min_factor",
         factor,
         d.actual_min_factor,
-        0.05,
-        1.0,
+        (0.05, 1.0),
         unit,
     );
     c.choice::<EtaRange>(sec, "eta_speed_range");
@@ -235,8 +234,7 @@ fn adhesion<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut AdhesionConfig) {
         "operating_band_kmh",
         band,
         d.operating_band_kmh,
-        0.0,
-        400.0,
+        (0.0, 400.0),
         "km/h",
     );
     for cond in RailCondition::ALL {
@@ -254,10 +252,10 @@ fn adhesion<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut AdhesionConfig) {
 /// `[adhesion.<condition>]`: a peaked curve.
 fn curve<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, k: &mut AdhesionCurve, cond: RailCondition) {
     let d = cond.default_curve();
-    c.number(sec, "a", &mut k.a, d.a, -1e3, 1e3, "");
-    c.number(sec, "b", &mut k.b, d.b, -1e3, 1e3, "");
-    c.number(sec, "c", &mut k.c, d.c, -1e3, 1e3, "");
-    c.number(sec, "d", &mut k.d, d.d, -1e3, 1e3, "");
+    c.number(sec, "a", &mut k.a, d.a, (-1e3, 1e3), "");
+    c.number(sec, "b", &mut k.b, d.b, (-1e3, 1e3), "");
+    c.number(sec, "c", &mut k.c, d.c, (-1e3, 1e3), "");
+    c.number(sec, "d", &mut k.d, d.d, (-1e3, 1e3), "");
     c.finish(sec);
     if let Err(msg) = k.check() {
         let message = format!("adhesion curve for {cond} has no positive peak: {msg}");
@@ -274,8 +272,7 @@ fn platoon<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PlatoonConfig) {
         "initial_speed_kmh",
         v0,
         d.initial_speed_kmh,
-        1.0,
-        300.0,
+        (1.0, 300.0),
         "km/h",
     );
     let dv = &mut s.initial_speed_error_mps;
@@ -284,8 +281,7 @@ fn platoon<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PlatoonConfig) {
         "initial_speed_error_mps",
         dv,
         d.initial_speed_error_mps,
-        -10.0,
-        10.0,
+        (-10.0, 10.0),
         "m/s",
     );
     let ds = &mut s.initial_spacing_error_m;
@@ -294,8 +290,7 @@ fn platoon<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PlatoonConfig) {
         "initial_spacing_error_m",
         ds,
         d.initial_spacing_error_m,
-        -500.0,
-        500.0,
+        (-500.0, 500.0),
         "m",
     );
     let sd = &mut s.standstill_spacing_m;
@@ -304,8 +299,7 @@ fn platoon<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PlatoonConfig) {
         "standstill_spacing_m",
         sd,
         d.standstill_spacing_m,
-        0.0,
-        1.0e5,
+        (0.0, 1.0e5),
         "m",
     );
     let sm = &mut s.safety_margin_m;
@@ -314,24 +308,29 @@ fn platoon<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PlatoonConfig) {
         "safety_margin_m",
         sm,
         d.safety_margin_m,
-        0.0,
-        1.0e4,
+        (0.0, 1.0e4),
         "m",
     );
     let td = &mut s.time_headway_s;
-    c.number(sec, "time_headway_s", td, d.time_headway_s, 0.0, 600.0, "s");
+    c.number(
+        sec,
+        "time_headway_s",
+        td,
+        d.time_headway_s,
+        (0.0, 600.0),
+        "s",
+    );
     if s.train_length_m.is_some() || c.raw(sec, "train_length_m").is_some() {
         // Wrong: the consist's own length, as when absent.
         let mut sl = s.train_length_m.unwrap_or(f64::NAN);
-        c.number(sec, "train_length_m", &mut sl, f64::NAN, 1.0, 1.0e4, "m");
+        c.number(sec, "train_length_m", &mut sl, f64::NAN, (1.0, 1.0e4), "m");
         s.train_length_m = Some(sl).filter(|x| !x.is_nan());
     }
     c.number_opt(
         sec,
         "leader_start_m",
         &mut s.leader_start_m,
-        -1.0e9,
-        1.0e9,
+        (-1.0e9, 1.0e9),
         "m",
     );
     c.finish(sec);
@@ -349,8 +348,7 @@ fn leader<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut LeaderConfig) {
         "cruise_speed_kmh",
         v,
         d.cruise_speed_kmh,
-        1.0,
-        300.0,
+        (1.0, 300.0),
         "km/h",
     );
     let k = &mut s.speed_gain_per_s;
@@ -359,8 +357,7 @@ fn leader<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut LeaderConfig) {
         "speed_gain_per_s",
         k,
         d.speed_gain_per_s,
-        0.0,
-        2.0,
+        (0.0, 2.0),
         "1/s",
     );
     let m = &mut s.speed_limit_margin_kmh;
@@ -369,8 +366,7 @@ fn leader<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut LeaderConfig) {
         "speed_limit_margin_kmh",
         m,
         d.speed_limit_margin_kmh,
-        0.0,
-        50.0,
+        (0.0, 50.0),
         "km/h",
     );
     c.flag(sec, "string_feasibility");
@@ -380,8 +376,7 @@ fn leader<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut LeaderConfig) {
         "follower_reserve_mps2",
         r,
         d.follower_reserve_mps2,
-        0.0,
-        1.0,
+        (0.0, 1.0),
         "m/s²",
     );
     c.finish(sec);
@@ -395,8 +390,7 @@ fn control<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ControlConfig) {
         "sampling_time_s",
         dt,
         d.sampling_time_s,
-        0.01,
-        10.0,
+        (0.01, 10.0),
         "s",
     );
     c.number(
@@ -404,8 +398,7 @@ fn control<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ControlConfig) {
         "horizon_s",
         &mut s.horizon_s,
         d.horizon_s,
-        0.0,
-        600.0,
+        (0.0, 600.0),
         "s",
     );
     let steps = (s.horizon_s / s.sampling_time_s).round() as usize;
@@ -416,32 +409,30 @@ fn control<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ControlConfig) {
         );
         c.error(sec, "horizon_s", s.horizon_s, message);
     }
-    c.pair(sec, "q", &mut s.q, d.q, 0.0, 1e6, "(diagonal of Q)");
-    c.pair(sec, "f", &mut s.f, d.f, 0.0, 1e6, "(diagonal of F)");
+    c.pair(sec, "q", &mut s.q, d.q, (0.0, 1e6), "(diagonal of Q)");
+    c.pair(sec, "f", &mut s.f, d.f, (0.0, 1e6), "(diagonal of F)");
     c.pair(
         sec,
         "p",
         &mut s.p,
         d.p,
-        0.0,
-        1e6,
+        (0.0, 1e6),
         "(diagonal of the paper's P)",
     );
-    c.number(sec, "r", &mut s.r, d.r, 0.0, 1e6, "");
+    c.number(sec, "r", &mut s.r, d.r, (0.0, 1e6), "");
     c.choice::<super::TerminalWeight>(sec, "terminal_weight");
-    c.number(sec, "k_tube", &mut s.k_tube, d.k_tube, -1e3, 1e3, "1/s");
+    c.number(sec, "k_tube", &mut s.k_tube, d.k_tube, (-1e3, 1e3), "1/s");
     let u = &mut s.input_bound_mps2;
     c.number(
         sec,
         "input_bound_mps2",
         u,
         d.input_bound_mps2,
-        1e-4,
-        10.0,
+        (1e-4, 10.0),
         "m/s²",
     );
     let w = &mut s.slack_weight;
-    c.number(sec, "slack_weight", w, d.slack_weight, 1.0, 1.0e9, "");
+    c.number(sec, "slack_weight", w, d.slack_weight, (1.0, 1.0e9), "");
     c.choice::<Backend>(sec, "solver");
     c.choice::<super::Discretisation>(sec, "discretisation");
     let vr = &mut s.linearisation_speed_kmh;
@@ -450,8 +441,7 @@ fn control<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ControlConfig) {
         "linearisation_speed_kmh",
         vr,
         d.linearisation_speed_kmh,
-        0.0,
-        400.0,
+        (0.0, 400.0),
         "km/h",
     );
     c.finish(sec);
@@ -463,9 +453,9 @@ fn control<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ControlConfig) {
 
 fn pid<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PidGains) {
     let d = PidGains::default();
-    c.number(sec, "kp", &mut s.kp, d.kp, 0.0, 100.0, "1/s²");
-    c.number(sec, "ki", &mut s.ki, d.ki, 0.0, 100.0, "1/s³");
-    c.number(sec, "kd", &mut s.kd, d.kd, 0.0, 100.0, "1/s");
+    c.number(sec, "kp", &mut s.kp, d.kp, (0.0, 100.0), "1/s²");
+    c.number(sec, "ki", &mut s.ki, d.ki, (0.0, 100.0), "1/s³");
+    c.number(sec, "kd", &mut s.kd, d.kd, (0.0, 100.0), "1/s");
     c.finish(sec);
 }
 
@@ -477,8 +467,7 @@ fn disturbance<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut DisturbanceConfig
         "rho",
         &mut s.rho,
         d.rho,
-        0.0,
-        100.0,
+        (0.0, 100.0),
         "(actual/design bound)",
     );
     let tau = &mut s.adhesion_correlation_s;
@@ -487,8 +476,7 @@ fn disturbance<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut DisturbanceConfig
         "adhesion_correlation_s",
         tau,
         d.adhesion_correlation_s,
-        0.01,
-        1.0e5,
+        (0.01, 1.0e5),
         "s",
     );
     c.text(sec, "replay_file");
@@ -517,89 +505,28 @@ fn disturbance<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut DisturbanceConfig
 }
 
 fn faults<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut FaultsConfig) {
-    let d = FaultsConfig::default();
     let typed: Vec<f64> = s.solver_failure_steps.iter().map(|&k| k as f64).collect();
     let steps = c.numbers(
         sec,
         "solver_failure_steps",
         &typed,
-        (0, 100_000),
-        0.0,
-        1e9,
+        ((0, 100_000), (0.0, 1e9)),
         "(step numbers)",
     );
     if steps.is_none() {
         s.solver_failure_steps.clear();
     }
     let steps = steps.unwrap_or_default();
-    let starts = c.numbers(
-        sec,
-        "blackout_start_s",
-        &s.blackout_start_s,
-        (0, 1000),
-        0.0,
-        1e7,
-        "s",
-    );
-    s.blackout_start_s = starts.unwrap_or_default();
-    let lengths = c.numbers(
-        sec,
-        "blackout_duration_s",
-        &s.blackout_duration_s,
-        (0, 1000),
-        0.0,
-        1e7,
-        "s",
-    );
-    s.blackout_duration_s = lengths.unwrap_or_default();
-    if s.blackout_start_s.len() != s.blackout_duration_s.len() {
-        let message = format!(
-            "must have one entry per blackout_start_s ({} given)",
-            s.blackout_start_s.len()
-        );
-        c.error(
-            sec,
-            "blackout_duration_s",
-            format!("{:?}", s.blackout_duration_s),
-            message,
-        );
-    }
-    c.number_opt(
-        sec,
-        "adhesion_drop_start_s",
-        &mut s.adhesion_drop_start_s,
-        0.0,
-        1e7,
-        "s",
-    );
-    let len = &mut s.adhesion_drop_duration_s;
-    c.number(
-        sec,
-        "adhesion_drop_duration_s",
-        len,
-        d.adhesion_drop_duration_s,
-        0.0,
-        1e7,
-        "s",
-    );
-    let k = &mut s.adhesion_drop_factor;
-    c.number(
-        sec,
-        "adhesion_drop_factor",
-        k,
-        d.adhesion_drop_factor,
-        0.0,
-        1.0,
-        "(μ'/μ0)",
-    );
+    blackouts(c, sec, s);
+    adhesion_drop(c, sec, s);
+    let d = FaultsConfig::default();
     let p = &mut s.solver_failure_rate;
     c.number(
         sec,
         "solver_failure_rate",
         p,
         d.solver_failure_rate,
-        0.0,
-        1.0,
+        (0.0, 1.0),
         "(probability)",
     );
     let p = &mut s.message_loss_rate;
@@ -608,8 +535,7 @@ fn faults<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut FaultsConfig) {
         "message_loss_rate",
         p,
         d.message_loss_rate,
-        0.0,
-        1.0,
+        (0.0, 1.0),
         "(probability)",
     );
     let n = &mut s.message_delay_steps;
@@ -627,8 +553,7 @@ fn faults<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut FaultsConfig) {
         "safe_mode_after_s",
         t,
         d.safe_mode_after_s,
-        0.0,
-        1e6,
+        (0.0, 1e6),
         "s",
     );
     c.finish(sec);
@@ -638,6 +563,67 @@ fn faults<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut FaultsConfig) {
     }
 }
 
+/// Blackout starts and durations, one each.
+fn blackouts<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut FaultsConfig) {
+    let starts = c.numbers(
+        sec,
+        "blackout_start_s",
+        &s.blackout_start_s,
+        ((0, 1000), (0.0, 1e7)),
+        "s",
+    );
+    s.blackout_start_s = starts.unwrap_or_default();
+    let lengths = c.numbers(
+        sec,
+        "blackout_duration_s",
+        &s.blackout_duration_s,
+        ((0, 1000), (0.0, 1e7)),
+        "s",
+    );
+    s.blackout_duration_s = lengths.unwrap_or_default();
+    if s.blackout_start_s.len() != s.blackout_duration_s.len() {
+        let message = format!(
+            "must have one entry per blackout_start_s ({} given)",
+            s.blackout_start_s.len()
+        );
+        c.error(
+            sec,
+            "blackout_duration_s",
+            format!("{:?}", s.blackout_duration_s),
+            message,
+        );
+    }
+}
+
+fn adhesion_drop<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut FaultsConfig) {
+    let d = FaultsConfig::default();
+    c.number_opt(
+        sec,
+        "adhesion_drop_start_s",
+        &mut s.adhesion_drop_start_s,
+        (0.0, 1e7),
+        "s",
+    );
+    let len = &mut s.adhesion_drop_duration_s;
+    c.number(
+        sec,
+        "adhesion_drop_duration_s",
+        len,
+        d.adhesion_drop_duration_s,
+        (0.0, 1e7),
+        "s",
+    );
+    let k = &mut s.adhesion_drop_factor;
+    c.number(
+        sec,
+        "adhesion_drop_factor",
+        k,
+        d.adhesion_drop_factor,
+        (0.0, 1.0),
+        "(μ'/μ0)",
+    );
+}
+
 fn plant<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PlantSettings) {
     let d = PlantSettings::default();
     c.number(
@@ -645,8 +631,7 @@ fn plant<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PlantSettings) {
         "substep_s",
         &mut s.substep_s,
         d.substep_s,
-        1e-4,
-        0.1,
+        (1e-4, 0.1),
         "s",
     );
     c.finish(sec);
@@ -660,8 +645,7 @@ fn metrics<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut MetricsSettings, dura
         "steady_state_start_s",
         t0,
         d.steady_state_start_s,
-        0.0,
-        1e7,
+        (0.0, 1e7),
         "s",
     );
     c.finish(sec);

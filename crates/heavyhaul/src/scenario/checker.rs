@@ -74,7 +74,7 @@ impl<'a> Checker<'a> {
     }
 
     /// Whether the checks read a file (then missing required keys are errors).
-    pub fn from_file(&self) -> bool {
+    pub fn reads_file(&self) -> bool {
         self.raw.is_some()
     }
 
@@ -139,15 +139,13 @@ impl<'a> Checker<'a> {
     }
 
     /// A number in `[lo, hi]`; reset to `default` when not.
-    #[allow(clippy::too_many_arguments)]
     pub fn number(
         &mut self,
         sec: &Sec<'a>,
         key: &str,
         value: &mut f64,
         default: f64,
-        lo: f64,
-        hi: f64,
+        (lo, hi): (f64, f64),
         unit: &str,
     ) {
         if let Some(v) = self.refused(sec, key) {
@@ -166,15 +164,14 @@ impl<'a> Checker<'a> {
         sec: &Sec<'a>,
         key: &str,
         value: &mut Option<f64>,
-        lo: f64,
-        hi: f64,
+        (lo, hi): (f64, f64),
         unit: &str,
     ) {
         if let Some(v) = self.refused(sec, key) {
             self.error(sec, key, describe(v), format!("must be a number ({unit})"));
             *value = Some(lo);
         } else if let Some(x) = value {
-            self.number(sec, key, x, lo, lo, hi, unit);
+            self.number(sec, key, x, lo, (lo, hi), unit);
         }
     }
 
@@ -187,13 +184,13 @@ impl<'a> Checker<'a> {
         (lo, hi): (f64, f64),
         unit: &str,
     ) {
-        if self.from_file() && self.raw(sec, key).is_none() {
+        if self.reads_file() && self.raw(sec, key).is_none() {
             let message = format!("is missing: a number in [{lo}, {hi}] {unit} is required");
             self.error(sec, key, "", message);
             *value = lo.max(0.0).min(hi);
             return;
         }
-        self.number(sec, key, value, lo, lo, hi, unit);
+        self.number(sec, key, value, lo, (lo, hi), unit);
     }
 
     /// A whole number in `[lo, hi]`; reset to `default` when not.
@@ -238,7 +235,7 @@ impl<'a> Checker<'a> {
     /// A non-empty string naming `what`; `false` when there is none.
     pub fn text_required(&mut self, sec: &Sec<'a>, key: &str, value: &str, what: &str) -> bool {
         let raw = self.raw(sec, key);
-        if raw.is_none() && (self.from_file() || value.is_empty()) {
+        if raw.is_none() && (self.reads_file() || value.is_empty()) {
             self.error(sec, key, "", format!("is missing: {what} is required"));
             false
         } else if self.refused(sec, key).is_some() || value.trim().is_empty() {
@@ -273,15 +270,12 @@ impl<'a> Checker<'a> {
     /// An array of numbers in `[lo, hi]` of a length in `len`. Judged on the file's value when
     /// there is one (so messages show it as written), else on `typed`. Returns the numbers, or
     /// `None` when something is wrong (the caller keeps its default).
-    #[allow(clippy::too_many_arguments)]
     pub fn numbers(
         &mut self,
         sec: &Sec<'a>,
         key: &str,
         typed: &[f64],
-        len: (usize, usize),
-        lo: f64,
-        hi: f64,
+        (len, (lo, hi)): ((usize, usize), (f64, f64)),
         unit: &str,
     ) -> Option<Vec<f64>> {
         let (items, whole): (Vec<(Option<f64>, String)>, String) = match self.raw(sec, key) {
@@ -328,19 +322,17 @@ impl<'a> Checker<'a> {
     }
 
     /// [`Checker::numbers`] for a pair, reset to `default` when wrong.
-    #[allow(clippy::too_many_arguments)]
     pub fn pair(
         &mut self,
         sec: &Sec<'a>,
         key: &str,
         value: &mut [f64; 2],
         default: [f64; 2],
-        lo: f64,
-        hi: f64,
+        range: (f64, f64),
         unit: &str,
     ) {
         if self
-            .numbers(sec, key, value, (2, 2), lo, hi, unit)
+            .numbers(sec, key, value, ((2, 2), range), unit)
             .is_none()
         {
             *value = default;
