@@ -281,3 +281,14 @@ proptest! {
         prop_assert_eq!(again.to_config(), c);
     }
 }
+
+#[test]
+fn serde_reads_a_scenario_with_its_track() {
+    let track = repo().join("data/tracks/default.csv");
+    let c = ScenarioConfig::default().with_track_file(track.display().to_string());
+    let s: Scenario = toml::from_str(&c.to_toml()).unwrap();
+    assert_eq!(s, Scenario::from_config(c, "scenario.toml").unwrap());
+    let bad = ScenarioConfig::default().with_trains(0).to_toml();
+    let err = toml::from_str::<Scenario>(&bad).unwrap_err().to_string();
+    assert!(err.contains("platoon.trains"), "{err}");
+}

@@ -5,6 +5,22 @@
 //!
 //! Optional keys whose default depends on other values (`adhesive_mass_t`, `train_length_m`,
 //! `leader_start_m`, ...) are `Option`s: `None` means "derive it", as when the key is absent.
+//!
+//! ```
+//! use heavyhaul::scenario::{Scenario, ScenarioConfig};
+//! # let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+//! // The paper's setup with three trains, placed where scenarios/*.toml are.
+//! let config = ScenarioConfig::default()
+//!     .with_track_file("../data/tracks/default.csv")
+//!     .with_trains(3)
+//!     .with_seed(7);
+//! let scenario = Scenario::from_config(config, repo.join("scenarios/mine.toml"))?;
+//! assert_eq!(scenario.platoon.trains, 3);
+//! // Written back and read again: the same scenario.
+//! let text = scenario.to_toml();
+//! assert_eq!(Scenario::from_toml_str(&text, &scenario.source)?, scenario);
+//! # Ok::<(), heavyhaul::error::InputErrors>(())
+//! ```
 
 use super::{Discretisation, MetricsSettings, PidGains, PlantSettings, TerminalWeight};
 use crate::adhesion::{AdhesionCurve, RailCondition};
@@ -473,6 +489,50 @@ impl ScenarioConfig {
     /// The configuration as TOML text (every key, defaults included).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a configuration always serializes")
+    }
+
+    /// The track CSV, relative to where the scenario file is (or will be).
+    pub fn with_track_file(mut self, path: impl Into<String>) -> Self {
+        self.scenario.track_file = path.into();
+        self
+    }
+
+    pub fn with_name(mut self, name: impl Into<String>) -> Self {
+        self.scenario.name = name.into();
+        self
+    }
+
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.scenario.seed = seed;
+        self
+    }
+
+    pub fn with_duration_s(mut self, duration_s: f64) -> Self {
+        self.scenario.duration_s = duration_s;
+        self
+    }
+
+    pub fn with_condition(mut self, condition: RailCondition) -> Self {
+        self.scenario.condition = condition;
+        self
+    }
+
+    /// N, leader included.
+    pub fn with_trains(mut self, trains: usize) -> Self {
+        self.platoon.trains = trains;
+        self
+    }
+
+    pub fn with_solver(mut self, solver: Backend) -> Self {
+        self.control.solver = solver;
+        self
+    }
+
+    /// The disturbance model and its actual-to-design ratio ρ.
+    pub fn with_disturbance(mut self, kind: DisturbanceModel, rho: f64) -> Self {
+        self.disturbance.kind = kind;
+        self.disturbance.rho = rho;
+        self
     }
 }
 
