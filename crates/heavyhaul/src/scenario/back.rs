@@ -93,11 +93,15 @@ fn track_name(s: &Scenario) -> String {
     }
 }
 
+/// The file describes a locomotive and identical wagons: a consist changed in SI is written as
+/// its first vehicle and its first wagon repeated (an empty one as configured).
 fn consist(hint: &ConsistConfig, si: &Consist) -> ConsistConfig {
+    let Some(&loco) = si.vehicles.first() else {
+        return hint.clone();
+    };
     if hint.consist() == *si {
         return hint.clone();
     }
-    let loco = si.vehicles[0];
     let wagon = si
         .vehicles
         .get(1)

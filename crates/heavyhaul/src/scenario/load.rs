@@ -44,7 +44,8 @@ impl ScenarioConfig {
     }
 
     /// Every rule at once (ranges, cross-field, the platoon and the run on `track`); `source`
-    /// names the scenario in messages and anchors `replay_file`.
+    /// names the scenario in messages and anchors `replay_file`. `track_file` may be empty, as
+    /// the track is given.
     pub fn validate(
         &self,
         track: &TrackProfile,
