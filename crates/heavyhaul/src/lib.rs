@@ -9,6 +9,7 @@ extern crate self as heavyhaul;
 pub use heavyhaul_solver as solver;
 
 pub mod adhesion;
+pub mod check;
 pub mod control;
 pub mod error;
 pub mod experiments;

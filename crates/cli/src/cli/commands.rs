@@ -2,13 +2,10 @@
 
 use super::Command;
 use anyhow::{Context, Result};
-use heavyhaul::adhesion::summary::{summarise, SummaryInputs};
-use heavyhaul::adhesion::{EtaSpeedRange, Locomotive, RailCondition};
 use heavyhaul::output::write_atomic;
 use heavyhaul::scenario::{self, Scenario};
 use heavyhaul::sim::Overrides;
 use heavyhaul::track::{load::write_track_csv, synthetic};
-use heavyhaul::units::kmh_to_mps;
 use std::path::Path;
 
 pub fn dispatch(cmd: Command) -> Result<()> {
@@ -51,48 +48,13 @@ fn load(path: &Path) -> Result<Scenario> {
 /// The scenario's cross-field consistency (Theorem 1, tightened sets, initial spacing), as an
 /// input error naming the file.
 fn check_consistency(path: &Path, s: &Scenario) -> Result<String> {
-    heavyhaul::control::design::check_report(s).map_err(|e| match e {
-        heavyhaul::error::Error::Inconsistent(msg) => {
-            anyhow::Error::new(heavyhaul::error::Error::Input(
-                heavyhaul::error::InputError::new(
-                    path,
-                    heavyhaul::error::Location::File,
-                    "",
-                    format!("inconsistent settings: {msg}"),
-                )
-                .into(),
-            ))
-        }
-        other => anyhow::Error::new(other),
-    })
+    Ok(heavyhaul::check::check_scenario(s, path)?.text)
 }
 
 fn adhesion(scenario: Option<&Path>, json: bool) -> Result<()> {
-    let default_loco = Locomotive::ss4b(184.0e3);
     let rows = match scenario {
-        Some(p) => {
-            let s = load(p)?;
-            summarise(&SummaryInputs {
-                loco: &s.locomotive,
-                mass_kg: s.train.mass_kg(),
-                curves: s.adhesion.curves,
-                actual_min_factor: s.adhesion.actual_min_factor,
-                eta_speed_range: s.adhesion.eta_speed_range,
-                cruise_speed_mps: s.leader.cruise_speed_mps,
-                global_bound: s.control.input_bound_mps2,
-            })
-        }
-        None => summarise(&SummaryInputs {
-            loco: &default_loco,
-            mass_kg: 5584.0e3,
-            curves: RailCondition::ALL.map(|c| c.default_curve()),
-            actual_min_factor: 0.8,
-            eta_speed_range: EtaSpeedRange::Full {
-                v_lim_mps: kmh_to_mps(80.0),
-            },
-            cruise_speed_mps: kmh_to_mps(68.0),
-            global_bound: 0.1,
-        }),
+        Some(p) => heavyhaul::adhesion::summary::for_scenario(&load(p)?),
+        None => heavyhaul::adhesion::summary::for_default_configuration(),
     };
     if json {
         #[derive(serde::Serialize)]
@@ -128,9 +90,7 @@ fn adhesion(scenario: Option<&Path>, json: bool) -> Result<()> {
 
 fn check(file: &Path) -> Result<()> {
     let s = load(file)?;
-    let report = check_consistency(file, &s)?;
-    println!("{}: ok", file.display());
-    print!("{report}");
+    print!("{}", check_consistency(file, &s)?);
     Ok(())
 }
 

@@ -63,3 +63,45 @@ pub fn summarise(inp: &SummaryInputs) -> Vec<ConditionSummary> {
         })
         .collect()
 }
+
+/// The summary for a loaded scenario (its locomotive, mass, curves, η range and cruise speed).
+pub fn for_scenario(s: &crate::scenario::Scenario) -> Vec<ConditionSummary> {
+    summarise(&SummaryInputs {
+        loco: &s.locomotive,
+        mass_kg: s.train.mass_kg(),
+        curves: s.adhesion.curves,
+        actual_min_factor: s.adhesion.actual_min_factor,
+        eta_speed_range: s.adhesion.eta_speed_range,
+        cruise_speed_mps: s.leader.cruise_speed_mps,
+        global_bound: s.control.input_bound_mps2,
+    })
+}
+
+/// The summary of the default configuration (the paper's train) on a line whose limit is the
+/// default line limit, for when no scenario is given.
+pub fn for_default_configuration() -> Vec<ConditionSummary> {
+    use crate::units::{kmh_to_mps, tonnes_to_kg};
+    let c = crate::scenario::ScenarioConfig::default();
+    let loco = Locomotive {
+        traction: c.traction.characteristic(),
+        braking: c.braking.characteristic(),
+        adhesive_mass_kg: tonnes_to_kg(c.consist.adhesive_mass_t()),
+    };
+    let v_lim_mps = kmh_to_mps(crate::track::DEFAULT_SPEED_LIMIT_KMH);
+    let eta_speed_range = match c.adhesion.eta_speed_range {
+        crate::scenario::EtaRange::Full => EtaSpeedRange::Full { v_lim_mps },
+        crate::scenario::EtaRange::Band => EtaSpeedRange::Band {
+            lo_mps: kmh_to_mps(c.adhesion.operating_band_kmh[0]),
+            hi_mps: kmh_to_mps(c.adhesion.operating_band_kmh[1]),
+        },
+    };
+    summarise(&SummaryInputs {
+        loco: &loco,
+        mass_kg: c.consist.consist().total_mass_kg(),
+        curves: c.adhesion.curves(),
+        actual_min_factor: c.adhesion.actual_min_factor,
+        eta_speed_range,
+        cruise_speed_mps: kmh_to_mps(c.leader.cruise_speed_kmh),
+        global_bound: c.control.input_bound_mps2,
+    })
+}

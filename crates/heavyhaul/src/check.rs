@@ -1,0 +1,87 @@
+//! `heavyhaul check` as data: a scenario's consistency beyond single values and its offline
+//! design per rail condition, for the command line and for library and Python users alike.
+
+use crate::adhesion::RailCondition;
+use crate::control::design::{check_report, ControlDesign};
+use crate::error::{Error, InputError, Location, Result};
+use crate::scenario::Scenario;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// The offline design of one rail condition (Algorithm 1, "Controller Setup").
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct DesignSummary {
+    pub condition: RailCondition,
+    pub mu0: f64,
+    pub eta_mps2: f64,
+    /// Tube bounds: |ṽ| ≤ speed bound, |s̃| ≤ spacing bound over n_p steps.
+    pub tube_speed_bound_mps: f64,
+    pub tube_spacing_bound_m: f64,
+    /// Speed-error pole of the tube, α = 1 − δ·k_tube.
+    pub alpha: f64,
+    /// The tightened input set at the cruise speed.
+    pub tightened_u_min_mps2: f64,
+    pub tightened_u_max_mps2: f64,
+    /// Terminal gain K_f and the moduli of the eigenvalues of A + B·K_f.
+    pub k_f: [f64; 2],
+    pub terminal_eigen_moduli: [f64; 2],
+    pub terminal_schur_stable: bool,
+    /// Whether each matrix of the stability condition (35) is negative (semi-)definite.
+    pub stability_35_holds: [bool; 2],
+}
+
+impl DesignSummary {
+    pub fn of(d: &ControlDesign) -> Self {
+        DesignSummary {
+            condition: d.condition,
+            mu0: d.mu0,
+            eta_mps2: d.eta_mps2,
+            tube_speed_bound_mps: d.tube.speed_bound_mps,
+            tube_spacing_bound_m: d.tube.spacing_bound_m,
+            alpha: d.tube.alpha,
+            tightened_u_min_mps2: d.tightened_at_cruise.u_min,
+            tightened_u_max_mps2: d.tightened_at_cruise.u_max,
+            k_f: d.k_f,
+            terminal_eigen_moduli: d.terminal_eigen_moduli,
+            terminal_schur_stable: d.terminal_schur_stable,
+            stability_35_holds: d.stability_35.map(|c| c.negative_semidefinite),
+        }
+    }
+}
+
+/// What `heavyhaul check` finds for a scenario that is fine.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct CheckReport {
+    pub file: PathBuf,
+    pub designs: Vec<DesignSummary>,
+    /// The report as `heavyhaul check` prints it.
+    pub text: String,
+}
+
+/// Loads and checks a scenario file: every problem of the file at once, or the design.
+pub fn check(path: &Path) -> Result<CheckReport> {
+    let scenario = crate::scenario::load(path)?;
+    check_scenario(&scenario, path)
+}
+
+/// Checks a loaded scenario; `file` names it in the report and in errors.
+pub fn check_scenario(scenario: &Scenario, file: &Path) -> Result<CheckReport> {
+    let report = check_report(scenario).map_err(|e| match e {
+        Error::Inconsistent(msg) => Error::from(InputError::new(
+            file,
+            Location::File,
+            "",
+            format!("inconsistent settings: {msg}"),
+        )),
+        other => other,
+    })?;
+    let designs = RailCondition::ALL
+        .into_iter()
+        .map(|c| ControlDesign::new(scenario, c).map(|d| DesignSummary::of(&d)))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(CheckReport {
+        file: file.to_path_buf(),
+        designs,
+        text: format!("{}: ok\n{report}", file.display()),
+    })
+}
