@@ -22,3 +22,5 @@ pub mod text;
 pub mod track;
 pub mod train;
 pub mod units;
+
+pub use error::Error;
