@@ -16,16 +16,10 @@ use heavyhaul::control::physics::Physics;
 use heavyhaul::control::plan::NominalTrajectory;
 use heavyhaul::control::tube::Tube;
 use heavyhaul::plant::TrainState;
-use heavyhaul::solver::problem::{HorizonProblem, Mat2};
+use heavyhaul::solver::algebra::{mat_vec, Mat2, Vec2};
+use heavyhaul::solver::HorizonProblem;
 use heavyhaul::solver::{max_constraint_violation, new_solver, Backend, SolverSettings};
 use std::path::Path;
-
-fn mat_vec(m: &Mat2, x: [f64; 2]) -> [f64; 2] {
-    [
-        m[0][0] * x[0] + m[0][1] * x[1],
-        m[1][0] * x[0] + m[1][1] * x[1],
-    ]
-}
 
 /// Minimises the same objective with x_m = c_m + G_m·v substituted; returns the optimum.
 #[allow(clippy::needless_range_loop)]
@@ -57,7 +51,7 @@ fn condensed_objective(p: &HorizonProblem) -> f64 {
     let mut cones = Vec::new();
     let mut q = vec![0.0; nv];
     let mut constant = 0.0;
-    let norm = |m: &Mat2, x: [f64; 2]| {
+    let norm = |m: &Mat2, x: Vec2| {
         let y = mat_vec(m, x);
         (y[0] * y[0] + y[1] * y[1]).sqrt()
     };
@@ -69,7 +63,7 @@ fn condensed_objective(p: &HorizonProblem) -> f64 {
     // Second-order cones: (t, W·(c_m − r + G_m v)) with s = b − A z.
     let mut k = 0;
     for m in 1..=n {
-        let pairs: Vec<(Mat2, [f64; 2])> = if m < n {
+        let pairs: Vec<(Mat2, Vec2)> = if m < n {
             vec![(p.q, [0.0, 0.0]), (p.f, p.reference[m])]
         } else {
             vec![(p.p, [0.0, 0.0]), (p.p, p.reference[n])]
@@ -195,7 +189,7 @@ fn instances() -> Vec<Instance> {
                 .collect(),
             inputs: vec![0.0; n],
         };
-        let cases: [(&'static str, usize, [f64; 2], bool, bool); 4] = [
+        let cases: [(&'static str, usize, Vec2, bool, bool); 4] = [
             ("initial transient, train 2", 2, [5.0, -0.5], false, true),
             (
                 "train 3 against a moving predecessor",

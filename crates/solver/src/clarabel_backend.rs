@@ -1,6 +1,6 @@
 //! Reference backend: Clarabel 0.11 on the epigraph formulation of [`HorizonProblem`].
 //!
-//! Variables and cone rows are those of [`crate::fast::data`] (without its presolve),
+//! Variables and cone rows are those of `fast::data` (without its presolve),
 //! written as Clarabel's `A y + s = b, s ∈ {0}^{2n} × ℝ₊^nn × SOC(3)^{2n}` with
 //! `A = [E; −M]`, `b = [e; −f]`, `q = c`, `P = 0`.
 //!
@@ -275,9 +275,9 @@ pub struct ClarabelSolver {
     cached: Option<Cached>,
     nzval: Vec<f64>,
     /// Number of solves that reused the Clarabel object through its data-update API.
-    pub updates: u64,
+    pub(crate) updates: u64,
     /// Number of solves that (re)built it.
-    pub rebuilds: u64,
+    pub(crate) rebuilds: u64,
 }
 
 impl ClarabelSolver {

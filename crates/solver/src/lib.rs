@@ -12,15 +12,22 @@
 //! dynamics and soft constraints hold exactly and the reported objective is the true objective
 //! of the returned plan.
 
-pub mod clarabel_backend;
-pub mod fast;
+#[cfg(test)]
+mod agreement_tests;
+pub mod algebra;
+mod clarabel_backend;
+mod error;
+mod fast;
 pub mod instances;
-pub mod problem;
+mod problem;
 
+pub use algebra::{Mat2, Vec2};
 pub use clarabel_backend::ClarabelSolver;
+pub use error::Error;
 pub use fast::FastSolver;
-pub use problem::*;
+pub use problem::{CapturedSolve, HorizonProblem, HorizonSolution, SolveStatus, StateConstraint};
 
+use algebra::{dot, mat_vec, norm_mat_vec, sub};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -31,7 +38,7 @@ use std::str::FromStr;
 pub enum Backend {
     /// Clarabel (reference, general sparse IPM).
     Clarabel,
-    /// The structure-exploiting interior-point method of [`fast`].
+    /// The structure-exploiting interior-point method of [`FastSolver`].
     #[default]
     Fast,
 }
@@ -45,29 +52,13 @@ impl fmt::Display for Backend {
     }
 }
 
-/// Error of [`Backend::from_str`].
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ParseBackendError(pub String);
-
-impl fmt::Display for ParseBackendError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "unknown solver backend {:?} (expected \"clarabel\" or \"fast\")",
-            self.0
-        )
-    }
-}
-
-impl std::error::Error for ParseBackendError {}
-
 impl FromStr for Backend {
-    type Err = ParseBackendError;
+    type Err = Error;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.trim().to_ascii_lowercase().as_str() {
             "clarabel" => Ok(Backend::Clarabel),
             "fast" => Ok(Backend::Fast),
-            _ => Err(ParseBackendError(s.to_string())),
+            _ => Err(Error::UnknownBackend(s.to_string())),
         }
     }
 }
@@ -165,7 +156,11 @@ pub fn new_solver(backend: Backend, settings: &SolverSettings) -> Box<dyn Horizo
 
 /// Checks dimensions and finiteness of a problem. Empty input intervals (`u_lo > u_hi`) are
 /// *not* an error: they make the problem infeasible, which the solvers report.
-pub fn validate(p: &HorizonProblem) -> Result<(), String> {
+pub fn validate(p: &HorizonProblem) -> Result<(), Error> {
+    check_problem(p).map_err(Error::InvalidProblem)
+}
+
+fn check_problem(p: &HorizonProblem) -> Result<(), String> {
     let n = p.horizon;
     if n == 0 {
         return Err("horizon must be at least 1".into());
@@ -181,10 +176,9 @@ pub fn validate(p: &HorizonProblem) -> Result<(), String> {
     len("reference", p.reference.len(), n + 1)?;
     len("u_lo", p.u_lo.len(), n)?;
     len("u_hi", p.u_hi.len(), n)?;
-    let finite2 = |m: &Mat2| m.iter().flatten().all(|v| v.is_finite());
     let finitev = |v: &Vec2| v.iter().all(|x| x.is_finite());
     for (name, m) in [("a", &p.a), ("q", &p.q), ("f", &p.f), ("p", &p.p)] {
-        if !finite2(m) {
+        if !algebra::is_finite(m) {
             return Err(format!("matrix {name} is not finite"));
         }
     }
@@ -224,21 +218,11 @@ pub fn rollout(p: &HorizonProblem, u: &[f64]) -> Vec<Vec2> {
     let mut x = Vec::with_capacity(u.len() + 1);
     x.push(p.x0);
     for (k, &uk) in u.iter().enumerate() {
-        let xk = x[k];
+        let ax = mat_vec(&p.a, x[k]);
         let d = p.affine.get(k).copied().unwrap_or([0.0; 2]);
-        x.push([
-            p.a[0][0] * xk[0] + p.a[0][1] * xk[1] + p.b[0] * uk + d[0],
-            p.a[1][0] * xk[0] + p.a[1][1] * xk[1] + p.b[1] * uk + d[1],
-        ]);
+        x.push([ax[0] + p.b[0] * uk + d[0], ax[1] + p.b[1] * uk + d[1]]);
     }
     x
-}
-
-fn norm_mv(m: &Mat2, v: [f64; 2]) -> f64 {
-    let a = m[0][0] * v[0] + m[0][1] * v[1];
-    let b = m[1][0] * v[0] + m[1][1] * v[1];
-    // Not `hypot`: several times slower, and overflow needs |x| > 1e150.
-    (a * a + b * b).sqrt()
 }
 
 fn stage_cost(p: &HorizonProblem, x: &[Vec2], u: &[f64]) -> f64 {
@@ -246,11 +230,11 @@ fn stage_cost(p: &HorizonProblem, x: &[Vec2], u: &[f64]) -> f64 {
     let mut j = 0.0;
     for m in 0..n {
         let r = p.reference[m];
-        j += norm_mv(&p.q, x[m]) + norm_mv(&p.f, [x[m][0] - r[0], x[m][1] - r[1]]);
+        j += norm_mat_vec(&p.q, x[m]) + norm_mat_vec(&p.f, sub(x[m], r));
         j += (p.r * u[m]).abs();
     }
     let r = p.reference[n];
-    j + norm_mv(&p.p, x[n]) + norm_mv(&p.p, [x[n][0] - r[0], x[n][1] - r[1]])
+    j + norm_mat_vec(&p.p, x[n]) + norm_mat_vec(&p.p, sub(x[n], r))
 }
 
 /// The objective of [`HorizonProblem`] at inputs `u` (states rolled out from them) and the given
@@ -292,9 +276,7 @@ pub fn max_constraint_violation(p: &HorizonProblem, sol: &HorizonSolution) -> f6
     for k in 0..n {
         v = v.max(p.u_lo[k] - sol.u[k]).max(sol.u[k] - p.u_hi[k]);
     }
-    let gx = |c: &StateConstraint| -> Option<f64> {
-        x.get(c.stage).map(|xs| c.g[0] * xs[0] + c.g[1] * xs[1])
-    };
+    let gx = |c: &StateConstraint| -> Option<f64> { x.get(c.stage).map(|xs| dot(c.g, *xs)) };
     for c in &p.hard {
         match gx(c) {
             Some(g) => v = v.max(c.h - g),

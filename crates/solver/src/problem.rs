@@ -7,12 +7,8 @@
 //! problem; nothing about trains leaks in here, which is what lets the fast path be checked against
 //! Clarabel on random instances.
 
+use crate::algebra::{Mat2, Vec2};
 use serde::{Deserialize, Serialize};
-
-/// A 2×2 matrix, row-major: `m[row][col]`.
-pub type Mat2 = [[f64; 2]; 2];
-/// A 2-vector.
-pub type Vec2 = [f64; 2];
 
 /// A linear state inequality `g · x_stage ≥ h` at one stage (1 ..= horizon).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -218,9 +218,7 @@ fn run(
     if let Some(b) = solver {
         s.control.solver = b
             .parse()
-            .map_err(|e: heavyhaul::solver::ParseBackendError| {
-                bad_arg("--solver", e.to_string())
-            })?;
+            .map_err(|e: heavyhaul::solver::Error| bad_arg("--solver", e.to_string()))?;
     }
     check_consistency(path, &s)?;
     let mut spec = heavyhaul::sim::RunSpec::new(controller, condition);

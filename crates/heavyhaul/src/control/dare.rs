@@ -3,19 +3,12 @@
 //! and checked by its residual; the plain Riccati recursion is kept as an independent check.
 
 use crate::error::Error;
-use crate::solver::problem::{Mat2, Vec2};
-use nalgebra::{Matrix2, Vector2};
-
-fn m2(m: &Mat2) -> Matrix2<f64> {
-    Matrix2::new(m[0][0], m[0][1], m[1][0], m[1][1])
-}
-fn to_arr(m: &Matrix2<f64>) -> Mat2 {
-    [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]
-}
+use crate::solver::algebra::{from_matrix2, to_matrix2, to_vector2, Mat2, Vec2};
+use nalgebra::Matrix2;
 
 /// Residual ‖AᵀPA − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q − P‖_max.
 pub fn dare_residual(a: &Mat2, b: Vec2, q: &Mat2, r: f64, p: &Mat2) -> f64 {
-    let (a, b, q, p) = (m2(a), Vector2::new(b[0], b[1]), m2(q), m2(p));
+    let (a, b, q, p) = (to_matrix2(a), to_vector2(b), to_matrix2(q), to_matrix2(p));
     let pb = p * b;
     let s = r + b.dot(&pb);
     let atpb = a.transpose() * pb;
@@ -31,8 +24,8 @@ pub fn solve_dare(a: &Mat2, b: Vec2, q: &Mat2, r: f64) -> Result<Mat2, Error> {
             "the Riccati terminal weight needs R > 0 (control.r = {r})"
         )));
     }
-    let bv = Vector2::new(b[0], b[1]);
-    let (mut ak, mut g, mut h) = (m2(a), bv * bv.transpose() / r, m2(q));
+    let bv = to_vector2(b);
+    let (mut ak, mut g, mut h) = (to_matrix2(a), bv * bv.transpose() / r, to_matrix2(q));
     for _ in 0..100 {
         let w = Matrix2::identity() + g * h;
         let winv = w
@@ -49,7 +42,7 @@ pub fn solve_dare(a: &Mat2, b: Vec2, q: &Mat2, r: f64) -> Result<Mat2, Error> {
             break;
         }
     }
-    let p = to_arr(&h);
+    let p = from_matrix2(&h);
     let res = dare_residual(a, b, q, r, &p);
     if !res.is_finite() || res > 1e-8 * h.abs().max().max(1.0) {
         return Err(Error::Inconsistent(format!(
@@ -62,26 +55,26 @@ pub fn solve_dare(a: &Mat2, b: Vec2, q: &Mat2, r: f64) -> Result<Mat2, Error> {
 
 /// The Riccati recursion P ← AᵀPA − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q from P = Q (slow, simple).
 pub fn riccati_recursion(a: &Mat2, b: Vec2, q: &Mat2, r: f64, iterations: usize) -> Mat2 {
-    let (am, bv, qm) = (m2(a), Vector2::new(b[0], b[1]), m2(q));
+    let (am, bv, qm) = (to_matrix2(a), to_vector2(b), to_matrix2(q));
     let mut p = qm;
     for _ in 0..iterations {
         let pb = p * bv;
         let atpb = am.transpose() * pb;
         p = am.transpose() * p * am - atpb * atpb.transpose() / (r + bv.dot(&pb)) + qm;
     }
-    to_arr(&p)
+    from_matrix2(&p)
 }
 
 /// K = −(R + BᵀPB)⁻¹BᵀPA (a row).
 pub fn lqr_gain(a: &Mat2, b: Vec2, r: f64, p: &Mat2) -> Vec2 {
-    let (am, bv, pm) = (m2(a), Vector2::new(b[0], b[1]), m2(p));
+    let (am, bv, pm) = (to_matrix2(a), to_vector2(b), to_matrix2(p));
     let pb = pm * bv;
     let k = -(am.transpose() * pb) / (r + bv.dot(&pb));
     [k[0], k[1]]
 }
 
 /// Eigenvalue moduli of a real 2×2 matrix.
-pub fn eigen_moduli(m: &Mat2) -> [f64; 2] {
+pub fn eigen_moduli(m: &Mat2) -> Vec2 {
     let tr = m[0][0] + m[1][1];
     let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
     let disc = tr * tr / 4.0 - det;
@@ -95,7 +88,7 @@ pub fn eigen_moduli(m: &Mat2) -> [f64; 2] {
 }
 
 /// Eigenvalues of a symmetric 2×2 matrix, ascending.
-pub fn sym_eigenvalues(m: &Mat2) -> [f64; 2] {
+pub fn sym_eigenvalues(m: &Mat2) -> Vec2 {
     let (a, b, d) = (m[0][0], 0.5 * (m[0][1] + m[1][0]), m[1][1]);
     let mean = 0.5 * (a + d);
     let rad = (0.25 * (a - d) * (a - d) + b * b).sqrt();
@@ -133,10 +126,7 @@ mod tests {
             }
         }
         let k = lqr_gain(&a, b, 50.0, &p);
-        let af = [
-            [a[0][0] + b[0] * k[0], a[0][1] + b[0] * k[1]],
-            [a[1][0] + b[1] * k[0], a[1][1] + b[1] * k[1]],
-        ];
+        let af = crate::solver::algebra::add_outer(&a, b, k);
         let rho = eigen_moduli(&af);
         assert!(rho[0] < 1.0 && rho[1] < 1.0, "{rho:?}");
         // The spacing is fed back (unlike the paper's P = diag(4, 4)).

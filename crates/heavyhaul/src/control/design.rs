@@ -3,20 +3,20 @@
 //! stability conditions (35) evaluated numerically and reported rather than assumed.
 
 use super::dare::{eigen_moduli, lqr_gain, solve_dare, sym_eigenvalues};
-use super::model::{mat_vec, PredictionModel};
+use super::model::PredictionModel;
 use super::tube::Tube;
 use crate::adhesion::disturbance_bound::EtaProblem;
 use crate::adhesion::{eta, InputLimits, RailCondition};
 use crate::error::Error;
 use crate::scenario::{Scenario, TerminalWeight};
-use crate::solver::problem::{Mat2, Vec2};
+use crate::solver::algebra::{add_outer, congruence, diag, mat_t_vec, mat_vec, Mat2, Vec2};
 use serde::Serialize;
 use std::fmt::Write;
 
 /// Eigenvalue verdicts of one matrix of eq. (35).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct DefinitenessCheck {
-    pub eigenvalues: [f64; 2],
+    pub eigenvalues: Vec2,
     /// Strictly negative definite, as (35) asks.
     pub negative_definite: bool,
     /// Negative semi-definite (to 1e-9 relative).
@@ -65,17 +65,13 @@ pub struct ControlDesign {
     /// K_f = −(R + BᵀPB)⁻¹BᵀPA.
     pub k_f: Vec2,
     /// Moduli of the eigenvalues of A + B·K_f.
-    pub terminal_eigen_moduli: [f64; 2],
+    pub terminal_eigen_moduli: Vec2,
     pub terminal_schur_stable: bool,
     /// Eq. (35), first and second matrix.
     pub stability_35: [DefinitenessCheck; 2],
     /// Nominal and tightened input limits at the cruise speed.
     pub limits_at_cruise: InputLimits,
     pub tightened_at_cruise: InputLimits,
-}
-
-fn diag(d: [f64; 2]) -> Mat2 {
-    [[d[0], 0.0], [0.0, d[1]]]
 }
 
 impl ControlDesign {
@@ -104,18 +100,12 @@ impl ControlDesign {
         };
         let k_f = lqr_gain(&model.a, model.b, c.r, &p);
         let (a, b) = (model.a, model.b);
-        let a_f = [
-            [a[0][0] + b[0] * k_f[0], a[0][1] + b[0] * k_f[1]],
-            [a[1][0] + b[1] * k_f[0], a[1][1] + b[1] * k_f[1]],
-        ];
+        let a_f = add_outer(&a, b, k_f);
         let moduli = eigen_moduli(&a_f);
         // (35): M1 = Q + AᵀPA − AᵀPB(R+BᵀPB)⁻¹BᵀPA − P, M2 = F + AᵀPA − 2·AᵀPB(R+BᵀPB)⁻¹BᵀPA − P.
-        let atpa = quad(&a, &p);
+        let atpa = congruence(&a, &p);
         let pb = mat_vec(&p, b);
-        let atpb = [
-            a[0][0] * pb[0] + a[1][0] * pb[1],
-            a[0][1] * pb[0] + a[1][1] * pb[1],
-        ];
+        let atpb = mat_t_vec(&a, pb);
         let s_inv = 1.0 / (c.r + b[0] * pb[0] + b[1] * pb[1]);
         let outer = |w: f64| -> Mat2 {
             [
@@ -174,29 +164,8 @@ impl ControlDesign {
 
     /// A + B·K_f.
     pub fn terminal_matrix(&self) -> Mat2 {
-        let (a, b, k) = (self.model.a, self.model.b, self.k_f);
-        [
-            [a[0][0] + b[0] * k[0], a[0][1] + b[0] * k[1]],
-            [a[1][0] + b[1] * k[0], a[1][1] + b[1] * k[1]],
-        ]
+        add_outer(&self.model.a, self.model.b, self.k_f)
     }
-}
-
-/// AᵀPA.
-fn quad(a: &Mat2, p: &Mat2) -> Mat2 {
-    let mut out = [[0.0; 2]; 2];
-    for i in 0..2 {
-        for j in 0..2 {
-            let mut s = 0.0;
-            for k in 0..2 {
-                for l in 0..2 {
-                    s += a[k][i] * p[k][l] * a[l][j];
-                }
-            }
-            out[i][j] = s;
-        }
-    }
-    out
 }
 
 /// Checks the scenario's consistency beyond single values (Theorem 1, empty tightened sets, the

@@ -6,7 +6,7 @@ use super::physics::Physics;
 use super::plan::{LeaderPlan, NominalTrajectory};
 use super::tube::Tube;
 use crate::error::Result;
-use crate::solver::problem::{SolveStatus, Vec2};
+use crate::solver::{SolveStatus, Vec2};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -149,7 +149,7 @@ pub trait FollowerController: Send {
     fn tube(&self) -> Tube;
     fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand>;
     /// The programs kept for benchmarking (see [`FollowerOptions::capture_every`]).
-    fn take_captured(&mut self) -> Vec<crate::solver::problem::CapturedSolve> {
+    fn take_captured(&mut self) -> Vec<crate::solver::CapturedSolve> {
         Vec::new()
     }
     /// Called after the plant step with what was realised.

@@ -16,7 +16,8 @@ use super::follower::FollowerObservation;
 use super::physics::Physics;
 use super::tube::Tube;
 use crate::error::Result;
-use crate::solver::problem::{HorizonProblem, StateConstraint, Vec2};
+use crate::solver::algebra::add_scaled;
+use crate::solver::{HorizonProblem, StateConstraint, Vec2};
 
 /// The program and the per-stage data the controller needs again (fallbacks, terminal law).
 pub struct HorizonBuild {
@@ -78,7 +79,7 @@ pub fn build(
         if m < n {
             let d_m = model.discrete_affine(dc);
             let hold = dc[1];
-            affine.push([d_m[0] + model.b[0] * hold, d_m[1] + model.b[1] * hold]);
+            affine.push(add_scaled(d_m, hold, model.b));
             let (lo, hi) = if lim.is_empty() {
                 let mid = 0.5 * (lim.u_min + lim.u_max);
                 (mid, mid)

@@ -11,7 +11,7 @@
 //! spacing channel that the continuous plant has.
 
 use crate::scenario::Discretisation;
-use crate::solver::problem::{Mat2, Vec2};
+use crate::solver::algebra::{mat_vec, Mat2, Vec2};
 use crate::train::Davis;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -90,16 +90,10 @@ impl PredictionModel {
     }
 }
 
-pub fn mat_vec(m: &Mat2, x: Vec2) -> Vec2 {
-    [
-        m[0][0] * x[0] + m[0][1] * x[1],
-        m[1][0] * x[0] + m[1][1] * x[1],
-    ]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::algebra::add_scaled;
 
     #[test]
     fn euler_is_the_papers_model() {
@@ -124,11 +118,10 @@ mod tests {
         let dt = 0.5 / n as f64;
         for _ in 0..n {
             // midpoint rule on ẋ = A^c x + B^c u + d^c
-            let f = |x: [f64; 2]| [x[1] + dc[0], m.h * x[1] - u + dc[1]];
+            let f = |x: Vec2| [x[1] + dc[0], m.h * x[1] - u + dc[1]];
             let k1 = f(x);
-            let xm = [x[0] + 0.5 * dt * k1[0], x[1] + 0.5 * dt * k1[1]];
-            let k2 = f(xm);
-            x = [x[0] + dt * k2[0], x[1] + dt * k2[1]];
+            let k2 = f(add_scaled(x, 0.5 * dt, k1));
+            x = add_scaled(x, dt, k2);
         }
         let y = m.step(x0, u, m.discrete_affine(dc));
         assert!(

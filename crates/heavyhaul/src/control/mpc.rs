@@ -37,7 +37,7 @@ impl FollowerController for StandardMpc {
         Tube::none(self.horizon)
     }
 
-    fn take_captured(&mut self) -> Vec<crate::solver::problem::CapturedSolve> {
+    fn take_captured(&mut self) -> Vec<crate::solver::CapturedSolve> {
         std::mem::take(&mut self.engine.captured)
     }
 

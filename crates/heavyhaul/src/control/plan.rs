@@ -2,7 +2,7 @@
 //! trajectory, with the shift-and-extend rule (eqs. 36–37) that turns last step's message into
 //! this step's estimate.
 
-use crate::solver::problem::{Mat2, Vec2};
+use crate::solver::algebra::{dot, mat_vec, Mat2, Vec2};
 use serde::Serialize;
 
 /// The leader's plan from `step`: positions and speeds for m = 0 ..= n, accelerations and
@@ -75,7 +75,7 @@ impl NominalTrajectory {
             let x = if j <= n {
                 self.states[j]
             } else {
-                last = super::model::mat_vec(a_f, last);
+                last = mat_vec(a_f, last);
                 last
             };
             states.push(x);
@@ -85,7 +85,7 @@ impl NominalTrajectory {
             inputs.push(if j < n {
                 self.inputs[j]
             } else {
-                k_f[0] * states[m][0] + k_f[1] * states[m][1]
+                dot(k_f, states[m])
             });
         }
         NominalTrajectory {

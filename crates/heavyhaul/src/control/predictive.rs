@@ -8,8 +8,9 @@ use super::physics::Physics;
 use super::plan::NominalTrajectory;
 use super::tube::Tube;
 use crate::error::Result;
-use crate::solver::problem::{CapturedSolve, HorizonSolution, SolveStatus, Vec2};
+use crate::solver::algebra::dot;
 use crate::solver::{new_solver, Backend, HorizonSolver, SolverSettings};
+use crate::solver::{CapturedSolve, HorizonSolution, SolveStatus, Vec2};
 use std::time::Instant;
 
 /// Extra gap below which a fallback brakes instead of coasting on a stale plan, m.
@@ -191,7 +192,7 @@ fn rollout(
     for m in 0..p.horizon {
         let v = match (m, first) {
             (0, Some(v)) => v,
-            _ => (d.k_f[0] * x[0] + d.k_f[1] * x[1]).clamp(p.u_lo[m], p.u_hi[m]),
+            _ => dot(d.k_f, x).clamp(p.u_lo[m], p.u_hi[m]),
         };
         x = d.model.step(x, v, p.affine[m]);
         inputs.push(build.input(m, v));

@@ -10,8 +10,8 @@ use super::physics::Physics;
 use super::predictive::PredictiveEngine;
 use super::tube::Tube;
 use crate::error::Result;
-use crate::solver::problem::Vec2;
 use crate::solver::Backend;
+use crate::solver::Vec2;
 
 pub struct TubeMpc {
     engine: PredictiveEngine,
@@ -47,7 +47,7 @@ impl FollowerController for TubeMpc {
         self.tube
     }
 
-    fn take_captured(&mut self) -> Vec<crate::solver::problem::CapturedSolve> {
+    fn take_captured(&mut self) -> Vec<crate::solver::CapturedSolve> {
         std::mem::take(&mut self.engine.captured)
     }
 

@@ -3,6 +3,7 @@
 //! gradient force, integrated by classical RK4 sub-steps under a zero-order-hold force.
 
 use crate::error::{Error, Result};
+use crate::solver::algebra::{add_scaled, Vec2};
 use crate::track::TrackProfile;
 use crate::train::Train;
 use serde::Serialize;
@@ -15,15 +16,14 @@ pub struct TrainState {
 }
 
 /// One classical RK4 step of a two-state ODE y' = f(y).
-pub fn rk4_step<F>(f: &mut F, y: [f64; 2], h: f64) -> Result<[f64; 2]>
+pub fn rk4_step<F>(f: &mut F, y: Vec2, h: f64) -> Result<Vec2>
 where
-    F: FnMut([f64; 2]) -> Result<[f64; 2]>,
+    F: FnMut(Vec2) -> Result<Vec2>,
 {
-    let add = |y: [f64; 2], k: [f64; 2], s: f64| [y[0] + s * k[0], y[1] + s * k[1]];
     let k1 = f(y)?;
-    let k2 = f(add(y, k1, 0.5 * h))?;
-    let k3 = f(add(y, k2, 0.5 * h))?;
-    let k4 = f(add(y, k3, h))?;
+    let k2 = f(add_scaled(y, 0.5 * h, k1))?;
+    let k3 = f(add_scaled(y, 0.5 * h, k2))?;
+    let k4 = f(add_scaled(y, h, k3))?;
     Ok([
         y[0] + h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
         y[1] + h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
@@ -44,7 +44,7 @@ pub struct Plant<'a> {
 impl Plant<'_> {
     /// d/dt [s, v] under a traction (+) or braking (−) force `force_n` plus an extra acceleration
     /// `extra_mps2` (the equivalent disturbance w of eq. 6).
-    pub fn derivative(&self, y: [f64; 2], force_n: f64, extra_mps2: f64) -> Result<[f64; 2]> {
+    pub fn derivative(&self, y: Vec2, force_n: f64, extra_mps2: f64) -> Result<Vec2> {
         let m = self.train.mass_kg();
         let v = y[1].max(0.0);
         let resist = self.train.running_resistance_n(v);
@@ -73,7 +73,7 @@ impl Plant<'_> {
         let n = (period_s / self.substep_s).ceil().max(1.0) as usize;
         let h = period_s / n as f64;
         let mut y = [state.position_m, state.speed_mps];
-        let mut f = |y: [f64; 2]| self.derivative(y, force_n, extra_mps2);
+        let mut f = |y: Vec2| self.derivative(y, force_n, extra_mps2);
         for _ in 0..n {
             y = rk4_step(&mut f, y, h)?;
             if y[1] < 0.0 {

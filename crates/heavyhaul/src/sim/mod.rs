@@ -29,7 +29,7 @@ use record::Row;
 /// What one follower observes at a step (owned, so that the followers can decide in parallel).
 struct Prepared {
     index: usize,
-    state: crate::solver::problem::Vec2,
+    state: crate::solver::Vec2,
     train: TrainState,
     leader: LeaderPlan,
     predecessor: Option<NominalTrajectory>,
@@ -115,7 +115,7 @@ pub struct RunResult {
     pub step_times_s: Vec<f64>,
     /// The cone programs kept with [`RunSpec::capture_problems_every`] (with their warm starts),
     /// grouped by follower in step order.
-    pub captured_problems: Vec<crate::solver::problem::CapturedSolve>,
+    pub captured_problems: Vec<crate::solver::CapturedSolve>,
 }
 
 /// Deceleration a follower applies in safe-distance mode (no fresh messages), m/s² of its
@@ -621,8 +621,8 @@ fn decide_with_helpers(
     decided
 }
 
-pub fn status_name(s: crate::solver::problem::SolveStatus) -> &'static str {
-    use crate::solver::problem::SolveStatus::*;
+pub fn status_name(s: crate::solver::SolveStatus) -> &'static str {
+    use crate::solver::SolveStatus::*;
     match s {
         Solved => "solved",
         AlmostSolved => "almost_solved",

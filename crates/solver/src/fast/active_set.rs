@@ -28,8 +28,9 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector};
 
-use super::data::{dot2, mat_t_vec, mat_vec, Data, V2};
+use super::data::Data;
 use super::newton_lq::NewtonLq;
+use crate::algebra::{dot, mat_t_vec, mat_vec, Vec2};
 
 /// Newton stops when the decrement `ΔᵀHΔ` is below this times `1 + φ`, after taking that last
 /// step: in the quadratic regime the remaining error is then the square of that step's.
@@ -60,7 +61,7 @@ const BACKTRACK_MIN: f64 = 0.01;
 const BACKTRACK_MAX: f64 = 0.5;
 
 /// Per stage, the rank-one curvature `(t, ρ)` of each norm term: `t tᵀ/ρ` with `t = Wᵀĥ⊥`.
-type Curvature = [(V2, f64); 2];
+type Curvature = [(Vec2, f64); 2];
 
 /// Where an input is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -145,9 +146,9 @@ pub struct ActiveSet {
     u: Vec<f64>,
     trial: Vec<f64>,
     /// States x_1 ..= x_n (index m − 1) at the current point.
-    x: Vec<V2>,
+    x: Vec<Vec2>,
     /// ∂φ/∂x_m of the model objective at the current point.
-    grad_x: Vec<V2>,
+    grad_x: Vec<Vec2>,
     /// Per stage, the curvature of its two norm terms.
     curv: Vec<Curvature>,
     /// ∂φ/∂u_k of the model objective (adjoint recursion).
@@ -177,8 +178,8 @@ pub struct ActiveSet {
     /// The tight constraints' forces handed to the input gradient.
     forces: Vec<(usize, f64)>,
     /// The line search's trial point: its states, state gradient and curvatures.
-    trial_x: Vec<V2>,
-    trial_grad: Vec<V2>,
+    trial_x: Vec<Vec2>,
+    trial_grad: Vec<Vec2>,
     trial_curv: Vec<Curvature>,
     /// The failing input conditions of the last check.
     candidates: Vec<Change>,
@@ -268,15 +269,15 @@ impl ActiveSet {
     }
 
     /// Soft residual `h − g·x` of constraint j at the states in `x`.
-    fn soft_residual(d: &Data, x: &[V2], j: usize) -> f64 {
+    fn soft_residual(d: &Data, x: &[Vec2], j: usize) -> f64 {
         let c = &d.soft[j];
-        c.h - dot2(c.g, x[c.stage - 1])
+        c.h - dot(c.g, x[c.stage - 1])
     }
 
     /// Rolls out `u` into `x` and returns the merit: the model objective (norms, |R|·|u|, the
     /// violated soft constraints priced by their residual) plus the slack weight times the
     /// tight constraints' |residual|. The line search's evaluation: no derivatives.
-    fn merit(d: &Data, u: &[f64], soft: &[SoftState], x: &mut [V2]) -> f64 {
+    fn merit(d: &Data, u: &[f64], soft: &[SoftState], x: &mut [Vec2]) -> f64 {
         Self::merit_impl::<false>(d, u, soft, x, &mut [], &mut [])
     }
 
@@ -287,8 +288,8 @@ impl ActiveSet {
         d: &Data,
         u: &[f64],
         soft: &[SoftState],
-        x: &mut [V2],
-        grad: &mut [V2],
+        x: &mut [Vec2],
+        grad: &mut [Vec2],
         curv: &mut [Curvature],
     ) -> f64 {
         Self::merit_impl::<true>(d, u, soft, x, grad, curv)
@@ -301,8 +302,8 @@ impl ActiveSet {
         d: &Data,
         u: &[f64],
         soft: &[SoftState],
-        x: &mut [V2],
-        grad: &mut [V2],
+        x: &mut [Vec2],
+        grad: &mut [Vec2],
         curv: &mut [Curvature],
     ) -> f64 {
         let n = d.n;
@@ -350,7 +351,7 @@ impl ActiveSet {
             }
             let (j0, j1) = (soft_at[m], soft_at[m + 1]);
             for (c, side) in d.soft[j0..j1].iter().zip(&soft[j0..j1]) {
-                let res = c.h - dot2(c.g, xm);
+                let res = c.h - dot(c.g, xm);
                 match side {
                     SoftState::Satisfied => {}
                     SoftState::Violated => {
@@ -422,7 +423,7 @@ impl ActiveSet {
                 }
             }
             lam = [g[0] + at[0], g[1] + at[1]];
-            self.du[k] = dot2(d.b, lam);
+            self.du[k] = dot(d.b, lam);
         }
     }
 
@@ -646,7 +647,7 @@ impl ActiveSet {
             d1 += d.r * self.state[k].sign() * dk;
         }
         for (g, dx) in self.trial_grad[..d.n].iter().zip(&self.lq.dx[..d.n]) {
-            d1 += dot2(*g, *dx);
+            d1 += dot(*g, *dx);
         }
         (d0, d1)
     }
@@ -655,7 +656,7 @@ impl ActiveSet {
     /// changes `g·x`.
     fn soft_rate(&self, d: &Data, j: usize) -> f64 {
         let c = &d.soft[j];
-        dot2(c.g, self.lq.dx[c.stage - 1])
+        dot(c.g, self.lq.dx[c.stage - 1])
     }
 
     /// Per stage, the curvature `Q_m = Σ t tᵀ/ρ` of its two norm terms.
@@ -705,7 +706,7 @@ impl ActiveSet {
             let mut cw = DVector::zeros(t);
             for (a, &j) in self.tight.iter().enumerate() {
                 let c = &d.soft[j];
-                cw[a] = -dot2(c.g, self.lq.dx[c.stage - 1]);
+                cw[a] = -dot(c.g, self.lq.dx[c.stage - 1]);
             }
             let zero = vec_take(&mut self.rhs, n);
             let mut y = DMatrix::from_vec(f, t, vec_take(&mut self.cols, f * t));
@@ -718,7 +719,7 @@ impl ActiveSet {
                 }
                 for (a, &ja) in self.tight.iter().enumerate() {
                     let ca = &d.soft[ja];
-                    m[(a, b)] = -dot2(ca.g, self.lq.dx[ca.stage - 1]);
+                    m[(a, b)] = -dot(ca.g, self.lq.dx[ca.stage - 1]);
                 }
             }
             // M is symmetric in exact arithmetic; the Cholesky factor reads one triangle.
@@ -1078,7 +1079,7 @@ mod tests {
         let mut h = DMatrix::<f64>::zeros(f, f);
         for m in 1..=n {
             for &(tv, rho) in &a.curv[m - 1] {
-                let proj: Vec<f64> = (0..f).map(|i| dot2(tv, sens[(m - 1) * f + i])).collect();
+                let proj: Vec<f64> = (0..f).map(|i| dot(tv, sens[(m - 1) * f + i])).collect();
                 for i in 0..f {
                     for j in 0..f {
                         h[(i, j)] += proj[i] * proj[j] / rho;
@@ -1095,7 +1096,7 @@ mod tests {
         for (jj, &j) in a.tight.iter().enumerate() {
             let c = &d.soft[j];
             for i in 0..f {
-                let v = dot2(c.g, sens[(c.stage - 1) * f + i]);
+                let v = dot(c.g, sens[(c.stage - 1) * f + i]);
                 kkt[(f + jj, i)] = v;
                 kkt[(i, f + jj)] = v;
             }

@@ -15,8 +15,8 @@
 //! `z_lo − z_hi = g − Rδ`, each only at its own bound; soft pairs `(θw, (1−θ)w)` with θ = 1
 //! where violated, 0 where satisfied and the active set's multiplier where tight.
 
-use super::data::{dot2, mat_t_vec};
 use super::FastSolver;
+use crate::algebra::{dot, mat_t_vec, Vec2};
 
 impl FastSolver {
     /// Builds the primal–dual point of the inputs `u` (a tight soft constraint j with dual
@@ -75,7 +75,7 @@ impl FastSolver {
             let (ra, rb) = (va[0].hypot(va[1]), vb[0].hypot(vb[1]));
             y.ts[k] = [ra, rb];
             // z = (1, −v/‖v‖): on the boundary opposite s, so sᵀz = 0.
-            let unit = |v: [f64; 2], r: f64| {
+            let unit = |v: Vec2, r: f64| {
                 if r > 0.0 {
                     [-v[0] / r, -v[1] / r]
                 } else {
@@ -89,7 +89,7 @@ impl FastSolver {
             s.sc[2 * k + 1] = [rb, vb[0], vb[1]];
         }
         for (j, c) in d.soft.iter().enumerate() {
-            let gx = dot2(c.g, y.x[c.stage - 1]);
+            let gx = dot(c.g, y.x[c.stage - 1]);
             let viol = c.h - gx;
             let sigma = viol.max(0.0);
             y.sg[j] = sigma;
@@ -126,7 +126,7 @@ impl FastSolver {
             let (lo, hi) = (d.lo[k], d.hi[k]);
             let uk = u[k];
             s.bx[k] = [uk - lo, hi - uk];
-            let g = dot2(d.b, v);
+            let g = dot(d.b, v);
             // z_lo − z_hi = g − Rδ, δ = z_b − z_a ∈ [δ_min, δ_max].
             let r = if d.has_abs { d.r } else { 0.0 };
             let (dmin, dmax) = if uk > 0.0 {

@@ -9,6 +9,8 @@
 //! vector `w̄` with `w̄ᵀJw̄ = 1`, `J = diag(1, −1, −1)`; then `W² = η²(2w̄w̄ᵀ − J)` and
 //! `W⁻² = η⁻²(2Jw̄(Jw̄)ᵀ − J)`, which is what the KKT assembly uses in closed form.
 
+use crate::algebra::Vec2;
+
 /// NT scaling of one SOC(3) cone: `w = [w̄₀, w̄₁, w̄₂]`, `eta = η`, plus the reciprocals every
 /// application needs (divisions are the expensive part of the per-cone work).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,7 +41,7 @@ pub fn soc_residual(x: &[f64; 3]) -> f64 {
 }
 
 /// Smallest eigenvalue of x in the Jordan algebra of the cone: `x₀ − ‖x₁‖`.
-#[inline(always)]
+#[cfg(test)]
 pub fn soc_min_eig(x: &[f64; 3]) -> f64 {
     x[0] - (x[1] * x[1] + x[2] * x[2]).sqrt()
 }
@@ -55,7 +57,7 @@ pub fn soc_prod(x: &[f64; 3], y: &[f64; 3]) -> [f64; 3] {
 }
 
 /// Solves `λ ∘ u = v` for u (λ in the interior of the cone).
-#[inline(always)]
+#[cfg(test)]
 pub fn soc_div(l: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
     soc_div_det(l, soc_residual(l), v)
 }
@@ -170,7 +172,7 @@ impl SocScaling {
     }
 
     /// `W⁻² x = η⁻²(2 Jw̄ (Jw̄)ᵀx − J x)`.
-    #[inline(always)]
+    #[cfg(test)]
     pub fn apply_winv2(&self, x: &[f64; 3]) -> [f64; 3] {
         let [w0, w1, w2] = self.w;
         let ie2 = self.inv_eta2;
@@ -191,7 +193,7 @@ impl SocScaling {
     /// (bounded by 1 in norm). Forming S as `G11 − g01g01ᵀ/g00` instead loses the digits that
     /// `w̄₁` gains near the end of a solve, and with them the accuracy of the Riccati solve.
     #[inline(always)]
-    pub fn epigraph_elimination(&self) -> (f64, [f64; 2], [f64; 3]) {
+    pub fn epigraph_elimination(&self) -> (f64, Vec2, [f64; 3]) {
         let [w0, w1, w2] = self.w;
         let q = 1.0 + 2.0 * (w1 * w1 + w2 * w2);
         let iq = 1.0 / q;
@@ -266,14 +268,6 @@ pub fn soc_step_capped(x: &[f64; 3], d: &[f64; 3], cap: f64) -> f64 {
         return cap;
     }
     soc_step_length(x, d).min(cap)
-}
-
-/// Writes a 3-vector into a slice.
-#[inline]
-pub fn set3(v: &mut [f64], i: usize, x: [f64; 3]) {
-    v[i] = x[0];
-    v[i + 1] = x[1];
-    v[i + 2] = x[2];
 }
 
 #[cfg(test)]

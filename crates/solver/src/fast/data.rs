@@ -18,37 +18,16 @@
 //! `E y = e` is `x_{k+1} − A x_k − B u_k = d_k` with `A x₀` moved into `e₀`. Hard and soft
 //! constraints are sorted by stage (`*_at[m]..*_at[m+1]` are those of stage m).
 
-use crate::problem::{HorizonProblem, Mat2};
+use crate::algebra::{dot, mat_t_vec, mat_vec, Mat2, Vec2};
+use crate::problem::HorizonProblem;
 
-pub type V2 = [f64; 2];
 pub type V3 = [f64; 3];
-
-#[inline(always)]
-pub fn mat_vec(m: &Mat2, v: V2) -> V2 {
-    [
-        m[0][0] * v[0] + m[0][1] * v[1],
-        m[1][0] * v[0] + m[1][1] * v[1],
-    ]
-}
-
-#[inline(always)]
-pub fn mat_t_vec(m: &Mat2, v: V2) -> V2 {
-    [
-        m[0][0] * v[0] + m[1][0] * v[1],
-        m[0][1] * v[0] + m[1][1] * v[1],
-    ]
-}
-
-#[inline(always)]
-pub fn dot2(a: V2, b: V2) -> f64 {
-    a[0] * b[0] + a[1] * b[1]
-}
 
 /// A kept state inequality `g·x_stage (+σ) ≥ h`.
 #[derive(Debug, Clone, Copy)]
 pub struct Con {
     pub stage: usize,
-    pub g: V2,
+    pub g: Vec2,
     pub h: f64,
     /// Index in the problem's `hard`/`soft` list.
     pub orig: usize,
@@ -58,19 +37,19 @@ pub struct Con {
 #[derive(Debug, Clone, Default)]
 pub struct YVec {
     pub u: Vec<f64>,
-    pub x: Vec<V2>,
+    pub x: Vec<Vec2>,
     pub ta: Vec<f64>,
-    pub ts: Vec<V2>,
+    pub ts: Vec<Vec2>,
     pub sg: Vec<f64>,
 }
 
 /// A vector over the cone rows (slacks s, duals z, or anything of that shape).
 #[derive(Debug, Clone, Default)]
 pub struct CVec {
-    pub bx: Vec<V2>,
-    pub ab: Vec<V2>,
+    pub bx: Vec<Vec2>,
+    pub ab: Vec<Vec2>,
     pub hd: Vec<f64>,
-    pub sf: Vec<V2>,
+    pub sf: Vec<Vec2>,
     pub sc: Vec<V3>,
 }
 
@@ -88,7 +67,7 @@ fn amax(m: f64, x: f64) -> f64 {
 fn inf1(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, &x| amax(m, x))
 }
-fn inf2(v: &[V2]) -> f64 {
+fn inf2(v: &[Vec2]) -> f64 {
     inf1(v.as_flattened())
 }
 fn inf3(v: &[V3]) -> f64 {
@@ -97,7 +76,7 @@ fn inf3(v: &[V3]) -> f64 {
 fn dot1(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
-fn dotv2(a: &[V2], b: &[V2]) -> f64 {
+fn dotv2(a: &[Vec2], b: &[Vec2]) -> f64 {
     a.iter()
         .zip(b)
         .map(|(x, y)| x[0] * y[0] + x[1] * y[1])
@@ -114,7 +93,7 @@ fn axpy1(a: f64, x: &[f64], y: &mut [f64]) {
         *y += a * x;
     }
 }
-fn axpy2(a: f64, x: &[V2], y: &mut [V2]) {
+fn axpy2(a: f64, x: &[Vec2], y: &mut [Vec2]) {
     for (y, x) in y.iter_mut().zip(x) {
         y[0] += a * x[0];
         y[1] += a * x[1];
@@ -249,7 +228,7 @@ impl CVec {
 pub struct Data {
     pub n: usize,
     pub a: Mat2,
-    pub b: V2,
+    pub b: Vec2,
     pub q: Mat2,
     pub f: Mat2,
     pub p: Mat2,
@@ -260,9 +239,9 @@ pub struct Data {
     pub lo: Vec<f64>,
     pub hi: Vec<f64>,
     /// Dynamics right-hand side per block.
-    pub e: Vec<V2>,
+    pub e: Vec<Vec2>,
     /// `W_b r_m` (stage m at index m − 1): the offset of the second SOC epigraph.
-    pub wr: Vec<V2>,
+    pub wr: Vec<Vec2>,
     pub hard: Vec<Con>,
     pub hard_at: Vec<usize>,
     pub soft: Vec<Con>,
@@ -301,7 +280,7 @@ impl Data {
     /// `x_{k+1} = A x_k + B u_k + e_k` from `x_k = prev` (x₀ is folded into e₀, so `prev` is
     /// ignored at k = 0).
     #[inline(always)]
-    pub fn next_state(&self, k: usize, prev: V2, u: f64) -> V2 {
+    pub fn next_state(&self, k: usize, prev: Vec2, u: f64) -> Vec2 {
         let ax = if k == 0 {
             [0.0; 2]
         } else {
@@ -315,7 +294,7 @@ impl Data {
 
     /// The vectors under the two norms of stage m at state x: `(W_a x, W_b x − W_b r_m)`.
     #[inline(always)]
-    pub fn norm_args(&self, m: usize, x: V2) -> (V2, V2) {
+    pub fn norm_args(&self, m: usize, x: Vec2) -> (Vec2, Vec2) {
         let (wa, wb) = self.soc_mats(m);
         let va = mat_vec(wa, x);
         let w = mat_vec(wb, x);
@@ -411,7 +390,7 @@ impl Data {
     }
 
     /// `eᵀν`.
-    pub fn dot_e(&self, nu: &[V2]) -> f64 {
+    pub fn dot_e(&self, nu: &[Vec2]) -> f64 {
         dotv2(&self.e, nu)
     }
 
@@ -514,10 +493,10 @@ impl Data {
             *o = [[t[0], va[0], va[1]], [t[1], vb[0], vb[1]]];
         }
         for (o, c) in out.hd.iter_mut().zip(&self.hard) {
-            *o = dot2(c.g, y.x[c.stage - 1]);
+            *o = dot(c.g, y.x[c.stage - 1]);
         }
         for ((o, c), &sg) in out.sf.iter_mut().zip(&self.soft).zip(&y.sg) {
-            *o = [dot2(c.g, y.x[c.stage - 1]) + sg, sg];
+            *o = [dot(c.g, y.x[c.stage - 1]) + sg, sg];
         }
     }
 
@@ -526,10 +505,10 @@ impl Data {
     pub fn apply(
         &self,
         y: &YVec,
-        nu: &[V2],
+        nu: &[Vec2],
         z: &CVec,
         oy: &mut YVec,
-        onu: &mut [V2],
+        onu: &mut [Vec2],
         oc: &mut CVec,
     ) {
         let n = self.n;
@@ -567,7 +546,7 @@ impl Data {
             if m < n {
                 let u = y.u[m];
                 let [z0, z1] = z.bx[m];
-                let mut gu = z0 - z1 - dot2(*b, nu[m]);
+                let mut gu = z0 - z1 - dot(*b, nu[m]);
                 if self.has_abs {
                     let [za, zb] = z.ab[m];
                     gu += r * (zb - za);
@@ -588,6 +567,6 @@ impl Data {
     }
 }
 
-pub fn inf_norm_v2(v: &[V2]) -> f64 {
+pub fn inf_norm_v2(v: &[Vec2]) -> f64 {
     inf2(v)
 }

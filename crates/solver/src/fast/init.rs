@@ -15,8 +15,8 @@
 //!
 //! The start is thus primal feasible (except for violated hard constraints) and dual feasible.
 
-use super::data::{dot2, mat_t_vec};
 use super::FastSolver;
+use crate::algebra::{dot, mat_t_vec};
 
 impl FastSolver {
     /// The objective of the plan the start would build from `u` (clamped as in
@@ -45,12 +45,12 @@ impl FastSolver {
             cost += (va[0] * va[0] + va[1] * va[1]).sqrt() + (vb[0] * vb[0] + vb[1] * vb[1]).sqrt();
             while js < d.soft.len() && d.soft[js].stage == m {
                 let c = &d.soft[js];
-                cost += d.w * (c.h - dot2(c.g, x)).max(0.0);
+                cost += d.w * (c.h - dot(c.g, x)).max(0.0);
                 js += 1;
             }
             while jh < d.hard.len() && d.hard[jh].stage == m {
                 let c = &d.hard[jh];
-                cost += penalty * (c.h - dot2(c.g, x)).max(0.0);
+                cost += penalty * (c.h - dot(c.g, x)).max(0.0);
                 jh += 1;
             }
         }
@@ -107,7 +107,7 @@ impl FastSolver {
         // Hard rows: keep the slack positive (a violated row starts primal infeasible).
         let floor = mu0.sqrt().max(1e-8);
         for (j, c) in d.hard.iter().enumerate() {
-            let a = dot2(c.g, y.x[c.stage - 1]) - c.h;
+            let a = dot(c.g, y.x[c.stage - 1]) - c.h;
             let sv = a.max(floor);
             s.hd[j] = sv;
             z.hd[j] = mu0 / sv;
@@ -118,7 +118,7 @@ impl FastSolver {
         // huge violation (a ≪ 0) cannot round s_a to zero.
         let w = d.w;
         for (j, c) in d.soft.iter().enumerate() {
-            let a = dot2(c.g, y.x[c.stage - 1]) - c.h;
+            let a = dot(c.g, y.x[c.stage - 1]) - c.h;
             let disc = (w * w * a * a + 4.0 * mu0 * mu0).sqrt();
             let small = |aa: f64| {
                 // Positive root of w t² + (w·aa − 2μ₀) t − μ₀·aa = 0 for aa ≥ 0.
@@ -166,7 +166,7 @@ impl FastSolver {
             } else {
                 0.0
             };
-            let q = dot2(d.b, self.nu[k]) - abs_part;
+            let q = dot(d.b, self.nu[k]) - abs_part;
             let (zl, zh) = (mu0 / slo, mu0 / shi);
             let diff = zl - zh;
             z.bx[k] = if q > diff {

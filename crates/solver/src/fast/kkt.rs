@@ -15,43 +15,17 @@
 //! forward sweep (states, costates, back-substitution of t, σ and dz), stage by stage.
 
 use super::cones::SocScaling;
-use super::data::{dot2, mat_t_vec, mat_vec, CVec, Data, YVec, V2};
-use crate::problem::Mat2;
-
-/// A symmetric 2×2 matrix `[p00, p01, p11]`.
-pub(super) type Sym2 = [f64; 3];
-
-#[inline(always)]
-pub(super) fn sym_vec(p: &Sym2, v: V2) -> V2 {
-    [p[0] * v[0] + p[1] * v[1], p[1] * v[0] + p[2] * v[1]]
-}
-
-/// `h += Wᵀ S W` for symmetric S.
-#[inline(always)]
-pub(super) fn add_congruence(h: &mut Sym2, w: &Mat2, s: &Sym2) {
-    let sw00 = s[0] * w[0][0] + s[1] * w[1][0];
-    let sw10 = s[1] * w[0][0] + s[2] * w[1][0];
-    let sw01 = s[0] * w[0][1] + s[1] * w[1][1];
-    let sw11 = s[1] * w[0][1] + s[2] * w[1][1];
-    h[0] += w[0][0] * sw00 + w[1][0] * sw10;
-    h[1] += w[0][0] * sw01 + w[1][0] * sw11;
-    h[2] += w[0][1] * sw01 + w[1][1] * sw11;
-}
-
-/// `h += w g gᵀ` for symmetric h.
-#[inline(always)]
-fn add_rank1(h: &mut Sym2, g: V2, w: f64) {
-    h[0] += w * g[0] * g[0];
-    h[1] += w * g[0] * g[1];
-    h[2] += w * g[1] * g[1];
-}
+use super::data::{CVec, Data, YVec};
+use crate::algebra::{
+    add_congruence, add_rank1, dot, mat_t_vec, mat_vec, sym_vec, Mat2, Sym2, Vec2,
+};
 
 /// One backward Riccati step: eliminating u_m (pivot `hu` + BᵀP_{m+1}B) from the cost-to-go
 /// `P_{m+1}`; with the state Hessian `hx` of x_m (m ≥ 1) also the next `P_m`.
 struct RiccatiStep {
     dinv: f64,
-    pb: V2,
-    gain: V2,
+    pb: Vec2,
+    gain: Vec2,
     next: Option<Sym2>,
 }
 
@@ -60,7 +34,7 @@ struct RiccatiStep {
 fn riccati_step(d: &Data, p: &Sym2, hu: f64, hx: Option<Sym2>) -> Option<RiccatiStep> {
     let (a, b) = (&d.a, &d.b);
     let pb = sym_vec(p, *b);
-    let den = hu + dot2(*b, pb);
+    let den = hu + dot(*b, pb);
     if !(den > 0.0 && den.is_finite()) {
         return None;
     }
@@ -94,7 +68,7 @@ fn riccati_step(d: &Data, p: &Sym2, hu: f64, hx: Option<Sym2>) -> Option<Riccati
 /// `[g_a g_b/(g_a+g_b), g_a/(g_a+g_b), 1/(g_a+g_b)]` of a nonnegative pair eliminated through
 /// its shared variable.
 #[inline(always)]
-fn pair_elimination([ga, gb]: V2) -> [f64; 3] {
+fn pair_elimination([ga, gb]: Vec2) -> [f64; 3] {
     let ipiv = 1.0 / (ga + gb);
     let fa = ga * ipiv;
     [gb * fa, fa, ipiv]
@@ -104,14 +78,14 @@ fn pair_elimination([ga, gb]: V2) -> [f64; 3] {
 /// nonnegative row, NT scalings per SOC.
 #[derive(Debug, Default, Clone)]
 pub struct Scaling {
-    pub gbx: Vec<V2>,
-    pub gab: Vec<V2>,
+    pub gbx: Vec<Vec2>,
+    pub gab: Vec<Vec2>,
     pub ghd: Vec<f64>,
-    pub gsf: Vec<V2>,
-    pub wbx: Vec<V2>,
-    pub wab: Vec<V2>,
+    pub gsf: Vec<Vec2>,
+    pub wbx: Vec<Vec2>,
+    pub wab: Vec<Vec2>,
     pub whd: Vec<f64>,
-    pub wsf: Vec<V2>,
+    pub wsf: Vec<Vec2>,
     pub soc: Vec<SocScaling>,
 }
 
@@ -128,9 +102,10 @@ impl Scaling {
         self.soc.resize(2 * d.n, SocScaling::default());
     }
 
-    /// `out = W² v`.
+    /// `out = W² v` (the tests' reference for the scaled rows).
+    #[cfg(test)]
     pub fn apply_w2(&self, v: &CVec, out: &mut CVec) {
-        let mul2 = |w: &[V2], v: &[V2], o: &mut [V2]| {
+        let mul2 = |w: &[Vec2], v: &[Vec2], o: &mut [Vec2]| {
             for ((o, v), w) in o.iter_mut().zip(v).zip(w) {
                 *o = [v[0] * w[0], v[1] * w[1]];
             }
@@ -151,7 +126,7 @@ impl Scaling {
 #[derive(Debug, Default, Clone)]
 pub struct Dir {
     pub y: YVec,
-    pub nu: Vec<V2>,
+    pub nu: Vec<Vec2>,
     pub z: CVec,
 }
 
@@ -181,16 +156,16 @@ pub struct Kkt {
     soft_el: Vec<[f64; 3]>,
     /// SOC epigraphs of stage m (cones a, b): `1/g00`, `g01/g00` and the Schur complement
     /// (see [`SocScaling::epigraph_elimination`]).
-    soc_ipiv: Vec<V2>,
-    soc_h: Vec<[V2; 2]>,
+    soc_ipiv: Vec<Vec2>,
+    soc_h: Vec<[Vec2; 2]>,
     soc_s: Vec<[Sym2; 2]>,
     /// Riccati: P_m (index m = 1..n), 1/(h_m + BᵀP_{m+1}B), gains K_m, P_{m+1}B.
     pm: Vec<Sym2>,
     dinv: Vec<f64>,
-    gain: Vec<V2>,
-    pb: Vec<V2>,
+    gain: Vec<Vec2>,
+    pb: Vec<Vec2>,
     /// Solve workspace: affine cost-to-go p_m and feed-forward k_m.
-    pv: Vec<V2>,
+    pv: Vec<Vec2>,
     kff: Vec<f64>,
 }
 
@@ -286,7 +261,7 @@ impl Kkt {
         d: &Data,
         sc: &Scaling,
         r1: &YVec,
-        r2: &[V2],
+        r2: &[Vec2],
         r3: &CVec,
         out: &mut Dir,
     ) {
@@ -313,7 +288,7 @@ impl Kkt {
         let soft_at = &d.soft_at[..n + 2];
 
         // Reduced right-hand side of x_m (m ≥ 1): −r1_x plus the eliminated rows of stage m.
-        let rho_x = |m: usize| -> V2 {
+        let rho_x = |m: usize| -> Vec2 {
             let (wa, wb) = d.soc_mats(m);
             let rx = r1x[m - 1];
             let mut rho = [-rx[0], -rx[1]];
@@ -366,7 +341,7 @@ impl Kkt {
             let pr = sym_vec(&pm[m + 1], r2[m]);
             let pn = pv[m + 1];
             let q = [pn[0] - pr[0], pn[1] - pr[1]];
-            let k = dinv[m] * (rho_u + dot2(*b, q));
+            let k = dinv[m] * (rho_u + dot(*b, q));
             kff[m] = k;
             if m >= 1 {
                 let pbm = pb[m];
@@ -390,7 +365,7 @@ impl Kkt {
         let (ohd, osf) = (&mut oz.hd, &mut oz.sf);
         let onu = &mut out.nu[..n];
         // Back-substitution of the epigraphs, slacks and duals attached to x_m.
-        let mut recover_x = |m: usize, dx: V2| {
+        let mut recover_x = |m: usize, dx: Vec2| {
             let (wa, wb) = d.soc_mats(m);
             let rs = &r3sc[m - 1];
             let rt = r1ts[m - 1];
@@ -403,7 +378,7 @@ impl Kkt {
                 let rr = rs[c];
                 let e = [rr[1] - wx[0], rr[2] - wx[1]];
                 let hv = soc_h[m][c];
-                dt[c] = rr[0] + dot2(hv, e) - rt[c] * soc_ipiv[m][c];
+                dt[c] = rr[0] + dot(hv, e) - rt[c] * soc_ipiv[m][c];
                 let se = sym_vec(&soc_s[m][c], e);
                 zs[c] = [rt[c], se[0] + hv[0] * rt[c], se[1] + hv[1] * rt[c]];
             }
@@ -415,14 +390,14 @@ impl Kkt {
                 .zip(&sc.ghd[h0..h1])
                 .zip(&r3.hd[h0..h1])
             {
-                *o = gh * (rh - dot2(c.g, dx));
+                *o = gh * (rh - dot(c.g, dx));
             }
             let (s0, s1) = (soft_at[m], soft_at[m + 1]);
             for j in s0..s1 {
                 let g = d.soft[j].g;
                 let [hh, fa, ipiv] = self.soft_el[j];
                 let fb = 1.0 - fa;
-                let gx = dot2(g, dx);
+                let gx = dot(g, dx);
                 let [ra, rb] = r3.sf[j];
                 let rs = r1.sg[j];
                 osg[j] = fa * (ra - gx) + fb * rb - ipiv * rs;
@@ -469,7 +444,7 @@ impl Kkt {
     /// recursion and clamped into `[lo, hi]` in the forward pass. It keeps the start
     /// away from the large soft-constraint violations that u = 0 often has, which would make the
     /// initial duals (and μ₀) huge.
-    pub fn lq_guess(&mut self, d: &Data, reference: &[V2], u_out: &mut [f64]) -> bool {
+    pub fn lq_guess(&mut self, d: &Data, reference: &[Vec2], u_out: &mut [f64]) -> bool {
         let n = d.n;
         let gram = |w: &Mat2| -> Sym2 {
             [
@@ -479,7 +454,7 @@ impl Kkt {
             ]
         };
         let (qq, ff, pp) = (gram(&d.q), gram(&d.f), gram(&d.p));
-        let lin = |m: usize| -> V2 { sym_vec(if m < n { &ff } else { &pp }, reference[m]) };
+        let lin = |m: usize| -> Vec2 { sym_vec(if m < n { &ff } else { &pp }, reference[m]) };
         let ru = (d.r * d.r).max(1e-12);
         let hx_stage = [qq[0] + ff[0], qq[1] + ff[1], qq[2] + ff[2]];
         self.pm[n] = [2.0 * pp[0], 2.0 * pp[1], 2.0 * pp[2]];
@@ -499,7 +474,7 @@ impl Kkt {
             let pr = sym_vec(&self.pm[m + 1], d.e[m]);
             let pn = self.pv[m + 1];
             let q = [pn[0] - pr[0], pn[1] - pr[1]];
-            let k = self.dinv[m] * dot2(*b, q);
+            let k = self.dinv[m] * dot(*b, q);
             self.kff[m] = k;
             if m >= 1 {
                 let pb = self.pb[m];
@@ -529,10 +504,10 @@ impl Kkt {
 pub fn kkt_residual(
     d: &Data,
     sc: &Scaling,
-    (r1, r2, r3): (&YVec, &[V2], &CVec),
+    (r1, r2, r3): (&YVec, &[Vec2], &CVec),
     sol: &Dir,
     o1: &mut YVec,
-    o2: &mut [V2],
+    o2: &mut [Vec2],
     o3: &mut CVec,
 ) {
     d.apply(&sol.y, &sol.nu, &sol.z, o1, o2, o3);
@@ -542,7 +517,7 @@ pub fn kkt_residual(
         *o = [r[0] - o[0], r[1] - o[1]];
     }
     // o3 = r3 − M dy − W² dz
-    let sub2 = |o: &mut [V2], r: &[V2], dz: &[V2], w: &[V2]| {
+    let sub2 = |o: &mut [Vec2], r: &[Vec2], dz: &[Vec2], w: &[Vec2]| {
         for (((o, r), dz), w) in o.iter_mut().zip(r).zip(dz).zip(w) {
             *o = [r[0] - o[0] - dz[0] * w[0], r[1] - o[1] - dz[1] * w[1]];
         }
@@ -572,7 +547,7 @@ mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    fn flatten(y: &YVec, nu: &[V2], z: &CVec) -> Vec<f64> {
+    fn flatten(y: &YVec, nu: &[Vec2], z: &CVec) -> Vec<f64> {
         let mut v = Vec::new();
         v.extend_from_slice(&y.u);
         v.extend_from_slice(y.x.as_flattened());
@@ -588,7 +563,7 @@ mod tests {
         v
     }
 
-    fn unflatten(v: &[f64], y: &mut YVec, nu: &mut [V2], z: &mut CVec) {
+    fn unflatten(v: &[f64], y: &mut YVec, nu: &mut [Vec2], z: &mut CVec) {
         let mut it = v.iter().copied();
         let mut take = |dst: &mut [f64]| dst.iter_mut().for_each(|d| *d = it.next().unwrap());
         take(&mut y.u);

@@ -29,24 +29,25 @@
 //! O(n) on reused buffers (`newton_lq`); only tight soft constraints add a few-row Schur system
 //! (nalgebra's owned matrices, recycled, and a small Cholesky factor).
 
-pub mod active_set;
+mod active_set;
 mod certify;
-pub mod cones;
-pub mod data;
+mod cones;
+mod data;
 mod init;
-pub mod kkt;
+mod kkt;
 mod newton_lq;
-pub mod presolve;
+mod presolve;
 
 use self::active_set::{ActiveSet, Budget, InputState, SoftState};
 use self::cones::{nn_step_length, soc_div_det, soc_prod, soc_step_capped, SocScaling};
-use self::data::{CVec, Data, YVec, V2};
+use self::data::{CVec, Data, YVec};
 use self::kkt::{kkt_residual, Dir, Kkt, Scaling};
 use self::presolve::Presolve;
 use super::{
     finish, invalid_solution, validate, Backend, HorizonProblem, HorizonSolution, HorizonSolver,
     SolveStatus, SolverSettings,
 };
+use crate::algebra::{dot, Vec2};
 
 /// Fraction of the step to the cone boundary that is taken.
 const STEP_FRACTION: f64 = 0.99;
@@ -113,7 +114,7 @@ struct Info {
 
 /// The method of the fast backend that decided a solve.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub enum Method {
+pub(crate) enum Method {
     /// Decided before any iteration (inspection or presolve).
     #[default]
     Inspection,
@@ -131,7 +132,7 @@ pub enum Method {
 #[derive(Debug, Default)]
 struct Certificate {
     y: YVec,
-    nu: Vec<V2>,
+    nu: Vec<Vec2>,
     s: CVec,
     z: CVec,
 }
@@ -141,19 +142,19 @@ struct Certificate {
 pub struct FastSolver {
     settings: SolverSettings,
     /// Enables the reachable-set presolve (on by default; switchable to test that it is exact).
-    pub presolve_enabled: bool,
+    pub(crate) presolve_enabled: bool,
     /// Forces the homogeneous embedding even when the problem is feasible by construction.
-    pub force_homogeneous: bool,
+    pub(crate) force_homogeneous: bool,
     /// Polishes the interior-point iterate with the active-set Newton method ([`active_set`],
     /// accepted only through `certify`) on programs without hard constraints (on by default;
     /// switchable so that the interior-point method can be tested and measured alone).
-    pub active_set_enabled: bool,
+    pub(crate) active_set_enabled: bool,
     /// Lets the plain mode skip the residual evaluation while its iterate is feasible (the
     /// feasible phase of the module docs; on by default, switchable to test that it changes
     /// nothing).
-    pub feasible_phase_enabled: bool,
+    pub(crate) feasible_phase_enabled: bool,
     /// Which method produced the last solution.
-    pub last_method: Method,
+    pub(crate) last_method: Method,
     active: ActiveSet,
     /// The iterate's inputs and structure handed to the polish.
     plan: Vec<f64>,
@@ -161,7 +162,7 @@ pub struct FastSolver {
     plan_soft: Vec<SoftState>,
     plan_tight: Vec<Option<f64>>,
     /// The rollout of a warm start's plan (its soft constraints' sides).
-    plan_x: Vec<V2>,
+    plan_x: Vec<Vec2>,
     /// The certified point's buffers (swapped with the iterate's while it is tested).
     cert: Certificate,
     data: Data,
@@ -171,7 +172,7 @@ pub struct FastSolver {
     hsde: bool,
     // iterate
     y: YVec,
-    nu: Vec<V2>,
+    nu: Vec<Vec2>,
     s: CVec,
     z: CVec,
     tau: f64,
@@ -182,30 +183,30 @@ pub struct FastSolver {
     feasible_phase: bool,
     // residuals
     ry: YVec,
-    rnu: Vec<V2>,
+    rnu: Vec<Vec2>,
     rz: CVec,
     rtau: f64,
     // right-hand sides, directions
     r1: YVec,
-    r2: Vec<V2>,
+    r2: Vec<Vec2>,
     r3: CVec,
     d1: Dir,
     d2: Dir,
     ds: CVec,
     // refinement scratch
     e1: YVec,
-    e2: Vec<V2>,
+    e2: Vec<Vec2>,
     e3: CVec,
     fix: Dir,
     ty: YVec,
     guess: Vec<f64>,
-    reference: Vec<V2>,
+    reference: Vec<Vec2>,
     best_u: Vec<f64>,
     has_best: bool,
     /// KKT refinement steps taken in the last solve (diagnostics).
-    pub last_refinements: u32,
+    pub(crate) last_refinements: u32,
     /// Iterations of the last solve taken in the feasible phase (diagnostics).
-    pub last_feasible_iterations: u32,
+    pub(crate) last_feasible_iterations: u32,
 }
 
 impl FastSolver {
@@ -438,7 +439,7 @@ impl FastSolver {
     /// NT scalings (and λ for the SOCs: on a nonnegative row λ² = s z is all that is needed)
     /// for the current (s, z). False if a point left the interior.
     fn update_scaling(&mut self) -> bool {
-        fn nn2(s: &[V2], z: &[V2], g: &mut [V2], w: &mut [V2]) -> bool {
+        fn nn2(s: &[Vec2], z: &[Vec2], g: &mut [Vec2], w: &mut [Vec2]) -> bool {
             let mut ok = true;
             for (((s, z), g), w) in s.iter().zip(z).zip(g.iter_mut()).zip(w.iter_mut()) {
                 ok &= s[0] > 0.0 && s[1] > 0.0 && z[0] > 0.0 && z[1] > 0.0;
@@ -489,7 +490,7 @@ impl FastSolver {
     fn recover_ds_complementarity(&mut self, factor: f64) {
         let (r3, rz, dz, sc) = (&self.r3, &self.rz, &self.d2.z, &self.sc);
         let ds = &mut self.ds;
-        fn nn2(r3: &[V2], rz: &[V2], dz: &[V2], w: &[V2], f: f64, out: &mut [V2]) {
+        fn nn2(r3: &[Vec2], rz: &[Vec2], dz: &[Vec2], w: &[Vec2], f: f64, out: &mut [Vec2]) {
             for ((((o, r), q), dz), w) in out.iter_mut().zip(r3).zip(rz).zip(dz).zip(w) {
                 *o = [
                     r[0] + f * q[0] - dz[0] * w[0],
@@ -529,7 +530,7 @@ impl FastSolver {
 
     /// `min(cap, largest step keeping s, z (and τ, κ) in their cones)`.
     fn step_length(&self, dtau: f64, dkappa: f64, cap: f64) -> f64 {
-        fn flat(v: &[V2]) -> &[f64] {
+        fn flat(v: &[Vec2]) -> &[f64] {
             v.as_flattened()
         }
         let (s, z, ds, dz) = (&self.s, &self.z, &self.ds, &self.d2.z);
@@ -567,14 +568,14 @@ impl FastSolver {
         // On a nonnegative row λ∘λ = s z.
         #[allow(clippy::too_many_arguments)]
         fn nn2(
-            s: &[V2],
-            z: &[V2],
-            ds: &[V2],
-            dz: &[V2],
-            rz: &[V2],
+            s: &[Vec2],
+            z: &[Vec2],
+            ds: &[Vec2],
+            dz: &[Vec2],
+            rz: &[Vec2],
             smu: f64,
             f: f64,
-            o: &mut [V2],
+            o: &mut [Vec2],
         ) {
             for (((((o, s), z), ds), dz), rz) in o.iter_mut().zip(s).zip(z).zip(ds).zip(dz).zip(rz)
             {
@@ -986,7 +987,7 @@ impl FastSolver {
         }
         self.plan_soft.clear();
         for c in &d.soft {
-            let res = c.h - data::dot2(c.g, self.plan_x[c.stage - 1]);
+            let res = c.h - dot(c.g, self.plan_x[c.stage - 1]);
             let tight = WARM_TIGHT * (1.0 + c.h.abs());
             self.plan_soft.push(if res > tight {
                 SoftState::Violated
@@ -1039,7 +1040,7 @@ impl FastSolver {
             x = d.next_state(m - 1, x, u);
             while j < d.hard.len() && d.hard[j].stage == m {
                 let c = &d.hard[j];
-                if c.h - data::dot2(c.g, x) > 5.0 * tol * (1.0 + 1e-3 * c.h.abs()) {
+                if c.h - dot(c.g, x) > 5.0 * tol * (1.0 + 1e-3 * c.h.abs()) {
                     return false;
                 }
                 j += 1;

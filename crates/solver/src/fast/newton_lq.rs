@@ -10,21 +10,14 @@
 //! side (an input gradient `q` and a state gradient at one stage) is then one backward and one
 //! forward sweep. The dense form stays in the tests as the reference this is checked against.
 
-use super::data::{dot2, mat_t_vec, mat_vec, Data, V2};
-use super::kkt::{add_congruence, sym_vec, Sym2};
-
-/// `Aᵀ P A` for symmetric P.
-fn congruence(a: &[[f64; 2]; 2], p: &Sym2) -> Sym2 {
-    let mut h = [0.0; 3];
-    add_congruence(&mut h, a, p);
-    h
-}
+use super::data::Data;
+use crate::algebra::{dot, mat_t_vec, mat_vec, sym_congruence, sym_vec, Sym2, Vec2};
 
 /// Factorisation of the reduced Newton system and the workspace of its solves.
 #[derive(Debug, Default)]
 pub struct NewtonLq {
     /// Per input k: `P_{k+1} B` and `1/(BᵀP_{k+1}B)` (free inputs only).
-    pb: Vec<V2>,
+    pb: Vec<Vec2>,
     dinv: Vec<f64>,
     /// Per input k: the feed-forward of the last solve (free inputs only).
     kff: Vec<f64>,
@@ -32,7 +25,7 @@ pub struct NewtonLq {
     /// The input step of the last solve (0 on fixed inputs), length n.
     pub du: Vec<f64>,
     /// The state step of the last solve, `dx[m − 1] = δx_m` (m = 1..=n).
-    pub dx: Vec<V2>,
+    pub dx: Vec<Vec2>,
 }
 
 impl NewtonLq {
@@ -64,8 +57,8 @@ impl NewtonLq {
         for k in (0..n).rev() {
             if is_free[k] {
                 let pb = sym_vec(&p, b);
-                let piv = dot2(b, pb);
-                diag_max = diag_max.max(dot2(b, sym_vec(&g, b)));
+                let piv = dot(b, pb);
+                diag_max = diag_max.max(dot(b, sym_vec(&g, b)));
                 pivot_min = pivot_min.min(piv);
                 pbs[k] = pb;
                 dinv[k] = 1.0 / piv;
@@ -74,7 +67,7 @@ impl NewtonLq {
                 break;
             }
             let qk = &q[k - 1];
-            let mut next = congruence(a, &p);
+            let mut next = sym_congruence(a, &p);
             if is_free[k] {
                 let apb = mat_t_vec(a, pbs[k]);
                 let di = dinv[k];
@@ -82,7 +75,7 @@ impl NewtonLq {
                 next[1] -= apb[0] * apb[1] * di;
                 next[2] -= apb[1] * apb[1] * di;
             }
-            let ag = congruence(a, &g);
+            let ag = sym_congruence(a, &g);
             for i in 0..3 {
                 p[i] = qk[i] + next[i];
                 g[i] = qk[i] + ag[i];
@@ -95,10 +88,10 @@ impl NewtonLq {
     /// Solves for the minimiser of `Σ_k q_k δu_k + c·δx_stage + ½Σ_m δx_mᵀQ_mδx_m` (q read on
     /// the free inputs only; `state_gradient = Some((stage, c))`) into [`Self::du`] and
     /// [`Self::dx`], i.e. `Δ = −H⁻¹(q + S_stageᵀc)`.
-    pub fn solve(&mut self, d: &Data, q: &[f64], state_gradient: Option<(usize, V2)>) {
+    pub fn solve(&mut self, d: &Data, q: &[f64], state_gradient: Option<(usize, Vec2)>) {
         let n = d.n;
         let (a, b) = (&d.a, d.b);
-        let lin = |m: usize| -> V2 {
+        let lin = |m: usize| -> Vec2 {
             match state_gradient {
                 Some((stage, c)) if stage == m => c,
                 _ => [0.0; 2],
@@ -112,7 +105,7 @@ impl NewtonLq {
         for k in (0..n).rev() {
             let mut carry = p;
             if free[k] {
-                let kf = (dot2(b, p) + q[k]) * dinv[k];
+                let kf = (dot(b, p) + q[k]) * dinv[k];
                 kff[k] = kf;
                 let pbk = pb[k];
                 carry = [p[0] - pbk[0] * kf, p[1] - pbk[1] * kf];
@@ -129,7 +122,7 @@ impl NewtonLq {
         for k in 0..n {
             let ax = mat_vec(a, x);
             let u = if free[k] {
-                -dot2(pb[k], ax) * dinv[k] - kff[k]
+                -dot(pb[k], ax) * dinv[k] - kff[k]
             } else {
                 0.0
             };

@@ -7,8 +7,8 @@
 //! rows vanish); likewise a hard one. A hard constraint whose upper end is < h proves the
 //! problem infeasible. Margins keep both decisions safe against rounding.
 
-use super::data::{mat_t_vec, mat_vec};
-use crate::problem::{HorizonProblem, StateConstraint, Vec2};
+use crate::algebra::{mat_t_vec, mat_vec, Vec2};
+use crate::problem::{HorizonProblem, StateConstraint};
 
 /// How many distinct constraint normals get a cached `g A^j B` table.
 const CACHE: usize = 6;

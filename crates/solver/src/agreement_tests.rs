@@ -8,8 +8,9 @@
 //! trajectory satisfies (some with zero margin, i.e. active). The shares of instances with active
 //! input bounds, non-zero slacks and active hard constraints are printed and asserted.
 
-use heavyhaul::solver::fast::Method;
-use heavyhaul::solver::{
+use crate::algebra::{Mat2, Vec2};
+use crate::fast::Method;
+use crate::{
     evaluate_objective, instances, max_constraint_violation, new_solver, rollout, Backend,
     FastSolver, HorizonProblem, HorizonSolution, HorizonSolver, SolveStatus, SolverSettings,
     StateConstraint,
@@ -25,7 +26,7 @@ fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
 }
 
 /// Spectral radius of a 2×2 matrix.
-fn spectral_radius(a: &[[f64; 2]; 2]) -> f64 {
+fn spectral_radius(a: &Mat2) -> f64 {
     let tr = a[0][0] + a[1][1];
     let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
     let disc = 0.25 * tr * tr - det;
@@ -39,7 +40,7 @@ fn spectral_radius(a: &[[f64; 2]; 2]) -> f64 {
 /// Dynamics near the train model, or (sometimes) a random one with spectral radius ≤ 1.02:
 /// strongly unstable dynamics blow the states up by orders of magnitude over 40 stages, which
 /// says nothing about this controller and only measures floating-point limits.
-fn random_dynamics(rng: &mut ChaCha8Rng) -> ([[f64; 2]; 2], [f64; 2]) {
+fn random_dynamics(rng: &mut ChaCha8Rng) -> (Mat2, Vec2) {
     if rng.random_bool(0.8) {
         let dt = uniform(rng, 0.3, 0.7);
         let a = [[1.0, dt], [0.0, uniform(rng, 0.99, 1.0)]];
@@ -67,7 +68,7 @@ fn random_dynamics(rng: &mut ChaCha8Rng) -> ([[f64; 2]; 2], [f64; 2]) {
     }
 }
 
-fn random_weight(rng: &mut ChaCha8Rng, scale: f64) -> [[f64; 2]; 2] {
+fn random_weight(rng: &mut ChaCha8Rng, scale: f64) -> Mat2 {
     let mut m = [[0.0; 2]; 2];
     for (i, row) in m.iter_mut().enumerate() {
         for (j, v) in row.iter_mut().enumerate() {
@@ -82,7 +83,7 @@ fn random_weight(rng: &mut ChaCha8Rng, scale: f64) -> [[f64; 2]; 2] {
 }
 
 /// General symmetric positive-definite P = L Lᵀ + εI.
-fn random_spd(rng: &mut ChaCha8Rng) -> [[f64; 2]; 2] {
+fn random_spd(rng: &mut ChaCha8Rng) -> Mat2 {
     let l00 = uniform(rng, 0.5, 3.0);
     let l10 = uniform(rng, -2.0, 2.0);
     let l11 = uniform(rng, 0.5, 3.0);
@@ -104,7 +105,7 @@ fn admissible_inputs(rng: &mut ChaCha8Rng, lo: &[f64], hi: &[f64]) -> Vec<f64> {
     u
 }
 
-fn random_direction(rng: &mut ChaCha8Rng) -> [f64; 2] {
+fn random_direction(rng: &mut ChaCha8Rng) -> Vec2 {
     match rng.random_range(0..4) {
         0 => [1.0, 0.0],
         1 => [0.0, 1.0],
@@ -122,10 +123,10 @@ fn random_instance(rng: &mut ChaCha8Rng) -> HorizonProblem {
     let wide = rng.random_bool(0.2);
     let (sx, sv) = if wide { (10.0, 1.0) } else { (5.0, 0.5) };
     let x0 = [uniform(rng, -sx, sx), uniform(rng, -sv, sv)];
-    let affine: Vec<[f64; 2]> = (0..n)
+    let affine: Vec<Vec2> = (0..n)
         .map(|_| [uniform(rng, -0.02, 0.02), uniform(rng, -0.05, 0.05)])
         .collect();
-    let reference: Vec<[f64; 2]> = (0..=n)
+    let reference: Vec<Vec2> = (0..=n)
         .map(|_| [uniform(rng, -sx, sx), uniform(rng, -sv, sv)])
         .collect();
     // Input box: usually around 0, sometimes narrow (active), sometimes excluding 0.
@@ -232,7 +233,7 @@ fn random_instance(rng: &mut ChaCha8Rng) -> HorizonProblem {
 
 /// Range of `g·x_m` over all admissible input sequences (inputs independent in their boxes):
 /// `g·x_m(mid) ± Σ_k |g A^{m−1−k} B| (hi_k − lo_k)/2`.
-fn reach_range(p: &HorizonProblem, g: [f64; 2], m: usize) -> (f64, f64) {
+fn reach_range(p: &HorizonProblem, g: Vec2, m: usize) -> (f64, f64) {
     let mid: Vec<f64> = (0..p.horizon)
         .map(|k| 0.5 * (p.u_lo[k] + p.u_hi[k]))
         .collect();
@@ -774,7 +775,7 @@ fn bad_data_gives_an_error_status_not_a_panic() {
     for backend in [Backend::Fast, Backend::Clarabel] {
         let mut s = new_solver(backend, &SolverSettings::default());
         for (what, p) in bad_problems() {
-            assert!(heavyhaul::solver::validate(&p).is_err(), "{what} validates");
+            assert!(crate::validate(&p).is_err(), "{what} validates");
             let sol = s.solve(&p, None);
             assert_eq!(
                 sol.status,
@@ -839,7 +840,7 @@ fn backend_names_round_trip() {
 fn clarabel_data_updates_match_rebuilds() {
     // Same structure (horizon, R ≠ 0, constraint stages) ⇒ the Clarabel object is updated in
     // place rather than rebuilt; the answers must be those of a fresh object.
-    use heavyhaul::solver::ClarabelSolver;
+    use crate::ClarabelSolver;
     let settings = reference_settings();
     let mut reused = ClarabelSolver::new(settings.clone());
     for seed in 0..12 {
