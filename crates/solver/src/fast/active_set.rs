@@ -448,22 +448,7 @@ impl ActiveSet {
                 if self.tight.is_empty() {
                     return Ok(());
                 }
-                // A guess of tight that the fixed inputs do not meet (typically a constraint
-                // the interior-point start has half active, with every input at its kink) goes
-                // to the side its residual is on; the check then frees what it needs.
-                let mut moved = false;
-                for &j in &self.tight {
-                    let res = Self::soft_residual(d, &self.x, j);
-                    if res.abs() > TIGHT_TOL * (1.0 + d.soft[j].h.abs()) {
-                        self.soft[j] = if res > 0.0 {
-                            SoftState::Violated
-                        } else {
-                            SoftState::Satisfied
-                        };
-                        moved = true;
-                    }
-                }
-                if moved {
+                if self.untighten_unmet(d) {
                     self.evaluated = None;
                     continue;
                 }
@@ -490,37 +475,7 @@ impl ActiveSet {
                 self.evaluate(d)?;
                 return Ok(());
             }
-            // Longest step that keeps every free input in its region and every untight soft
-            // constraint on its side.
-            let mut alpha_max = f64::INFINITY;
-            let mut blocking = Blocking::None;
-            for i in 0..f {
-                let k = self.free[i];
-                let (lo, hi) = region(self.state[k], d.lo[k], d.hi[k]);
-                let (u, du) = (self.u[k], self.step[i]);
-                let a = room(u, du, lo, hi);
-                if a < alpha_max {
-                    alpha_max = a;
-                    blocking = Blocking::Input(k, if du > 0.0 { hi } else { lo });
-                }
-            }
-            for j in 0..d.soft.len() {
-                if self.soft[j] == SoftState::Tight {
-                    continue;
-                }
-                let res = Self::soft_residual(d, &self.x, j);
-                let rate = -self.soft_rate(d, j);
-                // res(α) = res + α·rate must keep its sign.
-                let a = match self.soft[j] {
-                    SoftState::Violated if rate < 0.0 => -res.max(0.0) / rate,
-                    SoftState::Satisfied if rate > 0.0 => (-res).max(0.0) / rate,
-                    _ => f64::INFINITY,
-                };
-                if a < alpha_max {
-                    alpha_max = a;
-                    blocking = Blocking::Soft(j);
-                }
-            }
+            let (alpha_max, blocking) = self.step_bound(d);
             let full = alpha_max.clamp(0.0, 1.0);
             if let Blocking::Input(k, at) = blocking {
                 if full == 0.0 && self.u[k] == at {
@@ -530,98 +485,192 @@ impl ActiveSet {
                     continue;
                 }
             }
-            let mut alpha = full;
-            let tries = if step.decrement <= FULL_STEP_TOL * (1.0 + phi) {
-                1
-            } else {
-                40
+            let bound = StepBound {
+                full,
+                alpha_max,
+                blocking,
             };
-            let mut accepted = false;
-            // The trial point's derivatives are computed with its merit, so that an accepted
-            // step needs no second pass (at an apex only the value is, and `evaluate` declines).
-            let mut with_derivatives = false;
-            let mut value = f64::NAN;
-            for attempt in 0..tries {
-                self.trial.copy_from_slice(&self.u);
-                for i in 0..f {
-                    let k = self.free[i];
-                    self.trial[k] = clamp_region(
-                        self.state[k],
-                        self.u[k] + alpha * self.step[i],
-                        d.lo[k],
-                        d.hi[k],
-                    );
-                }
-                if let Blocking::Input(k, at) = blocking {
-                    if alpha >= full && alpha_max <= 1.0 {
-                        // The blocking input lands on its end exactly (not a rounding away),
-                        // so the point evaluated here is the one the step is fixed at.
-                        self.trial[k] = at;
-                    }
-                }
-                value = Self::merit_with_derivatives(
-                    d,
-                    &self.trial,
-                    &self.soft,
-                    &mut self.trial_x,
-                    &mut self.trial_grad,
-                    &mut self.trial_curv,
+            let (alpha, with_derivatives, value) =
+                self.line_search(d, phi, step.decrement, bound)?;
+            self.take_step(d, alpha, bound, with_derivatives, value);
+        }
+    }
+
+    /// In an all-fixed iterate, sends each tight guess that the fixed inputs do not meet
+    /// (typically a constraint the interior-point start has half active, with every input at
+    /// its kink) to the side its residual is on; the check then frees what it needs. True if
+    /// any moved.
+    fn untighten_unmet(&mut self, d: &Data) -> bool {
+        let mut moved = false;
+        for &j in &self.tight {
+            let res = Self::soft_residual(d, &self.x, j);
+            if res.abs() > TIGHT_TOL * (1.0 + d.soft[j].h.abs()) {
+                self.soft[j] = if res > 0.0 {
+                    SoftState::Violated
+                } else {
+                    SoftState::Satisfied
+                };
+                moved = true;
+            }
+        }
+        moved
+    }
+
+    /// The longest step along `step` that keeps every free input in its region and every
+    /// untight soft constraint on its side, and what blocks it there.
+    fn step_bound(&self, d: &Data) -> (f64, Blocking) {
+        let mut alpha_max = f64::INFINITY;
+        let mut blocking = Blocking::None;
+        for (i, &k) in self.free.iter().enumerate() {
+            let (lo, hi) = region(self.state[k], d.lo[k], d.hi[k]);
+            let (u, du) = (self.u[k], self.step[i]);
+            let a = room(u, du, lo, hi);
+            if a < alpha_max {
+                alpha_max = a;
+                blocking = Blocking::Input(k, if du > 0.0 { hi } else { lo });
+            }
+        }
+        for j in 0..d.soft.len() {
+            if self.soft[j] == SoftState::Tight {
+                continue;
+            }
+            let res = Self::soft_residual(d, &self.x, j);
+            let rate = -self.soft_rate(d, j);
+            // res(α) = res + α·rate must keep its sign.
+            let a = match self.soft[j] {
+                SoftState::Violated if rate < 0.0 => -res.max(0.0) / rate,
+                SoftState::Satisfied if rate > 0.0 => (-res).max(0.0) / rate,
+                _ => f64::INFINITY,
+            };
+            if a < alpha_max {
+                alpha_max = a;
+                blocking = Blocking::Soft(j);
+            }
+        }
+        (alpha_max, blocking)
+    }
+
+    /// The Armijo line search along `step` from φ = `phi` with Newton decrement `decrement`,
+    /// started at the bounded step `bound`: the trial point in
+    /// `trial*`, returned as (α, whether its derivatives were computed, its merit).
+    fn line_search(
+        &mut self,
+        d: &Data,
+        phi: f64,
+        decrement: f64,
+        bound: StepBound,
+    ) -> Result<(f64, bool, f64), Decline> {
+        let f = self.free.len();
+        let StepBound {
+            full,
+            alpha_max,
+            blocking,
+        } = bound;
+        let mut alpha = full;
+        let tries = if decrement <= FULL_STEP_TOL * (1.0 + phi) {
+            1
+        } else {
+            40
+        };
+        let mut accepted = false;
+        // The trial point's derivatives are computed with its merit, so that an accepted
+        // step needs no second pass (at an apex only the value is, and `evaluate` declines).
+        let mut with_derivatives = false;
+        let mut value = f64::NAN;
+        for attempt in 0..tries {
+            self.trial.copy_from_slice(&self.u);
+            for i in 0..f {
+                let k = self.free[i];
+                self.trial[k] = clamp_region(
+                    self.state[k],
+                    self.u[k] + alpha * self.step[i],
+                    d.lo[k],
+                    d.hi[k],
                 );
-                with_derivatives = !value.is_nan();
-                if !with_derivatives {
-                    value = Self::merit(d, &self.trial, &self.soft, &mut self.trial_x);
-                }
-                if !value.is_finite() {
-                    return Err(Decline::NotFinite);
-                }
-                if attempt > 0
-                    && alpha > 0.0
-                    && self.free.iter().all(|&k| self.trial[k] == self.u[k])
-                {
-                    // Backtracked below the rounding of u: accepting would repeat this same
-                    // step until the budget ran out.
-                    return Err(Decline::Budget);
-                }
-                if value <= phi - 1e-4 * alpha * step.decrement || alpha == 0.0 || tries == 1 {
-                    accepted = true;
-                    break;
-                }
-                if attempt + 1 < tries {
-                    alpha *= if with_derivatives && self.tight.is_empty() {
-                        self.backtrack_fraction(d, phi, value, alpha)
-                    } else {
-                        0.5
-                    };
+            }
+            if let Blocking::Input(k, at) = blocking {
+                if alpha >= full && alpha_max <= 1.0 {
+                    // The blocking input lands on its end exactly (not a rounding away),
+                    // so the point evaluated here is the one the step is fixed at.
+                    self.trial[k] = at;
                 }
             }
-            if !accepted {
+            value = Self::merit_with_derivatives(
+                d,
+                &self.trial,
+                &self.soft,
+                &mut self.trial_x,
+                &mut self.trial_grad,
+                &mut self.trial_curv,
+            );
+            with_derivatives = !value.is_nan();
+            if !with_derivatives {
+                value = Self::merit(d, &self.trial, &self.soft, &mut self.trial_x);
+            }
+            if !value.is_finite() {
+                return Err(Decline::NotFinite);
+            }
+            if attempt > 0 && alpha > 0.0 && self.free.iter().all(|&k| self.trial[k] == self.u[k]) {
+                // Backtracked below the rounding of u: accepting would repeat this same
+                // step until the budget ran out.
                 return Err(Decline::Budget);
             }
-            std::mem::swap(&mut self.u, &mut self.trial);
-            std::mem::swap(&mut self.x, &mut self.trial_x);
-            self.evaluated = None;
-            if with_derivatives {
-                std::mem::swap(&mut self.grad_x, &mut self.trial_grad);
-                std::mem::swap(&mut self.curv, &mut self.trial_curv);
-                self.input_gradient(d, &[]);
-                self.evaluated = Some(value);
-                self.du_with_forces = false;
+            if value <= phi - 1e-4 * alpha * decrement || alpha == 0.0 || tries == 1 {
+                accepted = true;
+                break;
             }
-            if alpha >= full && alpha_max <= 1.0 {
-                match blocking {
-                    Blocking::Input(k, at) => {
-                        if self.u[k] != at {
-                            self.evaluated = None;
-                        }
-                        self.u[k] = at;
-                        self.state[k] = fixed_state_at(at, d.lo[k], d.hi[k]);
-                    }
-                    Blocking::Soft(j) => {
-                        self.soft[j] = SoftState::Tight;
+            if attempt + 1 < tries {
+                alpha *= if with_derivatives && self.tight.is_empty() {
+                    self.backtrack_fraction(d, phi, value, alpha)
+                } else {
+                    0.5
+                };
+            }
+        }
+        if !accepted {
+            return Err(Decline::Budget);
+        }
+        Ok((alpha, with_derivatives, value))
+    }
+
+    /// Moves to the accepted trial point of [`Self::line_search`] (α = `alpha`, merit `value`),
+    /// and fixes what blocked a full bounded step.
+    fn take_step(
+        &mut self,
+        d: &Data,
+        alpha: f64,
+        StepBound {
+            full,
+            alpha_max,
+            blocking,
+        }: StepBound,
+        with_derivatives: bool,
+        value: f64,
+    ) {
+        std::mem::swap(&mut self.u, &mut self.trial);
+        std::mem::swap(&mut self.x, &mut self.trial_x);
+        self.evaluated = None;
+        if with_derivatives {
+            std::mem::swap(&mut self.grad_x, &mut self.trial_grad);
+            std::mem::swap(&mut self.curv, &mut self.trial_curv);
+            self.input_gradient(d, &[]);
+            self.evaluated = Some(value);
+            self.du_with_forces = false;
+        }
+        if alpha >= full && alpha_max <= 1.0 {
+            match blocking {
+                Blocking::Input(k, at) => {
+                    if self.u[k] != at {
                         self.evaluated = None;
                     }
-                    Blocking::None => {}
+                    self.u[k] = at;
+                    self.state[k] = fixed_state_at(at, d.lo[k], d.hi[k]);
                 }
+                Blocking::Soft(j) => {
+                    self.soft[j] = SoftState::Tight;
+                    self.evaluated = None;
+                }
+                Blocking::None => {}
             }
         }
     }
@@ -898,6 +947,15 @@ fn pick_changes(candidates: &[Change]) -> [Option<Change>; CHANGES_PER_ROUND] {
         }
     }
     picked
+}
+
+/// The longest step along a Newton direction that stays admissible: `alpha_max`, `full` its
+/// clamp to [0, 1], and what blocks it at `alpha_max`.
+#[derive(Debug, Clone, Copy)]
+struct StepBound {
+    full: f64,
+    alpha_max: f64,
+    blocking: Blocking,
 }
 
 /// What stopped a Newton step short.

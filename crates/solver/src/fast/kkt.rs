@@ -252,10 +252,11 @@ impl Kkt {
         true
     }
 
-    /// Solves the KKT system for the factorised scaling into `out`.
+    /// Solves the KKT system for the factorised scaling into `out`: one backward sweep (the
+    /// affine cost-to-go and feed-forward) and one forward sweep (the direction itself).
     ///
-    /// Every per-stage array is sliced to its exact length once at the top, so that the compiler
-    /// can drop most per-access bounds checks in the two sweeps.
+    /// Every per-stage array is sliced to its exact length once at the top of each sweep, so
+    /// that the compiler can drop most per-access bounds checks; both sweeps are inlined here.
     pub fn solve(
         &mut self,
         d: &Data,
@@ -265,6 +266,13 @@ impl Kkt {
         r3: &CVec,
         out: &mut Dir,
     ) {
+        self.backward_sweep(d, sc, r1, r2, r3);
+        self.forward_sweep(d, sc, r1, r2, r3, out);
+    }
+
+    /// The backward sweep of [`Self::solve`]: the affine cost-to-go `pv` and feed-forward `kff`.
+    #[inline(always)]
+    fn backward_sweep(&mut self, d: &Data, sc: &Scaling, r1: &YVec, r2: &[Vec2], r3: &CVec) {
         let n = d.n;
         let (a, b) = (&d.a, &d.b);
         let r = d.r;
@@ -274,14 +282,9 @@ impl Kkt {
         let (r3bx, r3ab) = (&r3.bx[..n], &r3.ab[..na]);
         let r3sc = r3.sc[..2 * n].as_chunks::<2>().0;
         let gbx = &sc.gbx[..n];
-        let (soc_ipiv, soc_h, soc_s) = (&self.soc_ipiv[..=n], &self.soc_h[..=n], &self.soc_s[..=n]);
+        let (soc_h, soc_s) = (&self.soc_h[..=n], &self.soc_s[..=n]);
         let abs_el = &self.abs_el[..na];
-        let (pm, dinv, pb, gain) = (
-            &self.pm[..=n],
-            &self.dinv[..n],
-            &self.pb[..n],
-            &self.gain[..n],
-        );
+        let (pm, dinv, pb) = (&self.pm[..=n], &self.dinv[..n], &self.pb[..n]);
         let pv = &mut self.pv[..=n];
         let kff = &mut self.kff[..n];
         let hard_at = &d.hard_at[..n + 2];
@@ -349,6 +352,36 @@ impl Kkt {
                 pv[m] = [rx[0] + at[0], rx[1] + at[1]];
             }
         }
+    }
+
+    /// The forward sweep of [`Self::solve`]: inputs, states, costates, then each stage's
+    /// epigraphs, slacks and dz, from the backward sweep's `pv` and `kff`.
+    #[inline(always)]
+    fn forward_sweep(
+        &mut self,
+        d: &Data,
+        sc: &Scaling,
+        r1: &YVec,
+        r2: &[Vec2],
+        r3: &CVec,
+        out: &mut Dir,
+    ) {
+        let n = d.n;
+        let (a, b) = (&d.a, &d.b);
+        let r = d.r;
+        let na = d.ab_len();
+        let (r1ts, r1ta) = (&r1.ts[..n], &r1.ta[..na]);
+        let r2 = &r2[..n];
+        let (r3bx, r3ab) = (&r3.bx[..n], &r3.ab[..na]);
+        let r3sc = r3.sc[..2 * n].as_chunks::<2>().0;
+        let gbx = &sc.gbx[..n];
+        let (soc_ipiv, soc_h, soc_s) = (&self.soc_ipiv[..=n], &self.soc_h[..=n], &self.soc_s[..=n]);
+        let abs_el = &self.abs_el[..na];
+        let (pm, gain) = (&self.pm[..=n], &self.gain[..n]);
+        let pv = &self.pv[..=n];
+        let kff = &self.kff[..n];
+        let hard_at = &d.hard_at[..n + 2];
+        let soft_at = &d.soft_at[..n + 2];
 
         // Forward sweep: inputs, states, costates, then the stage's epigraphs, slacks and dz.
         let oy = &mut out.y;

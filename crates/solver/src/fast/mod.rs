@@ -669,8 +669,127 @@ impl FastSolver {
                 return (SolveStatus::Solved, polish_steps);
             }
         }
-        // Starting inputs: the LQ surrogate, or the warm start when it is at least as good
-        // (a poor guess would cost more iterations than it saves).
+        self.start(warm_u);
+        let deg = self.data.degree() as f64 + if self.hsde { 1.0 } else { 0.0 };
+        let mut mu0 = f64::NAN;
+        let mut iter = 0u32;
+        let mut refine_on = false;
+        let mut prev = Info::default();
+        let mut du_last = f64::INFINITY;
+        let mut du_prev = f64::INFINITY;
+        // The next polish attempt: at the start (no warm start was tried), then at `POLISH_GAP`.
+        let mut next_polish = Some(if warm_tried {
+            POLISH_GAP
+        } else {
+            f64::INFINITY
+        });
+        // Feasible phase (plain mode): the structured start satisfies the linear equations to
+        // rounding, and every step keeps them (exact Riccati directions, ds = M dy). So once the
+        // start is checked, the residuals are held at zero and not evaluated, until the gap
+        // nears the stopping test; from then on they are evaluated every iteration, and their
+        // (rounding-level) drift is corrected by the right-hand sides and checked by the test.
+        let endgame = (tol.0.max(reduced.0), tol.1.max(reduced.1));
+        loop {
+            let (mu, info) = self.measure(deg, iter == 0, endgame);
+            if iter == 0 {
+                mu0 = mu;
+            }
+            if !(mu.is_finite() && info.res_p.is_finite() && info.res_d.is_finite()) {
+                return (
+                    self.failure(SolveStatus::NumericalError),
+                    iter + polish_steps,
+                );
+            }
+            // Input test: the remaining error in u₀ if the last steps keep contracting at the
+            // observed rate, and in any case a last step ≤ 10·tol_input.
+            let rho = (du_last / du_prev).min(0.99);
+            let du_err = du_last * rho / (1.0 - rho);
+            if Self::is_solved(&info, tol, st.tol_feas)
+                && du_err.max(du_last * 0.1) <= st.tol_input
+                && self.hard_ok(st.tol_feas)
+            {
+                self.save_best();
+                return (SolveStatus::Solved, iter + polish_steps);
+            }
+            if info.infeasible {
+                return (SolveStatus::Infeasible, iter + polish_steps);
+            }
+            if self.polish_if_due(info.gap_rel, &mut next_polish, &mut polish_steps) {
+                self.last_method = Method::Polish;
+                return (SolveStatus::Solved, iter + polish_steps);
+            }
+            if Self::is_solved(&info, reduced, st.reduced_tol_feas) {
+                self.save_best();
+            }
+            if iter >= st.max_iterations {
+                return (
+                    self.failure(SolveStatus::MaxIterations),
+                    iter + polish_steps,
+                );
+            }
+            self.last_feasible_iterations += u32::from(self.feasible_phase);
+            if !self.update_scaling() || !self.kkt.factor(&self.data, &self.sc) {
+                return (
+                    self.failure(SolveStatus::NumericalError),
+                    iter + polish_steps,
+                );
+            }
+            iter += 1;
+            // Exact directions shrink the linear residuals every step; growth means the Riccati
+            // solve lost accuracy, so refinement stays on from then on.
+            let grew = |now: f64, before: f64| now > 1e-12 && now > 2.0 * before;
+            if iter > 1 && (grew(info.res_p, prev.res_p) || grew(info.res_d, prev.res_d)) {
+                refine_on = true;
+            }
+            prev = info;
+            // The plain mode needs no refinement: its slack directions satisfy the primal rows
+            // exactly (see `recover_ds`), and the rows the Riccati solve leaves inexact are the
+            // W²-scaled ones whose error only perturbs the centring (measured: same iteration
+            // counts as with refinement, none of its cost).
+            let refine = self.hsde && (refine_on || mu < REFINE_FROM * mu0);
+            match self.predictor_corrector(mu, refine) {
+                Some(du) => {
+                    du_prev = du_last;
+                    du_last = du;
+                }
+                None => {
+                    return (
+                        self.failure(SolveStatus::NumericalError),
+                        iter + polish_steps,
+                    )
+                }
+            }
+        }
+    }
+
+    /// Polishes the iterate (plain mode) when its relative gap `gap_rel` is below the gap of
+    /// the `next` attempt, and moves `next` on; adds the Newton steps to `polish_steps`. True
+    /// if the polished point was certified.
+    fn polish_if_due(
+        &mut self,
+        gap_rel: f64,
+        next: &mut Option<f64>,
+        polish_steps: &mut u32,
+    ) -> bool {
+        let due = next.is_some_and(|gap| gap_rel < gap);
+        if self.hsde || !self.active_set_enabled || !due {
+            return false;
+        }
+        let at_start = *next == Some(f64::INFINITY);
+        *next = at_start.then_some(POLISH_GAP);
+        let left = self.settings.max_iterations.saturating_sub(*polish_steps);
+        let found = self.polish(Self::polish_budget(left), at_start);
+        *polish_steps += self.active.newton_steps;
+        if !found && self.feasible_phase {
+            // The refused certificate left the iterate's residuals evaluated.
+            self.clear_residuals();
+        }
+        found
+    }
+
+    /// The interior-point start: from the LQ surrogate's inputs, or from the warm start when it
+    /// is at least as good (a poor guess would cost more iterations than it saves).
+    fn start(&mut self, warm_u: Option<&[f64]>) {
         let mut guess = std::mem::take(&mut self.guess);
         let have_lq = self.kkt.lq_guess(&self.data, &self.reference, &mut guess);
         let use_warm = match warm_u {
@@ -702,186 +821,105 @@ impl FastSolver {
         if !self.hsde {
             self.kappa = 0.0;
         }
-        let deg = self.data.degree() as f64 + if self.hsde { 1.0 } else { 0.0 };
-        let mut mu0 = f64::NAN;
-        let mut iter = 0u32;
-        let mut refine_on = false;
-        let mut prev = Info::default();
-        let mut du_last = f64::INFINITY;
-        let mut du_prev = f64::INFINITY;
-        // The next polish attempt: at the start (no warm start was tried), then at `POLISH_GAP`.
-        let mut next_polish = Some(if warm_tried {
-            POLISH_GAP
+    }
+
+    /// μ and the convergence measures of the current iterate (barrier degree `deg`). At the
+    /// `first` iterate the feasible phase begins if the start is feasible; it ends (and the
+    /// residuals are evaluated again) once the gap is below `endgame`.
+    fn measure(&mut self, deg: f64, first: bool, endgame: (f64, f64)) -> (f64, Info) {
+        let mut objectives = if self.feasible_phase {
+            self.objectives()
         } else {
-            f64::INFINITY
-        });
-        // Feasible phase (plain mode): the structured start satisfies the linear equations to
-        // rounding, and every step keeps them (exact Riccati directions, ds = M dy). So once the
-        // start is checked, the residuals are held at zero and not evaluated, until the gap
-        // nears the stopping test; from then on they are evaluated every iteration, and their
-        // (rounding-level) drift is corrected by the right-hand sides and checked by the test.
-        let endgame = (tol.0.max(reduced.0), tol.1.max(reduced.1));
-        loop {
-            let mut objectives = if self.feasible_phase {
-                self.objectives()
-            } else {
-                self.residuals()
-            };
-            let mu = (self.s.dot(&self.z) + self.tau * self.kappa) / deg;
-            let mut info = self.info(objectives);
-            if iter == 0 {
-                mu0 = mu;
-                if !self.hsde
-                    && self.feasible_phase_enabled
-                    && info.res_p <= FEASIBLE_START
-                    && info.res_d <= FEASIBLE_START
-                {
-                    self.feasible_phase = true;
-                    self.clear_residuals();
-                }
-            }
-            if self.feasible_phase && (info.gap_abs < endgame.0 || info.gap_rel < endgame.1) {
-                self.feasible_phase = false;
-                objectives = self.residuals();
-                info = self.info(objectives);
-            }
-            if !(mu.is_finite() && info.res_p.is_finite() && info.res_d.is_finite()) {
-                return (
-                    self.failure(SolveStatus::NumericalError),
-                    iter + polish_steps,
-                );
-            }
-            // Input test: the remaining error in u₀ if the last steps keep contracting at the
-            // observed rate, and in any case a last step ≤ 10·tol_input.
-            let rho = (du_last / du_prev).min(0.99);
-            let du_err = du_last * rho / (1.0 - rho);
-            if Self::is_solved(&info, tol, st.tol_feas)
-                && du_err.max(du_last * 0.1) <= st.tol_input
-                && self.hard_ok(st.tol_feas)
-            {
-                self.save_best();
-                return (SolveStatus::Solved, iter + polish_steps);
-            }
-            if info.infeasible {
-                return (SolveStatus::Infeasible, iter + polish_steps);
-            }
-            let due = next_polish.is_some_and(|gap| info.gap_rel < gap);
-            if !self.hsde && self.active_set_enabled && due {
-                let at_start = next_polish == Some(f64::INFINITY);
-                next_polish = at_start.then_some(POLISH_GAP);
-                let left = st.max_iterations.saturating_sub(polish_steps);
-                let found = self.polish(Self::polish_budget(left), at_start);
-                polish_steps += self.active.newton_steps;
-                if found {
-                    self.last_method = Method::Polish;
-                    return (SolveStatus::Solved, iter + polish_steps);
-                }
-                if self.feasible_phase {
-                    // The refused certificate left the iterate's residuals evaluated.
-                    self.clear_residuals();
-                }
-            }
-            if Self::is_solved(&info, reduced, st.reduced_tol_feas) {
-                self.save_best();
-            }
-            if iter >= st.max_iterations {
-                return (
-                    self.failure(SolveStatus::MaxIterations),
-                    iter + polish_steps,
-                );
-            }
-            self.last_feasible_iterations += u32::from(self.feasible_phase);
-            if !self.update_scaling() || !self.kkt.factor(&self.data, &self.sc) {
-                return (
-                    self.failure(SolveStatus::NumericalError),
-                    iter + polish_steps,
-                );
-            }
-            iter += 1;
-            // Exact directions shrink the linear residuals every step; growth means the Riccati
-            // solve lost accuracy, so refinement stays on from then on.
-            let grew = |now: f64, before: f64| now > 1e-12 && now > 2.0 * before;
-            if iter > 1 && (grew(info.res_p, prev.res_p) || grew(info.res_d, prev.res_d)) {
-                refine_on = true;
-            }
-            prev = info;
-            // The plain mode needs no refinement: its slack directions satisfy the primal rows
-            // exactly (see `recover_ds`), and the rows the Riccati solve leaves inexact are the
-            // W²-scaled ones whose error only perturbs the centring (measured: same iteration
-            // counts as with refinement, none of its cost).
-            let refine = self.hsde && (refine_on || mu < REFINE_FROM * mu0);
-
-            let mut d1_den = 0.0;
-            if self.hsde {
-                // Direction of the τ column: K d1 = (c, e, f).
-                self.data.fill_c(&mut self.r1);
-                self.r2.copy_from_slice(&self.data.e);
-                self.data.fill_f(&mut self.r3);
-                self.kkt_solve(true, refine);
-                let d = &self.data;
-                d1_den = d.dot_c(&self.d1.y) - d.dot_e(&self.d1.nu) - d.dot_f(&self.d1.z);
-            }
-
-            // Predictor (affine scaling): σ = 0, W(λ\(−λ∘λ)) = −s.
-            self.linear_rhs(1.0);
-            self.r3.copy_from(&self.s);
-            if !self.feasible_phase {
-                self.r3.axpy(1.0, &self.rz);
-            }
-            self.r3.scale(-1.0);
-            // Refined too: although it only sets σ and the second-order term, skipping it was
-            // measured to cost iterations and accuracy on hard instances.
-            self.kkt_solve(false, refine);
-            let (dtau_a, dkappa_a) = if self.hsde {
-                self.tau_step(1.0, -self.tau * self.kappa, d1_den)
-            } else {
-                (0.0, 0.0)
-            };
-            self.recover_ds(1.0);
-            let alpha_a = self.step_length(dtau_a, dkappa_a, 1.0);
-            let sigma = (1.0 - alpha_a).powi(3).clamp(0.0, 1.0);
-
-            // Corrector.
-            self.corrector_rhs(sigma, mu);
-            let factor = 1.0 - sigma;
-            self.linear_rhs(factor);
-            self.kkt_solve(false, refine);
-            let (dtau, dkappa) = if self.hsde {
-                let target = -self.tau * self.kappa - dtau_a * dkappa_a + sigma * mu;
-                self.tau_step(factor, target, d1_den)
-            } else {
-                (0.0, 0.0)
-            };
-            self.recover_ds(factor);
-            let alpha =
-                (STEP_FRACTION * self.step_length(dtau, dkappa, 1.0 / STEP_FRACTION)).min(1.0);
-            if alpha <= 1e-10 || alpha.is_nan() {
-                return (
-                    self.failure(SolveStatus::NumericalError),
-                    iter + polish_steps,
-                );
-            }
-            let (tau_old, tau_new) = (
-                self.tau,
-                self.tau + if self.hsde { alpha * dtau } else { 0.0 },
-            );
-            // Only the first input is applied by a receding-horizon controller; later ones are
-            // often poorly determined (flat objective) and would stall the test.
-            let (u, du) = (self.y.u[0], self.d2.y.u[0]);
-            du_prev = du_last;
-            du_last = ((u + alpha * du) / tau_new - u / tau_old).abs();
-            self.y.axpy(alpha, &self.d2.y);
-            for (v, dv) in self.nu.iter_mut().zip(&self.d2.nu) {
-                v[0] += alpha * dv[0];
-                v[1] += alpha * dv[1];
-            }
-            self.z.axpy(alpha, &self.d2.z);
-            self.s.axpy(alpha, &self.ds);
-            if self.hsde {
-                self.tau += alpha * dtau;
-                self.kappa += alpha * dkappa;
-            }
+            self.residuals()
+        };
+        let mu = (self.s.dot(&self.z) + self.tau * self.kappa) / deg;
+        let mut info = self.info(objectives);
+        if first
+            && !self.hsde
+            && self.feasible_phase_enabled
+            && info.res_p <= FEASIBLE_START
+            && info.res_d <= FEASIBLE_START
+        {
+            self.feasible_phase = true;
+            self.clear_residuals();
         }
+        if self.feasible_phase && (info.gap_abs < endgame.0 || info.gap_rel < endgame.1) {
+            self.feasible_phase = false;
+            objectives = self.residuals();
+            info = self.info(objectives);
+        }
+        (mu, info)
+    }
+
+    /// One Mehrotra predictor–corrector step from the factorised KKT system: returns the change
+    /// of the first input (the one a controller applies), or `None` if the step collapsed.
+    fn predictor_corrector(&mut self, mu: f64, refine: bool) -> Option<f64> {
+        let mut d1_den = 0.0;
+        if self.hsde {
+            // Direction of the τ column: K d1 = (c, e, f).
+            self.data.fill_c(&mut self.r1);
+            self.r2.copy_from_slice(&self.data.e);
+            self.data.fill_f(&mut self.r3);
+            self.kkt_solve(true, refine);
+            let d = &self.data;
+            d1_den = d.dot_c(&self.d1.y) - d.dot_e(&self.d1.nu) - d.dot_f(&self.d1.z);
+        }
+
+        // Predictor (affine scaling): σ = 0, W(λ\(−λ∘λ)) = −s.
+        self.linear_rhs(1.0);
+        self.r3.copy_from(&self.s);
+        if !self.feasible_phase {
+            self.r3.axpy(1.0, &self.rz);
+        }
+        self.r3.scale(-1.0);
+        // Refined too: although it only sets σ and the second-order term, skipping it was
+        // measured to cost iterations and accuracy on hard instances.
+        self.kkt_solve(false, refine);
+        let (dtau_a, dkappa_a) = if self.hsde {
+            self.tau_step(1.0, -self.tau * self.kappa, d1_den)
+        } else {
+            (0.0, 0.0)
+        };
+        self.recover_ds(1.0);
+        let alpha_a = self.step_length(dtau_a, dkappa_a, 1.0);
+        let sigma = (1.0 - alpha_a).powi(3).clamp(0.0, 1.0);
+
+        // Corrector.
+        self.corrector_rhs(sigma, mu);
+        let factor = 1.0 - sigma;
+        self.linear_rhs(factor);
+        self.kkt_solve(false, refine);
+        let (dtau, dkappa) = if self.hsde {
+            let target = -self.tau * self.kappa - dtau_a * dkappa_a + sigma * mu;
+            self.tau_step(factor, target, d1_den)
+        } else {
+            (0.0, 0.0)
+        };
+        self.recover_ds(factor);
+        let alpha = (STEP_FRACTION * self.step_length(dtau, dkappa, 1.0 / STEP_FRACTION)).min(1.0);
+        if alpha <= 1e-10 || alpha.is_nan() {
+            return None;
+        }
+        let (tau_old, tau_new) = (
+            self.tau,
+            self.tau + if self.hsde { alpha * dtau } else { 0.0 },
+        );
+        // Only the first input is applied by a receding-horizon controller; later ones are
+        // often poorly determined (flat objective) and would stall the test.
+        let (u, du) = (self.y.u[0], self.d2.y.u[0]);
+        let du_step = ((u + alpha * du) / tau_new - u / tau_old).abs();
+        self.y.axpy(alpha, &self.d2.y);
+        for (v, dv) in self.nu.iter_mut().zip(&self.d2.nu) {
+            v[0] += alpha * dv[0];
+            v[1] += alpha * dv[1];
+        }
+        self.z.axpy(alpha, &self.d2.z);
+        self.s.axpy(alpha, &self.ds);
+        if self.hsde {
+            self.tau += alpha * dtau;
+            self.kappa += alpha * dkappa;
+        }
+        Some(du_step)
     }
 
     /// `POLISH_BUDGET` with at most `left` Newton steps. The Newton steps of all attempts count
