@@ -197,7 +197,52 @@ pub fn check_report(s: &Scenario) -> Result<String, Error> {
         "  eta over the {}",
         s.adhesion.eta_speed_range.describe()
     );
-    // Initial spacing vs the safety spacing of eq. (25).
+    check_initial_spacing(s)?;
+    let _ = writeln!(
+        out,
+        "  {:<5} {:>7} {:>9} {:>9} {:>9} {:>9} {:>20} {:>16} {:>14}",
+        "rail",
+        "mu0",
+        "eta",
+        "|v~|<=",
+        "|s~|<=",
+        "alpha",
+        "U_bar at cruise",
+        "K_f",
+        "|eig(A+BK_f)|"
+    );
+    let mut notes = Vec::new();
+    for cond in RailCondition::ALL {
+        let d = ControlDesign::new(s, cond)?;
+        let _ = writeln!(
+            out,
+            "  {:<5} {:>7.4} {:>9.5} {:>9.5} {:>9.4} {:>9.4} {:>9.4},{:>9.4} {:>8.4},{:>7.4} {:>6.4},{:>6.4}",
+            cond.name(),
+            d.mu0,
+            d.eta_mps2,
+            d.tube.speed_bound_mps,
+            d.tube.spacing_bound_m,
+            d.tube.alpha,
+            d.tightened_at_cruise.u_min,
+            d.tightened_at_cruise.u_max,
+            d.k_f[0],
+            d.k_f[1],
+            d.terminal_eigen_moduli[0],
+            d.terminal_eigen_moduli[1]
+        );
+        if cond == RailCondition::Dry {
+            notes = design_notes(&d);
+        }
+    }
+    for n in notes {
+        let _ = writeln!(out, "{n}");
+    }
+    Ok(out)
+}
+
+/// Refuses an initial spacing below the safety spacing of eq. (25) on any rail condition.
+fn check_initial_spacing(s: &Scenario) -> Result<(), Error> {
+    let pl = &s.platoon;
     let v1 = pl.initial_speed_mps;
     for i in 2..=pl.trains {
         let dv_prev = if i == 2 {
@@ -233,68 +278,36 @@ pub fn check_report(s: &Scenario) -> Result<String, Error> {
             }
         }
     }
-    let _ = writeln!(
-        out,
-        "  {:<5} {:>7} {:>9} {:>9} {:>9} {:>9} {:>20} {:>16} {:>14}",
-        "rail",
-        "mu0",
-        "eta",
-        "|v~|<=",
-        "|s~|<=",
-        "alpha",
-        "U_bar at cruise",
-        "K_f",
-        "|eig(A+BK_f)|"
-    );
-    let mut notes = Vec::new();
-    for cond in RailCondition::ALL {
-        let d = ControlDesign::new(s, cond)?;
-        let _ = writeln!(
-            out,
-            "  {:<5} {:>7.4} {:>9.5} {:>9.5} {:>9.4} {:>9.4} {:>9.4},{:>9.4} {:>8.4},{:>7.4} {:>6.4},{:>6.4}",
-            cond.name(),
-            d.mu0,
-            d.eta_mps2,
-            d.tube.speed_bound_mps,
-            d.tube.spacing_bound_m,
-            d.tube.alpha,
-            d.tightened_at_cruise.u_min,
-            d.tightened_at_cruise.u_max,
-            d.k_f[0],
-            d.k_f[1],
-            d.terminal_eigen_moduli[0],
-            d.terminal_eigen_moduli[1]
-        );
-        if cond == RailCondition::Dry {
-            notes.push(format!(
-                "  terminal weight: {:?}, P = [[{:.3}, {:.3}], [{:.3}, {:.3}]], A+BK_f {}",
-                d.terminal_weight,
-                d.p[0][0],
-                d.p[0][1],
-                d.p[1][0],
-                d.p[1][1],
-                if d.terminal_schur_stable {
-                    "Schur stable"
-                } else {
-                    "NOT Schur stable (an eigenvalue on or outside the unit circle)"
-                }
-            ));
-            notes.push(format!(
-                "  stability condition (35) first: {} (eigenvalues {:.3e}, {:.3e})",
-                d.stability_35[0].verdict(),
-                d.stability_35[0].eigenvalues[0],
-                d.stability_35[0].eigenvalues[1]
-            ));
-            notes.push(format!(
-                "  stability condition (35) second: {} (eigenvalues {:.3e}, {:.3e})",
-                d.stability_35[1].verdict(),
-                d.stability_35[1].eigenvalues[0],
-                d.stability_35[1].eigenvalues[1]
-            ));
-        }
-    }
-    for n in notes {
-        let _ = writeln!(out, "{n}");
-    }
-    Ok(out)
+    Ok(())
+}
+
+/// The notes on the dry-rail design: the terminal weight and the two conditions (35).
+fn design_notes(d: &ControlDesign) -> Vec<String> {
+    vec![
+        format!(
+            "  terminal weight: {:?}, P = [[{:.3}, {:.3}], [{:.3}, {:.3}]], A+BK_f {}",
+            d.terminal_weight,
+            d.p[0][0],
+            d.p[0][1],
+            d.p[1][0],
+            d.p[1][1],
+            if d.terminal_schur_stable {
+                "Schur stable"
+            } else {
+                "NOT Schur stable (an eigenvalue on or outside the unit circle)"
+            }
+        ),
+        format!(
+            "  stability condition (35) first: {} (eigenvalues {:.3e}, {:.3e})",
+            d.stability_35[0].verdict(),
+            d.stability_35[0].eigenvalues[0],
+            d.stability_35[0].eigenvalues[1]
+        ),
+        format!(
+            "  stability condition (35) second: {} (eigenvalues {:.3e}, {:.3e})",
+            d.stability_35[1].verdict(),
+            d.stability_35[1].eigenvalues[0],
+            d.stability_35[1].eigenvalues[1]
+        ),
+    ]
 }
