@@ -131,7 +131,6 @@ pub(crate) fn add_congruence(h: &mut Sym2, w: &Mat2, s: &Sym2) {
 }
 
 /// `Aᵀ P A` for symmetric P.
-#[inline(always)]
 pub(crate) fn sym_congruence(a: &Mat2, p: &Sym2) -> Sym2 {
     let mut h = [0.0; 3];
     add_congruence(&mut h, a, p);

@@ -11,6 +11,25 @@
 //! rolled out exactly from them, and each slack set to its optimal value `max(0, h − g·x)`, so the
 //! dynamics and soft constraints hold exactly and the reported objective is the true objective
 //! of the returned plan.
+//!
+//! The public surface is what a user of the program needs: the problem and solution types, the
+//! settings, [`new_solver`] (or [`FastSolver`] / [`ClarabelSolver`] directly), the checks
+//! [`validate`], [`evaluate_objective`] and [`max_constraint_violation`], the representative
+//! instances of [`instances`] (benchmarks), and the 2×2 [`algebra`] the problem is written in.
+//! The fast backend's internals (KKT factorisation, cones, presolve, active set) are private.
+//!
+//! ```
+//! use heavyhaul_solver::{instances, new_solver, Backend, SolveStatus, SolverSettings};
+//!
+//! let problem = instances::typical(0, 40);
+//! let settings = SolverSettings::for_backend(Backend::Fast);
+//! let mut solver = new_solver(Backend::Fast, &settings);
+//! let plan = solver.solve(&problem, None);
+//! assert_eq!(plan.status, SolveStatus::Solved);
+//! assert_eq!(plan.u.len(), 40);
+//! let u0 = plan.u[0]; // the input a receding-horizon controller applies
+//! assert!(problem.u_lo[0] <= u0 && u0 <= problem.u_hi[0]);
+//! ```
 
 #[cfg(test)]
 mod agreement_tests;

@@ -137,7 +137,11 @@ struct Certificate {
     z: CVec,
 }
 
-/// The fast backend. See the module documentation.
+/// The fast backend: a primal-dual interior-point method on the program's conic form with its
+/// KKT systems solved by a Riccati recursion in O(n), and an active-set Newton polish whose
+/// point is accepted only through a primal–dual certificate. Hard state constraints (or a
+/// degenerate input interval) switch it to the homogeneous self-dual embedding, which detects
+/// infeasibility. Reuse one solver for many programs: its buffers only grow.
 #[derive(Debug, Default)]
 pub struct FastSolver {
     settings: SolverSettings,
