@@ -53,11 +53,16 @@ pub fn add_scaled(y: Vec2, s: f64, k: Vec2) -> Vec2 {
     [y[0] + s * k[0], y[1] + s * k[1]]
 }
 
-/// `‖m v‖₂`. Not `hypot`: several times slower, and overflow needs |x| > 1e150.
+/// `‖v‖₂`. Not `hypot`: several times slower, and overflow needs |x| > 1e150.
+#[inline(always)]
+pub fn norm(v: Vec2) -> f64 {
+    (v[0] * v[0] + v[1] * v[1]).sqrt()
+}
+
+/// `‖m v‖₂`.
 #[inline(always)]
 pub fn norm_mat_vec(m: &Mat2, v: Vec2) -> f64 {
-    let [a, b] = mat_vec(m, v);
-    (a * a + b * b).sqrt()
+    norm(mat_vec(m, v))
 }
 
 /// `a + b kᵀ` (the closed-loop matrix A + B·K of a state feedback u = K x).

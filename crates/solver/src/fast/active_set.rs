@@ -30,7 +30,7 @@ use nalgebra::{Cholesky, DMatrix, DVector};
 
 use super::data::Data;
 use super::newton_lq::NewtonLq;
-use crate::algebra::{dot, mat_t_vec, mat_vec, Vec2};
+use crate::algebra::{dot, mat_t_vec, mat_vec, norm, Vec2};
 
 /// Newton stops when the decrement `ΔᵀHΔ` is below this times `1 + φ`, after taking that last
 /// step: in the quadratic regime the remaining error is then the square of that step's.
@@ -333,7 +333,7 @@ impl ActiveSet {
             let vb = [wx[0] - wr[k][0], wx[1] - wr[k][1]];
             let mut g = [0.0; 2];
             for (t, (w, v)) in [(wa, va), (wb, vb)].into_iter().enumerate() {
-                let rho = (v[0] * v[0] + v[1] * v[1]).sqrt();
+                let rho = norm(v);
                 phi += rho;
                 if DERIV {
                     largest = largest.max(rho);

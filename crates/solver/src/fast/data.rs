@@ -18,7 +18,7 @@
 //! `E y = e` is `x_{k+1} − A x_k − B u_k = d_k` with `A x₀` moved into `e₀`. Hard and soft
 //! constraints are sorted by stage (`*_at[m]..*_at[m+1]` are those of stage m).
 
-use crate::algebra::{dot, mat_t_vec, mat_vec, Mat2, Vec2};
+use crate::algebra::{dot, mat_t_vec, mat_vec, norm, sub, Mat2, Vec2};
 use crate::problem::HorizonProblem;
 
 pub type V3 = [f64; 3];
@@ -77,10 +77,7 @@ fn dot1(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 fn dotv2(a: &[Vec2], b: &[Vec2]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| x[0] * y[0] + x[1] * y[1])
-        .sum()
+    a.iter().zip(b).map(|(x, y)| dot(*x, *y)).sum()
 }
 fn dotv3(a: &[V3], b: &[V3]) -> f64 {
     a.iter()
@@ -299,7 +296,7 @@ impl Data {
         let va = mat_vec(wa, x);
         let w = mat_vec(wb, x);
         let r = self.wr[m - 1];
-        (va, [w[0] - r[0], w[1] - r[1]])
+        (va, sub(w, r))
     }
 
     /// Barrier degree (each SOC counts 1).
@@ -367,8 +364,7 @@ impl Data {
         let r0 = [p.x0[0] - p.reference[0][0], p.x0[1] - p.reference[0][1]];
         let qx = mat_vec(&p.q, p.x0);
         let fr = mat_vec(&p.f, r0);
-        self.constant =
-            (qx[0] * qx[0] + qx[1] * qx[1]).sqrt() + (fr[0] * fr[0] + fr[1] * fr[1]).sqrt();
+        self.constant = norm(qx) + norm(fr);
 
         self.norm_e = inf2(&self.e);
         let mut nf = inf1(&self.lo).max(inf1(&self.hi)).max(inf2(&self.wr));

@@ -16,7 +16,7 @@
 //! The start is thus primal feasible (except for violated hard constraints) and dual feasible.
 
 use super::FastSolver;
-use crate::algebra::{dot, mat_t_vec};
+use crate::algebra::{dot, mat_t_vec, norm, sub};
 
 impl FastSolver {
     /// The objective of the plan the start would build from `u` (clamped as in
@@ -42,7 +42,7 @@ impl FastSolver {
             cost += d.r * uk.abs();
             x = d.next_state(k, x, uk);
             let (va, vb) = d.norm_args(m, x);
-            cost += (va[0] * va[0] + va[1] * va[1]).sqrt() + (vb[0] * vb[0] + vb[1] * vb[1]).sqrt();
+            cost += norm(va) + norm(vb);
             while js < d.soft.len() && d.soft[js].stage == m {
                 let c = &d.soft[js];
                 cost += d.w * (c.h - dot(c.g, x)).max(0.0);
@@ -152,7 +152,7 @@ impl FastSolver {
                 [0.0; 2]
             };
             let g = mt.x[m - 1];
-            let v = [at[0] - g[0], at[1] - g[1]];
+            let v = sub(at, g);
             self.nu[m - 1] = v;
             next = v;
         }

@@ -17,7 +17,7 @@
 use super::cones::SocScaling;
 use super::data::{CVec, Data, YVec};
 use crate::algebra::{
-    add_congruence, add_rank1, dot, mat_t_vec, mat_vec, sym_vec, Mat2, Sym2, Vec2,
+    add_congruence, add_rank1, dot, mat_t_vec, mat_vec, sub, sym_vec, Mat2, Sym2, Vec2,
 };
 
 /// One backward Riccati step: eliminating u_m (pivot `hu` + BᵀP_{m+1}B) from the cost-to-go
@@ -343,7 +343,7 @@ impl Kkt {
             }
             let pr = sym_vec(&pm[m + 1], r2[m]);
             let pn = pv[m + 1];
-            let q = [pn[0] - pr[0], pn[1] - pr[1]];
+            let q = sub(pn, pr);
             let k = dinv[m] * (rho_u + dot(*b, q));
             kff[m] = k;
             if m >= 1 {
@@ -447,7 +447,7 @@ impl Kkt {
                 break;
             }
             let g = gain[m];
-            let du = g[0] * dx[0] + g[1] * dx[1] + kff[m];
+            let du = dot(g, dx) + kff[m];
             ou[m] = du;
             if m < na {
                 let [hh, fa, ipiv] = abs_el[m];
@@ -466,7 +466,7 @@ impl Kkt {
             let xn = [ax[0] + b[0] * du + rm[0], ax[1] + b[1] * du + rm[1]];
             let px = sym_vec(&pm[m + 1], xn);
             let pn = pv[m + 1];
-            onu[m] = [px[0] - pn[0], px[1] - pn[1]];
+            onu[m] = sub(px, pn);
             ox[m] = xn;
             dx = xn;
         }
@@ -506,7 +506,7 @@ impl Kkt {
         for m in (0..n).rev() {
             let pr = sym_vec(&self.pm[m + 1], d.e[m]);
             let pn = self.pv[m + 1];
-            let q = [pn[0] - pr[0], pn[1] - pr[1]];
+            let q = sub(pn, pr);
             let k = self.dinv[m] * dot(*b, q);
             self.kff[m] = k;
             if m >= 1 {
@@ -520,7 +520,7 @@ impl Kkt {
         for (m, u_slot) in u_out.iter_mut().enumerate().take(n) {
             let g = self.gain[m];
             let (lo, hi) = (d.lo[m], d.hi[m]);
-            let raw = g[0] * x[0] + g[1] * x[1] + self.kff[m];
+            let raw = dot(g, x) + self.kff[m];
             let u = if hi > lo && raw.is_finite() {
                 raw.clamp(lo, hi)
             } else {
@@ -547,7 +547,7 @@ pub fn kkt_residual(
     o1.scale(-1.0);
     o1.axpy(1.0, r1);
     for (o, r) in o2.iter_mut().zip(r2) {
-        *o = [r[0] - o[0], r[1] - o[1]];
+        *o = sub(*r, *o);
     }
     // o3 = r3 − M dy − W² dz
     let sub2 = |o: &mut [Vec2], r: &[Vec2], dz: &[Vec2], w: &[Vec2]| {

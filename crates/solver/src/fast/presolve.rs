@@ -7,7 +7,7 @@
 //! rows vanish); likewise a hard one. A hard constraint whose upper end is < h proves the
 //! problem infeasible. Margins keep both decisions safe against rounding.
 
-use crate::algebra::{mat_t_vec, mat_vec, Vec2};
+use crate::algebra::{dot, mat_t_vec, mat_vec, Vec2};
 use crate::problem::{HorizonProblem, StateConstraint};
 
 /// How many distinct constraint normals get a cached `g A^j B` table.
@@ -87,7 +87,7 @@ impl Presolve {
     fn classify(&mut self, p: &HorizonProblem, c: &StateConstraint) -> Verdict {
         let m = c.stage;
         let x = self.center[m];
-        let mid = c.g[0] * x[0] + c.g[1] * x[1];
+        let mid = dot(c.g, x);
         let mut spread = 0.0;
         let mut size = mid.abs();
         // ψ_j = g A^j B; the input of stage k enters x_m through A^{m−1−k} B.
@@ -108,7 +108,7 @@ impl Presolve {
                 let mut v = c.g;
                 let mut acc = 0.0;
                 for _ in 0..p.horizon {
-                    let psi = v[0] * p.b[0] + v[1] * p.b[1];
+                    let psi = dot(v, p.b);
                     t.push(psi);
                     acc += psi.abs();
                     pre.push(acc);
@@ -137,7 +137,7 @@ impl Presolve {
             None => {
                 let mut v = c.g;
                 for j in 0..m {
-                    let psi = v[0] * p.b[0] + v[1] * p.b[1];
+                    let psi = dot(v, p.b);
                     spread += psi.abs() * self.rad[m - 1 - j];
                     v = mat_t_vec(&p.a, v);
                 }
