@@ -7,6 +7,10 @@
 //! non-zero slacks) and, in a third of the instances, hard constraints that a known admissible
 //! trajectory satisfies (some with zero margin, i.e. active). The shares of instances with active
 //! input bounds, non-zero slacks and active hard constraints are printed and asserted.
+//!
+//! A unit-test module rather than an integration test because some tests switch the fast
+//! backend's parts (presolve, embedding, polish, feasible phase) and read which method decided a
+//! solve, which are crate-private.
 
 use crate::algebra::{Mat2, Vec2};
 use crate::fast::Method;

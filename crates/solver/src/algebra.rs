@@ -98,7 +98,7 @@ pub fn congruence(a: &Mat2, p: &Mat2) -> Mat2 {
 }
 
 /// Whether every entry is finite.
-pub fn is_finite(m: &Mat2) -> bool {
+pub(crate) fn is_finite(m: &Mat2) -> bool {
     m.iter().flatten().all(|v| v.is_finite())
 }
 
