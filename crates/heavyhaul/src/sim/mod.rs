@@ -94,7 +94,7 @@ pub struct RunResult {
     pub step_times_s: Vec<f64>,
     /// The cone programs kept with [`RunSpec::capture_problems_every`] (with their warm starts),
     /// grouped by follower in step order.
-    pub captured_problems: Vec<crate::solver::problem::CapturedSolve>,
+    pub captured_problems: Vec<crate::solver::CapturedSolve>,
 }
 
 /// Runs one closed-loop simulation: [`ClosedLoop::step`] until it is done.

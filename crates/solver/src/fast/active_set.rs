@@ -28,8 +28,9 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector};
 
-use super::data::{dot2, mat_t_vec, mat_vec, Data, V2};
+use super::data::Data;
 use super::newton_lq::NewtonLq;
+use crate::algebra::{dot, mat_t_vec, mat_vec, norm, Vec2};
 
 /// Newton stops when the decrement `ΔᵀHΔ` is below this times `1 + φ`, after taking that last
 /// step: in the quadratic regime the remaining error is then the square of that step's.
@@ -60,7 +61,7 @@ const BACKTRACK_MIN: f64 = 0.01;
 const BACKTRACK_MAX: f64 = 0.5;
 
 /// Per stage, the rank-one curvature `(t, ρ)` of each norm term: `t tᵀ/ρ` with `t = Wᵀĥ⊥`.
-type Curvature = [(V2, f64); 2];
+type Curvature = [(Vec2, f64); 2];
 
 /// Where an input is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -145,9 +146,9 @@ pub struct ActiveSet {
     u: Vec<f64>,
     trial: Vec<f64>,
     /// States x_1 ..= x_n (index m − 1) at the current point.
-    x: Vec<V2>,
+    x: Vec<Vec2>,
     /// ∂φ/∂x_m of the model objective at the current point.
-    grad_x: Vec<V2>,
+    grad_x: Vec<Vec2>,
     /// Per stage, the curvature of its two norm terms.
     curv: Vec<Curvature>,
     /// ∂φ/∂u_k of the model objective (adjoint recursion).
@@ -177,8 +178,8 @@ pub struct ActiveSet {
     /// The tight constraints' forces handed to the input gradient.
     forces: Vec<(usize, f64)>,
     /// The line search's trial point: its states, state gradient and curvatures.
-    trial_x: Vec<V2>,
-    trial_grad: Vec<V2>,
+    trial_x: Vec<Vec2>,
+    trial_grad: Vec<Vec2>,
     trial_curv: Vec<Curvature>,
     /// The failing input conditions of the last check.
     candidates: Vec<Change>,
@@ -268,15 +269,15 @@ impl ActiveSet {
     }
 
     /// Soft residual `h − g·x` of constraint j at the states in `x`.
-    fn soft_residual(d: &Data, x: &[V2], j: usize) -> f64 {
+    fn soft_residual(d: &Data, x: &[Vec2], j: usize) -> f64 {
         let c = &d.soft[j];
-        c.h - dot2(c.g, x[c.stage - 1])
+        c.h - dot(c.g, x[c.stage - 1])
     }
 
     /// Rolls out `u` into `x` and returns the merit: the model objective (norms, |R|·|u|, the
     /// violated soft constraints priced by their residual) plus the slack weight times the
     /// tight constraints' |residual|. The line search's evaluation: no derivatives.
-    fn merit(d: &Data, u: &[f64], soft: &[SoftState], x: &mut [V2]) -> f64 {
+    fn merit(d: &Data, u: &[f64], soft: &[SoftState], x: &mut [Vec2]) -> f64 {
         Self::merit_impl::<false>(d, u, soft, x, &mut [], &mut [])
     }
 
@@ -287,8 +288,8 @@ impl ActiveSet {
         d: &Data,
         u: &[f64],
         soft: &[SoftState],
-        x: &mut [V2],
-        grad: &mut [V2],
+        x: &mut [Vec2],
+        grad: &mut [Vec2],
         curv: &mut [Curvature],
     ) -> f64 {
         Self::merit_impl::<true>(d, u, soft, x, grad, curv)
@@ -301,8 +302,8 @@ impl ActiveSet {
         d: &Data,
         u: &[f64],
         soft: &[SoftState],
-        x: &mut [V2],
-        grad: &mut [V2],
+        x: &mut [Vec2],
+        grad: &mut [Vec2],
         curv: &mut [Curvature],
     ) -> f64 {
         let n = d.n;
@@ -332,7 +333,7 @@ impl ActiveSet {
             let vb = [wx[0] - wr[k][0], wx[1] - wr[k][1]];
             let mut g = [0.0; 2];
             for (t, (w, v)) in [(wa, va), (wb, vb)].into_iter().enumerate() {
-                let rho = (v[0] * v[0] + v[1] * v[1]).sqrt();
+                let rho = norm(v);
                 phi += rho;
                 if DERIV {
                     largest = largest.max(rho);
@@ -350,7 +351,7 @@ impl ActiveSet {
             }
             let (j0, j1) = (soft_at[m], soft_at[m + 1]);
             for (c, side) in d.soft[j0..j1].iter().zip(&soft[j0..j1]) {
-                let res = c.h - dot2(c.g, xm);
+                let res = c.h - dot(c.g, xm);
                 match side {
                     SoftState::Satisfied => {}
                     SoftState::Violated => {
@@ -422,7 +423,7 @@ impl ActiveSet {
                 }
             }
             lam = [g[0] + at[0], g[1] + at[1]];
-            self.du[k] = dot2(d.b, lam);
+            self.du[k] = dot(d.b, lam);
         }
     }
 
@@ -447,22 +448,7 @@ impl ActiveSet {
                 if self.tight.is_empty() {
                     return Ok(());
                 }
-                // A guess of tight that the fixed inputs do not meet (typically a constraint
-                // the interior-point start has half active, with every input at its kink) goes
-                // to the side its residual is on; the check then frees what it needs.
-                let mut moved = false;
-                for &j in &self.tight {
-                    let res = Self::soft_residual(d, &self.x, j);
-                    if res.abs() > TIGHT_TOL * (1.0 + d.soft[j].h.abs()) {
-                        self.soft[j] = if res > 0.0 {
-                            SoftState::Violated
-                        } else {
-                            SoftState::Satisfied
-                        };
-                        moved = true;
-                    }
-                }
-                if moved {
+                if self.untighten_unmet(d) {
                     self.evaluated = None;
                     continue;
                 }
@@ -489,37 +475,7 @@ impl ActiveSet {
                 self.evaluate(d)?;
                 return Ok(());
             }
-            // Longest step that keeps every free input in its region and every untight soft
-            // constraint on its side.
-            let mut alpha_max = f64::INFINITY;
-            let mut blocking = Blocking::None;
-            for i in 0..f {
-                let k = self.free[i];
-                let (lo, hi) = region(self.state[k], d.lo[k], d.hi[k]);
-                let (u, du) = (self.u[k], self.step[i]);
-                let a = room(u, du, lo, hi);
-                if a < alpha_max {
-                    alpha_max = a;
-                    blocking = Blocking::Input(k, if du > 0.0 { hi } else { lo });
-                }
-            }
-            for j in 0..d.soft.len() {
-                if self.soft[j] == SoftState::Tight {
-                    continue;
-                }
-                let res = Self::soft_residual(d, &self.x, j);
-                let rate = -self.soft_rate(d, j);
-                // res(α) = res + α·rate must keep its sign.
-                let a = match self.soft[j] {
-                    SoftState::Violated if rate < 0.0 => -res.max(0.0) / rate,
-                    SoftState::Satisfied if rate > 0.0 => (-res).max(0.0) / rate,
-                    _ => f64::INFINITY,
-                };
-                if a < alpha_max {
-                    alpha_max = a;
-                    blocking = Blocking::Soft(j);
-                }
-            }
+            let (alpha_max, blocking) = self.step_bound(d);
             let full = alpha_max.clamp(0.0, 1.0);
             if let Blocking::Input(k, at) = blocking {
                 if full == 0.0 && self.u[k] == at {
@@ -529,98 +485,192 @@ impl ActiveSet {
                     continue;
                 }
             }
-            let mut alpha = full;
-            let tries = if step.decrement <= FULL_STEP_TOL * (1.0 + phi) {
-                1
-            } else {
-                40
+            let bound = StepBound {
+                full,
+                alpha_max,
+                blocking,
             };
-            let mut accepted = false;
-            // The trial point's derivatives are computed with its merit, so that an accepted
-            // step needs no second pass (at an apex only the value is, and `evaluate` declines).
-            let mut with_derivatives = false;
-            let mut value = f64::NAN;
-            for attempt in 0..tries {
-                self.trial.copy_from_slice(&self.u);
-                for i in 0..f {
-                    let k = self.free[i];
-                    self.trial[k] = clamp_region(
-                        self.state[k],
-                        self.u[k] + alpha * self.step[i],
-                        d.lo[k],
-                        d.hi[k],
-                    );
-                }
-                if let Blocking::Input(k, at) = blocking {
-                    if alpha >= full && alpha_max <= 1.0 {
-                        // The blocking input lands on its end exactly (not a rounding away),
-                        // so the point evaluated here is the one the step is fixed at.
-                        self.trial[k] = at;
-                    }
-                }
-                value = Self::merit_with_derivatives(
-                    d,
-                    &self.trial,
-                    &self.soft,
-                    &mut self.trial_x,
-                    &mut self.trial_grad,
-                    &mut self.trial_curv,
+            let (alpha, with_derivatives, value) =
+                self.line_search(d, phi, step.decrement, bound)?;
+            self.take_step(d, alpha, bound, with_derivatives, value);
+        }
+    }
+
+    /// In an all-fixed iterate, sends each tight guess that the fixed inputs do not meet
+    /// (typically a constraint the interior-point start has half active, with every input at
+    /// its kink) to the side its residual is on; the check then frees what it needs. True if
+    /// any moved.
+    fn untighten_unmet(&mut self, d: &Data) -> bool {
+        let mut moved = false;
+        for &j in &self.tight {
+            let res = Self::soft_residual(d, &self.x, j);
+            if res.abs() > TIGHT_TOL * (1.0 + d.soft[j].h.abs()) {
+                self.soft[j] = if res > 0.0 {
+                    SoftState::Violated
+                } else {
+                    SoftState::Satisfied
+                };
+                moved = true;
+            }
+        }
+        moved
+    }
+
+    /// The longest step along `step` that keeps every free input in its region and every
+    /// untight soft constraint on its side, and what blocks it there.
+    fn step_bound(&self, d: &Data) -> (f64, Blocking) {
+        let mut alpha_max = f64::INFINITY;
+        let mut blocking = Blocking::None;
+        for (i, &k) in self.free.iter().enumerate() {
+            let (lo, hi) = region(self.state[k], d.lo[k], d.hi[k]);
+            let (u, du) = (self.u[k], self.step[i]);
+            let a = room(u, du, lo, hi);
+            if a < alpha_max {
+                alpha_max = a;
+                blocking = Blocking::Input(k, if du > 0.0 { hi } else { lo });
+            }
+        }
+        for j in 0..d.soft.len() {
+            if self.soft[j] == SoftState::Tight {
+                continue;
+            }
+            let res = Self::soft_residual(d, &self.x, j);
+            let rate = -self.soft_rate(d, j);
+            // res(α) = res + α·rate must keep its sign.
+            let a = match self.soft[j] {
+                SoftState::Violated if rate < 0.0 => -res.max(0.0) / rate,
+                SoftState::Satisfied if rate > 0.0 => (-res).max(0.0) / rate,
+                _ => f64::INFINITY,
+            };
+            if a < alpha_max {
+                alpha_max = a;
+                blocking = Blocking::Soft(j);
+            }
+        }
+        (alpha_max, blocking)
+    }
+
+    /// The Armijo line search along `step` from φ = `phi` with Newton decrement `decrement`,
+    /// started at the bounded step `bound`: the trial point in
+    /// `trial*`, returned as (α, whether its derivatives were computed, its merit).
+    fn line_search(
+        &mut self,
+        d: &Data,
+        phi: f64,
+        decrement: f64,
+        bound: StepBound,
+    ) -> Result<(f64, bool, f64), Decline> {
+        let f = self.free.len();
+        let StepBound {
+            full,
+            alpha_max,
+            blocking,
+        } = bound;
+        let mut alpha = full;
+        let tries = if decrement <= FULL_STEP_TOL * (1.0 + phi) {
+            1
+        } else {
+            40
+        };
+        let mut accepted = false;
+        // The trial point's derivatives are computed with its merit, so that an accepted
+        // step needs no second pass (at an apex only the value is, and `evaluate` declines).
+        let mut with_derivatives = false;
+        let mut value = f64::NAN;
+        for attempt in 0..tries {
+            self.trial.copy_from_slice(&self.u);
+            for i in 0..f {
+                let k = self.free[i];
+                self.trial[k] = clamp_region(
+                    self.state[k],
+                    self.u[k] + alpha * self.step[i],
+                    d.lo[k],
+                    d.hi[k],
                 );
-                with_derivatives = !value.is_nan();
-                if !with_derivatives {
-                    value = Self::merit(d, &self.trial, &self.soft, &mut self.trial_x);
-                }
-                if !value.is_finite() {
-                    return Err(Decline::NotFinite);
-                }
-                if attempt > 0
-                    && alpha > 0.0
-                    && self.free.iter().all(|&k| self.trial[k] == self.u[k])
-                {
-                    // Backtracked below the rounding of u: accepting would repeat this same
-                    // step until the budget ran out.
-                    return Err(Decline::Budget);
-                }
-                if value <= phi - 1e-4 * alpha * step.decrement || alpha == 0.0 || tries == 1 {
-                    accepted = true;
-                    break;
-                }
-                if attempt + 1 < tries {
-                    alpha *= if with_derivatives && self.tight.is_empty() {
-                        self.backtrack_fraction(d, phi, value, alpha)
-                    } else {
-                        0.5
-                    };
+            }
+            if let Blocking::Input(k, at) = blocking {
+                if alpha >= full && alpha_max <= 1.0 {
+                    // The blocking input lands on its end exactly (not a rounding away),
+                    // so the point evaluated here is the one the step is fixed at.
+                    self.trial[k] = at;
                 }
             }
-            if !accepted {
+            value = Self::merit_with_derivatives(
+                d,
+                &self.trial,
+                &self.soft,
+                &mut self.trial_x,
+                &mut self.trial_grad,
+                &mut self.trial_curv,
+            );
+            with_derivatives = !value.is_nan();
+            if !with_derivatives {
+                value = Self::merit(d, &self.trial, &self.soft, &mut self.trial_x);
+            }
+            if !value.is_finite() {
+                return Err(Decline::NotFinite);
+            }
+            if attempt > 0 && alpha > 0.0 && self.free.iter().all(|&k| self.trial[k] == self.u[k]) {
+                // Backtracked below the rounding of u: accepting would repeat this same
+                // step until the budget ran out.
                 return Err(Decline::Budget);
             }
-            std::mem::swap(&mut self.u, &mut self.trial);
-            std::mem::swap(&mut self.x, &mut self.trial_x);
-            self.evaluated = None;
-            if with_derivatives {
-                std::mem::swap(&mut self.grad_x, &mut self.trial_grad);
-                std::mem::swap(&mut self.curv, &mut self.trial_curv);
-                self.input_gradient(d, &[]);
-                self.evaluated = Some(value);
-                self.du_with_forces = false;
+            if value <= phi - 1e-4 * alpha * decrement || alpha == 0.0 || tries == 1 {
+                accepted = true;
+                break;
             }
-            if alpha >= full && alpha_max <= 1.0 {
-                match blocking {
-                    Blocking::Input(k, at) => {
-                        if self.u[k] != at {
-                            self.evaluated = None;
-                        }
-                        self.u[k] = at;
-                        self.state[k] = fixed_state_at(at, d.lo[k], d.hi[k]);
-                    }
-                    Blocking::Soft(j) => {
-                        self.soft[j] = SoftState::Tight;
+            if attempt + 1 < tries {
+                alpha *= if with_derivatives && self.tight.is_empty() {
+                    self.backtrack_fraction(d, phi, value, alpha)
+                } else {
+                    0.5
+                };
+            }
+        }
+        if !accepted {
+            return Err(Decline::Budget);
+        }
+        Ok((alpha, with_derivatives, value))
+    }
+
+    /// Moves to the accepted trial point of [`Self::line_search`] (α = `alpha`, merit `value`),
+    /// and fixes what blocked a full bounded step.
+    fn take_step(
+        &mut self,
+        d: &Data,
+        alpha: f64,
+        StepBound {
+            full,
+            alpha_max,
+            blocking,
+        }: StepBound,
+        with_derivatives: bool,
+        value: f64,
+    ) {
+        std::mem::swap(&mut self.u, &mut self.trial);
+        std::mem::swap(&mut self.x, &mut self.trial_x);
+        self.evaluated = None;
+        if with_derivatives {
+            std::mem::swap(&mut self.grad_x, &mut self.trial_grad);
+            std::mem::swap(&mut self.curv, &mut self.trial_curv);
+            self.input_gradient(d, &[]);
+            self.evaluated = Some(value);
+            self.du_with_forces = false;
+        }
+        if alpha >= full && alpha_max <= 1.0 {
+            match blocking {
+                Blocking::Input(k, at) => {
+                    if self.u[k] != at {
                         self.evaluated = None;
                     }
-                    Blocking::None => {}
+                    self.u[k] = at;
+                    self.state[k] = fixed_state_at(at, d.lo[k], d.hi[k]);
                 }
+                Blocking::Soft(j) => {
+                    self.soft[j] = SoftState::Tight;
+                    self.evaluated = None;
+                }
+                Blocking::None => {}
             }
         }
     }
@@ -646,7 +696,7 @@ impl ActiveSet {
             d1 += d.r * self.state[k].sign() * dk;
         }
         for (g, dx) in self.trial_grad[..d.n].iter().zip(&self.lq.dx[..d.n]) {
-            d1 += dot2(*g, *dx);
+            d1 += dot(*g, *dx);
         }
         (d0, d1)
     }
@@ -655,7 +705,7 @@ impl ActiveSet {
     /// changes `g·x`.
     fn soft_rate(&self, d: &Data, j: usize) -> f64 {
         let c = &d.soft[j];
-        dot2(c.g, self.lq.dx[c.stage - 1])
+        dot(c.g, self.lq.dx[c.stage - 1])
     }
 
     /// Per stage, the curvature `Q_m = Σ t tᵀ/ρ` of its two norm terms.
@@ -705,7 +755,7 @@ impl ActiveSet {
             let mut cw = DVector::zeros(t);
             for (a, &j) in self.tight.iter().enumerate() {
                 let c = &d.soft[j];
-                cw[a] = -dot2(c.g, self.lq.dx[c.stage - 1]);
+                cw[a] = -dot(c.g, self.lq.dx[c.stage - 1]);
             }
             let zero = vec_take(&mut self.rhs, n);
             let mut y = DMatrix::from_vec(f, t, vec_take(&mut self.cols, f * t));
@@ -718,7 +768,7 @@ impl ActiveSet {
                 }
                 for (a, &ja) in self.tight.iter().enumerate() {
                     let ca = &d.soft[ja];
-                    m[(a, b)] = -dot2(ca.g, self.lq.dx[ca.stage - 1]);
+                    m[(a, b)] = -dot(ca.g, self.lq.dx[ca.stage - 1]);
                 }
             }
             // M is symmetric in exact arithmetic; the Cholesky factor reads one triangle.
@@ -897,6 +947,15 @@ fn pick_changes(candidates: &[Change]) -> [Option<Change>; CHANGES_PER_ROUND] {
         }
     }
     picked
+}
+
+/// The longest step along a Newton direction that stays admissible: `alpha_max`, `full` its
+/// clamp to [0, 1], and what blocks it at `alpha_max`.
+#[derive(Debug, Clone, Copy)]
+struct StepBound {
+    full: f64,
+    alpha_max: f64,
+    blocking: Blocking,
 }
 
 /// What stopped a Newton step short.
@@ -1078,7 +1137,7 @@ mod tests {
         let mut h = DMatrix::<f64>::zeros(f, f);
         for m in 1..=n {
             for &(tv, rho) in &a.curv[m - 1] {
-                let proj: Vec<f64> = (0..f).map(|i| dot2(tv, sens[(m - 1) * f + i])).collect();
+                let proj: Vec<f64> = (0..f).map(|i| dot(tv, sens[(m - 1) * f + i])).collect();
                 for i in 0..f {
                     for j in 0..f {
                         h[(i, j)] += proj[i] * proj[j] / rho;
@@ -1095,7 +1154,7 @@ mod tests {
         for (jj, &j) in a.tight.iter().enumerate() {
             let c = &d.soft[j];
             for i in 0..f {
-                let v = dot2(c.g, sens[(c.stage - 1) * f + i]);
+                let v = dot(c.g, sens[(c.stage - 1) * f + i]);
                 kkt[(f + jj, i)] = v;
                 kkt[(i, f + jj)] = v;
             }

@@ -29,24 +29,25 @@
 //! O(n) on reused buffers (`newton_lq`); only tight soft constraints add a few-row Schur system
 //! (nalgebra's owned matrices, recycled, and a small Cholesky factor).
 
-pub mod active_set;
+mod active_set;
 mod certify;
-pub mod cones;
-pub mod data;
+mod cones;
+mod data;
 mod init;
-pub mod kkt;
+mod kkt;
 mod newton_lq;
-pub mod presolve;
+mod presolve;
 
 use self::active_set::{ActiveSet, Budget, InputState, SoftState};
 use self::cones::{nn_step_length, soc_div_det, soc_prod, soc_step_capped, SocScaling};
-use self::data::{CVec, Data, YVec, V2};
+use self::data::{CVec, Data, YVec};
 use self::kkt::{kkt_residual, Dir, Kkt, Scaling};
 use self::presolve::Presolve;
 use super::{
     finish, invalid_solution, validate, Backend, HorizonProblem, HorizonSolution, HorizonSolver,
     SolveStatus, SolverSettings,
 };
+use crate::algebra::{dot, Vec2};
 
 /// Fraction of the step to the cone boundary that is taken.
 const STEP_FRACTION: f64 = 0.99;
@@ -113,7 +114,7 @@ struct Info {
 
 /// The method of the fast backend that decided a solve.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub enum Method {
+pub(crate) enum Method {
     /// Decided before any iteration (inspection or presolve).
     #[default]
     Inspection,
@@ -131,29 +132,33 @@ pub enum Method {
 #[derive(Debug, Default)]
 struct Certificate {
     y: YVec,
-    nu: Vec<V2>,
+    nu: Vec<Vec2>,
     s: CVec,
     z: CVec,
 }
 
-/// The fast backend. See the module documentation.
+/// The fast backend: a primal-dual interior-point method on the program's conic form with its
+/// KKT systems solved by a Riccati recursion in O(n), and an active-set Newton polish whose
+/// point is accepted only through a primal–dual certificate. Hard state constraints (or a
+/// degenerate input interval) switch it to the homogeneous self-dual embedding, which detects
+/// infeasibility. Reuse one solver for many programs: its buffers only grow.
 #[derive(Debug, Default)]
 pub struct FastSolver {
     settings: SolverSettings,
     /// Enables the reachable-set presolve (on by default; switchable to test that it is exact).
-    pub presolve_enabled: bool,
+    pub(crate) presolve_enabled: bool,
     /// Forces the homogeneous embedding even when the problem is feasible by construction.
-    pub force_homogeneous: bool,
+    pub(crate) force_homogeneous: bool,
     /// Polishes the interior-point iterate with the active-set Newton method ([`active_set`],
     /// accepted only through `certify`) on programs without hard constraints (on by default;
     /// switchable so that the interior-point method can be tested and measured alone).
-    pub active_set_enabled: bool,
+    pub(crate) active_set_enabled: bool,
     /// Lets the plain mode skip the residual evaluation while its iterate is feasible (the
     /// feasible phase of the module docs; on by default, switchable to test that it changes
     /// nothing).
-    pub feasible_phase_enabled: bool,
+    pub(crate) feasible_phase_enabled: bool,
     /// Which method produced the last solution.
-    pub last_method: Method,
+    pub(crate) last_method: Method,
     active: ActiveSet,
     /// The iterate's inputs and structure handed to the polish.
     plan: Vec<f64>,
@@ -161,7 +166,7 @@ pub struct FastSolver {
     plan_soft: Vec<SoftState>,
     plan_tight: Vec<Option<f64>>,
     /// The rollout of a warm start's plan (its soft constraints' sides).
-    plan_x: Vec<V2>,
+    plan_x: Vec<Vec2>,
     /// The certified point's buffers (swapped with the iterate's while it is tested).
     cert: Certificate,
     data: Data,
@@ -171,7 +176,7 @@ pub struct FastSolver {
     hsde: bool,
     // iterate
     y: YVec,
-    nu: Vec<V2>,
+    nu: Vec<Vec2>,
     s: CVec,
     z: CVec,
     tau: f64,
@@ -182,30 +187,30 @@ pub struct FastSolver {
     feasible_phase: bool,
     // residuals
     ry: YVec,
-    rnu: Vec<V2>,
+    rnu: Vec<Vec2>,
     rz: CVec,
     rtau: f64,
     // right-hand sides, directions
     r1: YVec,
-    r2: Vec<V2>,
+    r2: Vec<Vec2>,
     r3: CVec,
     d1: Dir,
     d2: Dir,
     ds: CVec,
     // refinement scratch
     e1: YVec,
-    e2: Vec<V2>,
+    e2: Vec<Vec2>,
     e3: CVec,
     fix: Dir,
     ty: YVec,
     guess: Vec<f64>,
-    reference: Vec<V2>,
+    reference: Vec<Vec2>,
     best_u: Vec<f64>,
     has_best: bool,
     /// KKT refinement steps taken in the last solve (diagnostics).
-    pub last_refinements: u32,
+    pub(crate) last_refinements: u32,
     /// Iterations of the last solve taken in the feasible phase (diagnostics).
-    pub last_feasible_iterations: u32,
+    pub(crate) last_feasible_iterations: u32,
 }
 
 impl FastSolver {
@@ -438,7 +443,7 @@ impl FastSolver {
     /// NT scalings (and λ for the SOCs: on a nonnegative row λ² = s z is all that is needed)
     /// for the current (s, z). False if a point left the interior.
     fn update_scaling(&mut self) -> bool {
-        fn nn2(s: &[V2], z: &[V2], g: &mut [V2], w: &mut [V2]) -> bool {
+        fn nn2(s: &[Vec2], z: &[Vec2], g: &mut [Vec2], w: &mut [Vec2]) -> bool {
             let mut ok = true;
             for (((s, z), g), w) in s.iter().zip(z).zip(g.iter_mut()).zip(w.iter_mut()) {
                 ok &= s[0] > 0.0 && s[1] > 0.0 && z[0] > 0.0 && z[1] > 0.0;
@@ -489,7 +494,7 @@ impl FastSolver {
     fn recover_ds_complementarity(&mut self, factor: f64) {
         let (r3, rz, dz, sc) = (&self.r3, &self.rz, &self.d2.z, &self.sc);
         let ds = &mut self.ds;
-        fn nn2(r3: &[V2], rz: &[V2], dz: &[V2], w: &[V2], f: f64, out: &mut [V2]) {
+        fn nn2(r3: &[Vec2], rz: &[Vec2], dz: &[Vec2], w: &[Vec2], f: f64, out: &mut [Vec2]) {
             for ((((o, r), q), dz), w) in out.iter_mut().zip(r3).zip(rz).zip(dz).zip(w) {
                 *o = [
                     r[0] + f * q[0] - dz[0] * w[0],
@@ -529,7 +534,7 @@ impl FastSolver {
 
     /// `min(cap, largest step keeping s, z (and τ, κ) in their cones)`.
     fn step_length(&self, dtau: f64, dkappa: f64, cap: f64) -> f64 {
-        fn flat(v: &[V2]) -> &[f64] {
+        fn flat(v: &[Vec2]) -> &[f64] {
             v.as_flattened()
         }
         let (s, z, ds, dz) = (&self.s, &self.z, &self.ds, &self.d2.z);
@@ -567,14 +572,14 @@ impl FastSolver {
         // On a nonnegative row λ∘λ = s z.
         #[allow(clippy::too_many_arguments)]
         fn nn2(
-            s: &[V2],
-            z: &[V2],
-            ds: &[V2],
-            dz: &[V2],
-            rz: &[V2],
+            s: &[Vec2],
+            z: &[Vec2],
+            ds: &[Vec2],
+            dz: &[Vec2],
+            rz: &[Vec2],
             smu: f64,
             f: f64,
-            o: &mut [V2],
+            o: &mut [Vec2],
         ) {
             for (((((o, s), z), ds), dz), rz) in o.iter_mut().zip(s).zip(z).zip(ds).zip(dz).zip(rz)
             {
@@ -668,8 +673,127 @@ impl FastSolver {
                 return (SolveStatus::Solved, polish_steps);
             }
         }
-        // Starting inputs: the LQ surrogate, or the warm start when it is at least as good
-        // (a poor guess would cost more iterations than it saves).
+        self.start(warm_u);
+        let deg = self.data.degree() as f64 + if self.hsde { 1.0 } else { 0.0 };
+        let mut mu0 = f64::NAN;
+        let mut iter = 0u32;
+        let mut refine_on = false;
+        let mut prev = Info::default();
+        let mut du_last = f64::INFINITY;
+        let mut du_prev = f64::INFINITY;
+        // The next polish attempt: at the start (no warm start was tried), then at `POLISH_GAP`.
+        let mut next_polish = Some(if warm_tried {
+            POLISH_GAP
+        } else {
+            f64::INFINITY
+        });
+        // Feasible phase (plain mode): the structured start satisfies the linear equations to
+        // rounding, and every step keeps them (exact Riccati directions, ds = M dy). So once the
+        // start is checked, the residuals are held at zero and not evaluated, until the gap
+        // nears the stopping test; from then on they are evaluated every iteration, and their
+        // (rounding-level) drift is corrected by the right-hand sides and checked by the test.
+        let endgame = (tol.0.max(reduced.0), tol.1.max(reduced.1));
+        loop {
+            let (mu, info) = self.measure(deg, iter == 0, endgame);
+            if iter == 0 {
+                mu0 = mu;
+            }
+            if !(mu.is_finite() && info.res_p.is_finite() && info.res_d.is_finite()) {
+                return (
+                    self.failure(SolveStatus::NumericalError),
+                    iter + polish_steps,
+                );
+            }
+            // Input test: the remaining error in u₀ if the last steps keep contracting at the
+            // observed rate, and in any case a last step ≤ 10·tol_input.
+            let rho = (du_last / du_prev).min(0.99);
+            let du_err = du_last * rho / (1.0 - rho);
+            if Self::is_solved(&info, tol, st.tol_feas)
+                && du_err.max(du_last * 0.1) <= st.tol_input
+                && self.hard_ok(st.tol_feas)
+            {
+                self.save_best();
+                return (SolveStatus::Solved, iter + polish_steps);
+            }
+            if info.infeasible {
+                return (SolveStatus::Infeasible, iter + polish_steps);
+            }
+            if self.polish_if_due(info.gap_rel, &mut next_polish, &mut polish_steps) {
+                self.last_method = Method::Polish;
+                return (SolveStatus::Solved, iter + polish_steps);
+            }
+            if Self::is_solved(&info, reduced, st.reduced_tol_feas) {
+                self.save_best();
+            }
+            if iter >= st.max_iterations {
+                return (
+                    self.failure(SolveStatus::MaxIterations),
+                    iter + polish_steps,
+                );
+            }
+            self.last_feasible_iterations += u32::from(self.feasible_phase);
+            if !self.update_scaling() || !self.kkt.factor(&self.data, &self.sc) {
+                return (
+                    self.failure(SolveStatus::NumericalError),
+                    iter + polish_steps,
+                );
+            }
+            iter += 1;
+            // Exact directions shrink the linear residuals every step; growth means the Riccati
+            // solve lost accuracy, so refinement stays on from then on.
+            let grew = |now: f64, before: f64| now > 1e-12 && now > 2.0 * before;
+            if iter > 1 && (grew(info.res_p, prev.res_p) || grew(info.res_d, prev.res_d)) {
+                refine_on = true;
+            }
+            prev = info;
+            // The plain mode needs no refinement: its slack directions satisfy the primal rows
+            // exactly (see `recover_ds`), and the rows the Riccati solve leaves inexact are the
+            // W²-scaled ones whose error only perturbs the centring (measured: same iteration
+            // counts as with refinement, none of its cost).
+            let refine = self.hsde && (refine_on || mu < REFINE_FROM * mu0);
+            match self.predictor_corrector(mu, refine) {
+                Some(du) => {
+                    du_prev = du_last;
+                    du_last = du;
+                }
+                None => {
+                    return (
+                        self.failure(SolveStatus::NumericalError),
+                        iter + polish_steps,
+                    )
+                }
+            }
+        }
+    }
+
+    /// Polishes the iterate (plain mode) when its relative gap `gap_rel` is below the gap of
+    /// the `next` attempt, and moves `next` on; adds the Newton steps to `polish_steps`. True
+    /// if the polished point was certified.
+    fn polish_if_due(
+        &mut self,
+        gap_rel: f64,
+        next: &mut Option<f64>,
+        polish_steps: &mut u32,
+    ) -> bool {
+        let due = next.is_some_and(|gap| gap_rel < gap);
+        if self.hsde || !self.active_set_enabled || !due {
+            return false;
+        }
+        let at_start = *next == Some(f64::INFINITY);
+        *next = at_start.then_some(POLISH_GAP);
+        let left = self.settings.max_iterations.saturating_sub(*polish_steps);
+        let found = self.polish(Self::polish_budget(left), at_start);
+        *polish_steps += self.active.newton_steps;
+        if !found && self.feasible_phase {
+            // The refused certificate left the iterate's residuals evaluated.
+            self.clear_residuals();
+        }
+        found
+    }
+
+    /// The interior-point start: from the LQ surrogate's inputs, or from the warm start when it
+    /// is at least as good (a poor guess would cost more iterations than it saves).
+    fn start(&mut self, warm_u: Option<&[f64]>) {
         let mut guess = std::mem::take(&mut self.guess);
         let have_lq = self.kkt.lq_guess(&self.data, &self.reference, &mut guess);
         let use_warm = match warm_u {
@@ -701,186 +825,105 @@ impl FastSolver {
         if !self.hsde {
             self.kappa = 0.0;
         }
-        let deg = self.data.degree() as f64 + if self.hsde { 1.0 } else { 0.0 };
-        let mut mu0 = f64::NAN;
-        let mut iter = 0u32;
-        let mut refine_on = false;
-        let mut prev = Info::default();
-        let mut du_last = f64::INFINITY;
-        let mut du_prev = f64::INFINITY;
-        // The next polish attempt: at the start (no warm start was tried), then at `POLISH_GAP`.
-        let mut next_polish = Some(if warm_tried {
-            POLISH_GAP
+    }
+
+    /// μ and the convergence measures of the current iterate (barrier degree `deg`). At the
+    /// `first` iterate the feasible phase begins if the start is feasible; it ends (and the
+    /// residuals are evaluated again) once the gap is below `endgame`.
+    fn measure(&mut self, deg: f64, first: bool, endgame: (f64, f64)) -> (f64, Info) {
+        let mut objectives = if self.feasible_phase {
+            self.objectives()
         } else {
-            f64::INFINITY
-        });
-        // Feasible phase (plain mode): the structured start satisfies the linear equations to
-        // rounding, and every step keeps them (exact Riccati directions, ds = M dy). So once the
-        // start is checked, the residuals are held at zero and not evaluated, until the gap
-        // nears the stopping test; from then on they are evaluated every iteration, and their
-        // (rounding-level) drift is corrected by the right-hand sides and checked by the test.
-        let endgame = (tol.0.max(reduced.0), tol.1.max(reduced.1));
-        loop {
-            let mut objectives = if self.feasible_phase {
-                self.objectives()
-            } else {
-                self.residuals()
-            };
-            let mu = (self.s.dot(&self.z) + self.tau * self.kappa) / deg;
-            let mut info = self.info(objectives);
-            if iter == 0 {
-                mu0 = mu;
-                if !self.hsde
-                    && self.feasible_phase_enabled
-                    && info.res_p <= FEASIBLE_START
-                    && info.res_d <= FEASIBLE_START
-                {
-                    self.feasible_phase = true;
-                    self.clear_residuals();
-                }
-            }
-            if self.feasible_phase && (info.gap_abs < endgame.0 || info.gap_rel < endgame.1) {
-                self.feasible_phase = false;
-                objectives = self.residuals();
-                info = self.info(objectives);
-            }
-            if !(mu.is_finite() && info.res_p.is_finite() && info.res_d.is_finite()) {
-                return (
-                    self.failure(SolveStatus::NumericalError),
-                    iter + polish_steps,
-                );
-            }
-            // Input test: the remaining error in u₀ if the last steps keep contracting at the
-            // observed rate, and in any case a last step ≤ 10·tol_input.
-            let rho = (du_last / du_prev).min(0.99);
-            let du_err = du_last * rho / (1.0 - rho);
-            if Self::is_solved(&info, tol, st.tol_feas)
-                && du_err.max(du_last * 0.1) <= st.tol_input
-                && self.hard_ok(st.tol_feas)
-            {
-                self.save_best();
-                return (SolveStatus::Solved, iter + polish_steps);
-            }
-            if info.infeasible {
-                return (SolveStatus::Infeasible, iter + polish_steps);
-            }
-            let due = next_polish.is_some_and(|gap| info.gap_rel < gap);
-            if !self.hsde && self.active_set_enabled && due {
-                let at_start = next_polish == Some(f64::INFINITY);
-                next_polish = at_start.then_some(POLISH_GAP);
-                let left = st.max_iterations.saturating_sub(polish_steps);
-                let found = self.polish(Self::polish_budget(left), at_start);
-                polish_steps += self.active.newton_steps;
-                if found {
-                    self.last_method = Method::Polish;
-                    return (SolveStatus::Solved, iter + polish_steps);
-                }
-                if self.feasible_phase {
-                    // The refused certificate left the iterate's residuals evaluated.
-                    self.clear_residuals();
-                }
-            }
-            if Self::is_solved(&info, reduced, st.reduced_tol_feas) {
-                self.save_best();
-            }
-            if iter >= st.max_iterations {
-                return (
-                    self.failure(SolveStatus::MaxIterations),
-                    iter + polish_steps,
-                );
-            }
-            self.last_feasible_iterations += u32::from(self.feasible_phase);
-            if !self.update_scaling() || !self.kkt.factor(&self.data, &self.sc) {
-                return (
-                    self.failure(SolveStatus::NumericalError),
-                    iter + polish_steps,
-                );
-            }
-            iter += 1;
-            // Exact directions shrink the linear residuals every step; growth means the Riccati
-            // solve lost accuracy, so refinement stays on from then on.
-            let grew = |now: f64, before: f64| now > 1e-12 && now > 2.0 * before;
-            if iter > 1 && (grew(info.res_p, prev.res_p) || grew(info.res_d, prev.res_d)) {
-                refine_on = true;
-            }
-            prev = info;
-            // The plain mode needs no refinement: its slack directions satisfy the primal rows
-            // exactly (see `recover_ds`), and the rows the Riccati solve leaves inexact are the
-            // W²-scaled ones whose error only perturbs the centring (measured: same iteration
-            // counts as with refinement, none of its cost).
-            let refine = self.hsde && (refine_on || mu < REFINE_FROM * mu0);
-
-            let mut d1_den = 0.0;
-            if self.hsde {
-                // Direction of the τ column: K d1 = (c, e, f).
-                self.data.fill_c(&mut self.r1);
-                self.r2.copy_from_slice(&self.data.e);
-                self.data.fill_f(&mut self.r3);
-                self.kkt_solve(true, refine);
-                let d = &self.data;
-                d1_den = d.dot_c(&self.d1.y) - d.dot_e(&self.d1.nu) - d.dot_f(&self.d1.z);
-            }
-
-            // Predictor (affine scaling): σ = 0, W(λ\(−λ∘λ)) = −s.
-            self.linear_rhs(1.0);
-            self.r3.copy_from(&self.s);
-            if !self.feasible_phase {
-                self.r3.axpy(1.0, &self.rz);
-            }
-            self.r3.scale(-1.0);
-            // Refined too: although it only sets σ and the second-order term, skipping it was
-            // measured to cost iterations and accuracy on hard instances.
-            self.kkt_solve(false, refine);
-            let (dtau_a, dkappa_a) = if self.hsde {
-                self.tau_step(1.0, -self.tau * self.kappa, d1_den)
-            } else {
-                (0.0, 0.0)
-            };
-            self.recover_ds(1.0);
-            let alpha_a = self.step_length(dtau_a, dkappa_a, 1.0);
-            let sigma = (1.0 - alpha_a).powi(3).clamp(0.0, 1.0);
-
-            // Corrector.
-            self.corrector_rhs(sigma, mu);
-            let factor = 1.0 - sigma;
-            self.linear_rhs(factor);
-            self.kkt_solve(false, refine);
-            let (dtau, dkappa) = if self.hsde {
-                let target = -self.tau * self.kappa - dtau_a * dkappa_a + sigma * mu;
-                self.tau_step(factor, target, d1_den)
-            } else {
-                (0.0, 0.0)
-            };
-            self.recover_ds(factor);
-            let alpha =
-                (STEP_FRACTION * self.step_length(dtau, dkappa, 1.0 / STEP_FRACTION)).min(1.0);
-            if alpha <= 1e-10 || alpha.is_nan() {
-                return (
-                    self.failure(SolveStatus::NumericalError),
-                    iter + polish_steps,
-                );
-            }
-            let (tau_old, tau_new) = (
-                self.tau,
-                self.tau + if self.hsde { alpha * dtau } else { 0.0 },
-            );
-            // Only the first input is applied by a receding-horizon controller; later ones are
-            // often poorly determined (flat objective) and would stall the test.
-            let (u, du) = (self.y.u[0], self.d2.y.u[0]);
-            du_prev = du_last;
-            du_last = ((u + alpha * du) / tau_new - u / tau_old).abs();
-            self.y.axpy(alpha, &self.d2.y);
-            for (v, dv) in self.nu.iter_mut().zip(&self.d2.nu) {
-                v[0] += alpha * dv[0];
-                v[1] += alpha * dv[1];
-            }
-            self.z.axpy(alpha, &self.d2.z);
-            self.s.axpy(alpha, &self.ds);
-            if self.hsde {
-                self.tau += alpha * dtau;
-                self.kappa += alpha * dkappa;
-            }
+            self.residuals()
+        };
+        let mu = (self.s.dot(&self.z) + self.tau * self.kappa) / deg;
+        let mut info = self.info(objectives);
+        if first
+            && !self.hsde
+            && self.feasible_phase_enabled
+            && info.res_p <= FEASIBLE_START
+            && info.res_d <= FEASIBLE_START
+        {
+            self.feasible_phase = true;
+            self.clear_residuals();
         }
+        if self.feasible_phase && (info.gap_abs < endgame.0 || info.gap_rel < endgame.1) {
+            self.feasible_phase = false;
+            objectives = self.residuals();
+            info = self.info(objectives);
+        }
+        (mu, info)
+    }
+
+    /// One Mehrotra predictor–corrector step from the factorised KKT system: returns the change
+    /// of the first input (the one a controller applies), or `None` if the step collapsed.
+    fn predictor_corrector(&mut self, mu: f64, refine: bool) -> Option<f64> {
+        let mut d1_den = 0.0;
+        if self.hsde {
+            // Direction of the τ column: K d1 = (c, e, f).
+            self.data.fill_c(&mut self.r1);
+            self.r2.copy_from_slice(&self.data.e);
+            self.data.fill_f(&mut self.r3);
+            self.kkt_solve(true, refine);
+            let d = &self.data;
+            d1_den = d.dot_c(&self.d1.y) - d.dot_e(&self.d1.nu) - d.dot_f(&self.d1.z);
+        }
+
+        // Predictor (affine scaling): σ = 0, W(λ\(−λ∘λ)) = −s.
+        self.linear_rhs(1.0);
+        self.r3.copy_from(&self.s);
+        if !self.feasible_phase {
+            self.r3.axpy(1.0, &self.rz);
+        }
+        self.r3.scale(-1.0);
+        // Refined too: although it only sets σ and the second-order term, skipping it was
+        // measured to cost iterations and accuracy on hard instances.
+        self.kkt_solve(false, refine);
+        let (dtau_a, dkappa_a) = if self.hsde {
+            self.tau_step(1.0, -self.tau * self.kappa, d1_den)
+        } else {
+            (0.0, 0.0)
+        };
+        self.recover_ds(1.0);
+        let alpha_a = self.step_length(dtau_a, dkappa_a, 1.0);
+        let sigma = (1.0 - alpha_a).powi(3).clamp(0.0, 1.0);
+
+        // Corrector.
+        self.corrector_rhs(sigma, mu);
+        let factor = 1.0 - sigma;
+        self.linear_rhs(factor);
+        self.kkt_solve(false, refine);
+        let (dtau, dkappa) = if self.hsde {
+            let target = -self.tau * self.kappa - dtau_a * dkappa_a + sigma * mu;
+            self.tau_step(factor, target, d1_den)
+        } else {
+            (0.0, 0.0)
+        };
+        self.recover_ds(factor);
+        let alpha = (STEP_FRACTION * self.step_length(dtau, dkappa, 1.0 / STEP_FRACTION)).min(1.0);
+        if alpha <= 1e-10 || alpha.is_nan() {
+            return None;
+        }
+        let (tau_old, tau_new) = (
+            self.tau,
+            self.tau + if self.hsde { alpha * dtau } else { 0.0 },
+        );
+        // Only the first input is applied by a receding-horizon controller; later ones are
+        // often poorly determined (flat objective) and would stall the test.
+        let (u, du) = (self.y.u[0], self.d2.y.u[0]);
+        let du_step = ((u + alpha * du) / tau_new - u / tau_old).abs();
+        self.y.axpy(alpha, &self.d2.y);
+        for (v, dv) in self.nu.iter_mut().zip(&self.d2.nu) {
+            v[0] += alpha * dv[0];
+            v[1] += alpha * dv[1];
+        }
+        self.z.axpy(alpha, &self.d2.z);
+        self.s.axpy(alpha, &self.ds);
+        if self.hsde {
+            self.tau += alpha * dtau;
+            self.kappa += alpha * dkappa;
+        }
+        Some(du_step)
     }
 
     /// `POLISH_BUDGET` with at most `left` Newton steps. The Newton steps of all attempts count
@@ -986,7 +1029,7 @@ impl FastSolver {
         }
         self.plan_soft.clear();
         for c in &d.soft {
-            let res = c.h - data::dot2(c.g, self.plan_x[c.stage - 1]);
+            let res = c.h - dot(c.g, self.plan_x[c.stage - 1]);
             let tight = WARM_TIGHT * (1.0 + c.h.abs());
             self.plan_soft.push(if res > tight {
                 SoftState::Violated
@@ -1039,7 +1082,7 @@ impl FastSolver {
             x = d.next_state(m - 1, x, u);
             while j < d.hard.len() && d.hard[j].stage == m {
                 let c = &d.hard[j];
-                if c.h - data::dot2(c.g, x) > 5.0 * tol * (1.0 + 1e-3 * c.h.abs()) {
+                if c.h - dot(c.g, x) > 5.0 * tol * (1.0 + 1e-3 * c.h.abs()) {
                     return false;
                 }
                 j += 1;

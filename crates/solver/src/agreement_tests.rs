@@ -7,9 +7,14 @@
 //! non-zero slacks) and, in a third of the instances, hard constraints that a known admissible
 //! trajectory satisfies (some with zero margin, i.e. active). The shares of instances with active
 //! input bounds, non-zero slacks and active hard constraints are printed and asserted.
+//!
+//! A unit-test module rather than an integration test because some tests switch the fast
+//! backend's parts (presolve, embedding, polish, feasible phase) and read which method decided a
+//! solve, which are crate-private.
 
-use heavyhaul::solver::fast::Method;
-use heavyhaul::solver::{
+use crate::algebra::{Mat2, Vec2};
+use crate::fast::Method;
+use crate::{
     evaluate_objective, instances, max_constraint_violation, new_solver, rollout, Backend,
     FastSolver, HorizonProblem, HorizonSolution, HorizonSolver, SolveStatus, SolverSettings,
     StateConstraint,
@@ -25,7 +30,7 @@ fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
 }
 
 /// Spectral radius of a 2×2 matrix.
-fn spectral_radius(a: &[[f64; 2]; 2]) -> f64 {
+fn spectral_radius(a: &Mat2) -> f64 {
     let tr = a[0][0] + a[1][1];
     let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
     let disc = 0.25 * tr * tr - det;
@@ -39,7 +44,7 @@ fn spectral_radius(a: &[[f64; 2]; 2]) -> f64 {
 /// Dynamics near the train model, or (sometimes) a random one with spectral radius ≤ 1.02:
 /// strongly unstable dynamics blow the states up by orders of magnitude over 40 stages, which
 /// says nothing about this controller and only measures floating-point limits.
-fn random_dynamics(rng: &mut ChaCha8Rng) -> ([[f64; 2]; 2], [f64; 2]) {
+fn random_dynamics(rng: &mut ChaCha8Rng) -> (Mat2, Vec2) {
     if rng.random_bool(0.8) {
         let dt = uniform(rng, 0.3, 0.7);
         let a = [[1.0, dt], [0.0, uniform(rng, 0.99, 1.0)]];
@@ -67,7 +72,7 @@ fn random_dynamics(rng: &mut ChaCha8Rng) -> ([[f64; 2]; 2], [f64; 2]) {
     }
 }
 
-fn random_weight(rng: &mut ChaCha8Rng, scale: f64) -> [[f64; 2]; 2] {
+fn random_weight(rng: &mut ChaCha8Rng, scale: f64) -> Mat2 {
     let mut m = [[0.0; 2]; 2];
     for (i, row) in m.iter_mut().enumerate() {
         for (j, v) in row.iter_mut().enumerate() {
@@ -82,7 +87,7 @@ fn random_weight(rng: &mut ChaCha8Rng, scale: f64) -> [[f64; 2]; 2] {
 }
 
 /// General symmetric positive-definite P = L Lᵀ + εI.
-fn random_spd(rng: &mut ChaCha8Rng) -> [[f64; 2]; 2] {
+fn random_spd(rng: &mut ChaCha8Rng) -> Mat2 {
     let l00 = uniform(rng, 0.5, 3.0);
     let l10 = uniform(rng, -2.0, 2.0);
     let l11 = uniform(rng, 0.5, 3.0);
@@ -104,7 +109,7 @@ fn admissible_inputs(rng: &mut ChaCha8Rng, lo: &[f64], hi: &[f64]) -> Vec<f64> {
     u
 }
 
-fn random_direction(rng: &mut ChaCha8Rng) -> [f64; 2] {
+fn random_direction(rng: &mut ChaCha8Rng) -> Vec2 {
     match rng.random_range(0..4) {
         0 => [1.0, 0.0],
         1 => [0.0, 1.0],
@@ -122,10 +127,10 @@ fn random_instance(rng: &mut ChaCha8Rng) -> HorizonProblem {
     let wide = rng.random_bool(0.2);
     let (sx, sv) = if wide { (10.0, 1.0) } else { (5.0, 0.5) };
     let x0 = [uniform(rng, -sx, sx), uniform(rng, -sv, sv)];
-    let affine: Vec<[f64; 2]> = (0..n)
+    let affine: Vec<Vec2> = (0..n)
         .map(|_| [uniform(rng, -0.02, 0.02), uniform(rng, -0.05, 0.05)])
         .collect();
-    let reference: Vec<[f64; 2]> = (0..=n)
+    let reference: Vec<Vec2> = (0..=n)
         .map(|_| [uniform(rng, -sx, sx), uniform(rng, -sv, sv)])
         .collect();
     // Input box: usually around 0, sometimes narrow (active), sometimes excluding 0.
@@ -232,7 +237,7 @@ fn random_instance(rng: &mut ChaCha8Rng) -> HorizonProblem {
 
 /// Range of `g·x_m` over all admissible input sequences (inputs independent in their boxes):
 /// `g·x_m(mid) ± Σ_k |g A^{m−1−k} B| (hi_k − lo_k)/2`.
-fn reach_range(p: &HorizonProblem, g: [f64; 2], m: usize) -> (f64, f64) {
+fn reach_range(p: &HorizonProblem, g: Vec2, m: usize) -> (f64, f64) {
     let mid: Vec<f64> = (0..p.horizon)
         .map(|k| 0.5 * (p.u_lo[k] + p.u_hi[k]))
         .collect();
@@ -700,146 +705,10 @@ fn typical_instances_agree_and_solver_objects_are_reusable() {
 }
 
 #[test]
-fn warm_start_gives_the_same_solution() {
-    let mut warm = new_solver(Backend::Fast, &SolverSettings::default());
-    let cold_settings = SolverSettings {
-        warm_start: false,
-        ..SolverSettings::default()
-    };
-    let mut cold = new_solver(Backend::Fast, &cold_settings);
-    for seed in 0..20 {
-        let p = instances::typical(seed, 40);
-        let first = cold.solve(&p, None);
-        // Next step: shifted plan as the guess for a slightly different problem.
-        let mut q = instances::typical(seed, 40);
-        q.x0 = first.x[1];
-        let mut guess = first.clone();
-        guess.u.rotate_left(1);
-        let a = warm.solve(&q, Some(&guess));
-        let b = cold.solve(&q, None);
-        assert_eq!(a.status, SolveStatus::Solved);
-        assert!((a.objective - b.objective).abs() <= 1e-7 * b.objective.abs().max(1.0));
-        assert!((a.u[0] - b.u[0]).abs() <= 1e-6);
-    }
-}
-
-fn bad_problems() -> Vec<(&'static str, HorizonProblem)> {
-    let base = instances::typical(3, 5);
-    let mut v = Vec::new();
-    let mut p = base.clone();
-    p.x0[1] = f64::NAN;
-    v.push(("NaN x0", p));
-    let mut p = base.clone();
-    p.a[0][1] = f64::INFINITY;
-    v.push(("infinite A", p));
-    let mut p = base.clone();
-    p.affine.pop();
-    v.push(("short affine", p));
-    let mut p = base.clone();
-    p.reference.push([0.0; 2]);
-    v.push(("long reference", p));
-    let mut p = base.clone();
-    p.u_hi.truncate(2);
-    v.push(("short u_hi", p));
-    let mut p = base.clone();
-    p.soft[0].stage = 99;
-    v.push(("stage out of range", p));
-    let mut p = base.clone();
-    p.hard.push(StateConstraint {
-        stage: 0,
-        g: [1.0, 0.0],
-        h: 0.0,
-    });
-    v.push(("stage 0", p));
-    let mut p = base.clone();
-    p.soft[1].h = f64::NAN;
-    v.push(("NaN h", p));
-    let mut p = base.clone();
-    p.slack_weight = -1.0;
-    v.push(("negative slack weight", p));
-    let mut p = base.clone();
-    p.horizon = 0;
-    v.push(("zero horizon", p));
-    let mut p = base.clone();
-    p.u_lo[1] = f64::NEG_INFINITY;
-    v.push(("infinite bound", p));
-    let mut p = base;
-    p.r = f64::NAN;
-    v.push(("NaN r", p));
-    v
-}
-
-#[test]
-fn bad_data_gives_an_error_status_not_a_panic() {
-    for backend in [Backend::Fast, Backend::Clarabel] {
-        let mut s = new_solver(backend, &SolverSettings::default());
-        for (what, p) in bad_problems() {
-            assert!(heavyhaul::solver::validate(&p).is_err(), "{what} validates");
-            let sol = s.solve(&p, None);
-            assert_eq!(
-                sol.status,
-                SolveStatus::NumericalError,
-                "{backend} on {what}"
-            );
-            assert!(!sol.status.is_usable());
-            assert!(sol.u.iter().all(|v| v.is_finite()), "{backend} on {what}");
-            assert!(!sol.objective.is_nan());
-            // The checkers do not panic on bad data either.
-            assert!(!max_constraint_violation(&p, &sol).is_nan());
-            assert!(!evaluate_objective(&p, &sol.u, &sol.slack).is_nan());
-        }
-        // A good problem after bad ones still solves (no poisoned state).
-        let p = instances::typical(3, 5);
-        assert_eq!(s.solve(&p, None).status, SolveStatus::Solved);
-        // A warm start of the wrong length is ignored, not trusted.
-        let mut w = s.solve(&p, None);
-        w.u.truncate(2);
-        assert_eq!(s.solve(&p, Some(&w)).status, SolveStatus::Solved);
-    }
-    assert_eq!(
-        evaluate_objective(&instances::typical(1, 5), &[0.0; 3], &[]),
-        f64::INFINITY
-    );
-}
-
-#[test]
-fn iteration_limit_is_reported() {
-    for backend in [Backend::Fast, Backend::Clarabel] {
-        let settings = SolverSettings {
-            max_iterations: 2,
-            ..SolverSettings::default()
-        };
-        let mut s = new_solver(backend, &settings);
-        let p = instances::typical(4, 40);
-        let sol = s.solve(&p, None);
-        assert_eq!(sol.status, SolveStatus::MaxIterations, "{backend}");
-        assert!(sol.u.iter().all(|v| v.is_finite()));
-        assert!(
-            max_constraint_violation(&p, &sol) <= 1e-12,
-            "inputs are clamped into bounds"
-        );
-    }
-}
-
-#[test]
-fn backend_names_round_trip() {
-    for b in [Backend::Clarabel, Backend::Fast] {
-        assert_eq!(b.to_string().parse::<Backend>().unwrap(), b);
-        let json = serde_json::to_string(&b).unwrap();
-        assert_eq!(json, format!("\"{b}\""));
-        assert_eq!(serde_json::from_str::<Backend>(&json).unwrap(), b);
-    }
-    assert!("gurobi".parse::<Backend>().is_err());
-    let s: SolverSettings = serde_json::from_str("{\"max_iterations\": 7}").unwrap();
-    assert_eq!(s.max_iterations, 7);
-    assert_eq!(s.tol_gap_rel, SolverSettings::default().tol_gap_rel);
-}
-
-#[test]
 fn clarabel_data_updates_match_rebuilds() {
     // Same structure (horizon, R ≠ 0, constraint stages) ⇒ the Clarabel object is updated in
     // place rather than rebuilt; the answers must be those of a fresh object.
-    use heavyhaul::solver::ClarabelSolver;
+    use crate::ClarabelSolver;
     let settings = reference_settings();
     let mut reused = ClarabelSolver::new(settings.clone());
     for seed in 0..12 {
