@@ -21,7 +21,7 @@ use crate::control::tube::Tube;
 use crate::error::{Error, Result};
 use crate::plant::{Plant, TrainState};
 use crate::scenario::{FaultSettings, Scenario};
-use crate::solver::problem::{Mat2, Vec2};
+use crate::solver::{Mat2, Vec2};
 use crate::train::grade_map::GradeForceMap;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

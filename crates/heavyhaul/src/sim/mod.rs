@@ -107,8 +107,8 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
 }
 
 /// The name of a solve status in the rows and events.
-pub fn status_name(s: crate::solver::problem::SolveStatus) -> &'static str {
-    use crate::solver::problem::SolveStatus::*;
+pub fn status_name(s: crate::solver::SolveStatus) -> &'static str {
+    use crate::solver::SolveStatus::*;
     match s {
         Solved => "solved",
         AlmostSolved => "almost_solved",

@@ -10,7 +10,7 @@ use crate::control::plan::{LeaderPlan, NominalTrajectory};
 use crate::error::Result;
 use crate::plant::TrainState;
 use crate::scenario::Scenario;
-use crate::solver::problem::Vec2;
+use crate::solver::Vec2;
 use crate::train::grade_map::GradeForceMap;
 use rayon::prelude::*;
 use std::sync::Arc;
