@@ -457,6 +457,45 @@ fn compare(p: &HorizonProblem, f: &HorizonSolution, c: &HorizonSolution) -> Outc
     Outcome::Disagree(format!("|Δu0| = {du0:.2e}"))
 }
 
+/// Prints what [`fast_agrees_with_clarabel_on_random_instances`] saw: the shares of the instance
+/// features, the mean iterations `(cold, warm)`, the worst `(objective, |Δu0|, violation)` and
+/// the exclusions `(non-unique, reference short, reference loose, fast AlmostSolved)`.
+fn print_summary(
+    shares: &Shares,
+    (fast_iters, warm_iters): (u64, u64),
+    (worst_obj, worst_u0, worst_viol): (f64, f64, f64),
+    (flat, reference_limited, reference_loose, fast_almost): (usize, usize, usize, usize),
+) {
+    let pct = |k: usize| 100.0 * k as f64 / shares.total.max(1) as f64;
+    println!(
+        "{} feasible instances (n=1: {}, n=5: {}, n=40: {}); fast path {:.1} iterations on average",
+        shares.total,
+        shares.by_horizon[0],
+        shares.by_horizon[1],
+        shares.by_horizon[2],
+        fast_iters as f64 / shares.total.max(1) as f64
+    );
+    println!(
+        "active input bound: {:.1}%, non-zero slack: {:.1}%, hard constraints: {:.1}% (active in {:.1}%), some u = 0: {:.1}%",
+        pct(shares.active_bounds),
+        pct(shares.nonzero_slack),
+        pct(shares.with_hard),
+        pct(shares.active_hard),
+        pct(shares.kink_zero)
+    );
+    println!(
+        "warm-started (shifted reference plan): {:.1} iterations on average",
+        warm_iters as f64 / shares.total.max(1) as f64
+    );
+    println!(
+        "worst relative objective difference {worst_obj:.2e}, worst |Δu0| {worst_u0:.2e}, worst fast violation {worst_viol:.2e}"
+    );
+    println!(
+        "excluded from the u0 check: non-unique {flat}, reference short of the minimiser {reference_limited}; \
+         reference at default tolerance {reference_loose}; fast AlmostSolved {fast_almost}"
+    );
+}
+
 #[test]
 fn fast_agrees_with_clarabel_on_random_instances() {
     let mut rng = ChaCha8Rng::seed_from_u64(0x5EED_CAFE);
@@ -545,34 +584,13 @@ fn fast_agrees_with_clarabel_on_random_instances() {
             }
         }
     }
+    print_summary(
+        &shares,
+        (fast_iters, warm_iters),
+        (worst_obj, worst_u0, worst_viol),
+        (flat, reference_limited, reference_loose, fast_almost),
+    );
     let pct = |k: usize| 100.0 * k as f64 / shares.total.max(1) as f64;
-    println!(
-        "{} feasible instances (n=1: {}, n=5: {}, n=40: {}); fast path {:.1} iterations on average",
-        shares.total,
-        shares.by_horizon[0],
-        shares.by_horizon[1],
-        shares.by_horizon[2],
-        fast_iters as f64 / shares.total.max(1) as f64
-    );
-    println!(
-        "active input bound: {:.1}%, non-zero slack: {:.1}%, hard constraints: {:.1}% (active in {:.1}%), some u = 0: {:.1}%",
-        pct(shares.active_bounds),
-        pct(shares.nonzero_slack),
-        pct(shares.with_hard),
-        pct(shares.active_hard),
-        pct(shares.kink_zero)
-    );
-    println!(
-        "warm-started (shifted reference plan): {:.1} iterations on average",
-        warm_iters as f64 / shares.total.max(1) as f64
-    );
-    println!(
-        "worst relative objective difference {worst_obj:.2e}, worst |Δu0| {worst_u0:.2e}, worst fast violation {worst_viol:.2e}"
-    );
-    println!(
-        "excluded from the u0 check: non-unique {flat}, reference short of the minimiser {reference_limited}; \
-         reference at default tolerance {reference_loose}; fast AlmostSolved {fast_almost}"
-    );
     assert!(
         failures.is_empty(),
         "{} disagreements:\n{}",
