@@ -72,7 +72,9 @@ pub fn eta(p: &EtaProblem) -> f64 {
     worst
 }
 
-/// The adhesion-induced disturbance w_μ = u_act − u_0 of a commanded input (eqs. 15–17).
+/// The adhesion-induced disturbance w_μ = u_act − u_0 of a commanded input (eqs. 15–17): the
+/// brute-force reference the bound η is tested against.
+#[cfg(test)]
 pub fn adhesion_disturbance(
     loco: &Locomotive,
     u_commanded: f64,

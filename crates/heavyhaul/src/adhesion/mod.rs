@@ -5,7 +5,7 @@
 
 pub mod characteristics;
 pub mod curve;
-pub mod disturbance_bound;
+pub(crate) mod disturbance_bound;
 pub mod limits;
 pub mod summary;
 

@@ -53,7 +53,9 @@ pub fn solve_dare(a: &Mat2, b: Vec2, q: &Mat2, r: f64) -> Result<Mat2, Error> {
     Ok(p)
 }
 
-/// The Riccati recursion P ← AᵀPA − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q from P = Q (slow, simple).
+/// The Riccati recursion P ← AᵀPA − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q from P = Q (slow, simple): the
+/// reference the doubling solver is tested against.
+#[cfg(test)]
 pub fn riccati_recursion(a: &Mat2, b: Vec2, q: &Mat2, r: f64, iterations: usize) -> Mat2 {
     let (am, bv, qm) = (to_matrix2(a), to_vector2(b), to_matrix2(q));
     let mut p = qm;

@@ -135,6 +135,21 @@ pub struct FollowerCommand {
     pub fallback: Option<Fallback>,
 }
 
+impl FollowerCommand {
+    /// A command of a controller without a nominal model, a broadcast or a solver: it applies
+    /// `u_mps2` and its nominal state is the measured one.
+    pub fn direct(u_mps2: f64, state: Vec2) -> Self {
+        FollowerCommand {
+            u_commanded: u_mps2,
+            u_nominal: u_mps2,
+            nominal_state: state,
+            broadcast: None,
+            solve: None,
+            fallback: None,
+        }
+    }
+}
+
 /// What happened over the step, for controllers that propagate a nominal model.
 #[derive(Debug, Clone, Copy)]
 pub struct Realized {
@@ -146,8 +161,10 @@ pub struct Realized {
     pub grade_accel_mps2: f64,
 }
 
+/// A follower's controller: what [`ClosedLoop`](crate::sim::ClosedLoop) asks of each follower
+/// every step. Implement it to plug a new controller into the closed loop
+/// ([`ClosedLoop::with_followers`](crate::sim::ClosedLoop::with_followers)).
 pub trait FollowerController: Send {
-    fn kind(&self) -> ControllerKind;
     /// The error tube this controller guarantees (zero for controllers without one).
     fn tube(&self) -> Tube;
     fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand>;

@@ -1,22 +1,29 @@
 //! Controllers: offline design ([`design`]: model, tube, terminal ingredients), the leader's
-//! planner, the per-step cone programs ([`horizon`], [`predictive`]) and the three follower
+//! planner, the per-step cone programs (`horizon`, `predictive`) and the three follower
 //! controllers behind one interface ([`follower::FollowerController`]).
 
-pub mod dare;
+pub(crate) mod dare;
 pub mod design;
 pub mod follower;
-pub mod horizon;
-pub mod leader;
-pub mod model;
-pub mod mpc;
+pub(crate) mod horizon;
+pub(crate) mod leader;
+pub(crate) mod model;
+pub(crate) mod mpc;
 pub mod physics;
-pub mod pid;
+pub(crate) mod pid;
 pub mod plan;
-pub mod predictive;
+pub(crate) mod predictive;
 pub mod tube;
-pub mod tube_mpc;
+pub(crate) mod tube_mpc;
 
-pub use follower::{ControllerKind, FollowerController};
+pub use design::ControlDesign;
+pub use follower::{
+    ControllerKind, Fallback, FollowerCommand, FollowerController, FollowerObservation,
+    FollowerOptions, Realized, SolveRecord,
+};
+pub use physics::Physics;
+pub use plan::{LeaderPlan, NominalTrajectory};
+pub use tube::Tube;
 
 use crate::scenario::Scenario;
 

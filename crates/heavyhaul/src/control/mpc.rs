@@ -2,7 +2,7 @@
 //! Tube-MPC, but no tube and no tightening; it restarts from the measured state every step and
 //! applies its first input directly.
 
-use super::follower::{ControllerKind, FollowerCommand, FollowerController, FollowerObservation};
+use super::follower::{FollowerCommand, FollowerController, FollowerObservation};
 use super::physics::Physics;
 use super::predictive::PredictiveEngine;
 use super::tube::Tube;
@@ -30,9 +30,6 @@ impl StandardMpc {
 }
 
 impl FollowerController for StandardMpc {
-    fn kind(&self) -> ControllerKind {
-        ControllerKind::Mpc
-    }
     fn tube(&self) -> Tube {
         Tube::none(self.horizon)
     }

@@ -4,7 +4,7 @@
 //! output clamped to [−0.1, 0.1] m/s² and to the adhesion limits, with conditional integration
 //! against wind-up.
 
-use super::follower::{ControllerKind, FollowerCommand, FollowerController, FollowerObservation};
+use super::follower::{FollowerCommand, FollowerController, FollowerObservation};
 use super::physics::Physics;
 use super::tube::Tube;
 use crate::error::Result;
@@ -27,9 +27,6 @@ impl Pid {
 }
 
 impl FollowerController for Pid {
-    fn kind(&self) -> ControllerKind {
-        ControllerKind::Pid
-    }
     fn tube(&self) -> Tube {
         Tube::none(self.horizon)
     }

@@ -3,9 +3,7 @@
 //! solved from it under the tightened sets (33)–(34); the applied input adds the ancillary
 //! feedback u = ū + K_tube·(x − x̄) (31), K_tube = [0, k_tube].
 
-use super::follower::{
-    ControllerKind, FollowerCommand, FollowerController, FollowerObservation, Realized,
-};
+use super::follower::{FollowerCommand, FollowerController, FollowerObservation, Realized};
 use super::physics::Physics;
 use super::predictive::PredictiveEngine;
 use super::tube::Tube;
@@ -40,9 +38,6 @@ impl TubeMpc {
 }
 
 impl FollowerController for TubeMpc {
-    fn kind(&self) -> ControllerKind {
-        ControllerKind::TubeMpc
-    }
     fn tube(&self) -> Tube {
         self.tube
     }

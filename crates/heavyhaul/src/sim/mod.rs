@@ -5,14 +5,14 @@
 //! the loop stepped by hand; [`run`] steps it to the end.
 
 mod closed_loop;
-pub mod comms;
-pub mod disturbance;
+pub(crate) mod comms;
+pub(crate) mod disturbance;
 pub mod events;
 mod lockstep;
 mod overrides;
 mod pool;
 pub mod record;
-pub mod safety;
+pub(crate) mod safety;
 
 pub use closed_loop::{ClosedLoop, StepRecord};
 pub use events::{EdgeTrigger, Event, EventKind};

@@ -9,17 +9,6 @@ pub const SPEED_TOLERANCE_MPS: f64 = 1e-6;
 pub const FORCE_TOLERANCE_N: f64 = 1e-3;
 pub const INPUT_TOLERANCE_MPS2: f64 = 1e-9;
 
-/// Checks of one train at one step.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct SafetyCheck {
-    pub gap_m: f64,
-    pub safety_spacing_m: f64,
-    pub spacing_violation: bool,
-    pub speed_limit_violation: bool,
-    /// The commanded input left U(μ0, v), or the applied force exceeded the actual limits.
-    pub actuator_violation: bool,
-}
-
 /// Spacing of a follower against its predecessor (head positions, speeds).
 pub fn spacing(phys: &Physics, prev: (f64, f64), own: (f64, f64)) -> (f64, f64) {
     let gap = prev.0 - own.0 - phys.scenario.train.length_m();
