@@ -3,6 +3,7 @@
 //! (Table 7), and the counts of safety, actuator and solver events.
 
 use crate::adhesion::RailCondition;
+use crate::control::tube::Tube;
 use crate::control::ControllerKind;
 use crate::sim::record::Row;
 use crate::sim::{RunCounters, RunResult};
@@ -124,94 +125,60 @@ fn finish(e: (f64, f64, f64, f64, usize)) -> TrackingErrors {
     }
 }
 
+/// The rows of a run indexed by step and train, with the steady-state window.
+struct Samples<'a> {
+    rows: &'a [Row],
+    trains: usize,
+    steps: usize,
+    window_start_s: f64,
+}
+
+impl<'a> Samples<'a> {
+    fn new(run: &'a RunResult, window_start_s: f64) -> Self {
+        let trains = run.trains;
+        Samples {
+            rows: &run.rows,
+            trains,
+            steps: run.rows.len() / trains.max(1),
+            window_start_s,
+        }
+    }
+
+    /// Train `j` (0 = leader) at step `k`.
+    fn at(&self, k: usize, j: usize) -> &'a Row {
+        &self.rows[k * self.trains + j]
+    }
+
+    fn in_window(&self, r: &Row) -> bool {
+        r.time_s >= self.window_start_s - 1e-9
+    }
+
+    /// Steps of one train inside the window.
+    fn window_len(&self) -> usize {
+        (0..self.steps)
+            .filter(|&k| self.in_window(self.at(k, 0)))
+            .count()
+    }
+
+    /// Steps of follower `j` inside the window.
+    fn window_rows(&self, j: usize) -> impl Iterator<Item = (usize, &'a Row)> + '_ {
+        (0..self.steps)
+            .map(move |k| (k, self.at(k, j)))
+            .filter(|(_, r)| self.in_window(r))
+    }
+}
+
 /// Computes the metrics of a run.
 pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
-    let n = run.trains;
-    let rows = &run.rows;
-    let steps = rows.len() / n.max(1);
-    let by = |k: usize, j: usize| -> &Row { &rows[k * n + j] };
+    let s = Samples::new(run, steady_state_start_s);
     let tube = &run.design.tube;
     let has_tube = run.spec.controller == crate::control::ControllerKind::TubeMpc;
-    let in_window = |r: &Row| r.time_s >= steady_state_start_s - 1e-9;
-    let samples = (0..steps).filter(|&k| in_window(by(k, 0))).count();
-    let horizon = tube.horizon_steps.max(1);
-
-    let mut followers = Vec::new();
-    let mut all_lr = (0.0, 0.0, 0.0, 0.0, 0);
-    let mut all_adj = (0.0, 0.0, 0.0, 0.0, 0);
-    let mut all_solve = Vec::new();
-    for j in 1..n {
-        let mut lr = (0.0, 0.0, 0.0, 0.0, 0);
-        let (mut s_viol, mut v_viol, mut s_ratio, mut v_ratio, mut win_ratio) =
-            (0usize, 0usize, 0.0f64, 0.0f64, 0.0f64);
-        let mut solve = Vec::new();
-        let (mut min_gap, mut max_t, mut max_b, mut safety, mut fallbacks) =
-            (f64::INFINITY, 0.0f64, 0.0f64, 0usize, 0usize);
-        for k in 0..steps {
-            let r = by(k, j);
-            min_gap = min_gap.min(r.gap_m);
-            max_t = max_t.max(r.traction_kn);
-            max_b = max_b.max(r.braking_kn);
-            safety += usize::from(r.safety_violation);
-            fallbacks += usize::from(!r.fallback.is_empty());
-            if !r.solver_status.is_empty() {
-                solve.push(r.solve_time_s);
-            }
-            if !in_window(r) {
-                continue;
-            }
-            accumulate(&mut lr, r.delta_s_m, r.delta_v_mps);
-            accumulate(&mut all_lr, r.delta_s_m, r.delta_v_mps);
-            let p = by(k, j - 1);
-            let (pds, pdv) = if j == 1 {
-                (0.0, 0.0)
-            } else {
-                (p.delta_s_m, p.delta_v_mps)
-            };
-            accumulate(&mut all_adj, r.delta_s_m - pds, r.delta_v_mps - pdv);
-            if has_tube {
-                let rs = r.tube_error_s_m.abs() / tube.spacing_bound_m.max(1e-300);
-                let rv = r.tube_error_v_mps.abs() / tube.speed_bound_mps.max(1e-300);
-                s_viol += usize::from(rs > 1.0);
-                v_viol += usize::from(rv > 1.0);
-                s_ratio = s_ratio.max(rs);
-                v_ratio = v_ratio.max(rv);
-                // Windowed spacing error: s̃(k) − s̃(k0) for k0 = k − m, m ≤ n_p.
-                if k >= horizon {
-                    for m in 1..=horizon {
-                        let d = (r.tube_error_s_m - by(k - m, j).tube_error_s_m).abs();
-                        win_ratio = win_ratio.max(d / tube.spacing_bound_m.max(1e-300));
-                    }
-                }
-            }
-        }
-        let denom = samples.max(1) as f64;
-        all_solve.extend_from_slice(&solve);
-        followers.push(FollowerMetrics {
-            train: j + 1,
-            spacing_tube_violation_rate: s_viol as f64 / denom,
-            speed_tube_violation_rate: v_viol as f64 / denom,
-            max_spacing_tube_ratio: s_ratio,
-            max_speed_tube_ratio: v_ratio,
-            max_windowed_spacing_tube_ratio: win_ratio,
-            min_spacing_m: min_gap,
-            max_traction_kn: max_t,
-            max_braking_kn: max_b,
-            leader_referenced: finish(lr),
-            solve_time_s: MinMaxMean::of(&solve),
-            safety_violations: safety,
-            solver_fallbacks: fallbacks,
-        });
-    }
-    let group: Vec<f64> = (0..steps)
-        .filter(|&k| (1..n).any(|j| !by(k, j).solver_status.is_empty()))
-        .map(|k| (1..n).map(|j| by(k, j).solve_time_s).sum())
+    let samples = s.window_len();
+    let followers: Vec<FollowerMetrics> = (1..s.trains)
+        .map(|j| follower_metrics(&s, j, has_tube.then_some(tube), samples))
         .collect();
-    let iters: Vec<f64> = rows
-        .iter()
-        .filter(|r| !r.solver_status.is_empty())
-        .map(|r| r.solve_iterations as f64)
-        .collect();
+    let (leader_referenced, adjacent) = platoon_tracking_errors(&s);
+    let counts = EventCounts::of(s.rows);
     let f = &followers;
     Metrics {
         controller: run.spec.controller,
@@ -224,40 +191,171 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
         adhesion_force_limit_kn: run.nominal_adhesion_force_kn,
         window: Window {
             start_s: steady_state_start_s,
-            end_s: rows.last().map_or(0.0, |r| r.time_s),
+            end_s: s.rows.last().map_or(0.0, |r| r.time_s),
             samples_per_train: samples,
         },
-        leader_referenced: finish(all_lr),
-        adjacent: finish(all_adj),
-        solve_time_s: SolveTimes {
-            per_train: MinMaxMean::of(&all_solve),
-            per_group_step: MinMaxMean::of(&group),
-            mean_iterations: if iters.is_empty() {
-                0.0
-            } else {
-                iters.iter().sum::<f64>() / iters.len() as f64
-            },
-        },
+        leader_referenced,
+        adjacent,
+        solve_time_s: solve_times(&s),
         min_spacing_m: f
             .iter()
             .map(|x| x.min_spacing_m)
             .fold(f64::INFINITY, f64::min),
         max_traction_kn: f.iter().map(|x| x.max_traction_kn).fold(0.0, f64::max),
         max_braking_kn: f.iter().map(|x| x.max_braking_kn).fold(0.0, f64::max),
-        safety_violations: rows.iter().filter(|r| r.safety_violation).count(),
-        speed_limit_violations: rows.iter().filter(|r| r.speed_limit_violation).count(),
-        actuator_violations: rows.iter().filter(|r| r.actuator_violation).count(),
-        solver_fallbacks: rows.iter().filter(|r| !r.fallback.is_empty()).count(),
-        solver_failures: rows
-            .iter()
-            .filter(|r| {
+        safety_violations: counts.safety_violations,
+        speed_limit_violations: counts.speed_limit_violations,
+        actuator_violations: counts.actuator_violations,
+        solver_fallbacks: counts.solver_fallbacks,
+        solver_failures: counts.solver_failures,
+        softened_constraint_steps: counts.softened_constraint_steps,
+        counters: run.counters.clone(),
+        followers,
+    }
+}
+
+/// The metrics of follower `j`; `tube` is `None` for controllers without one.
+fn follower_metrics(s: &Samples, j: usize, tube: Option<&Tube>, samples: usize) -> FollowerMetrics {
+    let rows = || (0..s.steps).map(|k| s.at(k, j));
+    let solve: Vec<f64> = follower_solve_times(s, j).collect();
+    let tube_stats = tube.map_or_else(FollowerTubeStats::default, |t| follower_tube_stats(s, j, t));
+    let denom = samples.max(1) as f64;
+    FollowerMetrics {
+        train: j + 1,
+        spacing_tube_violation_rate: tube_stats.spacing_violations as f64 / denom,
+        speed_tube_violation_rate: tube_stats.speed_violations as f64 / denom,
+        max_spacing_tube_ratio: tube_stats.max_spacing_ratio,
+        max_speed_tube_ratio: tube_stats.max_speed_ratio,
+        max_windowed_spacing_tube_ratio: tube_stats.max_windowed_spacing_ratio,
+        min_spacing_m: rows().map(|r| r.gap_m).fold(f64::INFINITY, f64::min),
+        max_traction_kn: rows().map(|r| r.traction_kn).fold(0.0, f64::max),
+        max_braking_kn: rows().map(|r| r.braking_kn).fold(0.0, f64::max),
+        leader_referenced: follower_tracking_errors(s, j),
+        solve_time_s: MinMaxMean::of(&solve),
+        safety_violations: rows().filter(|r| r.safety_violation).count(),
+        solver_fallbacks: rows().filter(|r| !r.fallback.is_empty()).count(),
+    }
+}
+
+/// Solve times of follower `j` at the steps it solved, over the whole run.
+fn follower_solve_times<'a>(s: &'a Samples, j: usize) -> impl Iterator<Item = f64> + 'a {
+    (0..s.steps)
+        .map(move |k| s.at(k, j))
+        .filter(|r| !r.solver_status.is_empty())
+        .map(|r| r.solve_time_s)
+}
+
+/// Leader-referenced tracking errors of follower `j` over the window.
+fn follower_tracking_errors(s: &Samples, j: usize) -> TrackingErrors {
+    let mut errs = (0.0, 0.0, 0.0, 0.0, 0);
+    for (_, r) in s.window_rows(j) {
+        accumulate(&mut errs, r.delta_s_m, r.delta_v_mps);
+    }
+    finish(errs)
+}
+
+/// Leader-referenced and adjacent (to the train ahead) tracking errors over every follower.
+fn platoon_tracking_errors(s: &Samples) -> (TrackingErrors, TrackingErrors) {
+    let mut leader_referenced = (0.0, 0.0, 0.0, 0.0, 0);
+    let mut adjacent = (0.0, 0.0, 0.0, 0.0, 0);
+    for j in 1..s.trains {
+        for (k, r) in s.window_rows(j) {
+            accumulate(&mut leader_referenced, r.delta_s_m, r.delta_v_mps);
+            let p = s.at(k, j - 1);
+            let (pds, pdv) = if j == 1 {
+                (0.0, 0.0)
+            } else {
+                (p.delta_s_m, p.delta_v_mps)
+            };
+            accumulate(&mut adjacent, r.delta_s_m - pds, r.delta_v_mps - pdv);
+        }
+    }
+    (finish(leader_referenced), finish(adjacent))
+}
+
+/// Tube errors of one follower over the window, relative to the tube bounds.
+#[derive(Default)]
+struct FollowerTubeStats {
+    spacing_violations: usize,
+    speed_violations: usize,
+    max_spacing_ratio: f64,
+    max_speed_ratio: f64,
+    max_windowed_spacing_ratio: f64,
+}
+
+fn follower_tube_stats(s: &Samples, j: usize, tube: &Tube) -> FollowerTubeStats {
+    let horizon = tube.horizon_steps.max(1);
+    let mut st = FollowerTubeStats::default();
+    for (k, r) in s.window_rows(j) {
+        let rs = r.tube_error_s_m.abs() / tube.spacing_bound_m.max(1e-300);
+        let rv = r.tube_error_v_mps.abs() / tube.speed_bound_mps.max(1e-300);
+        st.spacing_violations += usize::from(rs > 1.0);
+        st.speed_violations += usize::from(rv > 1.0);
+        st.max_spacing_ratio = st.max_spacing_ratio.max(rs);
+        st.max_speed_ratio = st.max_speed_ratio.max(rv);
+        // Windowed spacing error: s̃(k) − s̃(k0) for k0 = k − m, m ≤ n_p.
+        if k >= horizon {
+            for m in 1..=horizon {
+                let d = (r.tube_error_s_m - s.at(k - m, j).tube_error_s_m).abs();
+                st.max_windowed_spacing_ratio = st
+                    .max_windowed_spacing_ratio
+                    .max(d / tube.spacing_bound_m.max(1e-300));
+            }
+        }
+    }
+    st
+}
+
+/// Solve times per follower solve and per step of the group, and the mean iteration count.
+fn solve_times(s: &Samples) -> SolveTimes {
+    let per_train: Vec<f64> = (1..s.trains)
+        .flat_map(|j| follower_solve_times(s, j))
+        .collect();
+    let group: Vec<f64> = (0..s.steps)
+        .filter(|&k| (1..s.trains).any(|j| !s.at(k, j).solver_status.is_empty()))
+        .map(|k| (1..s.trains).map(|j| s.at(k, j).solve_time_s).sum())
+        .collect();
+    let iters: Vec<f64> = s
+        .rows
+        .iter()
+        .filter(|r| !r.solver_status.is_empty())
+        .map(|r| r.solve_iterations as f64)
+        .collect();
+    SolveTimes {
+        per_train: MinMaxMean::of(&per_train),
+        per_group_step: MinMaxMean::of(&group),
+        mean_iterations: if iters.is_empty() {
+            0.0
+        } else {
+            iters.iter().sum::<f64>() / iters.len() as f64
+        },
+    }
+}
+
+/// Rows (over every train and step) with each kind of event.
+struct EventCounts {
+    safety_violations: usize,
+    speed_limit_violations: usize,
+    actuator_violations: usize,
+    solver_fallbacks: usize,
+    solver_failures: usize,
+    softened_constraint_steps: usize,
+}
+
+impl EventCounts {
+    fn of(rows: &[Row]) -> Self {
+        let count = |event: fn(&Row) -> bool| rows.iter().filter(|r| event(r)).count();
+        EventCounts {
+            safety_violations: count(|r| r.safety_violation),
+            speed_limit_violations: count(|r| r.speed_limit_violation),
+            actuator_violations: count(|r| r.actuator_violation),
+            solver_fallbacks: count(|r| !r.fallback.is_empty()),
+            solver_failures: count(|r| {
                 !r.solver_status.is_empty()
                     && r.solver_status != "solved"
                     && r.solver_status != "almost_solved"
-            })
-            .count(),
-        softened_constraint_steps: rows.iter().filter(|r| r.max_slack > SLACK_TOL).count(),
-        counters: run.counters.clone(),
-        followers,
+            }),
+            softened_constraint_steps: count(|r| r.max_slack > SLACK_TOL),
+        }
     }
 }
