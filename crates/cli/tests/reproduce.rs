@@ -3,7 +3,7 @@
 //! the tables' numbers are those of results.json.
 
 use serde_json::Value;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const BIN: &str = env!("CARGO_BIN_EXE_heavyhaul");
@@ -40,8 +40,17 @@ fn f(v: &Value, path: &[&str]) -> f64 {
     x.as_f64().unwrap_or_else(|| panic!("{path:?} in {v}"))
 }
 
-#[test]
-fn reduced_reproduction_writes_a_complete_consistent_report() {
+/// The output of one reduced reproduction.
+struct Reproduction {
+    /// Kept so that the output directory lives as long as the checks.
+    _dir: tempfile::TempDir,
+    out: PathBuf,
+    md: String,
+    json: Value,
+}
+
+/// Runs `heavyhaul reproduce` on the dry rail for 240 steps.
+fn reproduce() -> Reproduction {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("results");
     let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
@@ -65,7 +74,27 @@ fn reduced_reproduction_writes_a_complete_consistent_report() {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     let json: Value =
         serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    Reproduction {
+        _dir: dir,
+        out,
+        md,
+        json,
+    }
+}
 
+#[test]
+fn reduced_reproduction_writes_a_complete_consistent_report() {
+    let r = reproduce();
+    check_settings(&r);
+    check_every_table_present(&r);
+    check_every_figure(&r);
+    check_markdown_tables_match_json(&r);
+    check_csv_tables_match_json(&r);
+    check_run_and_table6_counts(&r);
+}
+
+fn check_settings(r: &Reproduction) {
+    let md = &r.md;
     // Settings at the top.
     for needle in [
         "## Settings",
@@ -77,6 +106,10 @@ fn reduced_reproduction_writes_a_complete_consistent_report() {
     ] {
         assert!(md.contains(needle), "report lacks {needle}");
     }
+}
+
+fn check_every_table_present(r: &Reproduction) {
+    let (md, out) = (&r.md, &r.out);
     // Every table.
     for (section, csv) in [
         ("Table 4", "table4_tube_statistics.csv"),
@@ -88,6 +121,10 @@ fn reduced_reproduction_writes_a_complete_consistent_report() {
         let text = std::fs::read_to_string(out.join(csv)).unwrap();
         assert!(text.lines().count() >= 2, "{csv} is empty");
     }
+}
+
+fn check_every_figure(r: &Reproduction) {
+    let (md, json) = (&r.md, &r.json);
     // Every figure: embedded, a valid PNG of the stated size, and an SVG.
     let figs = json["figures"].as_array().unwrap();
     let ids: Vec<&str> = figs.iter().map(|f| f["id"].as_str().unwrap()).collect();
@@ -120,10 +157,13 @@ fn reduced_reproduction_writes_a_complete_consistent_report() {
         let rel = format!("figures/{}", png.file_name().unwrap().to_string_lossy());
         assert!(md.contains(&rel), "report does not embed {rel}");
     }
+}
 
+fn check_markdown_tables_match_json(r: &Reproduction) {
+    let (md, json) = (&r.md, &r.json);
     // Table 5: every printed number is results.json's at 4 decimals.
     let t5 = json["tables"]["table5"].as_array().unwrap();
-    let rows = md_rows(&md, "| rail | controller | error |");
+    let rows = md_rows(md, "| rail | controller | error |");
     assert_eq!(rows.len(), t5.len());
     for (row, j) in rows.iter().zip(t5) {
         let ours = &j["ours"];
@@ -144,7 +184,7 @@ fn reduced_reproduction_writes_a_complete_consistent_report() {
     }
     // Table 4 and Table 7 likewise (2 decimals).
     let t4 = json["tables"]["table4"].as_array().unwrap();
-    let rows = md_rows(&md, "| rail | follower | ρ |");
+    let rows = md_rows(md, "| rail | follower | ρ |");
     assert_eq!(rows.len(), t4.len());
     for (row, j) in rows.iter().zip(t4) {
         assert_eq!(
@@ -161,7 +201,7 @@ fn reduced_reproduction_writes_a_complete_consistent_report() {
         );
     }
     let t7 = json["tables"]["table7"].as_array().unwrap();
-    let rows = md_rows(&md, "| rail | max traction [kN] |");
+    let rows = md_rows(md, "| rail | max traction [kN] |");
     assert_eq!(rows.len(), t7.len());
     for (row, j) in rows.iter().zip(t7) {
         assert_eq!(
@@ -171,6 +211,12 @@ fn reduced_reproduction_writes_a_complete_consistent_report() {
         assert_eq!(row[3], format!("{:.2}", f(&j["ours"], &["max_braking_kn"])));
         assert_eq!(row[7], format!("{:.2}", f(&j["ours"], &["min_spacing_m"])));
     }
+}
+
+fn check_csv_tables_match_json(r: &Reproduction) {
+    let (out, json) = (&r.out, &r.json);
+    let t5 = json["tables"]["table5"].as_array().unwrap();
+    let t4 = json["tables"]["table4"].as_array().unwrap();
     // The CSV tables hold the same numbers in full (round-trip exact), units in the header.
     let csv = |name: &str| -> Vec<Vec<String>> {
         std::fs::read_to_string(out.join(name))
@@ -206,6 +252,10 @@ fn reduced_reproduction_writes_a_complete_consistent_report() {
         assert_eq!(row[7].is_empty(), j["paper"].is_null(), "{row:?}");
         assert_eq!(row[7].is_empty(), rho != 1.5, "{row:?}");
     }
+}
+
+fn check_run_and_table6_counts(r: &Reproduction) {
+    let json = &r.json;
     // Table 6 has both levels of both predictive controllers.
     assert_eq!(json["tables"]["table6"].as_array().unwrap().len(), 4);
     // One run per controller and disturbance level.
