@@ -22,10 +22,25 @@ use heavyhaul::solver::{max_constraint_violation, new_solver, Backend, SolverSet
 use std::path::Path;
 
 /// Minimises the same objective with x_m = c_m + G_m·v substituted; returns the optimum.
-#[allow(clippy::needless_range_loop)]
 fn condensed_objective(p: &HorizonProblem) -> f64 {
+    let x = condense(p);
+    let mut prog = ConeProgram::new(p);
+    prog.push_norm_cones(p, &x);
+    prog.push_nonnegative_rows(p, &x);
+    prog.solve()
+}
+
+/// The predicted states as affine functions of the inputs: x_m = c_m + G_m·v.
+struct Condensed {
+    c: Vec<Vec2>,
+    /// G_m, 2 × n, as its two rows.
+    g: Vec<[Vec<f64>; 2]>,
+}
+
+/// c_m and G_m by forward recursion.
+#[allow(clippy::needless_range_loop)]
+fn condense(p: &HorizonProblem) -> Condensed {
     let n = p.horizon;
-    // c_m and G_m (2 × n) by forward recursion.
     let mut c = vec![p.x0];
     let mut g: Vec<[Vec<f64>; 2]> = vec![[vec![0.0; n], vec![0.0; n]]];
     for m in 0..n {
@@ -41,120 +56,159 @@ fn condensed_objective(p: &HorizonProblem) -> f64 {
         gm[1][m] += p.b[1];
         g.push(gm);
     }
-    let ns = p.soft.len();
-    // Variables: v (n), τ (n), t for ‖Q x_m‖ and ‖F(x_m − r_m)‖ at m = 1..n−1 and the two terminal
-    // norms (2n), σ (ns).
-    let (iv, it, inorm, isig) = (0, n, 2 * n, 4 * n);
-    let nv = 4 * n + ns;
-    let mut rows: Vec<Vec<f64>> = Vec::new();
-    let mut b = Vec::new();
-    let mut cones = Vec::new();
-    let mut q = vec![0.0; nv];
-    let mut constant = 0.0;
-    let norm = |m: &Mat2, x: Vec2| {
-        let y = mat_vec(m, x);
-        (y[0] * y[0] + y[1] * y[1]).sqrt()
-    };
-    constant += norm(&p.q, p.x0)
-        + norm(
-            &p.f,
-            [p.x0[0] - p.reference[0][0], p.x0[1] - p.reference[0][1]],
-        );
-    // Second-order cones: (t, W·(c_m − r + G_m v)) with s = b − A z.
-    let mut k = 0;
-    for m in 1..=n {
-        let pairs: Vec<(Mat2, Vec2)> = if m < n {
-            vec![(p.q, [0.0, 0.0]), (p.f, p.reference[m])]
-        } else {
-            vec![(p.p, [0.0, 0.0]), (p.p, p.reference[n])]
+    Condensed { c, g }
+}
+
+/// The condensed problem as a Clarabel cone program: minimise qᵀz subject to b − A z in the cones.
+///
+/// Variables: v (n), τ (n), t for ‖Q x_m‖ and ‖F(x_m − r_m)‖ at m = 1..n−1 and the two terminal
+/// norms (2n), σ (ns).
+struct ConeProgram {
+    n: usize,
+    nv: usize,
+    rows: Vec<Vec<f64>>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    q: Vec<f64>,
+    /// The stage-0 norms, which do not depend on v.
+    constant: f64,
+}
+
+/// Index of v_0 in the variables.
+const IV: usize = 0;
+
+impl ConeProgram {
+    fn new(p: &HorizonProblem) -> Self {
+        let n = p.horizon;
+        let nv = 4 * n + p.soft.len();
+        let norm = |m: &Mat2, x: Vec2| {
+            let y = mat_vec(m, x);
+            (y[0] * y[0] + y[1] * y[1]).sqrt()
         };
-        for (w, r) in pairs {
-            let t = inorm + k;
-            k += 1;
-            q[t] = 1.0;
-            let mut row = vec![0.0; nv];
-            row[t] = -1.0;
-            rows.push(row);
-            b.push(0.0);
-            let off = [c[m][0] - r[0], c[m][1] - r[1]];
-            for i in 0..2 {
+        let mut constant = 0.0;
+        constant += norm(&p.q, p.x0)
+            + norm(
+                &p.f,
+                [p.x0[0] - p.reference[0][0], p.x0[1] - p.reference[0][1]],
+            );
+        ConeProgram {
+            n,
+            nv,
+            rows: Vec::new(),
+            b: Vec::new(),
+            cones: Vec::new(),
+            q: vec![0.0; nv],
+            constant,
+        }
+    }
+
+    /// Second-order cones: (t, W·(c_m − r + G_m v)) with s = b − A z.
+    #[allow(clippy::needless_range_loop)]
+    fn push_norm_cones(&mut self, p: &HorizonProblem, x: &Condensed) {
+        let (n, nv, inorm) = (self.n, self.nv, 2 * self.n);
+        let (c, g) = (&x.c, &x.g);
+        let mut k = 0;
+        for m in 1..=n {
+            let pairs: Vec<(Mat2, Vec2)> = if m < n {
+                vec![(p.q, [0.0, 0.0]), (p.f, p.reference[m])]
+            } else {
+                vec![(p.p, [0.0, 0.0]), (p.p, p.reference[n])]
+            };
+            for (w, r) in pairs {
+                let t = inorm + k;
+                k += 1;
+                self.q[t] = 1.0;
                 let mut row = vec![0.0; nv];
-                for j in 0..n {
-                    row[iv + j] = -(w[i][0] * g[m][0][j] + w[i][1] * g[m][1][j]);
+                row[t] = -1.0;
+                self.rows.push(row);
+                self.b.push(0.0);
+                let off = [c[m][0] - r[0], c[m][1] - r[1]];
+                for i in 0..2 {
+                    let mut row = vec![0.0; nv];
+                    for j in 0..n {
+                        row[IV + j] = -(w[i][0] * g[m][0][j] + w[i][1] * g[m][1][j]);
+                    }
+                    self.rows.push(row);
+                    self.b.push(w[i][0] * off[0] + w[i][1] * off[1]);
                 }
-                rows.push(row);
-                b.push(w[i][0] * off[0] + w[i][1] * off[1]);
+                self.cones.push(SupportedConeT::SecondOrderConeT(3));
             }
-            cones.push(SupportedConeT::SecondOrderConeT(3));
         }
     }
-    // Nonnegative rows.
-    let mut nonneg = 0;
-    let mut push = |row: Vec<f64>, rhs: f64, rows: &mut Vec<Vec<f64>>, b: &mut Vec<f64>| {
-        rows.push(row);
-        b.push(rhs);
-        nonneg += 1;
-    };
-    for m in 0..n {
-        q[it + m] = 1.0;
-        for s in [1.0, -1.0] {
-            // τ ≥ ±R v  ⇔  s·R v − τ ≤ 0
+
+    /// Nonnegative rows: |R v| ≤ τ, the input bounds, the softened and the hard constraints.
+    fn push_nonnegative_rows(&mut self, p: &HorizonProblem, x: &Condensed) {
+        let (n, nv, it, isig) = (self.n, self.nv, self.n, 4 * self.n);
+        let (c, g) = (&x.c, &x.g);
+        let (q, rows, b) = (&mut self.q, &mut self.rows, &mut self.b);
+        let mut nonneg = 0;
+        let mut push = |row: Vec<f64>, rhs: f64| {
+            rows.push(row);
+            b.push(rhs);
+            nonneg += 1;
+        };
+        for m in 0..n {
+            q[it + m] = 1.0;
+            for s in [1.0, -1.0] {
+                // τ ≥ ±R v  ⇔  s·R v − τ ≤ 0
+                let mut row = vec![0.0; nv];
+                row[IV + m] = s * p.r;
+                row[it + m] = -1.0;
+                push(row, 0.0);
+            }
             let mut row = vec![0.0; nv];
-            row[iv + m] = s * p.r;
-            row[it + m] = -1.0;
-            push(row, 0.0, &mut rows, &mut b);
+            row[IV + m] = 1.0;
+            push(row, p.u_hi[m]);
+            let mut row = vec![0.0; nv];
+            row[IV + m] = -1.0;
+            push(row, -p.u_lo[m]);
         }
-        let mut row = vec![0.0; nv];
-        row[iv + m] = 1.0;
-        push(row, p.u_hi[m], &mut rows, &mut b);
-        let mut row = vec![0.0; nv];
-        row[iv + m] = -1.0;
-        push(row, -p.u_lo[m], &mut rows, &mut b);
-    }
-    for (j, sc) in p.soft.iter().enumerate() {
-        q[isig + j] = p.slack_weight;
-        // g·(c + G v) + σ ≥ h  ⇔  −g·G v − σ ≤ g·c − h
-        let mut row = vec![0.0; nv];
-        for l in 0..n {
-            row[iv + l] = -(sc.g[0] * g[sc.stage][0][l] + sc.g[1] * g[sc.stage][1][l]);
+        for (j, sc) in p.soft.iter().enumerate() {
+            q[isig + j] = p.slack_weight;
+            // g·(c + G v) + σ ≥ h  ⇔  −g·G v − σ ≤ g·c − h
+            let mut row = vec![0.0; nv];
+            for l in 0..n {
+                row[IV + l] = -(sc.g[0] * g[sc.stage][0][l] + sc.g[1] * g[sc.stage][1][l]);
+            }
+            row[isig + j] = -1.0;
+            push(
+                row,
+                sc.g[0] * c[sc.stage][0] + sc.g[1] * c[sc.stage][1] - sc.h,
+            );
+            let mut row = vec![0.0; nv];
+            row[isig + j] = -1.0;
+            push(row, 0.0);
         }
-        row[isig + j] = -1.0;
-        push(
-            row,
-            sc.g[0] * c[sc.stage][0] + sc.g[1] * c[sc.stage][1] - sc.h,
-            &mut rows,
-            &mut b,
-        );
-        let mut row = vec![0.0; nv];
-        row[isig + j] = -1.0;
-        push(row, 0.0, &mut rows, &mut b);
-    }
-    for sc in &p.hard {
-        let mut row = vec![0.0; nv];
-        for l in 0..n {
-            row[iv + l] = -(sc.g[0] * g[sc.stage][0][l] + sc.g[1] * g[sc.stage][1][l]);
+        for sc in &p.hard {
+            let mut row = vec![0.0; nv];
+            for l in 0..n {
+                row[IV + l] = -(sc.g[0] * g[sc.stage][0][l] + sc.g[1] * g[sc.stage][1][l]);
+            }
+            push(
+                row,
+                sc.g[0] * c[sc.stage][0] + sc.g[1] * c[sc.stage][1] - sc.h,
+            );
         }
-        push(
-            row,
-            sc.g[0] * c[sc.stage][0] + sc.g[1] * c[sc.stage][1] - sc.h,
-            &mut rows,
-            &mut b,
-        );
+        self.cones.push(SupportedConeT::NonnegativeConeT(nonneg));
     }
-    cones.push(SupportedConeT::NonnegativeConeT(nonneg));
-    let a = CscMatrix::from(rows.iter().map(|r| r.iter()));
-    let pm = CscMatrix::zeros((nv, nv));
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
-        .build()
-        .unwrap();
-    let mut solver = DefaultSolver::new(&pm, &q, &a, &b, &cones, settings).unwrap();
-    solver.solve();
-    assert_eq!(solver.solution.status, SolverStatus::Solved);
-    solver.solution.obj_val + constant
+
+    /// Solves with Clarabel to tight tolerances; the optimum including the constant part.
+    fn solve(&self) -> f64 {
+        let a = CscMatrix::from(self.rows.iter().map(|r| r.iter()));
+        let pm = CscMatrix::zeros((self.nv, self.nv));
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_gap_abs(1e-10)
+            .tol_gap_rel(1e-10)
+            .tol_feas(1e-10)
+            .build()
+            .unwrap();
+        let mut solver =
+            DefaultSolver::new(&pm, &self.q, &a, &self.b, &self.cones, settings).unwrap();
+        solver.solve();
+        assert_eq!(solver.solution.status, SolverStatus::Solved);
+        solver.solution.obj_val + self.constant
+    }
 }
 
 struct Instance {
