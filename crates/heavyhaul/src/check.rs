@@ -66,15 +66,7 @@ pub fn check(path: &Path) -> Result<CheckReport> {
 
 /// Checks a loaded scenario; `file` names it in the report and in errors.
 pub fn check_scenario(scenario: &Scenario, file: &Path) -> Result<CheckReport> {
-    let report = check_report(scenario).map_err(|e| match e {
-        Error::Inconsistent(msg) => Error::from(InputError::new(
-            file,
-            Location::File,
-            "",
-            format!("inconsistent settings: {msg}"),
-        )),
-        other => other,
-    })?;
+    let report = consistency_report(scenario, file)?;
     let designs = RailCondition::ALL
         .into_iter()
         .map(|c| ControlDesign::new(scenario, c).map(|d| DesignSummary::of(&d)))
@@ -83,5 +75,19 @@ pub fn check_scenario(scenario: &Scenario, file: &Path) -> Result<CheckReport> {
         file: file.to_path_buf(),
         designs,
         text: format!("{}: ok\n{report}", file.display()),
+    })
+}
+
+/// The consistency checks alone (what every run does before it starts), as an input error
+/// naming `file`; on success the design report's text.
+pub fn consistency_report(scenario: &Scenario, file: &Path) -> Result<String> {
+    check_report(scenario).map_err(|e| match e {
+        Error::Inconsistent(msg) => Error::from(InputError::new(
+            file,
+            Location::File,
+            "",
+            format!("inconsistent settings: {msg}"),
+        )),
+        other => other,
     })
 }

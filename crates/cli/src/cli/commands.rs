@@ -48,7 +48,7 @@ fn load(path: &Path) -> Result<Scenario> {
 /// The scenario's cross-field consistency (Theorem 1, tightened sets, initial spacing), as an
 /// input error naming the file.
 fn check_consistency(path: &Path, s: &Scenario) -> Result<String> {
-    Ok(heavyhaul::check::check_scenario(s, path)?.text)
+    Ok(heavyhaul::check::consistency_report(s, path)?)
 }
 
 fn adhesion(scenario: Option<&Path>, json: bool) -> Result<()> {
@@ -90,7 +90,7 @@ fn adhesion(scenario: Option<&Path>, json: bool) -> Result<()> {
 
 fn check(file: &Path) -> Result<()> {
     let s = load(file)?;
-    print!("{}", check_consistency(file, &s)?);
+    print!("{}", heavyhaul::check::check_scenario(&s, file)?.text);
     Ok(())
 }
 
