@@ -104,3 +104,8 @@ pub use sim::{run, ClosedLoop, Event, EventKind, Overrides, RunResult, RunSpec, 
 
 #[cfg(test)]
 mod tests;
+
+/// The README's Rust examples, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeExamples;
