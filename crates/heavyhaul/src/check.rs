@@ -2,7 +2,7 @@
 //! design per rail condition, for the command line and for library and Python users alike.
 
 use crate::adhesion::RailCondition;
-use crate::control::design::{check_report, ControlDesign};
+use crate::control::design::{check_report, check_report_with_designs, ControlDesign};
 use crate::error::{Error, InputError, Location, Result};
 use crate::scenario::Scenario;
 use serde::Serialize;
@@ -66,14 +66,10 @@ pub fn check(path: &Path) -> Result<CheckReport> {
 
 /// Checks a loaded scenario; `file` names it in the report and in errors.
 pub fn check_scenario(scenario: &Scenario, file: &Path) -> Result<CheckReport> {
-    let report = consistency_report(scenario, file)?;
-    let designs = RailCondition::ALL
-        .into_iter()
-        .map(|c| ControlDesign::new(scenario, c).map(|d| DesignSummary::of(&d)))
-        .collect::<Result<Vec<_>>>()?;
+    let (report, designs) = check_report_with_designs(scenario).map_err(in_file(file))?;
     Ok(CheckReport {
         file: file.to_path_buf(),
-        designs,
+        designs: designs.iter().map(DesignSummary::of).collect(),
         text: format!("{}: ok\n{report}", file.display()),
     })
 }
@@ -81,7 +77,12 @@ pub fn check_scenario(scenario: &Scenario, file: &Path) -> Result<CheckReport> {
 /// The consistency checks alone (what every run does before it starts), as an input error
 /// naming `file`; on success the design report's text.
 pub fn consistency_report(scenario: &Scenario, file: &Path) -> Result<String> {
-    check_report(scenario).map_err(|e| match e {
+    check_report(scenario).map_err(in_file(file))
+}
+
+/// An inconsistency as an input error naming `file`; other errors as they are.
+fn in_file(file: &Path) -> impl Fn(Error) -> Error + '_ {
+    move |e| match e {
         Error::Inconsistent(msg) => Error::from(InputError::new(
             file,
             Location::File,
@@ -89,5 +90,5 @@ pub fn consistency_report(scenario: &Scenario, file: &Path) -> Result<String> {
             format!("inconsistent settings: {msg}"),
         )),
         other => other,
-    })
+    }
 }

@@ -171,6 +171,12 @@ impl ControlDesign {
 /// Checks the scenario's consistency beyond single values (Theorem 1, empty tightened sets, the
 /// initial spacing against the safety spacing, the Riccati equation) and describes the design.
 pub fn check_report(s: &Scenario) -> Result<String, Error> {
+    check_report_with_designs(s).map(|(text, _)| text)
+}
+
+/// [`check_report`] and the design of each rail condition it describes, in
+/// [`RailCondition::ALL`]'s order (so that a caller who wants both computes the designs once).
+pub fn check_report_with_designs(s: &Scenario) -> Result<(String, Vec<ControlDesign>), Error> {
     let mut out = String::new();
     let pl = &s.platoon;
     let _ = writeln!(
@@ -212,6 +218,7 @@ pub fn check_report(s: &Scenario) -> Result<String, Error> {
         "|eig(A+BK_f)|"
     );
     let mut notes = Vec::new();
+    let mut designs = Vec::with_capacity(RailCondition::ALL.len());
     for cond in RailCondition::ALL {
         let d = ControlDesign::new(s, cond)?;
         let _ = writeln!(
@@ -233,11 +240,12 @@ pub fn check_report(s: &Scenario) -> Result<String, Error> {
         if cond == RailCondition::Dry {
             notes = design_notes(&d);
         }
+        designs.push(d);
     }
     for n in notes {
         let _ = writeln!(out, "{n}");
     }
-    Ok(out)
+    Ok((out, designs))
 }
 
 /// Refuses an initial spacing below the safety spacing of eq. (25) on any rail condition.
