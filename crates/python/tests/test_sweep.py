@@ -140,3 +140,16 @@ def test_run_batch_equals_run(paper_toml):
     assert metrics[1] == heavyhaul.run(s, controller="mpc", rho=1.5).metrics
     with pytest.raises(heavyhaul.ScenarioError, match="run 1 of the batch: unknown key `sed`"):
         heavyhaul._heavyhaul.run_batch(s, [{}, {"sed": 1}])
+
+
+def test_batches_mix_the_grid_points(paper_toml):
+    # A batch of only the slow controller would finish long after one of only the fast one.
+    from heavyhaul._sweep import plan
+
+    base = heavyhaul.Scenario.from_file(paper_toml)
+    batches = plan(base, {"controller": ["pid", "tube-mpc"]}, range(6), None, 4)
+    assert [len(b["runs"]) for b in batches] == [4, 4, 4]
+    for b in batches:
+        assert {r["controller"] for r in b["runs"]} == {"pid", "tube-mpc"}
+    rows = sorted(i for b in batches for i in b["rows"])
+    assert rows == list(range(12))

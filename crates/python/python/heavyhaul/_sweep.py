@@ -2,6 +2,8 @@
 
 The runs are grouped into batches (runs of one scenario variant); each batch is one Dask task
 that runs all of its runs in Rust in one call (``_heavyhaul.run_batch``, the GIL released).
+A batch takes every n-th run of its variant, so that each batch mixes the grid's points and the
+batches last about as long (a batch of only the slowest point would finish last).
 With ``out=DIR`` every batch is written to ``DIR/batch-<hash>.parquet``, named from the batch's
 content (scenario, runs, parameters), so a rerun finds the batches already done and skips them.
 """
@@ -25,7 +27,7 @@ from ._heavyhaul import Scenario, ScenarioError
 RUN_KEYS = ("controller", "condition", "rho", "seed", "steps", "solver")
 
 #: Part of every batch's name: a change of layout never reuses old files.
-BATCH_FORMAT = "heavyhaul-sweep-batch/1"
+BATCH_FORMAT = "heavyhaul-sweep-batch/2"
 
 
 def sweep(
@@ -70,7 +72,9 @@ def sweep(
     frames = _compute(todo, folder, client, progress, len(batches)) if todo else {}
     if folder is not None:
         frames = {b["name"]: _read_parquet(folder / b["name"]) for b in batches}
-    return pd.concat([frames[b["name"]] for b in batches], ignore_index=True)
+    table = pd.concat([frames[b["name"]] for b in batches], ignore_index=True)
+    order = [i for b in batches for i in b["rows"]]
+    return table.set_axis(order).sort_index().reset_index(drop=True)
 
 
 def plan(base: Scenario, grid: Dict[str, Sequence[Any]], seeds, controller, batch_size: int) -> List[dict]:
@@ -90,7 +94,7 @@ def plan(base: Scenario, grid: Dict[str, Sequence[Any]], seeds, controller, batc
     keys = list(grid) + (["seed"] if seeds is not None else [])
     axes = list(grid.values()) + ([seeds] if seeds is not None else [])
     groups: Dict[str, dict] = {}
-    for values in itertools.product(*axes):
+    for row, values in enumerate(itertools.product(*axes)):
         params = dict(zip(keys, values))
         variant = {k: params[k] for k in scenario_keys}
         tag = json.dumps(variant, sort_keys=True)
@@ -98,6 +102,7 @@ def plan(base: Scenario, grid: Dict[str, Sequence[Any]], seeds, controller, batc
             groups[tag] = {"scenario": _variant(base, base_dict, variant), "runs": [], "params": []}
         groups[tag]["runs"].append({**fixed, **{k: v for k, v in params.items() if k in RUN_KEYS}})
         groups[tag]["params"].append(params)
+        groups[tag].setdefault("rows", []).append(row)
     return [b for g in groups.values() for b in _chunks(g, batch_size)]
 
 
@@ -174,10 +179,13 @@ def _set(d: dict, key: str, value) -> None:
 
 
 def _chunks(group: dict, size: int) -> List[dict]:
+    """The variant's runs in batches of at most ``size``, batch j taking runs j, j + n, j + 2n …
+    of the n batches."""
     out = []
-    for start in range(0, len(group["runs"]), size):
-        runs = group["runs"][start : start + size]
-        params = group["params"][start : start + size]
+    n = -(-len(group["runs"]) // size)
+    for j in range(n):
+        runs = group["runs"][j::n]
+        params = group["params"][j::n]
         content = {
             "format": BATCH_FORMAT,
             "version": _heavyhaul.__version__,
@@ -187,7 +195,8 @@ def _chunks(group: dict, size: int) -> List[dict]:
         }
         digest = hashlib.sha256(json.dumps(content, sort_keys=True, default=str).encode()).hexdigest()
         name = f"batch-{digest[:24]}.parquet"
-        out.append({"name": name, "scenario": group["scenario"], "runs": runs, "params": params})
+        rows = group["rows"][j::n]
+        out.append({"name": name, "scenario": group["scenario"], "runs": runs, "params": params, "rows": rows})
     return out
 
 
