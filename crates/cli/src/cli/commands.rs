@@ -18,7 +18,12 @@ pub fn dispatch(cmd: Command) -> Result<()> {
             step_m,
             out,
         } => super::feasibility::feasibility(&scenario, condition.map(Into::into), step_m, &out),
-        Command::MakeTrack { preset, out } => make_track(&preset, &out),
+        Command::MakeTrack {
+            preset,
+            seed,
+            reverse,
+            out,
+        } => make_track(&preset, seed, reverse, &out),
         Command::ImportTrack(args) => super::import_track::run(&args),
         Command::Reproduce {
             out,
@@ -114,14 +119,23 @@ fn check(file: &Path) -> Result<()> {
     Ok(())
 }
 
-fn make_track(preset: &str, out: &Path) -> Result<()> {
-    let Some(preset) = synthetic::Preset::ALL
+fn make_track(preset: &str, seed: u64, reverse: bool, out: &Path) -> Result<()> {
+    let spec = match synthetic::Preset::ALL
         .into_iter()
         .find(|p| p.name() == preset)
-    else {
-        anyhow::bail!("unknown preset `{preset}`; allowed: gentle, harsh, heavy-haul");
+    {
+        Some(p) => synthetic::SyntheticSpec::preset(p),
+        None if preset == "random" => heavyhaul::track::random_line::random_line(seed),
+        None => {
+            anyhow::bail!("unknown preset `{preset}`; allowed: gentle, harsh, heavy-haul, random")
+        }
     };
-    let profile = synthetic::SyntheticSpec::preset(preset).build()?;
+    let profile = spec.build()?;
+    let profile = if reverse {
+        profile.reversed()?
+    } else {
+        profile
+    };
     let mut buf = Vec::new();
     write_track_csv(&profile, &mut buf)?;
     write_atomic(out, &buf).with_context(|| format!("writing {}", out.display()))?;

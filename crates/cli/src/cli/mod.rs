@@ -137,9 +137,16 @@ pub enum Command {
     },
     /// Write a synthetic track profile as CSV (how data/tracks/*.csv were made).
     MakeTrack {
-        /// gentle (the default profile), harsh or heavy-haul.
+        /// gentle (the default profile), harsh, heavy-haul, or random (a seeded random line of
+        /// the heavy-haul kind, grades within ±10 ‰).
         #[arg(long, default_value = "gentle")]
         preset: String,
+        /// The seed of `--preset random`.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write the line run the other way (from its far end, gradients negated).
+        #[arg(long)]
+        reverse: bool,
         /// Output CSV file.
         #[arg(long)]
         out: PathBuf,

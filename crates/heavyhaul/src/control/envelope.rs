@@ -54,6 +54,16 @@ impl SpeedEnvelope {
         })
     }
 
+    /// A profile from its samples at `start_m + k·step_m`.
+    pub(crate) fn from_samples(start_m: f64, step_m: f64, speed_mps: Vec<f64>) -> Self {
+        assert!(!speed_mps.is_empty() && step_m > 0.0);
+        SpeedEnvelope {
+            start_m,
+            step_m,
+            speed_mps,
+        }
+    }
+
     /// The profile at a position (its end values beyond the grid).
     pub fn speed_at(&self, position_m: f64) -> f64 {
         let (k, frac) = self.locate(position_m);

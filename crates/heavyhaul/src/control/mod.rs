@@ -14,6 +14,7 @@ pub(crate) mod horizon;
 pub(crate) mod leader;
 pub(crate) mod lookahead;
 pub(crate) mod model;
+pub mod momentum;
 pub(crate) mod mpc;
 pub(crate) mod nominal_run;
 pub mod physics;

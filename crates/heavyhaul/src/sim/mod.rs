@@ -79,6 +79,9 @@ pub struct RunCounters {
     pub opened_gap_steps: u64,
     /// Train-steps at which the safety filter overrode a command (SPEC §12).
     pub safety_override_steps: u64,
+    /// Train-steps at which the safety filter raised a command to keep the momentum a climb
+    /// ahead needs (SPEC §12).
+    pub momentum_floor_steps: u64,
     /// Train-steps standing still while applying traction: stalled on a climb.
     pub stalled_steps: u64,
     /// Air-brake applications, all trains (each cycle's apply).

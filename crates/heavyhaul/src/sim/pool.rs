@@ -34,6 +34,8 @@ pub(crate) struct World {
     pub nominal_motion: Option<LeaderMotion>,
     /// One train's own braking curve along the line (with the look-ahead), for the safety filter.
     pub train_envelope: Option<SpeedEnvelope>,
+    /// The least speed that clears the climbs ahead (with the look-ahead), for the safety filter.
+    pub momentum: Option<SpeedEnvelope>,
 }
 
 impl World {

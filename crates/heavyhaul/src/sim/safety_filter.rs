@@ -16,6 +16,10 @@ const SPEED_PREVIEW_S: f64 = 10.0;
 const PROFILE_BAND_MPS: f64 = 0.25;
 /// The air brake's build-up the filter allows for (propagation, then the cylinders), s.
 const AIR_BUILD_UP_S: f64 = 15.0;
+/// The share of the electric brake's net deceleration the limits ahead are planned on.
+const ELECTRIC_CURVE_SHARE: f64 = 0.9;
+/// The most deceleration the air brake is asked to add for a limit ahead, m/s².
+const MAX_AIR_REQUEST_MPS2: f64 = 1.0;
 /// The gap above the safety spacing at which the filter starts to brake, m.
 pub const SPACING_MARGIN_M: f64 = 100.0;
 
@@ -27,6 +31,8 @@ pub struct Filtered {
     pub speed_capped: bool,
     /// The spacing forced braking.
     pub spacing_braked: bool,
+    /// The command was raised to keep the momentum a climb ahead needs.
+    pub momentum_raised: bool,
     /// Braking the electric brake cannot give on top of its full force (≥ 0), m/s²: what the
     /// air brake has to add.
     pub shortfall_mps2: f64,
@@ -44,6 +50,8 @@ pub struct Situation {
     /// The train's own braking curve here, (speed, dv/ds), when the run has one: the line
     /// limit ahead with the braking the train can count on.
     pub profile: Option<(f64, f64)>,
+    /// The least speed that clears the climbs ahead here, (speed, dv/ds), when the run has it.
+    pub momentum: Option<(f64, f64)>,
 }
 
 /// The command `u` of a follower in `at`, made safe.
@@ -60,12 +68,26 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
             - at.passive_mps2;
         cap = cap.min(curve);
     }
+    let (electric_cap, air_for_limits) = electric_curve(phys, at, lim.u_min)?;
+    cap = cap.min(electric_cap);
     let mut out = Filtered {
         u_mps2: u,
         speed_capped: false,
         spacing_braked: false,
+        momentum_raised: false,
         shortfall_mps2: 0.0,
     };
+    // Momentum first: the caps of the line limit and the safety spacing below outrank it.
+    if let Some((speed, slope)) = at.momentum {
+        let floor = (speed + PROFILE_BAND_MPS - at.speed_mps) / RECOVERY_S
+            + at.speed_mps * slope.max(0.0)
+            - at.passive_mps2;
+        if speed > 0.0 && u < floor {
+            out.u_mps2 = lim.saturate(floor);
+            out.momentum_raised = out.u_mps2 > u;
+        }
+    }
+    let u = out.u_mps2;
     if u > cap {
         out.u_mps2 = lim.saturate(cap);
         out.speed_capped = out.u_mps2 < u;
@@ -92,8 +114,41 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
     let room_air = room - closing * AIR_BUILD_UP_S;
     let v_max_air = (v_p * v_p + 2.0 * lim.u_min.abs() * room_air.max(0.0)).sqrt();
     let cap_air = (v_max_air - at.speed_mps) / RECOVERY_S - at.passive_mps2;
-    out.shortfall_mps2 = out.shortfall_mps2.max(lim.u_min - cap_air);
+    out.shortfall_mps2 = out
+        .shortfall_mps2
+        .max(lim.u_min - cap_air)
+        .max(air_for_limits);
     Ok(out)
+}
+
+/// The lower limits ahead, met with the electric brake alone: the one part of the braking a
+/// train can count on whatever its air brake's reservoirs hold (a brake still recharging gives
+/// little). Returns the cap on the input and the deceleration the air brake must add (≥ 0)
+/// where the electric brake would not do after the air brake's build-up time.
+fn electric_curve(phys: &Physics, at: &Situation, u_min: f64) -> Result<(f64, f64)> {
+    let track = &phys.scenario.track;
+    let v = at.speed_mps;
+    let decel = (ELECTRIC_CURVE_SHARE * (-u_min - at.passive_mps2)).max(0.0);
+    let reach = v * AIR_BUILD_UP_S + v * v / (2.0 * decel.max(0.05));
+    let to = (at.position_m + reach).min(track.end_m());
+    let (mut cap, mut air) = (f64::INFINITY, 0.0f64);
+    for (x, v_lim) in track.limit_drops(at.position_m.min(to), to)? {
+        let target = v_lim - SPEED_MARGIN_MPS;
+        if target >= v {
+            continue;
+        }
+        let room = x - at.position_m;
+        let v_allow = (target * target + 2.0 * decel * room).sqrt();
+        cap = cap.min((v_allow + PROFILE_BAND_MPS - v) / RECOVERY_S - decel - at.passive_mps2);
+        let room_air = room - v * AIR_BUILD_UP_S;
+        let need = if room_air > 0.0 {
+            (v * v - target * target) / (2.0 * room_air)
+        } else {
+            f64::INFINITY
+        };
+        air = air.max((need - decel).min(MAX_AIR_REQUEST_MPS2));
+    }
+    Ok((cap, air))
 }
 
 #[cfg(test)]
@@ -110,6 +165,7 @@ mod tests {
             gap_m,
             passive_mps2: 0.0,
             profile: None,
+            momentum: None,
         }
     }
 

@@ -4,6 +4,7 @@
 
 pub mod import;
 pub mod load;
+pub mod random_line;
 pub mod synthetic;
 
 use crate::error::{Error, Result};
@@ -123,6 +124,34 @@ impl TrackProfile {
             .iter()
             .copied()
             .fold(f64::INFINITY, f64::min))
+    }
+
+    /// The same line run the other way: positions from the far end, gradients negated.
+    pub fn reversed(&self) -> Result<Self> {
+        let (start, end) = (self.start_m(), self.end_m());
+        let segments: Vec<Segment> = (0..self.segment_count())
+            .rev()
+            .map(|k| Segment {
+                start_m: start + end - self.boundaries_m[k + 1],
+                gradient_permille: -self.gradient_permille[k],
+                curve_radius_m: self.curve_radius_m[k],
+                speed_limit_kmh: self.speed_limit_mps[k] * 3.6,
+            })
+            .collect();
+        TrackProfile::new(&segments, end)
+    }
+
+    /// Where a lower speed limit begins within `(from_m, to_m]`: (its start, m; the limit, m/s),
+    /// in order along the line.
+    pub fn limit_drops(
+        &self,
+        from_m: f64,
+        to_m: f64,
+    ) -> Result<impl Iterator<Item = (f64, f64)> + '_> {
+        let (a, b) = (self.segment_index(from_m)?, self.segment_index(to_m)?);
+        Ok((a + 1..=b.max(a))
+            .filter(|&k| self.speed_limit_mps[k] < self.speed_limit_mps[k - 1])
+            .map(|k| (self.boundaries_m[k], self.speed_limit_mps[k])))
     }
 
     /// Sums `weight_j · (i + 600/R)(head − offset_j)` over points given by their offsets behind

@@ -31,10 +31,15 @@ impl ClosedLoop {
                         st.position_m + st.speed_mps * world.scenario.leader.reaction_time_s;
                     (e.speed_at(ahead), e.slope_at(ahead))
                 }),
+                momentum: world
+                    .momentum
+                    .as_ref()
+                    .map(|e| (e.speed_at(st.position_m), e.slope_at(st.position_m))),
             };
             let f = safety_filter::filter(&phys, &at, t.u_commanded)?;
             let air = self.escalate_to_air_brake(j, st.speed_mps, f.shortfall_mps2);
             let overridden = f.speed_capped || f.spacing_braked || air;
+            self.counters.momentum_floor_steps += u64::from(f.momentum_raised);
             // Whatever a controller asks, the command stays within its set U(μ0, v) (to the
             // monitor's tolerance: a solver's last digit is left alone).
             let lim = phys.nominal_limits(st.speed_mps);

@@ -20,6 +20,7 @@ use crate::control::gap_plan::GapPlan;
 use crate::control::gap_planner::GapPlanner;
 use crate::control::leader::LeaderController;
 use crate::control::lookahead::{formation_envelope, formation_offsets, PlannedBraking};
+use crate::control::momentum::momentum_envelope;
 use crate::control::new_follower;
 use crate::control::nominal_run::{nominal_run, NominalRun};
 use crate::control::physics::Physics;
@@ -211,6 +212,7 @@ impl ClosedLoop {
         let grade_map = GradeForceMap::new(&scenario.train, &scenario.track)?;
         let envelope = look_ahead_envelope(&scenario, &design, &grade_map, None)?;
         let train_envelope = look_ahead_envelope(&scenario, &design, &grade_map, Some(&[0.0]))?;
+        let momentum = momentum_floor(&scenario, &design, &grade_map)?;
         let nominal = nominal_leader_run(&scenario, &design, &grade_map, &envelope, spec.steps)?;
         let design = with_air_brake_spread(&scenario, design, nominal.as_ref())?;
         let gap_plan = plan_gaps(&scenario, &design, &grade_map, nominal.as_ref())?;
@@ -227,6 +229,7 @@ impl ClosedLoop {
             air_schedule,
             nominal_motion,
             train_envelope,
+            momentum,
         });
         let sc = &world.scenario;
         let trains = sc.platoon.trains;

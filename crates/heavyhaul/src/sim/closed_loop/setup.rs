@@ -105,6 +105,21 @@ pub(super) fn look_ahead_envelope(
     formation_envelope(&phys, &braking, offsets).map(Some)
 }
 
+/// The least speed that clears the climbs ahead at full traction on the worst adhesion of the
+/// design range (with the look-ahead; see [`momentum_envelope`]).
+pub(super) fn momentum_floor(
+    scenario: &Scenario,
+    design: &ControlDesign,
+    grade_map: &GradeForceMap,
+) -> Result<Option<SpeedEnvelope>> {
+    if !scenario.leader.look_ahead {
+        return Ok(None);
+    }
+    let phys = Physics::new(scenario, design).with_grade_map(grade_map);
+    let mu = design.mu0 * scenario.adhesion.actual_min_factor;
+    momentum_envelope(&phys, mu).map(Some)
+}
+
 /// Initial states: Δv_i = v_1 − v_i, Δs_i = s_1 − s_i − d_i.
 pub(super) fn initial_states(phys: &Physics) -> Vec<TrainState> {
     let pl = &phys.scenario.platoon;
