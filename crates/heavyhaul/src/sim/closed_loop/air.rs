@@ -9,6 +9,10 @@ use super::*;
 const AIR_RELEASE_SHARE: f64 = 0.6;
 const AIR_RELEASE_SHARE_HELD: f64 = 0.8;
 const ELECTRIC_HOLD_SHARE: f64 = 0.6;
+/// How long an application the safety filter asked for is held after its last request, s: a
+/// release costs the reservoirs' recharge, so a safety application is not let go at once (the
+/// schedule's release would otherwise follow it within a step).
+const SAFETY_AIR_HOLD_S: f64 = 30.0;
 
 impl ClosedLoop {
     /// The air-brake phase at a step's start: every train's valve takes the schedule's reduction
@@ -65,8 +69,11 @@ impl ClosedLoop {
             let manual = self.manual_air_brake[j];
             let st = self.states[j];
             let held = self.air_brakes[j].reduction_pa();
+            let hold_until = self.air_hold_until_s[j];
+            let hold = |t: f64, r: f64, held: f64| if t < hold_until { r.max(held) } else { r };
             if !manual {
-                self.air_brake_commands_pa[j] = reduction(st.position_m, st.speed_mps, held);
+                let r = reduction(st.position_m, st.speed_mps, held);
+                self.air_brake_commands_pa[j] = hold(t0, r, held);
             }
             let by_hand = self.air_brake_commands_pa[j];
             let mut brake = self.air_brakes[j].clone();
@@ -75,12 +82,13 @@ impl ClosedLoop {
             for m in 0..=n {
                 let at = st.position_m + st.speed_mps * dt * m as f64;
                 let held = brake.reduction_pa();
+                let t = t0 + dt * m as f64;
                 let r = if manual {
                     by_hand
                 } else {
-                    reduction(at, st.speed_mps, held)
+                    hold(t, reduction(at, st.speed_mps, held), held)
                 };
-                brake.command(t0 + dt * m as f64, r)?;
+                brake.command(t, r)?;
                 accel.push(-brake.retarding_force_n(st.speed_mps) / mass);
             }
         }
@@ -157,6 +165,7 @@ impl ClosedLoop {
         let r = ab.reduction_covering(shortfall_mps2, from, speed_mps, wagons, mass);
         let deeper = r > self.air_brake_commands_pa[j];
         self.air_brake_commands_pa[j] = r;
+        self.air_hold_until_s[j] = self.time_s(self.step) + SAFETY_AIR_HOLD_S;
         deeper || self.air_brakes[j].reduction_pa() > 0.0
     }
 }

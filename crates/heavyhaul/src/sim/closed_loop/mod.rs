@@ -182,6 +182,8 @@ pub struct ClosedLoop {
     air_brake_commands_pa: Vec<f64>,
     /// Valves set by hand: the schedule leaves them alone.
     manual_air_brake: Vec<bool>,
+    /// Until when each train holds an application the safety filter asked for, s.
+    air_hold_until_s: Vec<f64>,
     edges: Edges,
     rows: Vec<Row>,
     events: Vec<Event>,
@@ -274,6 +276,7 @@ impl ClosedLoop {
             states,
             air_brake_commands_pa: vec![0.0; air_brakes.len()],
             manual_air_brake: vec![false; air_brakes.len()],
+            air_hold_until_s: vec![f64::NEG_INFINITY; air_brakes.len()],
             air_brakes,
             edges: Edges::new(trains),
             rows: Vec::with_capacity(spec.steps * trains),
