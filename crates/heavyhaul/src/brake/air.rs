@@ -130,6 +130,34 @@ impl AirBrake {
         1.0 - self.recharge_remaining_s(time_s) / total
     }
 
+    /// The deceleration a full-service application can reach from now at a speed, m/s², with
+    /// the shoe force scaled by `counted_efficiency` (what the train counts on, not its drawn
+    /// efficiency): an application in force can deepen to full service at its share of the
+    /// pressure, a released brake applies at the share its reservoirs have recharged to.
+    pub fn available_decel_mps2(
+        &self,
+        speed_mps: f64,
+        mass_kg: f64,
+        counted_efficiency: f64,
+    ) -> f64 {
+        let share = if self.reduction_pa > 0.0 {
+            self.application_fraction
+        } else {
+            self.recharge_fraction(self.time_s)
+        };
+        let force = self
+            .settings
+            .full_service_force_n(speed_mps, self.wagons.len());
+        share * counted_efficiency * force / mass_kg
+    }
+
+    /// From a command at the locomotive until the last wagon's cylinder has mostly followed it:
+    /// the last wagon's delay plus one application time constant, s.
+    pub fn build_up_s(&self) -> f64 {
+        let last = self.wagons.last().map_or(0.0, |w| w.delay_s);
+        last + self.settings.application_time_constant_s
+    }
+
     /// Sum of the wagons' shoe normal forces now, N (K_j ∝ p_j).
     pub fn shoe_force_n(&self) -> f64 {
         let p_sum: f64 = self.wagons.iter().map(|w| w.pressure_pa).sum();

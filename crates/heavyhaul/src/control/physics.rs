@@ -98,6 +98,29 @@ impl<'a> Physics<'a> {
         self.scenario.platoon.safety_margin_m + ((v_prev * v_prev - v * v) / (2.0 * u_min)).max(0.0)
     }
 
+    /// The safety spacing of a follower that has, beside its electric brake, an air brake of
+    /// deceleration `air_mps2` which acts after `build_up_s` (meanwhile the gap closes at the
+    /// speed difference): S_m + (v² − v_p²)/(2·(|U_min| + a_air)) + (v − v_p)⁺·t_b, or eq. (25)
+    /// with the electric brake alone where that is shorter. Eq. (25) itself without an air brake.
+    pub fn safety_spacing_braked(
+        &self,
+        v_prev: f64,
+        v: f64,
+        air_mps2: f64,
+        build_up_s: f64,
+    ) -> f64 {
+        let electric = self.safety_spacing(v_prev, v);
+        if air_mps2 <= 0.0 {
+            return electric;
+        }
+        let decel = -self.nominal_limits(v).u_min + air_mps2;
+        let closing = (v - v_prev).max(0.0);
+        let braked = self.scenario.platoon.safety_margin_m
+            + ((v * v - v_prev * v_prev) / (2.0 * decel)).max(0.0)
+            + closing * build_up_s;
+        electric.min(braked)
+    }
+
     /// Line speed limit at a position (the end of the track's limit beyond it).
     pub fn speed_limit(&self, position_m: f64) -> f64 {
         let t = &self.scenario.track;

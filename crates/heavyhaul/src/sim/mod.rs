@@ -77,6 +77,9 @@ pub struct RunCounters {
     pub limit_priority_steps: u64,
     /// Steps at which the gap plan held some gap opened (SPEC §12).
     pub opened_gap_steps: u64,
+    /// Train-steps with the gap below eq. (25) with the electric brake alone (the safety spacing
+    /// counts the air brake where the trains have one; this shows what it would be without).
+    pub electric_spacing_violation_steps: u64,
     /// Train-steps at which the safety filter overrode a command (SPEC §12).
     pub safety_override_steps: u64,
     /// Train-steps at which the safety filter raised a command to keep the momentum a climb

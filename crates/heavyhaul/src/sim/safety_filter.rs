@@ -45,6 +45,9 @@ pub struct Situation {
     pub speed_mps: f64,
     pub predecessor_speed_mps: f64,
     pub gap_m: f64,
+    /// The deceleration the air brake can add (0 without one), m/s², and its build-up time, s.
+    pub air_decel_mps2: f64,
+    pub air_build_up_s: f64,
     /// The known acceleration beside the input (grade, resistance, air brake), m/s².
     pub passive_mps2: f64,
     /// The train's own braking curve here, (speed, dv/ds), when the run has one: the line
@@ -93,11 +96,10 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
         out.speed_capped = out.u_mps2 < u;
         out.shortfall_mps2 = (lim.u_min - cap).max(0.0);
     }
-    // The fastest speed at which the gap still holds the safety spacing (25) plus the margin:
-    // S_m + (v² − v_p²)/(2|U_min|) ≤ gap − margin.
+    // The fastest speed at which the gap still holds the safety spacing plus the margin.
     let room = at.gap_m - phys.scenario.platoon.safety_margin_m - SPACING_MARGIN_M;
     let v_p = at.predecessor_speed_mps;
-    let v_max = (v_p * v_p + 2.0 * lim.u_min.abs() * room.max(0.0)).sqrt();
+    let v_max = spacing_speed_cap(at, lim.u_min, room);
     let cap = if room > 0.0 {
         (v_max - at.speed_mps) / RECOVERY_S - at.passive_mps2
     } else {
@@ -112,13 +114,29 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
     // closed by what the closing speed eats in that time.
     let closing = (at.speed_mps - v_p).max(0.0);
     let room_air = room - closing * AIR_BUILD_UP_S;
-    let v_max_air = (v_p * v_p + 2.0 * lim.u_min.abs() * room_air.max(0.0)).sqrt();
+    let v_max_air = spacing_speed_cap(at, lim.u_min, room_air);
     let cap_air = (v_max_air - at.speed_mps) / RECOVERY_S - at.passive_mps2;
     out.shortfall_mps2 = out
         .shortfall_mps2
         .max(lim.u_min - cap_air)
         .max(air_for_limits);
     Ok(out)
+}
+
+/// The fastest speed at which the safety spacing fits in `room` (the gap less S_m and the
+/// margin): S_m + (v² − v_p²)/(2|U_min|) ≤ gap − margin with the electric brake, or, with the air
+/// brake's deceleration d beside it after its build-up time t_b,
+/// (v² − v_p²)/(2d) + (v − v_p)·t_b ≤ room, i.e. v = −d·t_b + √((v_p + d·t_b)² + 2·d·room);
+/// the faster of the two (see `Physics::safety_spacing_braked`).
+fn spacing_speed_cap(at: &Situation, u_min: f64, room: f64) -> f64 {
+    let (v_p, room) = (at.predecessor_speed_mps, room.max(0.0));
+    let electric = (v_p * v_p + 2.0 * u_min.abs() * room).sqrt();
+    if at.air_decel_mps2 <= 0.0 {
+        return electric;
+    }
+    let d = u_min.abs() + at.air_decel_mps2;
+    let dt = d * at.air_build_up_s;
+    electric.max(-dt + ((v_p + dt).powi(2) + 2.0 * d * room).sqrt())
 }
 
 /// The lower limits ahead, met with the electric brake alone: the one part of the braking a
@@ -163,6 +181,8 @@ mod tests {
             speed_mps,
             predecessor_speed_mps: 18.0,
             gap_m,
+            air_decel_mps2: 0.0,
+            air_build_up_s: 0.0,
             passive_mps2: 0.0,
             profile: None,
             momentum: None,

@@ -13,6 +13,9 @@ const ELECTRIC_HOLD_SHARE: f64 = 0.6;
 /// release costs the reservoirs' recharge, so a safety application is not let go at once (the
 /// schedule's release would otherwise follow it within a step).
 const SAFETY_AIR_HOLD_S: f64 = 30.0;
+/// How long a release that would leave a follower short of its safety spacing waits before it
+/// is tried again, s.
+const RELEASE_RECHECK_S: f64 = 10.0;
 
 impl ClosedLoop {
     /// The air-brake phase at a step's start: every train's valve takes the schedule's reduction
@@ -69,6 +72,9 @@ impl ClosedLoop {
             let manual = self.manual_air_brake[j];
             let st = self.states[j];
             let held = self.air_brakes[j].reduction_pa();
+            if held > 0.0 && self.release_needs_air(j)? {
+                self.air_hold_until_s[j] = self.air_hold_until_s[j].max(t0 + RELEASE_RECHECK_S);
+            }
             let hold_until = self.air_hold_until_s[j];
             let hold = |t: f64, r: f64, held: f64| if t < hold_until { r.max(held) } else { r };
             if !manual {
@@ -93,6 +99,30 @@ impl ClosedLoop {
             }
         }
         Ok(())
+    }
+
+    /// Whether the safety filter would ask for the air brake of train `j` once released: a
+    /// released brake gives little until its reservoirs recharge, so a release the filter would
+    /// answer with a new application (at a fraction of the pressure) is not made.
+    fn release_needs_air(&self, j: usize) -> Result<bool> {
+        let phys = self.world.phys();
+        let at = self.situation(&phys, j, (0.0, 0.0), 0.0)?;
+        let f = safety_filter::filter(&phys, &at, 0.0)?;
+        Ok(f.shortfall_mps2 > 0.0 || f.spacing_braked)
+    }
+
+    /// The air brake train `j` counts on for its safety spacing: the deceleration full service
+    /// reaches from now, at the lower end of the shoe-force spread, and its build-up time (both
+    /// zero without an air brake).
+    pub(super) fn counted_air_brake(&self, j: usize) -> (f64, f64) {
+        let Some(brake) = self.air_brakes.get(j) else {
+            return (0.0, 0.0);
+        };
+        let sc = &self.world.scenario;
+        let counted = 1.0 - sc.air_brake.pressure_spread_fraction;
+        let v = self.states[j].speed_mps;
+        let decel = brake.available_decel_mps2(v, sc.train.mass_kg(), counted);
+        (decel, brake.build_up_s())
     }
 
     /// Sets train `train`'s (1-based, leader 1) brake valve by hand, overriding the schedule for

@@ -15,27 +15,8 @@ impl ClosedLoop {
         for j in 0..self.trains {
             let st = self.states[j];
             let t = self.scratch.trains[j];
-            let at = Situation {
-                position_m: st.position_m,
-                speed_mps: st.speed_mps,
-                predecessor_speed_mps: if j > 0 {
-                    self.states[j - 1].speed_mps
-                } else {
-                    0.0
-                },
-                gap_m: if j > 0 { t.gap_m } else { f64::INFINITY },
-                passive_mps2: phys.passive_accel(st.position_m, st.speed_mps)?
-                    + self.scratch.air_accel.get(j).map_or(0.0, |a| a[0]),
-                profile: world.train_envelope.as_ref().map(|e| {
-                    let ahead =
-                        st.position_m + st.speed_mps * world.scenario.leader.reaction_time_s;
-                    (e.speed_at(ahead), e.slope_at(ahead))
-                }),
-                momentum: world
-                    .momentum
-                    .as_ref()
-                    .map(|e| (e.speed_at(st.position_m), e.slope_at(st.position_m))),
-            };
+            let air_now = self.scratch.air_accel.get(j).map_or(0.0, |a| a[0]);
+            let at = self.situation(&phys, j, self.counted_air_brake(j), air_now)?;
             let f = safety_filter::filter(&phys, &at, t.u_commanded)?;
             let air = self.escalate_to_air_brake(j, st.speed_mps, f.shortfall_mps2);
             let overridden = f.speed_capped || f.spacing_braked || air;
@@ -66,6 +47,39 @@ impl ClosedLoop {
             }
         }
         Ok(())
+    }
+
+    /// What the safety filter sees of train `j`, with the air brake it counts on (deceleration,
+    /// build-up time) and the air brake's acceleration now.
+    pub(super) fn situation(
+        &self,
+        phys: &Physics,
+        j: usize,
+        (air_decel_mps2, air_build_up_s): (f64, f64),
+        air_accel_mps2: f64,
+    ) -> Result<Situation> {
+        let world = &self.world;
+        let st = self.states[j];
+        let (predecessor_speed_mps, gap_m) = match j.checked_sub(1).map(|i| self.states[i]) {
+            Some(p) => (
+                p.speed_mps,
+                p.position_m - st.position_m - world.scenario.train.length_m(),
+            ),
+            None => (0.0, f64::INFINITY),
+        };
+        let at_speed = |e: &SpeedEnvelope, s: f64| (e.speed_at(s), e.slope_at(s));
+        let ahead = st.position_m + st.speed_mps * world.scenario.leader.reaction_time_s;
+        Ok(Situation {
+            position_m: st.position_m,
+            speed_mps: st.speed_mps,
+            predecessor_speed_mps,
+            gap_m,
+            air_decel_mps2,
+            air_build_up_s,
+            passive_mps2: phys.passive_accel(st.position_m, st.speed_mps)? + air_accel_mps2,
+            profile: world.train_envelope.as_ref().map(|e| at_speed(e, ahead)),
+            momentum: world.momentum.as_ref().map(|e| at_speed(e, st.position_m)),
+        })
     }
 
     /// Stalls: a train standing on the line is logged where it stopped and why (SPEC §12).
