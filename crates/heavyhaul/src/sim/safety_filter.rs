@@ -48,6 +48,9 @@ pub struct Situation {
     /// The deceleration the air brake can add (0 without one), m/s², and its build-up time, s.
     pub air_decel_mps2: f64,
     pub air_build_up_s: f64,
+    /// What the gradient and the resistance add on a descent (≥ 0), m/s²: the part of the
+    /// brakes that only holds the train there and does not slow it.
+    pub descent_mps2: f64,
     /// The known acceleration beside the input (grade, resistance, air brake), m/s².
     pub passive_mps2: f64,
     /// The train's own braking curve here, (speed, dv/ds), when the run has one: the line
@@ -80,12 +83,17 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
         momentum_raised: false,
         shortfall_mps2: 0.0,
     };
-    // Momentum first: the caps of the line limit and the safety spacing below outrank it.
+    // Momentum first: the caps of the line limit and the safety spacing below outrank it, and
+    // it never aims above the speed at which the spacing would call for the air brake (a train
+    // ahead that slowed or stalled on the climb comes first).
+    let room = at.gap_m - phys.scenario.platoon.safety_margin_m - SPACING_MARGIN_M;
+    let closing = (at.speed_mps - at.predecessor_speed_mps).max(0.0);
+    let v_spacing_air = spacing_speed_cap(at, lim.u_min, room - closing * AIR_BUILD_UP_S);
     if let Some((speed, slope)) = at.momentum {
-        let floor = (speed + PROFILE_BAND_MPS - at.speed_mps) / RECOVERY_S
-            + at.speed_mps * slope.max(0.0)
-            - at.passive_mps2;
-        if speed > 0.0 && u < floor {
+        let target = (speed + PROFILE_BAND_MPS).min(v_spacing_air);
+        let floor =
+            (target - at.speed_mps) / RECOVERY_S + at.speed_mps * slope.max(0.0) - at.passive_mps2;
+        if speed > 0.0 && at.speed_mps < v_spacing_air && u < floor {
             out.u_mps2 = lim.saturate(floor);
             out.momentum_raised = out.u_mps2 > u;
         }
@@ -130,11 +138,13 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
 /// the faster of the two (see `Physics::safety_spacing_braked`).
 fn spacing_speed_cap(at: &Situation, u_min: f64, room: f64) -> f64 {
     let (v_p, room) = (at.predecessor_speed_mps, room.max(0.0));
-    let electric = (v_p * v_p + 2.0 * u_min.abs() * room).sqrt();
+    // On a descent the brakes slow the train by what is left after the gradient takes its part.
+    let d_electric = (u_min.abs() - at.descent_mps2).max(0.0);
+    let electric = (v_p * v_p + 2.0 * d_electric * room).sqrt();
     if at.air_decel_mps2 <= 0.0 {
         return electric;
     }
-    let d = u_min.abs() + at.air_decel_mps2;
+    let d = d_electric + at.air_decel_mps2;
     let dt = d * at.air_build_up_s;
     electric.max(-dt + ((v_p + dt).powi(2) + 2.0 * d * room).sqrt())
 }
@@ -183,6 +193,7 @@ mod tests {
             gap_m,
             air_decel_mps2: 0.0,
             air_build_up_s: 0.0,
+            descent_mps2: 0.0,
             passive_mps2: 0.0,
             profile: None,
             momentum: None,

@@ -69,6 +69,7 @@ impl ClosedLoop {
         };
         let at_speed = |e: &SpeedEnvelope, s: f64| (e.speed_at(s), e.slope_at(s));
         let ahead = st.position_m + st.speed_mps * world.scenario.leader.reaction_time_s;
+        let passive = phys.passive_accel(st.position_m, st.speed_mps)?;
         Ok(Situation {
             position_m: st.position_m,
             speed_mps: st.speed_mps,
@@ -76,7 +77,8 @@ impl ClosedLoop {
             gap_m,
             air_decel_mps2,
             air_build_up_s,
-            passive_mps2: phys.passive_accel(st.position_m, st.speed_mps)? + air_accel_mps2,
+            descent_mps2: passive.max(0.0),
+            passive_mps2: passive + air_accel_mps2,
             profile: world.train_envelope.as_ref().map(|e| at_speed(e, ahead)),
             momentum: world.momentum.as_ref().map(|e| at_speed(e, st.position_m)),
         })

@@ -252,6 +252,7 @@ impl ClosedLoop {
         let phys = world.phys();
         let followers: Followers = (1..trains).map(|_| make(&phys, options)).collect();
         let states = initial_states(&phys);
+        check_start_speeds(&phys, &states)?;
         let air_brakes = air_brakes(sc, trains, spec.seed);
         // PID followers decide in microseconds: a thread hand-off would cost more than it saves.
         let parallel =

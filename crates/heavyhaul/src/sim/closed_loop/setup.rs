@@ -41,6 +41,24 @@ pub(super) fn check_room(phys: &Physics) -> Result<()> {
     Ok(())
 }
 
+/// No train may start above the line limit where it stands (a run would count that as a
+/// violation no controller could avoid).
+pub(super) fn check_start_speeds(phys: &Physics, states: &[TrainState]) -> Result<()> {
+    for (j, st) in states.iter().enumerate() {
+        let limit = phys.speed_limit(st.position_m);
+        if st.speed_mps > limit + safety::SPEED_TOLERANCE_MPS {
+            return Err(Error::Other(format!(
+                "train {} starts at km {:.2} at {:.1} km/h, above the line limit of {:.1} km/h there; lower [platoon] initial_speed_kmh or move [platoon] leader_start_m",
+                j + 1,
+                st.position_m / 1000.0,
+                st.speed_mps * 3.6,
+                limit * 3.6
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// The leader's nominal run, when gap planning or the air brake needs it (SPEC §12).
 pub(super) fn nominal_leader_run(
     scenario: &Scenario,
