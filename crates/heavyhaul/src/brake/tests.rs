@@ -197,3 +197,28 @@ fn commands_outside_the_valve_set_or_back_in_time_are_errors() {
     assert!(err.contains("before the brake's time"), "{err}");
     assert_eq!(b.command(5.0, 0.0).unwrap(), CommandOutcome::Unchanged);
 }
+
+#[test]
+fn available_deceleration_follows_the_recharge_and_the_application_share() {
+    let s = settings(EarlyApplication::Reduce);
+    let (v, mass) = (kmh_to_mps(60.0), 5.584e6);
+    let full = s.full_service_decel_mps2(v, 54, mass);
+    let mut b = brake(EarlyApplication::Reduce);
+    // Charged at the start: full service, scaled by the efficiency counted on.
+    assert!((b.available_decel_mps2(v, mass, 0.98) - 0.98 * full).abs() < 1e-12);
+    b.command(10.0, s.min_reduction_pa).unwrap();
+    b.command(40.0, 0.0).unwrap();
+    // Just released: nothing until the reservoirs recharge, then linearly back to full.
+    assert!(b.available_decel_mps2(v, mass, 1.0).abs() < 1e-12);
+    b.advance(s.recharge_time_s / 4.0);
+    let quarter = b.available_decel_mps2(v, mass, 1.0);
+    assert!((quarter - 0.25 * full).abs() < 1e-9, "{quarter} vs {full}");
+    // An application now keeps that share while it is held (deepening does not restore it).
+    let now = b.time_s();
+    b.command(now, s.min_reduction_pa).unwrap();
+    b.command(now + 5.0, s.full_service_reduction_pa).unwrap();
+    assert!((b.available_decel_mps2(v, mass, 1.0) - 0.25 * full).abs() < 1e-9);
+    // The build-up time is the last wagon's delay plus one application time constant.
+    let expect = b.delay_s(53) + s.application_time_constant_s;
+    assert!((b.build_up_s() - expect).abs() < 1e-12);
+}

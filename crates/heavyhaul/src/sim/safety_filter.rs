@@ -184,6 +184,7 @@ mod tests {
     use super::*;
     use crate::adhesion::RailCondition;
     use crate::control::ControlDesign;
+    use crate::scenario::Scenario;
 
     fn situation(speed_mps: f64, gap_m: f64) -> Situation {
         Situation {
@@ -234,5 +235,75 @@ mod tests {
         }
         let f = filter(&phys, &situation(v_max, 520.0), 0.05).unwrap();
         assert!(f.spacing_braked && f.u_mps2.abs() < 1e-9, "{f:?}");
+    }
+
+    fn paper_physics() -> (Scenario, ControlDesign) {
+        let sc = crate::scenario::load("../../scenarios/paper.toml".as_ref()).unwrap();
+        let design = ControlDesign::new(&sc, RailCondition::Dry).unwrap();
+        (sc, design)
+    }
+
+    /// The spacing cap inverts the safety spacing: at the cap speed, the air-brake spacing of
+    /// `Physics::safety_spacing_braked` fills the room exactly; with no air brake, eq. (25); on a
+    /// descent the cap is lower.
+    #[test]
+    fn the_spacing_cap_is_the_speed_at_which_the_braked_spacing_fills_the_room() {
+        let (sc, design) = paper_physics();
+        let phys = Physics::new(&sc, &design);
+        let room = 600.0;
+        let mut at = situation(20.0, 0.0);
+        at.air_decel_mps2 = 0.3;
+        at.air_build_up_s = 8.7;
+        let mut v = 20.0;
+        for _ in 0..60 {
+            // U_min depends on the speed: iterate to the fixed point.
+            v = spacing_speed_cap(&at, phys.nominal_limits(v).u_min, room);
+        }
+        let spacing = phys.safety_spacing_braked(18.0, v, 0.3, 8.7) - sc.platoon.safety_margin_m;
+        assert!((spacing - room).abs() < 1e-6, "{spacing} at {v} m/s");
+        // The air brake lets the train run faster than the electric brake alone would.
+        at.air_decel_mps2 = 0.0;
+        let u_min = phys.nominal_limits(v).u_min;
+        let electric = spacing_speed_cap(&at, u_min, room);
+        assert!((electric - (18.0f64.powi(2) + 2.0 * u_min.abs() * room).sqrt()).abs() < 1e-12);
+        assert!(electric < v);
+        // On a descent that takes all of the electric brake, no faster than the predecessor.
+        at.descent_mps2 = u_min.abs();
+        assert!((spacing_speed_cap(&at, u_min, room) - 18.0).abs() < 1e-12);
+    }
+
+    /// A limit drop from 80 to 60 km/h 1500 m ahead on level track: the electric curve caps a
+    /// train at 78 km/h to full braking once past the point where its electric brake must start
+    /// (by hand calculation, beyond the filter's band), not before it, and asks for the air brake only when the drop is too near for it.
+    #[test]
+    fn a_limit_drop_ahead_is_met_with_the_electric_brake_alone() {
+        use crate::track::{Segment, TrackProfile};
+        let (mut sc, design) = paper_physics();
+        let seg = |start_m, speed_limit_kmh| Segment {
+            start_m,
+            gradient_permille: 0.0,
+            curve_radius_m: None,
+            speed_limit_kmh,
+        };
+        sc.track = TrackProfile::new(&[seg(0.0, 80.0), seg(11_500.0, 60.0)], 30_000.0).unwrap();
+        let phys = Physics::new(&sc, &design);
+        let v = 78.0 / 3.6;
+        let u_min = phys.nominal_limits(v).u_min;
+        let decel = ELECTRIC_CURVE_SHARE * -u_min;
+        let target = 60.0 / 3.6 - SPEED_MARGIN_MPS;
+        // Where the electric curve through the drop meets 78 km/h.
+        let start = 11_500.0 - (v * v - target * target) / (2.0 * decel);
+        let at = |position_m| Situation {
+            position_m,
+            gap_m: f64::INFINITY,
+            ..situation(v, 0.0)
+        };
+        let (cap, air) = electric_curve(&phys, &at(start - 400.0), u_min).unwrap();
+        assert!(cap > 0.0 && air == 0.0, "{cap} {air}");
+        let (cap, _) = electric_curve(&phys, &at(start + 400.0), u_min).unwrap();
+        assert!(cap <= u_min, "{cap}");
+        // Too near for the electric brake after the air brake's build-up: air is asked for.
+        let (_, air) = electric_curve(&phys, &at(11_500.0 - 300.0), u_min).unwrap();
+        assert!(air > 0.0);
     }
 }
