@@ -154,7 +154,16 @@ fn a_train_starting_above_the_line_limit_is_a_clear_error() {
     let mut s = scenario("heavy-haul-line.toml");
     s.platoon.leader_start_m = 41_000.0; // inside the 60 km/h stretch, at 68 km/h
     let spec = Overrides::default().run_spec(&s).unwrap();
-    let err = run(&s, spec).err().expect("the start must be refused").to_string();
-    assert!(err.contains("train 1 starts at km 41.00 at 68.0 km/h"), "{err}");
-    assert!(err.contains("initial_speed_kmh") && err.contains("leader_start_m"), "{err}");
+    let err = run(&s, spec)
+        .err()
+        .expect("the start must be refused")
+        .to_string();
+    assert!(
+        err.contains("train 1 starts at km 41.00 at 68.0 km/h"),
+        "{err}"
+    );
+    assert!(
+        err.contains("initial_speed_kmh") && err.contains("leader_start_m"),
+        "{err}"
+    );
 }

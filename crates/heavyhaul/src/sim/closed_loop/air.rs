@@ -48,7 +48,9 @@ impl ClosedLoop {
         // be braked to a stop): well below where the electric brake holds it, and far below
         // anywhere; and it holds an application through a release whose next application it
         // would reach before its reservoirs recharged (the cyclic-braking rule).
-        let reduction = |s: f64, v: f64, held: f64| {
+        // A scheduled application waits for the reservoirs to recharge: one made before would
+        // keep its reduced pressure until the next release (the filter may still apply early).
+        let reduction = |s: f64, v: f64, held: f64, recharged: bool| {
             let planned = motion.map_or(v, |m| m.speed_at_position(s));
             let slow = v < AIR_RELEASE_SHARE * planned
                 || v < AIR_RELEASE_SHARE_HELD * planned && electric_holds(s, v);
@@ -63,6 +65,8 @@ impl ClosedLoop {
             let lighter = r > 0.0 && r < held;
             if lighter || r == 0.0 && held > 0.0 && too_soon {
                 held
+            } else if held == 0.0 && !recharged {
+                0.0
             } else {
                 r
             }
@@ -78,7 +82,8 @@ impl ClosedLoop {
             let hold_until = self.air_hold_until_s[j];
             let hold = |t: f64, r: f64, held: f64| if t < hold_until { r.max(held) } else { r };
             if !manual {
-                let r = reduction(st.position_m, st.speed_mps, held);
+                let recharged = self.air_brakes[j].is_recharged(t0);
+                let r = reduction(st.position_m, st.speed_mps, held, recharged);
                 self.air_brake_commands_pa[j] = hold(t0, r, held);
             }
             let by_hand = self.air_brake_commands_pa[j];
@@ -92,7 +97,11 @@ impl ClosedLoop {
                 let r = if manual {
                     by_hand
                 } else {
-                    hold(t, reduction(at, st.speed_mps, held), held)
+                    hold(
+                        t,
+                        reduction(at, st.speed_mps, held, brake.is_recharged(t)),
+                        held,
+                    )
                 };
                 brake.command(t, r)?;
                 accel.push(-brake.retarding_force_n(st.speed_mps) / mass);
