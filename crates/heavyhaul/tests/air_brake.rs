@@ -1,4 +1,5 @@
-//! The air brake in the closed loop: released brakes change nothing, a commanded application
+//! The air brake in the closed loop: released brakes change nothing but the safety spacing, a
+//! commanded application
 //! shows in the rows and reaches the steady full-service force.
 
 use heavyhaul::adhesion::RailCondition;
@@ -38,7 +39,17 @@ fn released_air_brakes_leave_the_run_unchanged() {
     let mut braked = plain.clone();
     braked.air_brake.enabled = true;
     let (a, b) = (run(&plain, 200, None), run(&braked, 200, None));
-    assert_eq!(a.rows, b.rows);
+    // The trains move the same; only the safety spacing counts the brake they could apply,
+    // so it is never longer than eq. (25) and shorter wherever a follower closes in.
+    let without_spacing = |r: &RunResult| {
+        let mut rows = r.rows.clone();
+        rows.iter_mut().for_each(|w| w.safety_spacing_m = 0.0);
+        rows
+    };
+    assert_eq!(without_spacing(&a), without_spacing(&b));
+    let pairs = || a.rows.iter().zip(&b.rows);
+    assert!(pairs().all(|(x, y)| y.safety_spacing_m <= x.safety_spacing_m + 1e-9));
+    assert!(pairs().any(|(x, y)| y.safety_spacing_m < x.safety_spacing_m - 1.0));
     assert!(b
         .rows
         .iter()

@@ -91,6 +91,10 @@ fn other_lines_within_ten_permille_are_run_safely() {
         .unwrap();
     let lines = [
         (
+            "random line 1",
+            on(random_line(1).build().unwrap(), 25_000.0, 1_500.0),
+        ),
+        (
             "random line 2",
             on(random_line(2).build().unwrap(), 14_000.0, 2_200.0),
         ),

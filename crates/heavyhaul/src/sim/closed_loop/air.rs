@@ -9,10 +9,6 @@ use super::*;
 const AIR_RELEASE_SHARE: f64 = 0.6;
 const AIR_RELEASE_SHARE_HELD: f64 = 0.8;
 const ELECTRIC_HOLD_SHARE: f64 = 0.6;
-/// How long an application the safety filter asked for is held after its last request, s: a
-/// release costs the reservoirs' recharge, so a safety application is not let go at once (the
-/// schedule's release would otherwise follow it within a step).
-const SAFETY_AIR_HOLD_S: f64 = 30.0;
 /// How long a release that would leave a follower short of its safety spacing waits before it
 /// is tried again, s.
 const RELEASE_RECHECK_S: f64 = 10.0;
@@ -204,7 +200,6 @@ impl ClosedLoop {
         let r = ab.reduction_covering(shortfall_mps2, from, speed_mps, wagons, mass);
         let deeper = r > self.air_brake_commands_pa[j];
         self.air_brake_commands_pa[j] = r;
-        self.air_hold_until_s[j] = self.time_s(self.step) + SAFETY_AIR_HOLD_S;
         deeper || self.air_brakes[j].reduction_pa() > 0.0
     }
 }

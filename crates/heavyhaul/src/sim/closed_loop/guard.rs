@@ -118,6 +118,15 @@ pub(super) fn stall_reason(phys: &Physics, st: TrainState, mu: f64) -> Result<St
     } else {
         "the traction characteristic"
     };
+    if traction > grade + resistance {
+        return Ok(format!(
+            "stopped at km {:.2} on {:.1} ‰, braked to a stop (its traction, {:.0} kN, would move it against {:.0} kN of gradient and resistance)",
+            st.position_m / 1000.0,
+            sc.track.gradient_permille_at(st.position_m)?,
+            traction / 1000.0,
+            (grade + resistance) / 1000.0
+        ));
+    }
     Ok(format!(
         "stopped at km {:.2} on {:.1} ‰: the most traction, {:.0} kN (limited by {binding}, μ {:.3}), is below the gradient force {:.0} kN plus the resistance {:.0} kN",
         st.position_m / 1000.0,

@@ -182,7 +182,8 @@ pub struct ClosedLoop {
     air_brake_commands_pa: Vec<f64>,
     /// Valves set by hand: the schedule leaves them alone.
     manual_air_brake: Vec<bool>,
-    /// Until when each train holds an application the safety filter asked for, s.
+    /// Until when each train puts off a release that the safety filter would answer with a new
+    /// application, s.
     air_hold_until_s: Vec<f64>,
     edges: Edges,
     rows: Vec<Row>,
