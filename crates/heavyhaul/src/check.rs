@@ -60,6 +60,8 @@ pub struct CheckReport {
     pub designs: Vec<DesignSummary>,
     /// Stretches the consist cannot climb or hold (the line check): warnings, never a refusal.
     pub line_warnings: Vec<LineWarning>,
+    /// The rail-condition zones along the line, as listed in the file.
+    pub zones: Vec<crate::adhesion::AdhesionZone>,
     /// The report as `heavyhaul check` prints it.
     pub text: String,
 }
@@ -93,11 +95,13 @@ pub fn check_scenario_with_air_brake(
         file: file.to_path_buf(),
         designs: designs.iter().map(DesignSummary::of).collect(),
         text: format!(
-            "{}: ok\n{report}{}",
+            "{}: ok\n{report}{}{}",
             file.display(),
-            describe(&line_warnings, air.is_given())
+            describe(&line_warnings, air.is_given()),
+            crate::adhesion::zones::describe(&scenario.adhesion.zones, &scenario.track),
         ),
         line_warnings,
+        zones: scenario.adhesion.zones.clone(),
     })
 }
 

@@ -5,6 +5,7 @@
 use crate::adhesion::RailCondition;
 use crate::control::tube::Tube;
 use crate::control::ControllerKind;
+use crate::sim::adaptation::TrainAdaptation;
 use crate::sim::record::Row;
 use crate::sim::{RunCounters, RunResult};
 use serde::Serialize;
@@ -80,6 +81,10 @@ pub struct Metrics {
     pub adhesion_force_limit_kn: f64,
     pub window: Window,
     pub followers: Vec<FollowerMetrics>,
+    /// Per train, leader first, when the run met a rail-condition zone or switched a design:
+    /// its estimates, designs and zone entries (issue 18).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub adaptation: Vec<TrainAdaptation>,
     pub leader_referenced: TrackingErrors,
     pub adjacent: TrackingErrors,
     pub solve_time_s: SolveTimes,
@@ -211,6 +216,21 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
         softened_constraint_steps: counts.softened_constraint_steps,
         counters: run.counters.clone(),
         followers,
+        adaptation: adaptation_of(run),
+    }
+}
+
+/// The per-train adaptation record of a run that met a zone or switched a design (empty
+/// otherwise, so that runs without zones keep their metrics).
+fn adaptation_of(run: &RunResult) -> Vec<TrainAdaptation> {
+    let any = run
+        .adaptation
+        .iter()
+        .any(|a| !a.entries.is_empty() || !a.switches.is_empty());
+    if any {
+        run.adaptation.clone()
+    } else {
+        Vec::new()
     }
 }
 
@@ -287,8 +307,10 @@ fn follower_tube_stats(s: &Samples, j: usize, tube: &Tube) -> FollowerTubeStats 
     let horizon = tube.horizon_steps.max(1);
     let mut st = FollowerTubeStats::default();
     for (k, r) in s.window_rows(j) {
-        let rs = r.tube_error_s_m.abs() / tube.spacing_bound_m.max(1e-300);
-        let rv = r.tube_error_v_mps.abs() / tube.speed_bound_mps.max(1e-300);
+        // The row's own bounds: an adaptive follower's tube changes with its design.
+        let (bs, bv) = row_bounds(r, tube);
+        let rs = r.tube_error_s_m.abs() / bs.max(1e-300);
+        let rv = r.tube_error_v_mps.abs() / bv.max(1e-300);
         st.spacing_violations += usize::from(rs > 1.0);
         st.speed_violations += usize::from(rv > 1.0);
         st.max_spacing_ratio = st.max_spacing_ratio.max(rs);
@@ -297,13 +319,21 @@ fn follower_tube_stats(s: &Samples, j: usize, tube: &Tube) -> FollowerTubeStats 
         if k >= horizon {
             for m in 1..=horizon {
                 let d = (r.tube_error_s_m - s.at(k - m, j).tube_error_s_m).abs();
-                st.max_windowed_spacing_ratio = st
-                    .max_windowed_spacing_ratio
-                    .max(d / tube.spacing_bound_m.max(1e-300));
+                st.max_windowed_spacing_ratio =
+                    st.max_windowed_spacing_ratio.max(d / bs.max(1e-300));
             }
         }
     }
     st
+}
+
+/// The tube bounds a row was recorded with, the design's when it has none.
+fn row_bounds(r: &Row, tube: &Tube) -> (f64, f64) {
+    if r.tube_bound_s_m > 0.0 {
+        (r.tube_bound_s_m, r.tube_bound_v_mps)
+    } else {
+        (tube.spacing_bound_m, tube.speed_bound_mps)
+    }
 }
 
 /// Solve times per follower solve and per step of the group, and the mean iteration count.

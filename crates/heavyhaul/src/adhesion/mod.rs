@@ -6,13 +6,18 @@
 pub mod characteristics;
 pub mod curve;
 pub(crate) mod disturbance_bound;
+pub mod estimator;
 pub mod limits;
+pub mod preview;
 pub mod summary;
+pub mod zones;
 
 pub use characteristics::Characteristic;
 pub use curve::AdhesionCurve;
 pub use disturbance_bound::{eta, EtaSpeedRange};
+pub use estimator::{AdhesionEstimator, EstimatorSettings, Evidence, Observation};
 pub use limits::{InputLimits, Locomotive};
+pub use zones::{mu0_at, zone_at, AdhesionZone};
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -82,3 +87,6 @@ impl FromStr for RailCondition {
         }
     }
 }
+
+#[cfg(test)]
+mod estimator_tests;

@@ -179,6 +179,15 @@ pub trait FollowerController: Send {
     }
     /// Called after the plant step with what was realised.
     fn observe(&mut self, _phys: &Physics, _index: usize, _realized: &Realized) {}
+    /// Asked to plan on the design of `condition` from the next step on (the adaptive design,
+    /// issue 18); whether it switched. Controllers with one design ignore it.
+    fn select_design(
+        &mut self,
+        _phys: &Physics,
+        _condition: crate::adhesion::RailCondition,
+    ) -> bool {
+        false
+    }
 }
 
 /// How a follower controller is instrumented.

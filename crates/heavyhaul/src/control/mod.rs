@@ -2,6 +2,7 @@
 //! planner, the per-step cone programs (`horizon`, `predictive`) and the three follower
 //! controllers behind one interface ([`follower::FollowerController`]).
 
+pub mod adaptive;
 pub(crate) mod air_policy;
 pub mod air_schedule;
 pub(crate) mod dare;

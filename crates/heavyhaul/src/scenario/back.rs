@@ -70,6 +70,7 @@ pub(super) fn file_form(s: &Scenario) -> ScenarioConfig {
         ),
         air_brake: air_brake(&hint.air_brake, &s.air_brake),
         adhesion: adhesion(&hint.adhesion, &s.adhesion),
+        adaptation: adaptation(&s.adaptation),
         platoon: platoon(&hint.platoon, &s.platoon, s.train.length_m()),
         leader: leader(&hint.leader, &s.leader),
         control: control(&hint.control, &s.control),
@@ -183,6 +184,38 @@ fn adhesion(hint: &AdhesionConfig, si: &AdhesionSettings) -> AdhesionConfig {
         dry,
         wet,
         snow,
+        zones: si.zones.iter().map(|z| zone(z, &si.curves)).collect(),
+    }
+}
+
+/// A zone as the file writes it: its condition, and the four parameters when its curve is not
+/// that condition's (or it has none).
+fn zone(z: &crate::adhesion::AdhesionZone, curves: &[AdhesionCurve; 3]) -> ZoneConfig {
+    let own = z.condition.is_none_or(|c| curves[c as usize] != z.curve);
+    let param = |x: f64| own.then_some(x);
+    ZoneConfig {
+        from_m: z.from_m,
+        to_m: z.to_m,
+        from_s: z.from_s,
+        to_s: z.to_s,
+        condition: z.condition,
+        a: param(z.curve.a),
+        b: param(z.curve.b),
+        c: param(z.curve.c),
+        d: param(z.curve.d),
+    }
+}
+
+fn adaptation(si: &AdaptationSettings) -> AdaptationConfig {
+    AdaptationConfig {
+        design: si.design,
+        design_condition: si.design_condition,
+        preview: si.preview,
+        preview_distance_m: si.preview_distance_m,
+        force_error_fraction: si.force_error_fraction,
+        accel_tolerance_mps2: si.accel_tolerance_mps2,
+        rise_hold_s: si.rise_hold_s,
+        rise_rate_per_s: si.rise_rate_per_s,
     }
 }
 

@@ -179,7 +179,9 @@ pub(super) fn build(c: ScenarioConfig, track: TrackProfile, source: &Path) -> Sc
             curves: c.adhesion.curves(),
             actual_min_factor: c.adhesion.actual_min_factor,
             eta_speed_range,
+            zones: zones(&c.adhesion),
         },
+        adaptation: adaptation(&c.adaptation),
         platoon,
         leader: leader(&c.leader),
         control: control(&c.control),
@@ -267,5 +269,36 @@ fn faults(f: &FaultsConfig) -> FaultSettings {
         adhesion_drop: f
             .adhesion_drop_start_s
             .map(|s| (s, f.adhesion_drop_duration_s, f.adhesion_drop_factor)),
+    }
+}
+
+/// The zones in SI (checked: every zone has a curve).
+fn zones(a: &AdhesionConfig) -> Vec<crate::adhesion::AdhesionZone> {
+    let curves = a.curves();
+    a.zones
+        .iter()
+        .filter_map(|z| {
+            Some(crate::adhesion::AdhesionZone {
+                from_m: z.from_m,
+                to_m: z.to_m,
+                from_s: z.from_s,
+                to_s: z.to_s,
+                condition: z.condition,
+                curve: z.curve(&curves)?,
+            })
+        })
+        .collect()
+}
+
+fn adaptation(a: &AdaptationConfig) -> AdaptationSettings {
+    AdaptationSettings {
+        design: a.design,
+        design_condition: a.design_condition,
+        preview: a.preview,
+        preview_distance_m: a.preview_distance_m,
+        force_error_fraction: a.force_error_fraction,
+        accel_tolerance_mps2: a.accel_tolerance_mps2,
+        rise_hold_s: a.rise_hold_s,
+        rise_rate_per_s: a.rise_rate_per_s,
     }
 }

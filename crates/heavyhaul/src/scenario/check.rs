@@ -47,6 +47,8 @@ pub(super) fn check_config(
     super::check_brake::air_brake(c, &ab, &mut s.air_brake);
     let ad = c.section(&root, "adhesion");
     adhesion(c, &ad, &mut s.adhesion);
+    let aa = c.section(&root, "adaptation");
+    super::check_zones::adaptation(c, &aa, &mut s.adaptation);
     let pl = c.section(&root, "platoon");
     platoon(c, &pl, &mut s.platoon);
     let ld = c.section(&root, "leader");
@@ -243,6 +245,7 @@ fn adhesion<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut AdhesionConfig) {
         let cs = c.section(sec, cond.name());
         curve(c, &cs, s.curve_mut(cond), cond);
     }
+    super::check_zones::zones(c, sec, s);
     c.finish(sec);
     let band = s.operating_band_kmh;
     if band[0] >= band[1] {

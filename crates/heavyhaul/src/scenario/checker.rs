@@ -95,7 +95,7 @@ impl<'a> Checker<'a> {
     }
 
     /// The file's value of a key when serde refused it.
-    fn refused(&self, sec: &Sec<'a>, key: &str) -> Option<&'a Value> {
+    pub fn refused(&self, sec: &Sec<'a>, key: &str) -> Option<&'a Value> {
         let (_, shape) = self.raw?;
         let v = self.raw(sec, key)?;
         shape.rejected.contains(&sec.key_path(key)).then_some(v)

@@ -40,6 +40,8 @@ pub struct ScenarioConfig {
     /// Optional in files: absent, the trains have no air brake.
     pub air_brake: AirBrakeConfig,
     pub adhesion: AdhesionConfig,
+    /// Which design the followers use: one fixed, or switched from their adhesion estimates.
+    pub adaptation: AdaptationConfig,
     pub platoon: PlatoonConfig,
     pub leader: LeaderConfig,
     pub control: ControlConfig,
@@ -247,6 +249,46 @@ pub struct AdhesionConfig {
     pub wet: AdhesionCurve,
     #[serde(deserialize_with = "snow_curve")]
     pub snow: AdhesionCurve,
+    /// `[[adhesion.zones]]`: stretches where the rail differs from the run's condition.
+    pub zones: Vec<ZoneConfig>,
+}
+
+/// One `[[adhesion.zones]]` entry: a stretch `[from_m, to_m)`, optionally only for the time
+/// window `[from_s, to_s)`, with a `condition` (its curve from `[adhesion.<condition>]`, any of
+/// `a`, `b`, `c`, `d` given here replacing that curve's) or, without one, all four parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ZoneConfig {
+    pub from_m: f64,
+    pub to_m: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub condition: Option<RailCondition>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub b: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d: Option<f64>,
+}
+
+impl ZoneConfig {
+    /// The zone's curve given the scenario's curves; `None` without a condition and with a
+    /// parameter missing.
+    pub fn curve(&self, curves: &[AdhesionCurve; 3]) -> Option<AdhesionCurve> {
+        let base = self.condition.map(|c| curves[c as usize]);
+        Some(AdhesionCurve {
+            a: self.a.or(base.map(|k| k.a))?,
+            b: self.b.or(base.map(|k| k.b))?,
+            c: self.c.or(base.map(|k| k.c))?,
+            d: self.d.or(base.map(|k| k.d))?,
+        })
+    }
 }
 
 impl Default for AdhesionConfig {
@@ -258,6 +300,7 @@ impl Default for AdhesionConfig {
             dry: RailCondition::Dry.default_curve(),
             wet: RailCondition::Wet.default_curve(),
             snow: RailCondition::Snow.default_curve(),
+            zones: Vec::new(),
         }
     }
 }
@@ -309,6 +352,55 @@ fn wet_curve<'de, D: Deserializer<'de>>(d: D) -> Result<AdhesionCurve, D::Error>
 }
 fn snow_curve<'de, D: Deserializer<'de>>(d: D) -> Result<AdhesionCurve, D::Error> {
     curve_over(d, RailCondition::Snow)
+}
+
+/// `adaptation.design`: one design for the run, or one switched per follower.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignMode {
+    /// One design: of `design_condition`, else of the run's rail condition (as the paper).
+    #[default]
+    Fixed,
+    /// Each follower switches between the dry, wet and snow designs from its estimate.
+    Adaptive,
+}
+
+/// `[adaptation]`: the design's adhesion and the online estimator (issue 18). The estimator's
+/// constants are assumptions (no source gives them for the SS4B): see `adhesion::estimator`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AdaptationConfig {
+    pub design: DesignMode,
+    /// Fixed only: the condition whose design every follower uses (absent: the run's).
+    pub design_condition: Option<RailCondition>,
+    /// Adaptive only: followers use the estimates the trains ahead broadcast for the stretch
+    /// they are about to enter.
+    pub preview: bool,
+    /// How far ahead of its locomotive a follower takes the reports into account, m.
+    pub preview_distance_m: f64,
+    /// Relative error of the applied-force reading that gives μ at a wheel slip.
+    pub force_error_fraction: f64,
+    /// Acceleration residual below which the model is not contradicted, m/s².
+    pub accel_tolerance_mps2: f64,
+    /// Hysteresis: time without evidence of less adhesion before the estimate may rise, s.
+    pub rise_hold_s: f64,
+    /// How fast the estimate rises after the hold, μ per s.
+    pub rise_rate_per_s: f64,
+}
+
+impl Default for AdaptationConfig {
+    fn default() -> Self {
+        AdaptationConfig {
+            design: DesignMode::Fixed,
+            design_condition: None,
+            preview: true,
+            preview_distance_m: 1500.0,
+            force_error_fraction: 0.02,
+            accel_tolerance_mps2: 0.01,
+            rise_hold_s: 30.0,
+            rise_rate_per_s: 0.002,
+        }
+    }
 }
 
 /// `[platoon]`: formation and initial state.
@@ -557,6 +649,7 @@ impl ScenarioConfig {
         c.platoon.leader_start_m = Some(0.0);
         c.disturbance.replay_file = Some(String::new());
         c.faults.adhesion_drop_start_s = Some(0.0);
+        c.adaptation.design_condition = Some(RailCondition::Dry);
         toml::Table::try_from(&c).expect("the default configuration serializes")
     }
 
@@ -629,6 +722,9 @@ impl Choice for Backend {
 }
 impl Choice for DisturbanceModel {
     const NAMES: &'static [&'static str] = &["none", "uniform", "adhesion", "replay"];
+}
+impl Choice for DesignMode {
+    const NAMES: &'static [&'static str] = &["fixed", "adaptive"];
 }
 impl Choice for EtaRange {
     const NAMES: &'static [&'static str] = &["full", "band"];

@@ -20,19 +20,20 @@ mod back;
 mod build;
 mod check;
 mod check_brake;
+mod check_zones;
 mod checker;
 pub mod config;
 mod load;
 mod shape;
 
 pub use config::{
-    AdhesionConfig, AirBrakeConfig, BrakingConfig, ConsistConfig, ControlConfig, DisturbanceConfig,
-    DisturbanceModel, EtaRange, FaultsConfig, LeaderConfig, PlatoonConfig, ResistanceConfig,
-    ScenarioConfig, ScenarioSection, TractionConfig,
+    AdaptationConfig, AdhesionConfig, AirBrakeConfig, BrakingConfig, ConsistConfig, ControlConfig,
+    DesignMode, DisturbanceConfig, DisturbanceModel, EtaRange, FaultsConfig, LeaderConfig,
+    PlatoonConfig, ResistanceConfig, ScenarioConfig, ScenarioSection, TractionConfig, ZoneConfig,
 };
 pub use load::{line_of, load, parse};
 
-use crate::adhesion::{AdhesionCurve, EtaSpeedRange, Locomotive, RailCondition};
+use crate::adhesion::{AdhesionCurve, AdhesionZone, EtaSpeedRange, Locomotive, RailCondition};
 use crate::brake::AirBrakeSettings;
 use crate::error::InputErrors;
 use crate::solver::Backend;
@@ -62,6 +63,7 @@ pub struct Scenario {
     /// The wagons' pneumatic brake (disabled unless the file enables it).
     pub air_brake: AirBrakeSettings,
     pub adhesion: AdhesionSettings,
+    pub adaptation: AdaptationSettings,
     pub platoon: PlatoonSettings,
     pub leader: LeaderSettings,
     pub control: ControlSettings,
@@ -100,6 +102,31 @@ pub struct AdhesionSettings {
     pub actual_min_factor: f64,
     /// Speeds over which η is maximised.
     pub eta_speed_range: EtaSpeedRange,
+    /// Rail-condition zones along the line (empty: the run's condition everywhere).
+    pub zones: Vec<AdhesionZone>,
+}
+
+/// `[adaptation]` in SI (the file's units are SI already).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AdaptationSettings {
+    pub design: DesignMode,
+    pub design_condition: Option<RailCondition>,
+    pub preview: bool,
+    pub preview_distance_m: f64,
+    pub force_error_fraction: f64,
+    pub accel_tolerance_mps2: f64,
+    pub rise_hold_s: f64,
+    pub rise_rate_per_s: f64,
+}
+
+impl AdaptationSettings {
+    /// The condition of the one design of a fixed run on `run_condition`; `None` when adaptive.
+    pub fn fixed_condition(&self, run_condition: RailCondition) -> Option<RailCondition> {
+        match self.design {
+            DesignMode::Fixed => Some(self.design_condition.unwrap_or(run_condition)),
+            DesignMode::Adaptive => None,
+        }
+    }
 }
 
 impl AdhesionSettings {

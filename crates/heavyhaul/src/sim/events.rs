@@ -35,10 +35,12 @@ pub enum EventKind {
     SolverFallback,
     /// The gap was below the safety spacing (25).
     SafetyViolation,
+    /// A train changed the design it plans on (the adaptive design, issue 18).
+    DesignSwitch,
 }
 
 impl EventKind {
-    pub const ALL: [EventKind; 17] = [
+    pub const ALL: [EventKind; 18] = [
         EventKind::StringInfeasibleStart,
         EventKind::StringInfeasibleEnd,
         EventKind::LimitPriorityStart,
@@ -56,6 +58,7 @@ impl EventKind {
         EventKind::SafeModeEnd,
         EventKind::SolverFallback,
         EventKind::SafetyViolation,
+        EventKind::DesignSwitch,
     ];
 
     /// The name in `events.csv`.
@@ -78,6 +81,7 @@ impl EventKind {
             EventKind::SafeModeEnd => "safe_mode_end",
             EventKind::SolverFallback => "solver_fallback",
             EventKind::SafetyViolation => "safety_violation",
+            EventKind::DesignSwitch => "design_switch",
         }
     }
 }

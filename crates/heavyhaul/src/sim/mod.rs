@@ -4,6 +4,7 @@
 //! the safety monitor checks and records, and nominal models are propagated. [`ClosedLoop`] is
 //! the loop stepped by hand; [`run`] steps it to the end.
 
+pub mod adaptation;
 mod closed_loop;
 pub(crate) mod comms;
 pub(crate) mod disturbance;
@@ -109,6 +110,8 @@ pub struct RunResult {
     /// The cone programs kept with [`RunSpec::capture_problems_every`] (with their warm starts),
     /// grouped by follower in step order.
     pub captured_problems: Vec<crate::solver::CapturedSolve>,
+    /// Per train, leader first: its estimates and designs (issue 18).
+    pub adaptation: Vec<adaptation::TrainAdaptation>,
 }
 
 /// Runs one closed-loop simulation: [`ClosedLoop::step`] until it is done.

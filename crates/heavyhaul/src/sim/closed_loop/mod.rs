@@ -9,6 +9,7 @@ use super::pool::{FollowerPool, Followers, Prepared, World};
 use super::record::Row;
 use super::safety_filter::{self, Situation};
 use super::{safety, status_name, RunCounters, RunResult, RunSpec};
+use crate::adhesion::mu0_at;
 use crate::brake::{AirBrake, CommandOutcome};
 use crate::control::design::ControlDesign;
 use crate::control::envelope::SpeedEnvelope;
@@ -36,6 +37,7 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 use std::time::Instant;
 
+mod adapt;
 mod air;
 mod guard;
 mod row;
@@ -91,6 +93,11 @@ struct TrainStep {
     brake_pipe_reduction_pa: f64,
     /// The air brake's retarding force at the step's start, N.
     air_brake_n: f64,
+    /// The tube of the design an adaptive follower planned on (none: the run's design).
+    tube: Option<Tube>,
+    /// The adhesion estimate after the step and the design's condition.
+    mu_estimate: f64,
+    design: Option<crate::adhesion::RailCondition>,
 }
 
 /// The conditions logged on their edges.
@@ -190,6 +197,7 @@ pub struct ClosedLoop {
     counters: RunCounters,
     step_times_s: Vec<f64>,
     scratch: Scratch,
+    adaptation: adapt::Adaptation,
 }
 
 impl ClosedLoop {
@@ -210,12 +218,17 @@ impl ClosedLoop {
     ) -> Result<Self> {
         let mut scenario = scenario.clone();
         scenario.control.solver = spec.solver;
-        let design = ControlDesign::new(&scenario, spec.condition)?;
+        let design_condition = scenario
+            .adaptation
+            .fixed_condition(spec.condition)
+            .unwrap_or(spec.condition);
+        let design = ControlDesign::new(&scenario, design_condition)?;
         let grade_map = GradeForceMap::new(&scenario.train, &scenario.track)?;
         let envelope = look_ahead_envelope(&scenario, &design, &grade_map, None)?;
         let train_envelope = look_ahead_envelope(&scenario, &design, &grade_map, Some(&[0.0]))?;
         let momentum = momentum_floor(&scenario, &design, &grade_map)?;
         let nominal = nominal_leader_run(&scenario, &design, &grade_map, &envelope, spec.steps)?;
+        let designs = adapt::adaptive_designs(&scenario, nominal.as_ref())?;
         let design = with_air_brake_spread(&scenario, design, nominal.as_ref())?;
         let gap_plan = plan_gaps(&scenario, &design, &grade_map, nominal.as_ref())?;
         let (air_schedule, nominal_motion) = match nominal {
@@ -250,7 +263,14 @@ impl ClosedLoop {
             capture_every: spec.capture_problems_every,
         };
         let phys = world.phys();
-        let followers: Followers = (1..trains).map(|_| make(&phys, options)).collect();
+        let followers: Followers = match &designs {
+            Some(set) => (1..trains)
+                .map(|_| adapt::adaptive_follower(&spec, &phys, set, options))
+                .collect(),
+            None => (1..trains).map(|_| make(&phys, options)).collect(),
+        };
+        let bound = adapt::disturbance_bound(sc, world.design.eta_mps2, spec.rho);
+        let adaptation = adapt::Adaptation::new(sc, designs, design_condition, trains, bound);
         let states = initial_states(&phys);
         let air_brakes = air_brakes(sc, trains, spec.seed);
         // PID followers decide in microseconds: a thread hand-off would cost more than it saves.
@@ -291,6 +311,7 @@ impl ClosedLoop {
             followers,
             pool,
             world,
+            adaptation,
         })
     }
 
@@ -328,6 +349,7 @@ impl ClosedLoop {
         let started = Instant::now();
         let (rows_before, events_before) = (self.rows.len(), self.events.len());
         self.schedule_air_brakes()?;
+        self.select_designs();
         let plan = self.plan_leader()?;
         self.watch_adhesion();
         self.broadcast_leader(&plan);
@@ -336,6 +358,7 @@ impl ClosedLoop {
         self.apply_inputs();
         self.command_air_brakes()?;
         self.move_plants()?;
+        self.estimate_adhesion()?;
         self.watch_stalls()?;
         self.monitor();
         self.update_nominal()?;
@@ -372,7 +395,11 @@ impl ClosedLoop {
 
     /// Leader: plans its speed with the string-feasibility rule (SPEC §5).
     fn plan_leader(&mut self) -> Result<LeaderPlan> {
-        let phys = self.world.phys();
+        let world = self.world.clone();
+        let phys = Physics {
+            design: self.adaptation.leader_design(&world.design),
+            ..world.phys()
+        };
         let others = &mut self.scratch.others;
         others.clear();
         // With planned gaps every follower repeats the leader's motion at the same places: the
@@ -588,15 +615,16 @@ impl ClosedLoop {
     /// disturbance w_μ (17).
     fn apply_inputs(&mut self) {
         let phys = self.world.phys();
-        let mu0 = phys.design.mu0;
+        let ad = &phys.scenario.adhesion;
+        let base_mu0 = ad.mu0(self.spec.condition);
         let mass = phys.scenario.train.mass_kg();
-        let min_factor = phys.scenario.adhesion.actual_min_factor;
-        let k = self.step;
+        let min_factor = ad.actual_min_factor;
+        let (k, time_s) = (self.step, self.time_s(self.step));
         for (j, t) in self.scratch.trains.iter_mut().enumerate() {
             let factor = self.disturbance.mu_factor[k][j];
             self.counters.adhesion_below_design_steps += u64::from(factor < min_factor - 1e-12);
-            let speed = self.states[j].speed_mps;
-            t.mu_actual = mu0 * factor;
+            let (position, speed) = (self.states[j].position_m, self.states[j].speed_mps);
+            t.mu_actual = mu0_at(&ad.zones, position, time_s, base_mu0) * factor;
             let actual = phys.limits(t.mu_actual, speed);
             let nominal = phys.nominal_limits(speed);
             t.u_applied = actual.saturate(t.u_commanded);
@@ -709,8 +737,12 @@ impl ClosedLoop {
             events,
             mut counters,
             step_times_s,
+            mut adaptation,
             ..
         } = self;
+        for a in adaptation.stats.iter_mut() {
+            a.count_near_zone_changes(&rows);
+        }
         // Stops the helpers, which hold the world.
         drop(pool);
         let captured_problems = followers
@@ -738,6 +770,7 @@ impl ClosedLoop {
             nominal_adhesion_force_kn,
             step_times_s,
             captured_problems,
+            adaptation: adaptation.stats,
         }
     }
 }

@@ -21,7 +21,7 @@ pub(super) fn row(
     t: &TrainStep,
     c: Checks,
 ) -> Row {
-    let tube = phys.design.tube;
+    let tube = t.tube.unwrap_or(phys.design.tube);
     let (x, x_bar, force) = (t.x, t.x_bar, t.force_n);
     Row {
         time_s,
@@ -72,5 +72,7 @@ pub(super) fn row(
         actuator_violation: c.actuator_violation,
         air_brake_kn: t.air_brake_n / 1000.0,
         brake_pipe_reduction_kpa: t.brake_pipe_reduction_pa / 1000.0,
+        mu_estimate: t.mu_estimate,
+        design: t.design.map_or(String::new(), |c| c.name().to_string()),
     }
 }
