@@ -51,6 +51,12 @@ pub fn dispatch(cmd: Command) -> Result<()> {
             },
             out.as_deref(),
         ),
+        Command::AdhesionStudy {
+            scenario,
+            controller,
+            rho,
+            out,
+        } => super::adhesion_study::adhesion_study(&scenario, controller.into(), rho, &out),
         Command::Merge { dirs, out } => super::campaign::merge(&dirs, &out),
         Command::Bench {
             scenario,

@@ -1,5 +1,6 @@
 //! Command-line interface: argument parsing and printing only; the work is in the library.
 
+mod adhesion_study;
 mod campaign;
 mod commands;
 mod feasibility;
@@ -89,6 +90,20 @@ pub enum Command {
         /// Shorter runs: this many steps instead of the scenario's duration.
         #[arg(long)]
         steps: Option<usize>,
+    },
+    /// A scenario with rail-condition zones run three ways (fixed design of its condition, fixed worst-case design, adaptive with preview): one table and one figure.
+    AdhesionStudy {
+        /// The scenario file (TOML), e.g. scenarios/changing-adhesion.toml.
+        scenario: PathBuf,
+        /// The follower controller.
+        #[arg(long, value_enum, default_value = "tube-mpc")]
+        controller: ControllerArg,
+        /// Actual-to-design disturbance ratio.
+        #[arg(long, default_value_t = 1.0)]
+        rho: f64,
+        /// Output folder.
+        #[arg(long, default_value = "results/adhesion-study")]
+        out: PathBuf,
     },
     /// Run N seeded simulations in parallel and print the distribution of every metric.
     Montecarlo {

@@ -1,6 +1,7 @@
 //! Experiments: the paper's study ([`study`]: every rail condition × disturbance level ×
 //! controller, with identical disturbance draws) and Monte Carlo campaigns ([`montecarlo`]).
 
+pub mod adhesion_study;
 pub mod montecarlo;
 pub mod parallel;
 pub mod shard;

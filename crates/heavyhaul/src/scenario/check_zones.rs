@@ -5,14 +5,24 @@ use super::checker::{describe, Checker, Sec};
 use super::config::{AdaptationConfig, AdhesionConfig, DesignMode, ZoneConfig};
 use serde::Deserialize;
 
+const ZONE_KEYS: &str = "from_m, to_m, from_s, to_s, condition, a, b, c, d";
+
 /// Every zone: its keys (when serde refused the list, each entry's own message), its stretch
 /// and time window, and a curve with a positive peak.
 pub(super) fn zones<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut AdhesionConfig) {
+    let curves = s.curves();
     if let Some(toml::Value::Array(raw)) = c.refused(sec, "zones") {
         for (n, v) in raw.iter().enumerate() {
-            if let Err(e) = ZoneConfig::deserialize(v.clone()) {
-                let message = format!("is not a zone ({}); allowed keys: from_m, to_m, from_s, to_s, condition, a, b, c, d", e.message());
-                c.error(sec, &format!("zones[{}]", n + 1), describe(v), message);
+            let key = format!("zones[{}]", n + 1);
+            match ZoneConfig::deserialize(v.clone()) {
+                Ok(z) => {
+                    zone(c, &sec.detached(&key), &z, &curves);
+                }
+                Err(e) => {
+                    let message =
+                        format!("is not a zone ({}); allowed keys: {ZONE_KEYS}", e.message());
+                    c.error(sec, &key, describe(v), message);
+                }
             }
         }
         s.zones.clear();
@@ -21,7 +31,6 @@ pub(super) fn zones<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut AdhesionConf
         let message = "must be a list of zones ([[adhesion.zones]])";
         c.error(sec, "zones", describe(v), message);
     }
-    let curves = s.curves();
     let mut kept = Vec::with_capacity(s.zones.len());
     for (n, z) in s.zones.iter().enumerate() {
         let zs = sec.detached(&format!("zones[{}]", n + 1));

@@ -27,6 +27,8 @@ pub struct ZoneEntry {
     pub position_m: f64,
     /// The design the zone's rail needs (none with a fixed design).
     pub needed: Option<RailCondition>,
+    /// The trains ahead had already reported the zone's poorer adhesion at the entry.
+    pub reported_ahead: bool,
     /// How long before the entry the train was on a fit design, s (negative: after it; none:
     /// never while in the zone, or a fixed design).
     pub lead_s: Option<f64>,
@@ -42,6 +44,7 @@ impl ZoneEntry {
             time_s,
             position_m,
             needed: None,
+            reported_ahead: false,
             lead_s: None,
             lead_m: None,
         }
@@ -55,6 +58,8 @@ pub struct TrainAdaptation {
     /// Steps planned on the dry, wet and snow design.
     pub steps_in_design: [u64; 3],
     pub switches: Vec<DesignSwitch>,
+    /// Steps planned on a design richer than the rail under the locomotive needs (exposure).
+    pub steps_richer_than_rail: u64,
     /// Steps within the horizon after a switch with a non-zero slack (the softening that
     /// carries the program over the switch).
     pub softened_after_switch_steps: u64,
@@ -82,6 +87,7 @@ impl TrainAdaptation {
             train,
             steps_in_design: [0; 3],
             switches: Vec::new(),
+            steps_richer_than_rail: 0,
             softened_after_switch_steps: 0,
             estimate_mean_abs_error: 0.0,
             estimate_max_overestimate: f64::NEG_INFINITY,
@@ -111,9 +117,18 @@ impl TrainAdaptation {
     }
 
     /// An entry into `zone`, needing `need`; `fit`: the train already plans on it or a poorer one.
-    pub fn entered(&mut self, zone: usize, need: RailCondition, fit: bool, time_s: f64, pos: f64) {
+    pub fn entered(
+        &mut self,
+        zone: usize,
+        need: RailCondition,
+        fit: bool,
+        reported_ahead: bool,
+        time_s: f64,
+        pos: f64,
+    ) {
         let mut e = ZoneEntry::fixed(zone, time_s, pos);
         e.needed = Some(need);
+        e.reported_ahead = reported_ahead;
         if fit {
             let last = self.switches.last();
             e.lead_s = Some(time_s - last.map_or(0.0, |s| s.time_s));

@@ -6,9 +6,15 @@
 
 use super::*;
 use crate::adhesion::preview::{PreviewBoard, Report};
-use crate::adhesion::{zone_at, AdhesionEstimator, EstimatorSettings, Observation, RailCondition};
+use crate::adhesion::{
+    mu0_at, zone_at, AdhesionEstimator, EstimatorSettings, Observation, RailCondition,
+};
 use crate::control::adaptive::{AdaptiveFollower, DesignSet};
 use crate::sim::adaptation::{TrainAdaptation, ZoneEntry};
+
+/// How long a richer design must stay the target before a train switches up to it, s (an
+/// assumption: a few times the reports' cell at cruise speed).
+const SWITCH_UP_HOLD_S: f64 = 10.0;
 
 /// The run's adaptation state.
 pub(super) struct Adaptation {
@@ -22,6 +28,8 @@ pub(super) struct Adaptation {
     pub last_switch: Vec<Option<usize>>,
     /// The zone each train's locomotive was in at the last step (index into the zones).
     pub zone_of: Vec<Option<usize>>,
+    /// Since which step each train's target has been a richer design than its current one.
+    richer_since: Vec<Option<usize>>,
     pub stats: Vec<TrainAdaptation>,
 }
 
@@ -61,6 +69,7 @@ impl Adaptation {
             current: vec![initial; trains],
             last_switch: vec![None; trains],
             zone_of: vec![None; trains],
+            richer_since: vec![None; trains],
             stats: (1..=trains).map(TrainAdaptation::new).collect(),
         }
     }
@@ -90,6 +99,34 @@ impl Adaptation {
         }
     }
 
+    /// The design train `j` switches to at step `k`, if any: a poorer target at once, a richer
+    /// one once it has held for [`SWITCH_UP_HOLD_S`] (so that the reports' edges passing
+    /// through the preview window do not toggle the design).
+    fn decide(
+        &mut self,
+        j: usize,
+        k: usize,
+        target: RailCondition,
+        dt: f64,
+    ) -> Option<RailCondition> {
+        let designs = self.designs.as_ref()?;
+        let current = self.current[j];
+        if target == current {
+            self.richer_since[j] = None;
+            return None;
+        }
+        if designs.poorer(current, target) == target {
+            self.richer_since[j] = None;
+            return Some(target);
+        }
+        let since = *self.richer_since[j].get_or_insert(k);
+        let held = (k - since) as f64 * dt >= SWITCH_UP_HOLD_S;
+        held.then(|| {
+            self.richer_since[j] = None;
+            target
+        })
+    }
+
     /// The poorest design any train plans with.
     fn poorest(&self) -> Option<RailCondition> {
         let designs = self.designs.as_ref()?;
@@ -109,7 +146,9 @@ impl ClosedLoop {
         let (k, time_s) = (self.step, self.time_s(self.step));
         for j in 0..self.trains {
             let st = self.states[j];
-            if let Some(c) = self.adaptation.target(phys.scenario, j, st.position_m) {
+            let target = self.adaptation.target(phys.scenario, j, st.position_m);
+            let dt = phys.delta_s();
+            if let Some(c) = target.and_then(|c| self.adaptation.decide(j, k, c, dt)) {
                 let switched = match j {
                     0 => c != self.adaptation.current[0],
                     _ => self.followers[j - 1].select_design(&phys, c),
@@ -179,34 +218,54 @@ impl ClosedLoop {
         Ok(())
     }
 
-    /// Zone entries and exits of train `j`'s locomotive.
+    /// Zone entries and exits of train `j`'s locomotive; and whether its design is richer than
+    /// the rail under it needs (a step of exposure).
     fn watch_zone(&mut self, j: usize, position_m: f64, time_s: f64) {
         let ad = &self.world.scenario.adhesion;
         let now = zone_at(&ad.zones, position_m, time_s)
             .and_then(|z| ad.zones.iter().position(|y| std::ptr::eq(y, z)));
-        let before = self.adaptation.zone_of[j];
-        if now == before {
+        let a = &mut self.adaptation;
+        let current = a.current[j];
+        let rail_mu0 = mu0_at(&ad.zones, position_m, time_s, ad.mu0(self.spec.condition));
+        let richer = ad.mu0(current) > ad.mu0(rail_need(ad, rail_mu0));
+        a.stats[j].steps_richer_than_rail += u64::from(richer);
+        if now == a.zone_of[j] {
             return;
         }
-        self.adaptation.zone_of[j] = now;
-        let stats = &mut self.adaptation.stats[j];
+        a.zone_of[j] = now;
+        let stats = &mut a.stats[j];
         stats.zone_change_times_s.push(time_s);
-        let (Some(z), Some(designs)) = (now, self.adaptation.designs.as_ref()) else {
-            if let Some(z) = now {
-                stats
-                    .entries
-                    .push(ZoneEntry::fixed(z + 1, time_s, position_m));
-            }
+        stats.pending = None;
+        let Some(z) = now else { return };
+        let Some(designs) = a.designs.as_ref() else {
+            stats
+                .entries
+                .push(ZoneEntry::fixed(z + 1, time_s, position_m));
             return;
         };
-        let need = designs.condition_for(
-            ad.actual_min_factor * ad.zones[z].mu0(),
-            ad.actual_min_factor,
-        );
-        let current = self.adaptation.current[j];
+        let zone = &ad.zones[z];
+        let min_factor = ad.actual_min_factor;
+        let need = designs.condition_for(min_factor * zone.mu0(), min_factor);
         let fit = designs.poorer(current, need) == current;
-        stats.entered(z + 1, need, fit, time_s, position_m);
+        // Reported: the board already held, for the zone's stretch, an estimate that needs it.
+        let reported = a.board.poorest(zone.from_m, zone.to_m).is_some_and(|r| {
+            let c = designs.condition_for(r.mu, min_factor);
+            designs.poorer(c, need) == c
+        });
+        stats.entered(z + 1, need, fit, reported, time_s, position_m);
     }
+}
+
+/// The richest condition whose design holds on rail of peak `rail_mu0` (its μ0 at or below
+/// it), else the poorest.
+fn rail_need(ad: &crate::scenario::AdhesionSettings, rail_mu0: f64) -> RailCondition {
+    let by_mu0 = |a: &RailCondition, b: &RailCondition| ad.mu0(*a).total_cmp(&ad.mu0(*b));
+    RailCondition::ALL
+        .into_iter()
+        .filter(|&c| ad.mu0(c) <= rail_mu0 * (1.0 + 1e-12))
+        .max_by(by_mu0)
+        .or_else(|| RailCondition::ALL.into_iter().min_by(by_mu0))
+        .expect("three conditions")
 }
 
 /// What train `j`'s locomotive observed over the step: commanded and applied force, the slip

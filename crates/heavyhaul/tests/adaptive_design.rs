@@ -1,0 +1,164 @@
+//! The adaptive design with preview (issue 18) on `scenarios/changing-adhesion.toml`: followers
+//! switch before their locomotive enters a zone the trains ahead reported (and after it without
+//! the preview); the design set's thresholds; the preview board's rules; and the issue's
+//! targets for the Tube-MPC at ρ = 1.
+
+use heavyhaul::adhesion::preview::{PreviewBoard, Report};
+use heavyhaul::adhesion::{Evidence, RailCondition};
+use heavyhaul::control::adaptive::DesignSet;
+use heavyhaul::control::{ControlDesign, ControllerKind};
+use heavyhaul::experiments::adhesion_study::{run_study, worst_condition, Way};
+use heavyhaul::scenario::{self, Scenario};
+use heavyhaul::sim::{run, Overrides, RunResult};
+use std::path::Path;
+
+fn changing() -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/changing-adhesion.toml");
+    scenario::load(&path).unwrap()
+}
+
+fn adaptive_run(preview: bool) -> RunResult {
+    let mut s = Way::AdaptivePreview.scenario(&changing());
+    s.adaptation.preview = preview;
+    let spec = Overrides::default().run_spec(&s).unwrap();
+    run(&s, spec).unwrap()
+}
+
+/// The snow zone is the second; (lead s, reported ahead) of each follower's entry into it.
+fn snow_entries(r: &RunResult) -> Vec<(Option<f64>, bool, f64)> {
+    r.adaptation[1..]
+        .iter()
+        .map(|a| {
+            let e = a
+                .entries
+                .iter()
+                .find(|e| e.zone == 2)
+                .expect("every follower enters it");
+            (e.lead_s, e.reported_ahead, e.time_s)
+        })
+        .collect()
+}
+
+#[test]
+fn followers_switch_before_entering_a_zone_the_leader_reported() {
+    let r = adaptive_run(true);
+    let leader_snow = r.adaptation[0]
+        .switches
+        .iter()
+        .find(|s| s.to == RailCondition::Snow)
+        .expect("the leader meets the snow and reports it")
+        .time_s;
+    for (n, (lead, reported, entry_s)) in snow_entries(&r).into_iter().enumerate() {
+        let train = n + 2;
+        assert!(
+            entry_s > leader_snow,
+            "train {train} enters after the leader's report"
+        );
+        assert!(
+            reported,
+            "train {train}: the zone was reported before its entry"
+        );
+        let lead = lead.expect("on a fit design at or before the entry");
+        assert!(
+            lead > 0.0,
+            "train {train} switched {lead} s before entering: must be > 0"
+        );
+        let entry = r.adaptation[n + 1]
+            .entries
+            .iter()
+            .find(|e| e.zone == 2)
+            .unwrap();
+        assert!(
+            entry.lead_m.unwrap() > 0.0,
+            "and before its locomotive got there"
+        );
+    }
+}
+
+#[test]
+fn without_the_preview_followers_switch_only_after_entering() {
+    let r = adaptive_run(false);
+    for (n, (lead, _, _)) in snow_entries(&r).into_iter().enumerate() {
+        let lead = lead.expect("the train's own saturation switches it inside the zone");
+        assert!(lead < 0.0, "train {}: lead {lead} s", n + 2);
+    }
+}
+
+#[test]
+fn the_design_set_switches_at_the_lower_edge_of_each_designs_range() {
+    let s = changing();
+    let set = DesignSet::new(|c| ControlDesign::new(&s, c)).unwrap();
+    let f = s.adhesion.actual_min_factor;
+    let mu0 = |c| s.adhesion.mu0(c);
+    use RailCondition::*;
+    assert_eq!(set.condition_for(f * mu0(Dry), f), Dry);
+    assert_eq!(set.condition_for(f * mu0(Dry) - 1e-9, f), Wet);
+    assert_eq!(set.condition_for(f * mu0(Wet), f), Wet);
+    assert_eq!(set.condition_for(f * mu0(Wet) - 1e-9, f), Snow);
+    assert_eq!(
+        set.condition_for(0.0, f),
+        Snow,
+        "below every range: the poorest"
+    );
+    assert_eq!(set.poorer(Dry, Wet), Wet);
+    assert_eq!(set.poorer(Snow, Wet), Snow);
+    assert_eq!(worst_condition(&s), Snow);
+}
+
+fn report(position_m: f64, mu: f64, evidence: Evidence) -> Report {
+    Report {
+        position_m,
+        mu,
+        evidence,
+        train: 1,
+        time_s: 0.0,
+    }
+}
+
+#[test]
+fn the_board_falls_with_any_report_and_rises_only_with_evidence() {
+    let mut b = PreviewBoard::new(0.0, 10_000.0);
+    assert!(b.poorest(0.0, 10_000.0).is_none());
+    b.report(report(5020.0, 0.09, Evidence::Limit));
+    b.report(report(5030.0, 0.25, Evidence::Prior));
+    assert_eq!(
+        b.poorest(5000.0, 5049.0).unwrap().mu,
+        0.09,
+        "a drift up is not news"
+    );
+    b.report(report(5040.0, 0.20, Evidence::Floor));
+    assert_eq!(
+        b.poorest(5000.0, 5049.0).unwrap().mu,
+        0.20,
+        "a carried force is"
+    );
+    b.report(report(5010.0, 0.08, Evidence::Prior));
+    assert_eq!(
+        b.poorest(5000.0, 5049.0).unwrap().mu,
+        0.08,
+        "any lower report counts"
+    );
+    // The range covers its cells and no other.
+    b.report(report(7000.0, 0.05, Evidence::Limit));
+    assert_eq!(b.poorest(4000.0, 6999.0).unwrap().mu, 0.08);
+    assert_eq!(b.poorest(4000.0, 7000.0).unwrap().mu, 0.05);
+    b.report(report(-5.0, 0.01, Evidence::Limit));
+    assert_eq!(b.poorest(0.0, 100.0), None, "off the line: ignored");
+}
+
+#[test]
+fn adaptive_preview_meets_the_issues_targets() {
+    let study = run_study(&changing(), ControllerKind::TubeMpc, 1.0).unwrap();
+    let row = |w: Way| study.rows.iter().find(|r| r.way == w).unwrap();
+    let adaptive = row(Way::AdaptivePreview);
+    assert_eq!(adaptive.safety_violations, 0);
+    assert_eq!(adaptive.speed_tube_violations, 0);
+    assert!(
+        adaptive.spacing_error_vs_worst_case <= 0.8,
+        "mean spacing error {} of the worst case's",
+        adaptive.spacing_error_vs_worst_case
+    );
+    // The fixed dry design shows what goes wrong.
+    let dry = row(Way::FixedRunCondition);
+    assert!(dry.speed_tube_violations > 0 && dry.steps_richer_than_rail > 0);
+}
