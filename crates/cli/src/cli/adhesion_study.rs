@@ -22,7 +22,8 @@ pub fn adhesion_study(path: &Path, controller: ControllerKind, rho: f64, out: &P
         write_atomic(&p, bytes).with_context(|| format!("writing {}", p.display()))
     };
     write("adhesion_study.csv", &csv(&study.rows)?)?;
-    let md = markdown(&study, path, controller, rho);
+    let mut md = markdown(&study, path, controller, rho);
+    md.push_str(&design_timing(&s)?);
     write("adhesion_study.md", md.as_bytes())?;
     let per_train: Vec<_> = study
         .runs
@@ -38,6 +39,26 @@ pub fn adhesion_study(path: &Path, controller: ControllerKind, rho: f64, out: &P
         out.display()
     );
     Ok(())
+}
+
+/// How long one offline design takes (median of 5 per condition): why the designs are
+/// precomputed per run rather than computed online at each switch.
+fn design_timing(s: &Scenario) -> Result<String> {
+    let mut times = Vec::new();
+    for c in heavyhaul::RailCondition::ALL {
+        for _ in 0..5 {
+            let t = std::time::Instant::now();
+            heavyhaul::control::ControlDesign::new(s, c)?;
+            times.push(t.elapsed().as_secs_f64());
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(format!(
+        "\nOne offline design (η, tube, tightened sets, terminal ingredients) takes {:.2} ms \
+         (median of {} on this machine): the three are computed once per run and switched.\n",
+        1e3 * times[times.len() / 2],
+        times.len()
+    ))
 }
 
 fn csv(rows: &[WayRow]) -> Result<Vec<u8>> {

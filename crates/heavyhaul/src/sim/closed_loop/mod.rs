@@ -210,7 +210,9 @@ impl ClosedLoop {
     }
 
     /// A run whose followers `make` builds, one per follower in train order (a controller of
-    /// one's own). `spec.controller` still labels the run and its metrics.
+    /// one's own). `spec.controller` still labels the run and its metrics. With
+    /// `[adaptation] design = "adaptive"` the followers are `spec.controller`'s, one per design
+    /// (a switch builds a new one), and `make` is not called.
     pub fn with_followers(
         scenario: &Scenario,
         spec: RunSpec,
