@@ -80,6 +80,8 @@ fn csv(rows: &[WayRow]) -> Result<Vec<u8>> {
         "unreported_entries",
         "steps_richer_than_rail",
         "violations_near_zone_changes",
+        "leader_distance_m",
+        "min_speed_mps",
     ])?;
     for r in rows {
         w.write_record([
@@ -101,6 +103,8 @@ fn csv(rows: &[WayRow]) -> Result<Vec<u8>> {
             r.unreported_entries.to_string(),
             r.steps_richer_than_rail.to_string(),
             r.violations_near_zone_changes.to_string(),
+            r.leader_distance_m.to_string(),
+            r.min_speed_mps.to_string(),
         ])?;
     }
     Ok(w.into_inner()?)
@@ -109,8 +113,8 @@ fn csv(rows: &[WayRow]) -> Result<Vec<u8>> {
 fn markdown(study: &AdhesionStudy, path: &Path, controller: ControllerKind, rho: f64) -> String {
     let mut m = format!(
         "# Changing adhesion: {} ({}, rho = {rho})\n\n\
-         | way | design | safety viol. | speed-tube viol. | max ṽ/bound | mean \\|Δs\\| m | max \\|Δs\\| m | vs worst case | switches | softened after switch | mean \\|μ̂−μ′\\| | least lead s (reported zones) | unreported entries | steps richer than rail | viol. near zone changes |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | way | design | safety viol. | speed-tube viol. | max ṽ/bound | mean \\|Δs\\| m | max \\|Δs\\| m | vs worst case | switches | softened after switch | mean \\|μ̂−μ′\\| | least lead s (reported zones) | unreported entries | steps richer than rail | viol. near zone changes | leader distance km | least speed km/h |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         path.display(),
         controller.label()
     );
@@ -122,7 +126,7 @@ fn markdown(study: &AdhesionStudy, path: &Path, controller: ControllerKind, rho:
         };
         let _ = writeln!(
             m,
-            "| {} | {} | {} | {} | {:.2} | {:.3} | {:.2} | {:.2} | {} | {} | {:.4} | {lead} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {:.2} | {:.3} | {:.2} | {:.2} | {} | {} | {:.4} | {lead} | {} | {} | {} | {:.2} | {:.1} |",
             r.way.name(),
             r.design_condition.map_or("adaptive", |c| c.name()),
             r.safety_violations,
@@ -137,6 +141,8 @@ fn markdown(study: &AdhesionStudy, path: &Path, controller: ControllerKind, rho:
             r.unreported_entries,
             r.steps_richer_than_rail,
             r.violations_near_zone_changes,
+            r.leader_distance_m / 1000.0,
+            r.min_speed_mps * 3.6,
         );
     }
     m.push_str(

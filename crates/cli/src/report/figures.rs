@@ -268,6 +268,7 @@ fn gradient_profile(study: &Study, scenario: &Scenario) -> Planned {
             4,
         ));
     }
+    p = with_zones(p, scenario, half_range);
     p.y_range = Some((-half_range, half_range));
     Planned::new(
         "fig05_gradient_profile",
@@ -282,6 +283,28 @@ fn gradient_profile(study: &Study, scenario: &Scenario) -> Planned {
             panel_size: (1200, 450),
         },
     )
+}
+
+/// The rail-condition zones (issue 18) shaded over the panel's height, one band each (none:
+/// the figure as before).
+fn with_zones(mut p: Panel, scenario: &Scenario, half_range: f64) -> Panel {
+    let end = scenario.track.end_m();
+    for (k, z) in scenario.adhesion.zones.iter().enumerate() {
+        let (a, b) = (z.from_m / 1e3, z.to_m.min(end) / 1e3);
+        let window = match (z.from_s, z.to_s) {
+            (None, None) => String::new(),
+            (t0, t1) => format!(
+                " ({}–{} s)",
+                t0.unwrap_or(0.0),
+                t1.map_or("end".into(), |t| t.to_string())
+            ),
+        };
+        let name = format!("zone {}: {}{window}", k + 1, z.label());
+        let (lo, hi) = (-half_range, half_range);
+        let band = Band::new(name, vec![(a, lo), (b, lo)], vec![(a, hi), (b, hi)]);
+        p = p.with_band(band.color(4 + k % 3));
+    }
+    p
 }
 
 /// Figs. 6–8: actual against nominal with the tube, Tube-MPC, ρ = 1 (and the actual at ρ = 1.5).

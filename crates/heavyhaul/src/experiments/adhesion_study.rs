@@ -107,6 +107,10 @@ pub struct WayRow {
     /// Follower steps on a design richer than the rail under them needs.
     pub steps_richer_than_rail: u64,
     pub violations_near_zone_changes: usize,
+    /// How far the leader got in the run, m (a design that slows the platoon costs travel).
+    pub leader_distance_m: f64,
+    /// The platoon's least speed, m/s.
+    pub min_speed_mps: f64,
 }
 
 /// The three ways, in [`Way::ALL`]'s order.
@@ -188,7 +192,19 @@ fn row(way: Way, s: &Scenario, r: &RunResult, m: &Metrics, worst_mean_m: f64) ->
                 a.safety_violations_near_zone_changes + a.speed_tube_violations_near_zone_changes
             })
             .sum(),
+        leader_distance_m: leader_distance(r),
+        min_speed_mps: r
+            .rows
+            .iter()
+            .map(|x| x.speed_mps)
+            .fold(f64::INFINITY, f64::min),
     }
+}
+
+fn leader_distance(r: &RunResult) -> f64 {
+    let mut leader = r.rows.iter().filter(|x| x.train == 1);
+    let first = leader.next().map_or(0.0, |x| x.position_m);
+    leader.last().map_or(0.0, |x| x.position_m - first)
 }
 
 fn mean(xs: impl Iterator<Item = f64>) -> f64 {
