@@ -204,7 +204,7 @@ fn row(way: Way, s: &Scenario, r: &RunResult, m: &Metrics, worst_mean_m: f64) ->
 fn leader_distance(r: &RunResult) -> f64 {
     let mut leader = r.rows.iter().filter(|x| x.train == 1);
     let first = leader.next().map_or(0.0, |x| x.position_m);
-    leader.last().map_or(0.0, |x| x.position_m - first)
+    leader.next_back().map_or(0.0, |x| x.position_m - first)
 }
 
 fn mean(xs: impl Iterator<Item = f64>) -> f64 {
