@@ -162,3 +162,33 @@ fn adaptive_preview_meets_the_issues_targets() {
     let dry = row(Way::FixedRunCondition);
     assert!(dry.speed_tube_violations > 0 && dry.steps_richer_than_rail > 0);
 }
+
+#[test]
+fn in_a_run_every_slip_leaves_the_estimate_within_its_bound() {
+    // The fixed dry design slips on the snow climb: there the estimate must read the rail.
+    let s = Way::FixedRunCondition.scenario(&changing());
+    let r = run(&s, Overrides::default().run_spec(&s).unwrap()).unwrap();
+    let eps = s.adaptation.force_error_fraction;
+    let mass_t = s.train.mass_kg() / 1000.0;
+    let mut slips = 0;
+    for row in &r.rows {
+        let commanded_kn = row.u_commanded_mps2.abs() * mass_t;
+        let held = (row.force_kn.abs() - commanded_kn).abs() > 1e-6;
+        if held && (row.force_kn.abs() - row.adhesion_limit_kn).abs() < 1e-6 {
+            slips += 1;
+            let bound = eps / (1.0 - eps) * row.mu_estimate;
+            assert!(
+                row.mu_estimate - row.mu_actual <= bound + 1e-12,
+                "train {} at {} s: μ̂ {} μ′ {}",
+                row.train,
+                row.time_s,
+                row.mu_estimate,
+                row.mu_actual
+            );
+        }
+    }
+    assert!(
+        slips > 100,
+        "the dry design must slip on snow ({slips} slips)"
+    );
+}
