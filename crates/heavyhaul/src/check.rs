@@ -98,7 +98,11 @@ pub fn check_scenario_with_air_brake(
             "{}: ok\n{report}{}{}",
             file.display(),
             describe(&line_warnings, air.is_given()),
-            crate::adhesion::zones::describe(&scenario.adhesion.zones, &scenario.track),
+            crate::adhesion::zones::describe(
+                &scenario.adhesion.zones,
+                &scenario.track,
+                &line_warnings
+            ),
         ),
         line_warnings,
         zones: scenario.adhesion.zones.clone(),

@@ -160,4 +160,7 @@ fn the_shipped_zone_scenario_round_trips_and_check_lists_its_zones() {
         "{}",
         report.text
     );
+    // The line check's snow warning that falls inside the snow zone is named with it.
+    let inside = "inside it, on snow: km 17.4–18.4 cannot climb";
+    assert!(report.text.contains(inside), "{}", report.text);
 }

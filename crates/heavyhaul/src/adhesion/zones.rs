@@ -54,8 +54,13 @@ pub fn mu0_at(zones: &[AdhesionZone], position_m: f64, time_s: f64, base_mu0: f6
 }
 
 /// `heavyhaul check`'s list of the zones (nothing without zones): stretch in km, time window,
-/// condition and μ0, and a note for a zone the line does not reach.
-pub fn describe(zones: &[AdhesionZone], track: &crate::track::TrackProfile) -> String {
+/// condition and μ0, a note for a zone the line does not reach, and the line check's warnings
+/// of a zone's condition that fall inside it (the stretches that zone makes hard).
+pub fn describe(
+    zones: &[AdhesionZone],
+    track: &crate::track::TrackProfile,
+    warnings: &[crate::line::LineWarning],
+) -> String {
     use std::fmt::Write;
     if zones.is_empty() {
         return String::new();
@@ -85,6 +90,15 @@ pub fn describe(zones: &[AdhesionZone], track: &crate::track::TrackProfile) -> S
                 ""
             }
         );
+        let inside = warnings.iter().filter(|w| {
+            Some(w.condition) == z.condition
+                && w.stretch.end_m > z.from_m
+                && w.stretch.start_m < z.to_m
+        });
+        for w in inside {
+            let (km, what) = (w.stretch.km(), w.kind.describe());
+            let _ = writeln!(out, "    inside it, on {}: {km} {what}", w.condition);
+        }
     }
     out
 }

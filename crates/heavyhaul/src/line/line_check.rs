@@ -35,7 +35,7 @@ pub enum LineWarningKind {
 }
 
 impl LineWarningKind {
-    fn describe(self) -> String {
+    pub(crate) fn describe(self) -> String {
         match self {
             LineWarningKind::Climb => {
                 format!("cannot climb at {MIN_CLIMB_SPEED_KMH} km/h (full traction at mu0)")
