@@ -145,6 +145,7 @@ fn markdown(study: &AdhesionStudy, path: &Path, controller: ControllerKind, rho:
             r.min_speed_mps * 3.6,
         );
     }
+    m.push_str(&per_train(study));
     m.push_str(
         "\nLead: how long before its locomotive entered a zone a follower already planned on a \
          design fit for it (negative: after; never: not while in the zone), over the entries \
@@ -152,6 +153,43 @@ fn markdown(study: &AdhesionStudy, path: &Path, controller: ControllerKind, rho:
          rail's limit is never reported (unreported entries). Steps richer than rail: follower \
          steps on a design richer than the rail under the locomotive needs.\n",
     );
+    m
+}
+
+/// Per train of every way: steps in each design, switches, the estimate's error, violations
+/// near zone changes, and each zone entry's lead.
+fn per_train(study: &AdhesionStudy) -> String {
+    let mut m = String::from(
+        "\n| way | train | steps dry/wet/snow | switches | steps richer than rail | mean \\|μ̂−μ′\\| | max μ̂−μ′ | viol. near zone changes (safety, speed tube) | zone entries: lead s (reported ahead) |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    for (way, r, _) in &study.runs {
+        for a in &r.adaptation {
+            let entries: Vec<String> = a
+                .entries
+                .iter()
+                .map(|e| {
+                    let lead = e.lead_s.map_or("–".into(), |x| format!("{x:.1}"));
+                    let seen = if e.reported_ahead { "yes" } else { "no" };
+                    format!("zone {}: {lead} ({seen})", e.zone)
+                })
+                .collect();
+            let [d, w, sn] = a.steps_in_design;
+            let _ = writeln!(
+                m,
+                "| {} | {} | {d}/{w}/{sn} | {} | {} | {:.4} | {:.4} | {}, {} | {} |",
+                way.name(),
+                a.train,
+                a.switches.len(),
+                a.steps_richer_than_rail,
+                a.estimate_mean_abs_error,
+                a.estimate_max_overestimate,
+                a.safety_violations_near_zone_changes,
+                a.speed_tube_violations_near_zone_changes,
+                entries.join("; ")
+            );
+        }
+    }
     m
 }
 
