@@ -94,7 +94,12 @@ impl<'a> Physics<'a> {
 
     /// Safety spacing of eq. (25) between a predecessor at `v_prev` and a follower at `v`.
     pub fn safety_spacing(&self, v_prev: f64, v: f64) -> f64 {
-        let u_min = self.nominal_limits(v).u_min;
+        self.safety_spacing_for(v_prev, v, self.nominal_limits(v).u_min)
+    }
+
+    /// Eq. (25) with a given electric-brake limit `u_min` (< 0), e.g. that of the rail a train
+    /// is on.
+    pub fn safety_spacing_for(&self, v_prev: f64, v: f64, u_min: f64) -> f64 {
         self.scenario.platoon.safety_margin_m + ((v_prev * v_prev - v * v) / (2.0 * u_min)).max(0.0)
     }
 
@@ -102,18 +107,20 @@ impl<'a> Physics<'a> {
     /// deceleration `air_mps2` which acts after `build_up_s` (meanwhile the gap closes at the
     /// speed difference): S_m + (v² − v_p²)/(2·(|U_min| + a_air)) + (v − v_p)⁺·t_b, or eq. (25)
     /// with the electric brake alone where that is shorter. Eq. (25) itself without an air brake.
+    /// `u_min` is the electric brake's limit (< 0).
     pub fn safety_spacing_braked(
         &self,
         v_prev: f64,
         v: f64,
+        u_min: f64,
         air_mps2: f64,
         build_up_s: f64,
     ) -> f64 {
-        let electric = self.safety_spacing(v_prev, v);
+        let electric = self.safety_spacing_for(v_prev, v, u_min);
         if air_mps2 <= 0.0 {
             return electric;
         }
-        let decel = -self.nominal_limits(v).u_min + air_mps2;
+        let decel = -u_min + air_mps2;
         let closing = (v - v_prev).max(0.0);
         let braked = self.scenario.platoon.safety_margin_m
             + ((v * v - v_prev * v_prev) / (2.0 * decel)).max(0.0)

@@ -43,6 +43,8 @@ pub struct Filtered {
 pub struct Situation {
     pub position_m: f64,
     pub speed_mps: f64,
+    /// The adhesion coefficient its limits U(μ0, v) are taken at: the design's it plans with.
+    pub mu0: f64,
     pub predecessor_speed_mps: f64,
     pub gap_m: f64,
     /// The deceleration the air brake can add (0 without one), m/s², and its build-up time, s.
@@ -62,7 +64,7 @@ pub struct Situation {
 
 /// The command `u` of a follower in `at`, made safe.
 pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
-    let lim = phys.nominal_limits(at.speed_mps);
+    let lim = phys.limits(at.mu0, at.speed_mps);
     let track = &phys.scenario.track;
     let ahead = (at.position_m + at.speed_mps * SPEED_PREVIEW_S).min(track.end_m());
     let v_lim = track.min_speed_limit_mps(at.position_m.min(ahead), ahead)?;
@@ -188,6 +190,9 @@ mod tests {
 
     fn situation(speed_mps: f64, gap_m: f64) -> Situation {
         Situation {
+            mu0: ControlDesign::new(&paper_physics().0, RailCondition::Dry)
+                .unwrap()
+                .mu0,
             position_m: 10_000.0,
             speed_mps,
             predecessor_speed_mps: 18.0,
@@ -259,7 +264,9 @@ mod tests {
             // U_min depends on the speed: iterate to the fixed point.
             v = spacing_speed_cap(&at, phys.nominal_limits(v).u_min, room);
         }
-        let spacing = phys.safety_spacing_braked(18.0, v, 0.3, 8.7) - sc.platoon.safety_margin_m;
+        let u_min = phys.nominal_limits(v).u_min;
+        let spacing =
+            phys.safety_spacing_braked(18.0, v, u_min, 0.3, 8.7) - sc.platoon.safety_margin_m;
         assert!((spacing - room).abs() < 1e-6, "{spacing} at {v} m/s");
         // The air brake lets the train run faster than the electric brake alone would.
         at.air_decel_mps2 = 0.0;

@@ -71,6 +71,7 @@ impl ClosedLoop {
         let ahead = st.position_m + st.speed_mps * world.scenario.leader.reaction_time_s;
         let passive = phys.passive_accel(st.position_m, st.speed_mps)?;
         Ok(Situation {
+            mu0: self.design_mu0(j),
             position_m: st.position_m,
             speed_mps: st.speed_mps,
             predecessor_speed_mps,
@@ -82,6 +83,32 @@ impl ClosedLoop {
             profile: world.train_envelope.as_ref().map(|e| at_speed(e, ahead)),
             momentum: world.momentum.as_ref().map(|e| at_speed(e, st.position_m)),
         })
+    }
+
+    /// The μ0 of the design train `j` plans with now (the run's, with a fixed design).
+    pub(super) fn design_mu0(&self, j: usize) -> f64 {
+        match &self.adaptation.designs {
+            Some(d) => d.get(self.adaptation.current[j]).mu0,
+            None => self.world.design.mu0,
+        }
+    }
+
+    /// The electric brake's limit of train `j` on the rail it is on (the zone its locomotive is
+    /// in), for the safety spacing the monitor checks; the design's without zones.
+    pub(super) fn rail_u_min(&self, phys: &Physics, j: usize) -> f64 {
+        let sc = &self.world.scenario;
+        let st = self.states[j];
+        if sc.adhesion.zones.is_empty() {
+            return phys.nominal_limits(st.speed_mps).u_min;
+        }
+        let base = sc.adhesion.mu0(self.spec.condition);
+        let mu0 = mu0_at(
+            &sc.adhesion.zones,
+            st.position_m,
+            self.time_s(self.step),
+            base,
+        );
+        phys.limits(mu0, st.speed_mps).u_min
     }
 
     /// Stalls: a train standing on the line is logged where it stopped and why (SPEC §12).

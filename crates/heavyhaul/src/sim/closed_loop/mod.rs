@@ -486,13 +486,16 @@ impl ClosedLoop {
         let phys = self.world.phys();
         for j in 1..self.trains {
             let (prev, own) = (self.states[j - 1], self.states[j]);
-            let (gap, electric) = safety::spacing(
+            let (gap, _) = safety::spacing(
                 &phys,
                 (prev.position_m, prev.speed_mps),
                 (own.position_m, own.speed_mps),
             );
+            let u_min = self.rail_u_min(&phys, j);
+            let electric = phys.safety_spacing_for(prev.speed_mps, own.speed_mps, u_min);
             let (air, build_up) = self.counted_air_brake(j);
-            let safe = phys.safety_spacing_braked(prev.speed_mps, own.speed_mps, air, build_up);
+            let safe =
+                phys.safety_spacing_braked(prev.speed_mps, own.speed_mps, u_min, air, build_up);
             self.counters.electric_spacing_violation_steps += u64::from(gap < electric);
             let (s1, v1) = (self.states[0].position_m, self.states[0].speed_mps);
             let pl = &phys.scenario.platoon;
