@@ -91,6 +91,12 @@ fn other_lines_within_ten_permille_are_run_safely() {
         .unwrap();
     let lines = [
         (
+            // A follower stalls behind a stalled train on its +9.4 ‰ climb under wet rail:
+            // its errors are saturated (recovery) and its program stays well scaled.
+            "random line 1 from km 14",
+            on(random_line(1).build().unwrap(), 14_000.0, 2_200.0),
+        ),
+        (
             "random line 1",
             on(random_line(1).build().unwrap(), 25_000.0, 1_500.0),
         ),
@@ -134,19 +140,15 @@ fn other_lines_within_ten_permille_are_run_safely() {
     for (name, controller, condition, r) in results {
         assert_eq!(violations(&r), (0, 0), "{name}: {controller} {condition}");
         let fallbacks = r.rows.iter().filter(|w| !w.fallback.is_empty()).count();
-        let known = name.ends_with("reversed")
-            && condition == RailCondition::Snow
-            && controller == ControllerKind::Mpc;
-        if known {
-            // A known limit (README): under snow a follower stalls on the reversed line's
-            // +10 ‰ climbs, and its program, far from its reference, then fails now and then;
-            // the fallback keeps it safe.
+        assert_eq!(fallbacks, 0, "{name}: {controller} {condition}");
+        if name.ends_with("from km 14")
+            && condition == RailCondition::Wet
+            && controller != ControllerKind::Pid
+        {
             assert!(
-                r.counters.stalled_steps > 0,
+                r.counters.recovery_steps > 0,
                 "{name}: {controller} {condition}"
             );
-        } else {
-            assert_eq!(fallbacks, 0, "{name}: {controller} {condition}");
         }
     }
 }

@@ -86,6 +86,9 @@ pub struct RunCounters {
     /// Train-steps at which the safety filter raised a command to keep the momentum a climb
     /// ahead needs (SPEC §12).
     pub momentum_floor_steps: u64,
+    /// Train-steps at which a follower's errors went beyond what its controller is given
+    /// (500 m, 5 m/s) and were saturated there: recovery, e.g. behind a stalled train.
+    pub recovery_steps: u64,
     /// Train-steps standing still while applying traction: stalled on a climb.
     pub stalled_steps: u64,
     /// Air-brake applications, all trains (each cycle's apply).

@@ -37,6 +37,11 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 use std::time::Instant;
 
+/// The largest spacing and speed errors a follower's controller is given, m and m/s: beyond
+/// them it is in recovery (an assumption, far beyond the errors of the paper's study, < 2 m).
+const RECOVERY_ERROR_M: f64 = 500.0;
+const RECOVERY_ERROR_MPS: f64 = 5.0;
+
 mod adapt;
 mod air;
 mod guard;
@@ -526,6 +531,14 @@ impl ClosedLoop {
                 s1 - st.position_m - d_i - e.offset_m,
                 v1 - st.speed_mps - e.rate_mps,
             ];
+            // Far from its planned place (stalled on a climb, say) a follower plans towards a
+            // place within reach: its program stays well scaled, and the step is counted.
+            let clipped = [
+                x[0].clamp(-RECOVERY_ERROR_M, RECOVERY_ERROR_M),
+                x[1].clamp(-RECOVERY_ERROR_MPS, RECOVERY_ERROR_MPS),
+            ];
+            self.counters.recovery_steps += u64::from(clipped != x);
+            let x = clipped;
             let (leader_known, leader_age) = match self.leader_links[j].receive(k) {
                 Some(m) => (m.payload.shifted(k - m.sent_step, dt), k - m.sent_step),
                 None => (plan.shifted(0, dt), k),
