@@ -9,10 +9,9 @@ pub const SPEED_TOLERANCE_MPS: f64 = 1e-6;
 pub const FORCE_TOLERANCE_N: f64 = 1e-3;
 pub const INPUT_TOLERANCE_MPS2: f64 = 1e-9;
 
-/// Spacing of a follower against its predecessor (head positions, speeds).
-pub fn spacing(phys: &Physics, prev: (f64, f64), own: (f64, f64)) -> (f64, f64) {
-    let gap = prev.0 - own.0 - phys.scenario.train.length_m();
-    (gap, phys.safety_spacing(prev.1, own.1))
+/// The gap between a follower's head and its predecessor's tail (head positions).
+pub fn gap_m(phys: &Physics, prev_m: f64, own_m: f64) -> f64 {
+    prev_m - own_m - phys.scenario.train.length_m()
 }
 
 /// Speed and actuator checks of one train.

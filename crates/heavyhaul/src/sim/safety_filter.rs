@@ -85,12 +85,16 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
         momentum_raised: false,
         shortfall_mps2: 0.0,
     };
-    // Momentum first: the caps of the line limit and the safety spacing below outrank it, and
-    // it never aims above the speed at which the spacing would call for the air brake (a train
-    // ahead that slowed or stalled on the climb comes first).
+    // The room the gap leaves beyond the safety spacing's margin, and the fastest speed at which
+    // the spacing would not yet call for the air brake: the air brake takes its build-up time to
+    // act, so it is asked for as if the gap had already closed by what the closing speed eats in
+    // that time.
     let room = at.gap_m - phys.scenario.platoon.safety_margin_m - SPACING_MARGIN_M;
     let closing = (at.speed_mps - at.predecessor_speed_mps).max(0.0);
     let v_spacing_air = spacing_speed_cap(at, lim.u_min, room - closing * AIR_BUILD_UP_S);
+    // Momentum first: the caps of the line limit and the safety spacing below outrank it, and
+    // it never aims above `v_spacing_air` (a train ahead that slowed or stalled on the climb
+    // comes first).
     if let Some((speed, slope)) = at.momentum {
         let target = (speed + PROFILE_BAND_MPS).min(v_spacing_air);
         let floor =
@@ -107,8 +111,6 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
         out.shortfall_mps2 = (lim.u_min - cap).max(0.0);
     }
     // The fastest speed at which the gap still holds the safety spacing plus the margin.
-    let room = at.gap_m - phys.scenario.platoon.safety_margin_m - SPACING_MARGIN_M;
-    let v_p = at.predecessor_speed_mps;
     let v_max = spacing_speed_cap(at, lim.u_min, room);
     let cap = if room > 0.0 {
         (v_max - at.speed_mps) / RECOVERY_S - at.passive_mps2
@@ -120,12 +122,7 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
         out.spacing_braked = u < out.u_mps2;
         out.u_mps2 = u;
     }
-    // The air brake takes its build-up time to act: it is asked for as if the gap had already
-    // closed by what the closing speed eats in that time.
-    let closing = (at.speed_mps - v_p).max(0.0);
-    let room_air = room - closing * AIR_BUILD_UP_S;
-    let v_max_air = spacing_speed_cap(at, lim.u_min, room_air);
-    let cap_air = (v_max_air - at.speed_mps) / RECOVERY_S - at.passive_mps2;
+    let cap_air = (v_spacing_air - at.speed_mps) / RECOVERY_S - at.passive_mps2;
     out.shortfall_mps2 = out
         .shortfall_mps2
         .max(lim.u_min - cap_air)

@@ -63,7 +63,7 @@ impl ClosedLoop {
         let (predecessor_speed_mps, gap_m) = match j.checked_sub(1).map(|i| self.states[i]) {
             Some(p) => (
                 p.speed_mps,
-                p.position_m - st.position_m - world.scenario.train.length_m(),
+                safety::gap_m(phys, p.position_m, st.position_m),
             ),
             None => (0.0, f64::INFINITY),
         };

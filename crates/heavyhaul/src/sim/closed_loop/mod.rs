@@ -491,11 +491,7 @@ impl ClosedLoop {
         let phys = self.world.phys();
         for j in 1..self.trains {
             let (prev, own) = (self.states[j - 1], self.states[j]);
-            let (gap, _) = safety::spacing(
-                &phys,
-                (prev.position_m, prev.speed_mps),
-                (own.position_m, own.speed_mps),
-            );
+            let gap = safety::gap_m(&phys, prev.position_m, own.position_m);
             let u_min = self.rail_u_min(&phys, j);
             let electric = phys.safety_spacing_for(prev.speed_mps, own.speed_mps, u_min);
             let (air, build_up) = self.counted_air_brake(j);
