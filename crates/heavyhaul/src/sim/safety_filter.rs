@@ -108,8 +108,10 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
     if u > cap {
         out.u_mps2 = lim.saturate(cap);
         out.speed_capped = out.u_mps2 < u;
-        out.shortfall_mps2 = (lim.u_min - cap).max(0.0);
     }
+    // Owed whatever was asked: a command already below the electric brake's reach is saturated
+    // to it afterwards, so it brakes no harder than U_min unless the air brake adds the rest.
+    out.shortfall_mps2 = (lim.u_min - cap).max(0.0);
     // The fastest speed at which the gap still holds the safety spacing plus the margin.
     let v_max = spacing_speed_cap(at, lim.u_min, room);
     let cap = if room > 0.0 {
@@ -237,6 +239,39 @@ mod tests {
         }
         let f = filter(&phys, &situation(v_max, 520.0), 0.05).unwrap();
         assert!(f.spacing_braked && f.u_mps2.abs() < 1e-9, "{f:?}");
+    }
+
+    /// Found on a random line: a follower over the ceiling on a descent whose controller asked
+    /// for more braking than the electric brake has. The command is saturated to U_min after
+    /// the filter, so the air brake must still be owed the rest (it once was owed nothing,
+    /// because the command was already below the cap, and the train ran over the limit).
+    #[test]
+    fn a_command_beyond_the_electric_brake_still_owes_the_air_brake_the_rest() {
+        let sc = crate::scenario::load("../../scenarios/paper.toml".as_ref()).unwrap();
+        let design = ControlDesign::new(&sc, RailCondition::Dry).unwrap();
+        let phys = Physics::new(&sc, &design);
+        let v_lim = sc.track.min_speed_limit_mps(10_000.0, 10_300.0).unwrap();
+        let mut at = situation(v_lim, 5_000.0); // the spacing owes nothing
+        at.predecessor_speed_mps = v_lim;
+        at.passive_mps2 = 0.07; // a descent the electric brake cannot hold
+        at.descent_mps2 = 0.07;
+        let u_min = phys.limits(at.mu0, at.speed_mps).u_min;
+        let cap = -SPEED_MARGIN_MPS / RECOVERY_S - at.passive_mps2;
+        assert!(
+            cap < u_min,
+            "the case needs a cap beyond the electric brake"
+        );
+        let owed = filter(&phys, &at, 0.05).unwrap().shortfall_mps2;
+        assert!(
+            owed >= u_min - cap - 1e-12 && owed > 0.0,
+            "{owed} < {}",
+            u_min - cap
+        );
+        for asked in [u_min, u_min - 0.5] {
+            let f = filter(&phys, &at, asked).unwrap();
+            assert_eq!(f.shortfall_mps2, owed, "asked {asked}: {f:?}");
+            assert!(f.u_mps2 <= u_min.max(asked), "asked {asked}: {f:?}");
+        }
     }
 
     fn paper_physics() -> (Scenario, ControlDesign) {
