@@ -34,7 +34,7 @@ fn violations(r: &RunResult) -> (usize, usize) {
 fn gap_planning_keeps_the_safety_spacing_on_harsh_under_snow() {
     let s = scenario("harsh.toml");
     assert!(s.leader.gap_planning && s.air_brake.enabled);
-    for controller in ControllerKind::PAPER {
+    for controller in ControllerKind::ALL {
         let r = run_one(&s, controller, RailCondition::Snow);
         assert_eq!(violations(&r), (0, 0), "{controller}");
         assert!(
@@ -54,7 +54,11 @@ fn gap_planning_keeps_the_safety_spacing_on_harsh_under_snow() {
 fn the_heavy_haul_line_is_run_safely_by_the_predictive_controllers() {
     let s = scenario("heavy-haul-line.toml");
     for condition in RailCondition::ALL {
-        for controller in [ControllerKind::TubeMpc, ControllerKind::Mpc] {
+        for controller in [
+            ControllerKind::TubeMpc,
+            ControllerKind::Mpc,
+            ControllerKind::RpiTubeMpc,
+        ] {
             let r = run_one(&s, controller, condition);
             assert_eq!(violations(&r), (0, 0), "{controller} {condition}");
             let fallbacks = r.rows.iter().filter(|w| !w.fallback.is_empty()).count();
@@ -119,7 +123,7 @@ fn other_lines_within_ten_permille_are_run_safely() {
         let grades = s.track.segments();
         assert!(grades.iter().all(|g| g.gradient_permille.abs() <= 10.0));
         for condition in RailCondition::ALL {
-            for controller in ControllerKind::PAPER {
+            for controller in ControllerKind::ALL {
                 cases.push((*name, s, controller, condition));
             }
         }
