@@ -159,6 +159,7 @@ fn check_every_figure(r: &Reproduction) {
         "fig04_adhesion_limits",
         "fig05_gradient_profile",
         "fig06_tube_dry",
+        "fig08b_rpi_tube",
         "fig09_speed_position_time",
         "fig10_controllers_dry",
     ] {

@@ -119,6 +119,7 @@ pub fn write_all(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Vec<F
         gradient_profile(study, scenario),
     ];
     planned.extend(tube_figures(study, scenario));
+    planned.extend(super::rpi_figure::planned(study));
     planned.extend(group_figure(study));
     planned.extend(controller_figures(study, scenario));
     planned.into_iter().map(|p| p.write(dir)).collect()

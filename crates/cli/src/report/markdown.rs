@@ -231,7 +231,7 @@ fn tube_section(o: &mut String, t: &Tables, figs: &FigureLinks) {
         if worst1 <= 1.0 { " (≤ 1)" } else { " (> 1: see the note below)" }
     );
     rpi_tube_paragraph(o, t);
-    for p in ["fig06", "fig07", "fig08"] {
+    for p in ["fig06_", "fig07_", "fig08_", super::rpi_figure::ID] {
         figs.embed(o, p);
     }
 }

@@ -10,6 +10,7 @@ pub mod line_section;
 pub mod markdown;
 pub mod paper;
 pub mod plant_comparison;
+pub mod rpi_figure;
 
 use anyhow::Result;
 use heavyhaul::experiments::study::Study;
