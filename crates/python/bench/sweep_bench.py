@@ -1,7 +1,7 @@
 """Benchmark (not a test): heavyhaul.sweep on a Dask local cluster against the same runs one by
 one, and heavyhaul.run against the command line's run of the same scenario.
 
-    .venv/bin/python crates/python/bench/sweep_bench.py [--seeds 8] [--workers 2] [--repeats 11]
+    .venv/bin/python crates/python/bench/sweep_bench.py [--seeds 8] [--workers 2] [--rounds 3] [--repeats 11]
 
 Prints the wall times and their ratios (targets: sweep <= 0.7 x serial on 2 worker processes;
 heavyhaul.run within 5 % of `heavyhaul run`).
@@ -33,7 +33,10 @@ def serial(seeds):
     return rows
 
 
-def sweep_against_serial(seeds, workers):
+def sweep_against_serial(seeds, workers, rounds):
+    """Sweep and serial runs alternated over `rounds` rounds (the order flipped each round), so
+    that a slow stretch of a shared machine hits both; the ratio is given per round and as the
+    median. The cluster is started once, before the first round, and its start is reported apart."""
     from distributed import Client, LocalCluster
 
     t0 = time.perf_counter()
@@ -41,21 +44,27 @@ def sweep_against_serial(seeds, workers):
     client = Client(cluster)
     client.wait_for_workers(workers)
     started = time.perf_counter() - t0
+    print(f"{4 * len(seeds)} runs of {PAPER.name} (2 conditions x 2 rho x {len(seeds)} seeds, tube-mpc)")
+    print(f"  local cluster of {workers} worker processes started in {started:.1f} s (not counted below)")
+    ratios, same = [], True
     try:
-        t0 = time.perf_counter()
-        table = heavyhaul.sweep(PAPER, grid=GRID, seeds=seeds, client=client, progress=False)
-        t_sweep = time.perf_counter() - t0
+        for r in range(rounds):
+            times = {}
+            for which in (("sweep", "serial") if r % 2 == 0 else ("serial", "sweep")):
+                t0 = time.perf_counter()
+                if which == "sweep":
+                    table = heavyhaul.sweep(PAPER, grid=GRID, seeds=seeds, client=client, progress=False)
+                else:
+                    rows = serial(seeds)
+                times[which] = time.perf_counter() - t0
+            same &= all({k: row[k] for k in ref} == ref for row, ref in zip(table.to_dict("records"), rows))
+            ratios.append(times["sweep"] / times["serial"])
+            print(f"  round {r + 1}: serial heavyhaul.run {times['serial']:6.2f} s, sweep {times['sweep']:6.2f} s  ({ratios[-1]:.2f} x serial)")
     finally:
         client.close()
         cluster.close()
-    t0 = time.perf_counter()
-    rows = serial(seeds)
-    t_serial = time.perf_counter() - t0
-    same = all({k: row[k] for k in ref} == ref for row, ref in zip(table.to_dict("records"), rows))
-    print(f"{len(rows)} runs of {PAPER.name} (2 conditions x 2 rho x {len(seeds)} seeds, tube-mpc)")
-    print(f"  serial heavyhaul.run        {t_serial:7.2f} s")
-    print(f"  sweep, {workers} worker processes  {t_sweep:7.2f} s  ({t_sweep / t_serial:.2f} x serial; cluster start {started:.1f} s more)")
-    print(f"  same table as serial: {same}")
+    print(f"  median ratio over {rounds} rounds: {statistics.median(ratios):.2f} x serial (target <= 0.7)")
+    print(f"  same table as serial in every round: {same}")
 
 
 def overhead(repeats):
@@ -80,8 +89,9 @@ if __name__ == "__main__":
     p.add_argument("--seeds", type=int, default=8)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--repeats", type=int, default=11)
+    p.add_argument("--rounds", type=int, default=3)
     args = p.parse_args()
     print("load average before: %.2f %.2f %.2f (%d cores)" % (*os.getloadavg(), os.cpu_count()))
-    sweep_against_serial(list(range(args.seeds)), args.workers)
+    sweep_against_serial(list(range(args.seeds)), args.workers, args.rounds)
     overhead(args.repeats)
     print("load average after: %.2f %.2f %.2f" % os.getloadavg())
