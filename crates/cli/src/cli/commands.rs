@@ -278,10 +278,14 @@ fn reproduce(
         .iter()
         .filter(|r| r.error_type == "adjacent")
     {
-        println!(
-            "  {:<5} {:<9} adjacent: max |dv| {:.4} m/s (paper {:.4}), max |ds| {:.4} m (paper {:.4})",
-            r.condition, r.controller, r.ours.max_speed_error_mps, r.paper.max_speed_error_mps, r.ours.max_spacing_error_m, r.paper.max_spacing_error_m
-        );
+        let (dv, ds) = (r.ours.max_speed_error_mps, r.ours.max_spacing_error_m);
+        let (c, k) = (r.condition, r.controller);
+        if heavyhaul::ControllerKind::PAPER.contains(&k) {
+            let (pv, ps) = (r.paper.max_speed_error_mps, r.paper.max_spacing_error_m);
+            println!("  {c:<5} {k:<12} adjacent: max |dv| {dv:.4} m/s (paper {pv:.4}), max |ds| {ds:.4} m (paper {ps:.4})");
+        } else {
+            println!("  {c:<5} {k:<12} adjacent: max |dv| {dv:.4} m/s, max |ds| {ds:.4} m (not in the paper)");
+        }
     }
     Ok(())
 }
