@@ -279,8 +279,8 @@ fn reproduce(
         .filter(|r| r.error_type == "adjacent")
     {
         let (dv, ds) = (r.ours.max_speed_error_mps, r.ours.max_spacing_error_m);
-        let (c, k) = (r.condition, r.controller);
-        if heavyhaul::ControllerKind::PAPER.contains(&k) {
+        let (c, k) = (r.condition.name(), r.controller.name());
+        if heavyhaul::ControllerKind::PAPER.contains(&r.controller) {
             let (pv, ps) = (r.paper.max_speed_error_mps, r.paper.max_spacing_error_m);
             println!("  {c:<5} {k:<12} adjacent: max |dv| {dv:.4} m/s (paper {pv:.4}), max |ds| {ds:.4} m (paper {ps:.4})");
         } else {
