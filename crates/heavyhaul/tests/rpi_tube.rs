@@ -48,23 +48,17 @@ fn max_gauge(r: &sim::RunResult) -> f64 {
     worst
 }
 
-/// How far past Z's boundary the plant–model mismatch has been seen to carry the error (1.0015
-/// at most over 200 seeds per rail), with room.
-const MODEL_MISMATCH_GAUGE: f64 = 3e-3;
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 6, failure_persistence: None, .. ProptestConfig::default() })]
 
-    /// For every disturbance within the design bound (ρ ≤ 1) the error stays in Z at every step,
-    /// up to the plant's mismatch with the linear model, which W does not hold: of about 1.1
-    /// million follower-steps per rail (200 seeds), 1 (dry), 3 (wet) and 7 (snow) reach gauges
-    /// of 1.0002–1.0015 (issue 15).
+    /// For every disturbance within the design bound (ρ ≤ 1) the error stays in Z at every step:
+    /// W = W_η ⊕ W_m holds the plant's mismatch with the linear model (issue 15).
     #[test]
     fn rpi_tube_holds_for_bounded_disturbances(seed in 0u64..1_000_000, rho in 0.2f64..=1.0, cond_ix in 0usize..3) {
         let s = paper();
         let cond = RailCondition::ALL[cond_ix];
         let g = max_gauge(&run(&s, cond, rho, seed, 400));
-        prop_assert!(g <= 1.0 + MODEL_MISMATCH_GAUGE, "left Z: gauge {g} ({cond}, seed {seed}, rho {rho})");
+        prop_assert!(g <= 1.0 + 1e-9, "left Z: gauge {g} ({cond}, seed {seed}, rho {rho})");
     }
 }
 

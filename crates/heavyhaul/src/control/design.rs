@@ -4,6 +4,7 @@
 
 use super::dare::{eigen_moduli, lqr_gain, solve_dare, sym_eigenvalues};
 use super::model::PredictionModel;
+use super::rpi::mismatch::PlantMismatch;
 use super::rpi::RpiDesign;
 use super::tube::Tube;
 use crate::adhesion::disturbance_bound::EtaProblem;
@@ -11,6 +12,7 @@ use crate::adhesion::{eta, InputLimits, RailCondition};
 use crate::error::Error;
 use crate::scenario::{Scenario, TerminalWeight};
 use crate::solver::algebra::{add_outer, congruence, diag, mat_t_vec, mat_vec, Mat2, Vec2};
+use crate::train::grade_map::GradeForceMap;
 use serde::Serialize;
 use std::fmt::Write;
 
@@ -176,9 +178,23 @@ impl ControlDesign {
     /// The design with its RPI tube built for its η.
     fn with_rpi(mut self, s: &Scenario) -> Self {
         let c = &s.control;
+        let v_max = s
+            .track
+            .segments()
+            .iter()
+            .fold(0.0f64, |a, g| a.max(g.speed_limit_kmh / 3.6));
+        let variation_mps2 = GradeForceMap::new(&s.train, &s.track).map_or(0.0, |g| {
+            g.max_variation_n(v_max * c.sampling_time_s) / s.train.mass_kg()
+        });
+        let (_, substep) =
+            crate::plant::substeps("plant", (0.0, 0.0), c.sampling_time_s, s.plant.substep_s)
+                .unwrap_or((1, s.plant.substep_s));
+        let mismatch = PlantMismatch::new(&self.model.davis, c.linearisation_speed_mps, v_max)
+            .with_staircase(variation_mps2, substep);
         let rpi = RpiDesign::new(
             &self.model,
             self.eta_mps2,
+            &mismatch,
             &s.rpi_tube,
             &self.q,
             c.r,

@@ -189,6 +189,12 @@ pub struct Realized {
     pub air_brake_accel_mps2: f64,
     /// The speed channel's known term of the planned gap opening (h·Ė − Ë), m/s².
     pub offset_affine_mps2: f64,
+    /// The leader's travel over the step, m (with its speed and mean acceleration it tells
+    /// how its acceleration varied within the step).
+    pub leader_travel_m: f64,
+    /// The follower's command as the plant received it, after the safety filter and the rate
+    /// limit (before the adhesion limit), m/s².
+    pub u_commanded_mps2: f64,
 }
 
 /// A follower's controller: what [`ClosedLoop`](crate::sim::ClosedLoop) asks of each follower

@@ -103,6 +103,45 @@ impl<'a> Physics<'a> {
         Ok(sum / GRADE_MEAN_POINTS as f64)
     }
 
+    /// The gradient's exact zero-order-hold term over one step of δ = `delta_s` on the path
+    /// `path` (head positions, travelled at a steady pace): ∫₀^δ col₂(e^{A^c(δ−τ)})·p(s(τ)) dτ,
+    /// col₂(e^{A^c t}) = [(e^{ht} − 1)/h, e^{ht}]. With the track map the staircase is
+    /// integrated piece by piece; without it p is sampled at [`GRADE_MEAN_POINTS`] points.
+    /// The spacing channel weighs where in the step the gradient changes, which a mean does not.
+    pub fn grade_zoh(&self, path: (f64, f64), h: f64, delta_s: f64) -> Result<[f64; 2]> {
+        let (a, b) = (path.0.min(path.1), path.0.max(path.1));
+        let mass = self.scenario.train.mass_kg();
+        let pieces: Vec<(f64, f64)> = match self.grade_map {
+            Some(m) if b > a => m
+                .pieces(a, b)?
+                .into_iter()
+                .map(|(s, f)| (s, -f / mass))
+                .collect(),
+            _ if b > a => (0..GRADE_MEAN_POINTS)
+                .map(|i| {
+                    let s = a + i as f64 / GRADE_MEAN_POINTS as f64 * (b - a);
+                    let mid = s + 0.5 / GRADE_MEAN_POINTS as f64 * (b - a);
+                    Ok((s, self.grade_accel(mid)?))
+                })
+                .collect::<Result<_>>()?,
+            _ => vec![(a, self.grade_accel(a)?)],
+        };
+        let time = |s: f64| {
+            if b > a {
+                delta_s * (s - a) / (b - a)
+            } else {
+                0.0
+            }
+        };
+        let mut out = [0.0, 0.0];
+        for (n, &(s, p)) in pieces.iter().enumerate() {
+            let end = pieces.get(n + 1).map_or(delta_s, |q| time(q.0));
+            let w = zoh_weights(h, delta_s, time(s), end);
+            out = [out[0] + w[0] * p, out[1] + w[1] * p];
+        }
+        Ok(out)
+    }
+
     /// Desired head-to-head distance between adjacent trains: t_d·v_1 + S_d + S_l (eq. 7).
     pub fn desired_gap(&self, v_leader: f64) -> f64 {
         let p = &self.scenario.platoon;
@@ -150,5 +189,48 @@ impl<'a> Physics<'a> {
         let t = &self.scenario.track;
         t.speed_limit_mps_at(position_m.clamp(t.start_m(), t.end_m()))
             .unwrap_or(0.0)
+    }
+}
+
+/// ∫_{t0}^{t1} col₂(e^{A^c(δ−τ)}) dτ for A^c = [[0, 1], [0, h]]: the weight of a constant
+/// speed-channel term acting from t0 to t1 within a step of δ (series when h·δ is tiny).
+pub fn zoh_weights(h: f64, delta_s: f64, t0: f64, t1: f64) -> [f64; 2] {
+    let (r0, r1) = (delta_s - t0, delta_s - t1);
+    if (h * delta_s).abs() < 1e-6 {
+        let speed = (r0 - r1) + h * (r0 * r0 - r1 * r1) / 2.0;
+        let spacing = (r0 * r0 - r1 * r1) / 2.0 + h * (r0.powi(3) - r1.powi(3)) / 6.0;
+        return [spacing, speed];
+    }
+    let speed = ((h * r0).exp() - (h * r1).exp()) / h;
+    [(speed - (t1 - t0)) / h, speed]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::model::PredictionModel;
+    use crate::scenario::Discretisation;
+    use crate::train::Davis;
+
+    /// Over the whole step the weights are Γ's second column, and they add over a split.
+    #[test]
+    fn zoh_weights_are_gammas_column_and_additive() {
+        for h in [-3.5e-4, -0.2, 0.0] {
+            let davis = Davis {
+                c1: if h == 0.0 { 0.0 } else { Davis::default().c1 },
+                c2: if h == -0.2 { 2.0 } else { Davis::default().c2 },
+                ..Davis::default()
+            };
+            let m = PredictionModel::new(&davis, 0.0, 0.5, Discretisation::Zoh);
+            let w = zoh_weights(m.h, 0.5, 0.0, 0.5);
+            assert!((w[0] - m.gamma[0][1]).abs() < 1e-12 && (w[1] - m.gamma[1][1]).abs() < 1e-12);
+            let (a, b) = (
+                zoh_weights(m.h, 0.5, 0.0, 0.17),
+                zoh_weights(m.h, 0.5, 0.17, 0.5),
+            );
+            assert!((a[0] + b[0] - w[0]).abs() < 1e-12 && (a[1] + b[1] - w[1]).abs() < 1e-12);
+            // A change early in the step moves the spacing more than one late in it.
+            assert!(a[0] / 0.17 > b[0] / 0.33);
+        }
     }
 }

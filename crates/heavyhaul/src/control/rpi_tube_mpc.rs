@@ -4,12 +4,13 @@
 //! is u = ū(0) + K·(x − x̄(0)) with the full-state gain K.
 //!
 //! The tube's promise: x(k+1) − x̄(1) ∈ Z, x̄(1) the nominal successor of the chosen x̄(0) under
-//! what was realised (the leader's motion, the gradient). That one-step error is what the
+//! what was realised ([`successor`]; Z holds W_η ⊕ W_m). That one-step error is what the
 //! follower reports as its tube error ([`FollowerCommand::tube_gauge`] = its gauge in Z).
 
 use super::follower::{FollowerCommand, FollowerController, FollowerObservation, Realized};
 use super::physics::Physics;
 use super::predictive::PredictiveEngine;
+use super::rpi::successor::{self, Chosen};
 use super::tube::Tube;
 use super::{horizon, rpi_horizon};
 use crate::error::Result;
@@ -19,8 +20,8 @@ use crate::solver::{Backend, Vec2};
 pub struct RpiTubeMpc {
     engine: PredictiveEngine,
     tube: Tube,
-    /// x̄(0) and ū(0) chosen at the last step.
-    chosen: Option<(Vec2, f64)>,
+    /// What was chosen at the last step.
+    chosen: Option<Chosen>,
     /// x̄(1): the chosen nominal moved on by what was realised.
     predicted: Option<Vec2>,
 }
@@ -64,7 +65,13 @@ impl FollowerController for RpiTubeMpc {
         // The tube error: the measured state against last step's one-step nominal.
         let reference = self.predicted.take().unwrap_or(x_bar);
         let gauge = rpi.z().gauge(sub(x, reference));
-        self.chosen = Some((x_bar, step.u_nominal));
+        self.chosen = Some(Chosen {
+            x_bar,
+            u_nominal: step.u_nominal,
+            u_law: u,
+            error: sub(x, x_bar),
+            speed_mps: obs.speed_mps,
+        });
         Ok(FollowerCommand {
             u_commanded: u,
             u_nominal: step.u_nominal,
@@ -76,25 +83,10 @@ impl FollowerController for RpiTubeMpc {
         })
     }
 
-    /// x̄(1) = A x̄(0) + B ū(0) + D with D from what was realised: the leader's motion and the
-    /// gradient along the path travelled. (With the gradient at the start of the step, the tube
-    /// was left by up to 2 % one step after a gradient change, a change W does not hold.)
+    /// x̄(1|k): the chosen nominal moved on by what was realised ([`successor`]).
     fn observe(&mut self, phys: &Physics, index: usize, r: &Realized) {
-        if let Some((x, u)) = self.chosen {
-            let m = &phys.design.model;
-            // The path lies on the track (the plant moved along it); the start value otherwise.
-            let grade_along_path = phys
-                .mean_grade_accel(r.path_m)
-                .map_or(r.grade_accel_mps2, |g| g - r.air_brake_accel_mps2);
-            let mut dc = m.continuous_affine(
-                index,
-                phys.scenario.platoon.time_headway_s,
-                r.leader_accel_mps2,
-                r.leader_speed_mps,
-                grade_along_path,
-            );
-            dc[1] += r.offset_affine_mps2;
-            self.predicted = Some(m.step(x, u, m.discrete_affine(dc)));
+        if let Some(c) = self.chosen {
+            self.predicted = Some(successor::realised_successor(phys, index, &c, r));
         }
     }
 }

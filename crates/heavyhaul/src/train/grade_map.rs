@@ -85,6 +85,34 @@ impl GradeForceMap {
         }
         Ok(self.force_n[self.breaks_m.partition_point(|&b| b <= head_m)])
     }
+
+    /// The largest sum of |force steps|, N, over the events within any stretch of `window_m`
+    /// of head travel: the gradient force's total variation over such a stretch.
+    pub fn max_variation_n(&self, window_m: f64) -> f64 {
+        let jump = |i: usize| (self.force_n[i + 1] - self.force_n[i]).abs();
+        let (mut best, mut sum, mut lo) = (0.0f64, 0.0, 0);
+        for hi in 0..self.breaks_m.len() {
+            sum += jump(hi);
+            while self.breaks_m[hi] - self.breaks_m[lo] > window_m {
+                sum -= jump(lo);
+                lo += 1;
+            }
+            best = best.max(sum);
+        }
+        best
+    }
+
+    /// The staircase between head positions `from_m` ≤ `to_m`: the start of every piece with
+    /// its force, N (the first piece starts at `from_m`, the last ends at `to_m`).
+    pub fn pieces(&self, from_m: f64, to_m: f64) -> Result<Vec<(f64, f64)>> {
+        let first = self.force_n(from_m)?;
+        self.force_n(to_m)?;
+        let lo = self.breaks_m.partition_point(|&b| b <= from_m);
+        let hi = self.breaks_m.partition_point(|&b| b < to_m);
+        let mut out = vec![(from_m, first)];
+        out.extend((lo..hi.max(lo)).map(|i| (self.breaks_m[i], self.force_n[i + 1])));
+        Ok(out)
+    }
 }
 
 #[cfg(test)]
@@ -118,6 +146,28 @@ mod tests {
                     assert!((exact - map.force_n(h).unwrap()).abs() <= 1e-6 * exact.abs().max(1e3));
                 }
             }
+            // The pieces are the staircase: each piece's force holds from its start on.
+            let (a, b) = (map.start_m + 1000.0, map.start_m + 1900.0);
+            let pieces = map.pieces(a, b).unwrap();
+            assert!(pieces.len() > 2 && pieces[0].0 == a);
+            for w in pieces.windows(2) {
+                assert!(w[0].0 < w[1].0 && w[1].0 < b);
+                let mid = 0.5 * (w[0].0 + w[1].0);
+                assert_eq!(map.force_n(mid).unwrap(), w[0].1);
+            }
+            // The variation over a stretch is at most the sum of every step's and at least
+            // the largest single step's.
+            let all: f64 = map.force_n.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
+            let one = map
+                .force_n
+                .windows(2)
+                .map(|w| (w[1] - w[0]).abs())
+                .fold(0.0, f64::max);
+            let v = map.max_variation_n(11.0);
+            assert!(
+                v >= one && v <= all && map.max_variation_n(1e9) == all,
+                "{v} {one} {all}"
+            );
             assert!(map.force_n(map.start_m - 1.0).is_err());
             assert!(map.force_n(map.end_m + 1.0).is_err());
         }

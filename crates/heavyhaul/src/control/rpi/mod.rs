@@ -4,8 +4,10 @@
 //! and the terminal set ([`terminal`]). [`RpiDesign`] bundles them for one rail condition.
 
 pub mod gain;
+pub mod mismatch;
 pub mod report;
 pub mod rpi_set;
+pub mod successor;
 pub mod terminal;
 pub mod tightening;
 pub mod zonotope;
@@ -16,6 +18,7 @@ use super::tube::Tube;
 use crate::error::Error;
 use crate::scenario::RpiTubeSettings;
 use crate::solver::algebra::{add_outer, mat_vec, Mat2, Vec2};
+use mismatch::PlantMismatch;
 use rpi_set::RpiSet;
 use zonotope::Zonotope;
 
@@ -28,8 +31,12 @@ pub struct RpiDesign {
     /// Ancillary gain K and |eig(A + BK)|.
     pub gain: Vec2,
     pub gain_moduli: Vec2,
-    /// W = [−w, w], w = Γ·[0, η].
+    /// W_η = [−w, w], w = Γ·[0, η].
     pub w_generator: Vec2,
+    /// W_m: the mismatch box's generators and the rate bound ε_max (m/s²) they come from.
+    pub w_mismatch: [Vec2; 2],
+    pub mismatch_rate_mps2: f64,
+    pub mismatch: PlantMismatch,
     pub set: RpiSet,
     /// h_{KZ}, m/s².
     pub input_margin_mps2: f64,
@@ -53,6 +60,7 @@ impl RpiDesign {
     pub fn new(
         model: &PredictionModel,
         eta_mps2: f64,
+        mismatch: &PlantMismatch,
         s: &RpiTubeSettings,
         q: &Mat2,
         r: f64,
@@ -62,7 +70,7 @@ impl RpiDesign {
         let (k, gain_moduli) = gain::ancillary_gain(&a, b, s)?;
         let m = add_outer(&a, b, k);
         let w = [model.gamma[0][1] * eta_mps2, model.gamma[1][1] * eta_mps2];
-        let set = rpi_set::outer_mrpi(&m, w, s.epsilon_fraction, s.max_terms)?;
+        let (set, w_mismatch, mismatch_rate) = tube_with_mismatch(model, &m, w, mismatch, s)?;
         let input_margin = tightening::input_margin(k, &set.z);
         let p = solve_dare(&a, b, q, r)?;
         let k_f = lqr_gain(&a, b, r, &p);
@@ -88,6 +96,9 @@ impl RpiDesign {
             gain: k,
             gain_moduli,
             w_generator: w,
+            w_mismatch,
+            mismatch_rate_mps2: mismatch_rate,
+            mismatch: *mismatch,
             set,
             input_margin_mps2: input_margin,
             k_f,
@@ -111,6 +122,43 @@ impl RpiDesign {
         add_outer(&model.a, model.b, self.gain)
     }
 }
+
+/// Z for W_η ⊕ W_m, W_m built for Z's own speed half-width (see [`mismatch`]): from the tube
+/// of W_η alone, W_m is rebuilt for the last Z (its z_v with 0.1 % to spare) until Z's z_v is
+/// at most the one assumed.
+fn tube_with_mismatch(
+    model: &PredictionModel,
+    m: &Mat2,
+    w: Vec2,
+    mismatch: &PlantMismatch,
+    s: &RpiTubeSettings,
+) -> Result<(RpiSet, [Vec2; 2], f64), Error> {
+    let build = |g: &[Vec2]| rpi_set::outer_mrpi(m, w, g, s.epsilon_fraction, s.max_terms);
+    let mut assumed = build(&[])?.z.box_half_widths()[1];
+    for _ in 0..MISMATCH_ITERATIONS {
+        let rate = mismatch
+            .rate_bound_mps2(assumed, model.h, model.delta_s)
+            .ok_or_else(|| {
+                Error::Inconsistent(
+                    "the resistance curvature is too large for the step: 2Lδ ≥ 1".into(),
+                )
+            })?;
+        let g = mismatch.generators(&model.gamma, rate, model.delta_s);
+        let set = build(&g)?;
+        let z_v = set.z.box_half_widths()[1];
+        if z_v <= assumed {
+            return Ok((set, g, rate));
+        }
+        // A little above the last z_v, so that a contracting iteration ends.
+        assumed = z_v * (1.0 + 1e-3);
+    }
+    Err(Error::Inconsistent(format!(
+        "the tube and its mismatch box W_m did not settle in {MISMATCH_ITERATIONS} rounds"
+    )))
+}
+
+/// Rounds of [`tube_with_mismatch`] (two suffice on paper.toml: W_m is 0.1 % of W_η).
+const MISMATCH_ITERATIONS: usize = 20;
 
 /// max over e ∈ Z of |(L⁻¹e)_j| per input j (attained at a vertex), with 1 % to spare.
 fn lift_reach(l_inv: &Mat2, z: &Zonotope) -> Vec2 {

@@ -11,6 +11,12 @@ pub struct RpiSummary {
     /// K = [k_s, k_v] and |eig(A + BK)|.
     pub gain: [f64; 2],
     pub gain_moduli: [f64; 2],
+    /// W_m: the bound ε_max of the resistance-curvature mismatch (derived, see
+    /// `control::rpi::mismatch`), m/s², and its box half-widths, m and m/s.
+    pub mismatch_rate_mps2: f64,
+    pub mismatch_box: [f64; 2],
+    /// V: the gradient staircase's largest variation over a step, m/s² (the RK4 part of W_m).
+    pub grade_variation_mps2: f64,
     /// Terms s of F_s and ε per axis (spacing m, speed m/s) of Z ⊆ F_∞ ⊕ ε-box.
     pub terms: usize,
     pub epsilon: [f64; 2],
@@ -47,6 +53,9 @@ impl RpiSummary {
         Some(RpiSummary {
             gain: r.gain,
             gain_moduli: r.gain_moduli,
+            mismatch_rate_mps2: r.mismatch_rate_mps2,
+            mismatch_box: [r.w_mismatch[0][0], r.w_mismatch[1][1]],
+            grade_variation_mps2: r.mismatch.grade_variation_mps2,
             terms: r.set.terms,
             epsilon: r.set.epsilon,
             box_excess_fraction: [
@@ -69,10 +78,14 @@ impl RpiSummary {
     /// The `heavyhaul check` line of one rail condition.
     pub fn line(&self, rail: &str) -> String {
         format!(
-            "  {rail:<5} K = [{:.4}, {:.4}] |eig| {:.3}; Z: s = {}, {} vertices, |s~| <= {:.4} m, |v~| <= {:.5} m/s, eps {:.1e} m, {:.1e} m/s, box {:.2} %, {:.2} % above the mRPI set's; h_KZ {:.4}, U at cruise [{:.4}, {:.4}]; X_f {} constraints; recursively feasible: {}, stability conditions: {}",
+            "  {rail:<5} K = [{:.4}, {:.4}] |eig| {:.3}; W_m (derived: resistance curvature <= {:.2e} m/s^2, RK4 on the gradient staircase, variation {:.2e} m/s^2 a step): +-{:.2e} m, +-{:.2e} m/s; Z: s = {}, {} vertices, |s~| <= {:.4} m, |v~| <= {:.5} m/s, eps {:.1e} m, {:.1e} m/s, box {:.2} %, {:.2} % above the mRPI set's; h_KZ {:.4}, U at cruise [{:.4}, {:.4}]; X_f {} constraints; recursively feasible: {}, stability conditions: {}",
             self.gain[0],
             self.gain[1],
             self.gain_moduli[0].max(self.gain_moduli[1]),
+            self.mismatch_rate_mps2,
+            self.grade_variation_mps2,
+            self.mismatch_box[0],
+            self.mismatch_box[1],
             self.terms,
             self.vertices,
             self.tube_spacing_m,

@@ -1,20 +1,26 @@
 //! The tube Z: an outer ε-approximation of the minimal robust positively invariant set
-//! F_∞ = ⊕_{i≥0} M^i W of e⁺ = M e + w, w ∈ W, M = A + BK (Raković et al. 2005).
+//! F_∞ = ⊕_{i≥0} M^i W of e⁺ = M e + w, w ∈ W = W_η ⊕ W_m, M = A + BK (Raković et al. 2005).
+//! W_η = [−w, w] is the segment of the disturbance bound η; W_m = ⊕_i [−g_i, g_i] the plant–model
+//! mismatch box ([`super::mismatch`]).
 //!
-//! W is a segment through 0, so their condition M^s W ⊆ αW cannot hold. We use instead a
-//! parallelogram P = T·diag(β)·[−1, 1]² that M maps into itself with room for M^s W: with T the
-//! real (Jordan) eigenbasis of M, J = T⁻¹MT and y = T⁻¹M^s w,
-//! - real eigenvalues (J diagonal): β_j = |y_j|/(1 − |λ_j|), so |λ_j|β_j + |y_j| = β_j;
-//! - complex ones: β_1 = β_2 = ‖y‖_∞/(1 − ‖J‖_∞).
+//! W_η is a segment through 0, so their condition M^s W ⊆ αW cannot hold. We use instead a
+//! parallelogram P = T·diag(β)·[−1, 1]² that M maps into itself with room for M^s W_η ⊕ W_m:
+//! with T the real (Jordan) eigenbasis of M, J = T⁻¹MT, y = T⁻¹M^s w and q_j = Σ_i |(T⁻¹g_i)_j|,
+//! - real eigenvalues (J diagonal): β_j = (|y_j| + q_j)/(1 − |λ_j|), so |λ_j|β_j + |y_j| + q_j
+//!   = β_j;
+//! - complex ones: β_1 = β_2 = (‖y‖_∞ + Σ_i ‖T⁻¹g_i‖_∞)/(1 − ‖J‖_∞), so ‖J‖_∞β + ‖y‖_∞ +
+//!   Σ_i ‖T⁻¹g_i‖_∞ = β.
 //!
-//! Either way M P ⊕ M^s W ⊆ P, hence Z = F_s ⊕ P (F_s = ⊕_{i<s} M^i W) is RPI:
-//! M Z ⊕ W = F_s ⊕ M^s W ⊕ M P ⊆ F_s ⊕ P = Z. Being RPI and containing 0 it contains F_∞;
-//! since F_s ⊆ F_∞, Z ⊆ F_∞ ⊕ P, so h_Z(c) − h_{F_∞}(c) ≤ h_P(c) ≤ ε·|c| with the per-axis
+//! Either way M P ⊕ M^s W_η ⊕ W_m ⊆ P (in T's coordinates P is the box β and each term adds at
+//! most its own box), hence Z = F_s ⊕ P (F_s = ⊕_{i<s} M^i W_η) is RPI for W:
+//! M Z ⊕ W_η ⊕ W_m = F_s ⊕ M^s W_η ⊕ M P ⊕ W_m ⊆ F_s ⊕ P = Z. Z keeps the vertex count of
+//! F_s ⊕ P, 2(s + 2), however many generators W_m has. Being RPI and containing 0 it contains
+//! F_∞; since F_s ⊆ F_∞, Z ⊆ F_∞ ⊕ P, so h_Z(c) − h_{F_∞}(c) ≤ h_P(c) ≤ ε·|c| with the per-axis
 //! ε = (h_P(e_1), h_P(e_2)) (a loose bound when T is ill-conditioned). What the tightening
 //! feels is Z's box against F_∞'s: h_Z(e_j) − h_{F_∞}(e_j) ≤ h_Z(e_j) − h_{F_N}(e_j) (F_N ⊆ F_∞,
-//! N = [`MRPI_TERMS`]), the `box_excess`. s is the least with a box excess of at most
-//! `epsilon_fraction`·h_{F_N}(e_j) on both axes, at most `max_terms` (which bounds Z's vertex
-//! count, 2(s + 2): Z's facets are constraints of every program); both are reported.
+//! N = [`MRPI_TERMS`], of all of W), the `box_excess`. s is the least with a box excess of at
+//! most `epsilon_fraction`·h_{F_N}(e_j) on both axes, at most `max_terms` (which bounds Z's
+//! vertex count: Z's facets are constraints of every program); both are reported.
 
 use super::zonotope::Zonotope;
 use crate::error::Error;
@@ -39,10 +45,12 @@ pub struct RpiSet {
 /// Terms of the partial sum F_N that stands in for F_∞ from inside.
 pub const MRPI_TERMS: usize = 4000;
 
-/// Builds Z for M and the disturbance segment W = [−w, w].
+/// Builds Z for M, the disturbance segment W_η = [−w, w] and the mismatch box W_m given by its
+/// generators `mismatch`.
 pub fn outer_mrpi(
     m: &Mat2,
     w: Vec2,
+    mismatch: &[Vec2],
     epsilon_fraction: f64,
     max_terms: usize,
 ) -> Result<RpiSet, Error> {
@@ -69,7 +77,22 @@ pub fn outer_mrpi(
             contraction[0], contraction[1]
         )));
     }
-    let inner = mrpi_box(m, w);
+    let mut inner = mrpi_box(m, w);
+    for &g in mismatch {
+        let b = mrpi_box(m, g);
+        inner = [inner[0] + b[0], inner[1] + b[1]];
+    }
+    let q: Vec<Vec2> = mismatch
+        .iter()
+        .map(|&g| {
+            let t = mat_vec(&t_inv, g);
+            [t[0].abs(), t[1].abs()]
+        })
+        .collect();
+    let q_sum = q
+        .iter()
+        .fold([0.0, 0.0], |a: Vec2, x| [a[0] + x[0], a[1] + x[1]]);
+    let q_inf: f64 = q.iter().map(|x| x[0].max(x[1])).sum();
     let mut gens = vec![w];
     let mut mw = mat_vec(m, w);
     loop {
@@ -77,11 +100,11 @@ pub fn outer_mrpi(
         let y = mat_vec(&t_inv, mw);
         let beta = if real {
             [
-                y[0].abs() / (1.0 - contraction[0]),
-                y[1].abs() / (1.0 - contraction[1]),
+                (y[0].abs() + q_sum[0]) / (1.0 - contraction[0]),
+                (y[1].abs() + q_sum[1]) / (1.0 - contraction[1]),
             ]
         } else {
-            let b = y[0].abs().max(y[1].abs()) / (1.0 - contraction[0]);
+            let b = (y[0].abs().max(y[1].abs()) + q_inf) / (1.0 - contraction[0]);
             [b, b]
         };
         // Kept as built: `Zonotope::new` drops a zero generator (β_j = 0 where M^s w has no

@@ -801,6 +801,8 @@ impl ClosedLoop {
                 path_m,
                 air_brake_accel_mps2: air,
                 offset_affine_mps2: phys.design.model.offset_affine(&offset),
+                leader_travel_m: self.next_states[0].position_m - s1,
+                u_commanded_mps2: self.scratch.trains[j].u_commanded,
             };
             self.followers[j - 1].observe(&phys, j + 1, &realized);
             if let Some(b) = self.scratch.broadcasts[j].take() {
