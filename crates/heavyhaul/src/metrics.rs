@@ -98,6 +98,12 @@ pub struct Metrics {
     pub solver_failures: usize,
     /// Solves with a non-zero slack on a softened state or terminal constraint.
     pub softened_constraint_steps: usize,
+    /// The same inside the statistics window (`window.start_s` on): recursive feasibility
+    /// after the initial transient.
+    pub softened_constraint_steps_in_window: usize,
+    /// The largest tube gauge over every follower step of the run, the transient included
+    /// (the RPI controller's polygon; 0 for the others, which report none).
+    pub max_tube_gauge: f64,
     pub counters: RunCounters,
     /// Per train, leader first, on the multi-mass plant (empty on the rigid one): the coupler
     /// force extremes over the whole run and the steps over the limit (issue 16).
@@ -279,6 +285,17 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
         solver_fallbacks: counts.solver_fallbacks,
         solver_failures: counts.solver_failures,
         softened_constraint_steps: counts.softened_constraint_steps,
+        softened_constraint_steps_in_window: s
+            .rows
+            .iter()
+            .filter(|r| s.in_window(r) && r.max_slack > SLACK_TOL)
+            .count(),
+        max_tube_gauge: s
+            .rows
+            .iter()
+            .filter(|r| r.train > 1)
+            .map(|r| r.tube_gauge)
+            .fold(0.0, f64::max),
         counters: run.counters.clone(),
         followers,
         adaptation: adaptation_of(run),

@@ -163,6 +163,7 @@ struct MonteCarloRunRow {
     max_speed_tube_ratio: f64,
     safety_violations: usize,
     solver_fallbacks: usize,
+    softened_constraint_steps_in_window: usize,
 }
 
 fn table4_csv(t: &Tables) -> Result<Vec<u8>> {
@@ -263,6 +264,7 @@ pub fn montecarlo_runs_csv(c: &Campaign) -> Result<Vec<u8>> {
             max_speed_tube_ratio: value("max_speed_tube_ratio"),
             safety_violations: r.safety_violations,
             solver_fallbacks: r.solver_fallbacks,
+            softened_constraint_steps_in_window: r.softened_constraint_steps_in_window,
         }
     }))
 }

@@ -105,6 +105,8 @@ pub struct Campaign {
     pub spacing_tube_violations: usize,
     pub actuator_violations: usize,
     pub solver_fallbacks: usize,
+    /// Softened-constraint steps inside the statistics window, over all runs.
+    pub softened_constraint_steps_in_window: usize,
     #[serde(skip)]
     pub settings: CampaignSettings,
     /// One record per run, in seed order.
@@ -125,6 +127,9 @@ pub struct RunRecord {
     pub spacing_tube_violations: usize,
     pub actuator_violations: usize,
     pub solver_fallbacks: usize,
+    /// Absent from shards written before it was kept.
+    #[serde(default)]
+    pub softened_constraint_steps_in_window: usize,
     pub values: Vec<f64>,
 }
 
@@ -144,6 +149,7 @@ impl RunRecord {
             spacing_tube_violations: count(|f| f.spacing_tube_violation_rate),
             actuator_violations: m.actuator_violations,
             solver_fallbacks: m.solver_fallbacks,
+            softened_constraint_steps_in_window: m.softened_constraint_steps_in_window,
             values: METRICS.iter().map(|(_, get)| get(m)).collect(),
         }
     }
@@ -201,6 +207,8 @@ const METRICS: &[(&str, Getter)] = &[
     ("solve_time_s.per_train.mean", |m| {
         m.solve_time_s.per_train.mean
     }),
+    // Appended: a shard's values follow this order.
+    ("max_tube_gauge", |m| m.max_tube_gauge),
 ];
 
 /// The names of the metrics whose distributions a campaign reports, in its order.
@@ -285,6 +293,7 @@ impl Campaign {
             spacing_tube_violations: sum(|r| r.spacing_tube_violations),
             actuator_violations: sum(|r| r.actuator_violations),
             solver_fallbacks: sum(|r| r.solver_fallbacks),
+            softened_constraint_steps_in_window: sum(|r| r.softened_constraint_steps_in_window),
             settings,
             records,
         }
@@ -323,8 +332,8 @@ pub fn campaign_table(c: &Campaign) -> String {
     }
     let _ = writeln!(
         s,
-        "safety violations: {} samples in {} runs; speed-tube violations: {}; spacing-tube violations: {}; actuator violations: {}; solver fallbacks: {}",
-        c.safety_violations, c.runs_with_safety_violations, c.speed_tube_violations, c.spacing_tube_violations, c.actuator_violations, c.solver_fallbacks
+        "safety violations: {} samples in {} runs; speed-tube violations: {}; spacing-tube violations: {}; actuator violations: {}; solver fallbacks: {}; softened-constraint steps in the window: {}",
+        c.safety_violations, c.runs_with_safety_violations, c.speed_tube_violations, c.spacing_tube_violations, c.actuator_violations, c.solver_fallbacks, c.softened_constraint_steps_in_window
     );
     s
 }

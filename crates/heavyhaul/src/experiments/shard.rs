@@ -345,6 +345,7 @@ mod tests {
             spacing_tube_violations: 3,
             actuator_violations: 4,
             solver_fallbacks: 5,
+            softened_constraint_steps_in_window: 6,
             values: values.clone(),
         };
         let text = toml::to_string(&record).unwrap();
