@@ -79,6 +79,17 @@ fn rpi_programs_stay_feasible_after_the_transient() {
     for cond in RailCondition::ALL {
         for seed in 0..2 {
             let r = run(&s, cond, 1.0, seed, 700);
+            // The metric counts these rows; from t = 0 it counts every row.
+            let m = heavyhaul::metrics::compute(&r, start);
+            assert_eq!(
+                m.softened_constraint_steps_in_window, 0,
+                "{cond} seed {seed}"
+            );
+            let all = heavyhaul::metrics::compute(&r, 0.0);
+            assert_eq!(
+                all.softened_constraint_steps_in_window,
+                all.softened_constraint_steps
+            );
             for row in r
                 .rows
                 .iter()

@@ -459,7 +459,7 @@ fn rpi_tube_paragraph(o: &mut String, t: &Tables) {
     if rows(1.0).next().is_none() {
         return;
     }
-    let _ = writeln!(o, "The RPI Tube-MPC (SPEC §13, not in the paper) has one tube for both errors, the polygon Z, and both of its ratios are the gauge of the one-step error x(k) − x̄(1|k−1) in Z. At ρ = 1 the largest is {:.2}{}; at ρ = 1.5 it is {:.2}, outside Z in up to {:.2} % of a follower's samples: Z is the (ε-outer) minimal invariant set of the design bound, with no padding.\n", worst(1.0), if worst(1.0) <= 1.0 { " (≤ 1: inside Z at every step)" } else { " (> 1)" }, worst(1.5), rate(1.5));
+    let _ = writeln!(o, "The RPI Tube-MPC (SPEC §13, not in the paper) has one tube for both errors, the polygon Z, and both of its ratios are the gauge of the one-step error x(k) − x̄(1|k−1) in Z. At ρ = 1 the largest is {:.2}{}; at ρ = 1.5 it is {:.2}, outside Z in up to {:.2} % of a follower's samples: Z is the (ε-outer) minimal invariant set of the design bound η and the derived plant–model mismatch W_m (about 1 % of Z), with no other padding (Table 4's RPI rows give each follower's share of samples outside Z and its largest gauge).\n", worst(1.0), if worst(1.0) <= 1.0 { " (≤ 1: inside Z at every step)" } else { " (> 1)" }, worst(1.5), rate(1.5));
 }
 
 /// How the RPI Tube-MPC's adjacent maximum spacing error compares with MPC's and Tube-MPC's.

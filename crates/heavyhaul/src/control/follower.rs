@@ -182,7 +182,7 @@ pub struct Realized {
     /// The follower's own gradient acceleration at the start of the step, m/s².
     pub grade_accel_mps2: f64,
     /// The follower's measured head positions at the start and end of the step, m: the path
-    /// along which a controller can average the gradient ([`Physics::mean_grade_accel`]).
+    /// along which a controller can integrate the gradient ([`Physics::grade_zoh`]).
     pub path_m: (f64, f64),
     /// The follower's air-brake deceleration over the step (included in `grade_accel_mps2`),
     /// m/s².

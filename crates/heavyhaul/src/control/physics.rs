@@ -8,7 +8,7 @@ use crate::error::Result;
 use crate::scenario::Scenario;
 use crate::train::grade_map::GradeForceMap;
 
-/// Points of [`Physics::mean_grade_accel`]: a step of travel (≈ 10 m) spans under one vehicle
+/// Points of [`Physics::grade_zoh`] without a track map: a step of travel (≈ 10 m) spans under one vehicle
 /// length, so 32 points resolve the staircase to 1/32 of it.
 pub const GRADE_MEAN_POINTS: usize = 32;
 
@@ -88,19 +88,6 @@ impl<'a> Physics<'a> {
                 .train
                 .grade_acceleration(&self.scenario.track, position_m),
         }
-    }
-
-    /// The gradient acceleration averaged over the head positions from `path.0` to `path.1`
-    /// (midpoint rule, [`GRADE_MEAN_POINTS`] points): the train's gradient force is a staircase
-    /// in its head position, a step at every vehicle crossing a gradient change.
-    pub fn mean_grade_accel(&self, path: (f64, f64)) -> Result<f64> {
-        let (a, b) = path;
-        let mut sum = 0.0;
-        for i in 0..GRADE_MEAN_POINTS {
-            let f = (i as f64 + 0.5) / GRADE_MEAN_POINTS as f64;
-            sum += self.grade_accel(a + f * (b - a))?;
-        }
-        Ok(sum / GRADE_MEAN_POINTS as f64)
     }
 
     /// The gradient's exact zero-order-hold term over one step of δ = `delta_s` on the path
