@@ -924,3 +924,134 @@ fn warm_polished_solves_agree_with_the_interior_point_method_alone() {
         "the warm polish decided only {warm_polished} of {pairs}"
     );
 }
+
+/// `p` with its initial state made free within `x0 ⊕ P`, P the polygon `|n·e| ≤ h_n` over the
+/// normals below (a box of half-widths `half` with its corners cut), as a controller with a
+/// free nominal x̄(0) poses it (heavyhaul's `rpi_horizon`): two leading stages from x_0 = 0,
+/// x_2 = x0 + [AB, B]·(u_0, u_1), the facets as soft constraints at stage 2 and the leading
+/// inputs bounded by the box's reach through [AB, B]⁻¹. None if (A, B) is not controllable
+/// enough to lift.
+fn lifted(p: &HorizonProblem, half: Vec2) -> Option<HorizonProblem> {
+    let ab = crate::algebra::mat_vec(&p.a, p.b);
+    let det = ab[0] * p.b[1] - p.b[0] * ab[1];
+    if det.abs() < 1e-3 * (1.0 + ab[0].hypot(ab[1]) * p.b[0].hypot(p.b[1])) {
+        return None;
+    }
+    // [AB, B]⁻¹ row by row: (u_0, u_1) = inv · (x_2 − x0).
+    let inv = [[p.b[1] / det, -p.b[0] / det], [-ab[1] / det, ab[0] / det]];
+    let reach = |row: Vec2| row[0].abs() * half[0] + row[1].abs() * half[1];
+    let mut q = p.clone();
+    q.horizon += 2;
+    q.x0 = [0.0, 0.0];
+    q.affine.splice(0..0, [[0.0, 0.0], p.x0]);
+    q.reference.splice(0..0, [[0.0, 0.0], [0.0, 0.0]]);
+    q.u_lo.splice(0..0, [-reach(inv[0]), -reach(inv[1])]);
+    q.u_hi.splice(0..0, [reach(inv[0]), reach(inv[1])]);
+    for c in q.soft.iter_mut().chain(q.hard.iter_mut()) {
+        c.stage += 2;
+    }
+    let diagonal = [1.0 / half[0], 1.0 / half[1]];
+    for (n, h) in [
+        ([1.0, 0.0], half[0]),
+        ([0.0, 1.0], half[1]),
+        (diagonal, 1.5),
+        ([diagonal[0], -diagonal[1]], 1.5),
+    ] {
+        let nx = n[0] * p.x0[0] + n[1] * p.x0[1];
+        q.soft.push(StateConstraint {
+            stage: 2,
+            g: n,
+            h: nx - h,
+        });
+        q.soft.push(StateConstraint {
+            stage: 2,
+            g: [-n[0], -n[1]],
+            h: -nx - h,
+        });
+    }
+    Some(q)
+}
+
+/// [`compare`] on a lifted program, where u_0 and u_1 only place x_2 (the free initial state)
+/// through [AB, B]⁻¹, which can magnify their differences far beyond x_2's: a |Δu0| beyond
+/// 1e-6 counts as agreement when x_2 and the first input of the original program, u_2, agree
+/// to 1e-6, or to 1e-9 of the objective where that is larger (the relative gap tolerance of
+/// 1e-8 then admits such moves along a flat direction).
+fn compare_lifted(p: &HorizonProblem, f: &HorizonSolution, c: &HorizonSolution) -> Outcome {
+    match compare(p, f, c) {
+        Outcome::Disagree(why) if why.starts_with("|Δu0|") => {
+            let dx = (f.x[2][0] - c.x[2][0])
+                .abs()
+                .max((f.x[2][1] - c.x[2][1]).abs());
+            let tol = 1e-6f64.max(1e-9 * c.objective.abs());
+            if dx <= tol && (f.u[2] - c.u[2]).abs() <= tol {
+                Outcome::Agree
+            } else {
+                Outcome::Disagree(format!("{why}, |Δx_2| = {dx:.2e}"))
+            }
+        }
+        other => other,
+    }
+}
+
+/// Lifted programs (a free initial state, see [`lifted`]): the fast path agrees with Clarabel
+/// and with its interior-point method alone, and its polish decides most of them although stage
+/// 1's norm terms sit at their apex whenever u_0 = 0 (they are folded into the kink of |u_0|:
+/// `Data::kink0`); without the fold every such polish declined.
+#[test]
+fn lifted_free_initial_states_are_polished_and_agree() {
+    let settings = SolverSettings::for_backend(Backend::Fast);
+    let mut fast = FastSolver::new(settings.clone());
+    let mut ipm = FastSolver::new(settings);
+    ipm.active_set_enabled = false;
+    let mut reference = new_solver(Backend::Clarabel, &reference_settings());
+    let mut rng = ChaCha8Rng::seed_from_u64(0x0F12_EE00);
+    let mut problems: Vec<HorizonProblem> = (0..150)
+        .filter_map(|seed| lifted(&instances::typical(seed, 40), [2.0, 0.2]))
+        .collect();
+    let typical = problems.len();
+    problems.extend((0..300).filter_map(|_| {
+        lifted(
+            &random_instance(&mut rng),
+            [uniform(&mut rng, 0.5, 5.0), 0.3],
+        )
+    }));
+    let (mut polished, mut at_kink, mut compared) = (0, 0, 0);
+    let mut failures = Vec::new();
+    for (i, p) in problems.iter().enumerate() {
+        let a = fast.solve(p, None);
+        let by_polish = fast.last_method == Method::Polish;
+        if i < typical && by_polish {
+            polished += 1;
+            at_kink += usize::from(a.u[0] == 0.0);
+        }
+        let b = ipm.solve(p, None);
+        let c = reference.solve(p, None);
+        if !a.status.is_usable() {
+            failures.push(format!("instance {i}: fast {:?}", a.status));
+            continue;
+        }
+        compared += 1;
+        // Each reference only where it reached its own tolerances.
+        for (other, name) in [(&b, "interior point"), (&c, "Clarabel")] {
+            if other.status != SolveStatus::Solved {
+                continue;
+            }
+            match compare_lifted(p, &a, other) {
+                Outcome::Agree | Outcome::Flat | Outcome::ReferenceLimited => {}
+                Outcome::Disagree(why) => failures.push(format!("instance {i} vs {name}: {why}")),
+            }
+        }
+    }
+    println!("lifted: polish decided {polished} of {typical} typical ({at_kink} with u_0 = 0); compared {compared} of {}", problems.len());
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(compared >= problems.len() * 9 / 10);
+    assert!(
+        polished >= typical * 4 / 5,
+        "the polish decided only {polished} of {typical}"
+    );
+    assert!(
+        at_kink >= polished / 4,
+        "too few polished optima at the folded kink"
+    );
+}

@@ -22,7 +22,8 @@
 //! its stopping gap. The fast path still does not take this method's word for it: it accepts the
 //! point only through the certificate of the `certify` module. The method declines, and the
 //! interior-point method carries on, when a norm
-//! term comes near zero (a cone at its apex: not smooth), the reduced Hessian is singular (the
+//! term comes near zero (a cone at its apex: not smooth; stage 1's norms when they are a
+//! multiple of |u_0| are folded into its kink instead, `Data::kink0`), the reduced Hessian is singular (the
 //! minimiser is not unique), or it has not settled within its budget. It is only used without
 //! hard constraints.
 
@@ -326,13 +327,21 @@ impl ActiveSet {
             let ax = if k == 0 { [0.0; 2] } else { mat_vec(a, xm) };
             xm = [ax[0] + b[0] * u[k] + e[k][0], ax[1] + b[1] * u[k] + e[k][1]];
             x[k] = xm;
-            phi += r * u[k].abs();
+            let mut g = [0.0; 2];
+            // Stage 1's norms are kink0·|u_0| when folded (see `Data::kink0`): no curvature,
+            // and their slope is in the input gradient through `Data::r_at`.
+            let folded = k == 0 && d.kink0 > 0.0;
+            phi += if folded { d.r_at(0) } else { r } * u[k].abs();
+            if DERIV && folded {
+                curv[0] = [([0.0; 2], 1.0); 2];
+            }
             let (wa, wb) = d.soc_mats(m);
             let va = mat_vec(wa, xm);
             let wx = mat_vec(wb, xm);
             let vb = [wx[0] - wr[k][0], wx[1] - wr[k][1]];
-            let mut g = [0.0; 2];
-            for (t, (w, v)) in [(wa, va), (wb, vb)].into_iter().enumerate() {
+            let both = [(wa, va), (wb, vb)];
+            let terms = if folded { &both[..0] } else { &both[..] };
+            for (t, &(w, v)) in terms.iter().enumerate() {
                 let rho = norm(v);
                 phi += rho;
                 if DERIV {
@@ -693,7 +702,7 @@ impl ActiveSet {
         let mut d1 = 0.0;
         for (&k, &dk) in self.free.iter().zip(&self.step) {
             d0 += self.grad_u[k] * dk;
-            d1 += d.r * self.state[k].sign() * dk;
+            d1 += d.r_at(k) * self.state[k].sign() * dk;
         }
         for (g, dx) in self.trial_grad[..d.n].iter().zip(&self.lq.dx[..d.n]) {
             d1 += dot(*g, *dx);
@@ -739,7 +748,7 @@ impl ActiveSet {
         self.grad_u.clear();
         self.grad_u.resize(n, 0.0);
         for &k in &self.free {
-            self.grad_u[k] = self.du[k] + d.r * self.state[k].sign();
+            self.grad_u[k] = self.du[k] + d.r_at(k) * self.state[k].sign();
         }
         self.lq.solve(d, &self.grad_u, None);
         let mut step = vec_take(&mut self.step, f);
@@ -859,10 +868,10 @@ impl ActiveSet {
         // right sign (H⁻¹ is positive definite), so such a round always makes progress; freeing
         // several may send one the wrong way (the next step then fixes it again), but it cuts
         // the rounds where the guessed structure is off in many inputs.
-        let r = d.r;
         let mut candidates = std::mem::take(&mut self.candidates);
         candidates.clear();
         for k in 0..d.n {
+            let r = d.r_at(k);
             let g = self.du[k];
             let tol = DUAL_TOL * (1.0 + r + g.abs());
             let (lo, hi) = (d.lo[k], d.hi[k]);
@@ -1149,7 +1158,7 @@ mod tests {
         let mut rhs = DVector::<f64>::zeros(f + t);
         kkt.view_mut((0, 0), (f, f)).copy_from(&h);
         for (i, &k) in a.free.iter().enumerate() {
-            rhs[i] = -(a.du[k] + d.r * a.state[k].sign());
+            rhs[i] = -(a.du[k] + d.r_at(k) * a.state[k].sign());
         }
         for (jj, &j) in a.tight.iter().enumerate() {
             let c = &d.soft[j];
@@ -1470,5 +1479,67 @@ mod tests {
         // The fast path still solves it (by the interior-point method).
         let sol = FastSolver::new(SolverSettings::for_backend(Backend::Fast)).solve(&p, None);
         assert!(sol.status.is_usable());
+    }
+
+    /// A program whose stage 1 is `x_1 = B u_0` with r_1 = 0 (x_0 = 0, d_0 = 0: the leading
+    /// stage of a lifted free initial state): its norms there are `kink0·|u_0|`, at their apex
+    /// whenever u_0 = 0. They are folded into the kink of |u_0|: the merit is still the
+    /// objective, and the method settles from the all-zero start instead of declining.
+    #[test]
+    fn stage_one_norms_through_the_origin_fold_into_the_kink_of_u0() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x0F01_D000);
+        let big = Budget {
+            rounds: 100,
+            newton: 400,
+            free: 40,
+        };
+        assert_eq!(load(&typical(0, 40)).kink0, 0.0);
+        let (mut settled, mut apex) = (0, 0);
+        for seed in 0..20 {
+            let mut p = typical(seed, 40);
+            p.x0 = [0.0; 2];
+            p.affine[0] = [0.0; 2];
+            p.reference[0] = [0.0; 2];
+            p.reference[1] = [0.0; 2];
+            let d = load(&p);
+            let expect = norm(mat_vec(&p.q, p.b)) + norm(mat_vec(&p.f, p.b));
+            assert_eq!(d.kink0, expect, "seed {seed}");
+            for at_zero in [true, false] {
+                let mut u: Vec<f64> = (0..d.n)
+                    .map(|k| rng.random_range(d.lo[k]..d.hi[k]))
+                    .collect();
+                if at_zero {
+                    u[0] = 0.0;
+                }
+                let mut x = vec![[0.0; 2]; d.n];
+                ActiveSet::merit(&d, &u, &vec![SoftState::Satisfied; d.soft.len()], &mut x);
+                let sides: Vec<SoftState> = (0..d.soft.len())
+                    .map(|j| {
+                        if ActiveSet::soft_residual(&d, &x, j) > 0.0 {
+                            SoftState::Violated
+                        } else {
+                            SoftState::Satisfied
+                        }
+                    })
+                    .collect();
+                let phi = ActiveSet::merit(&d, &u, &sides, &mut x);
+                let plan = finish(&p, Some(&u), SolveStatus::Solved, 0, 1e-4);
+                let rel = (phi - plan.objective).abs() / plan.objective.max(1.0);
+                assert!(
+                    rel < 1e-12,
+                    "seed {seed}: merit {phi} vs objective {}",
+                    plan.objective
+                );
+            }
+            let (u, inputs, soft) = zero_start(&d);
+            match ActiveSet::default().solve(&d, &u, &inputs, &soft, big) {
+                Err(Decline::Apex) => apex += 1,
+                Err(_) => {}
+                Ok(()) => settled += 1,
+            }
+        }
+        println!("settled {settled}, apex {apex} of 20");
+        assert!(settled >= 10, "only {settled} of 20 settled");
     }
 }

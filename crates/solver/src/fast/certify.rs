@@ -13,10 +13,11 @@
 //! `(z_t, z_v) = (1, −v/‖v‖)` on each norm cone; on the |R u| pair `z = ((1−δ)/2, (1+δ)/2)` with
 //! δ = −sign(u), or, at u = 0, the δ ∈ [−1, 1] that balances g; the box duals take the rest
 //! `z_lo − z_hi = g − Rδ`, each only at its own bound; soft pairs `(θw, (1−θ)w)` with θ = 1
-//! where violated, 0 where satisfied and the active set's multiplier where tight.
+//! where violated, 0 where satisfied and the active set's multiplier where tight; stage 1's
+//! norms folded into the kink of |u_0| (`Data::kink0`) take the δ of that kink at u_0 = 0.
 
 use super::FastSolver;
-use crate::algebra::{dot, mat_t_vec, Vec2};
+use crate::algebra::{dot, mat_t_vec, mat_vec, Vec2};
 
 impl FastSolver {
     /// Builds the primal–dual point of the inputs `u` (a tight soft constraint j with dual
@@ -127,8 +128,11 @@ impl FastSolver {
             let uk = u[k];
             s.bx[k] = [uk - lo, hi - uk];
             let g = dot(d.b, v);
-            // z_lo − z_hi = g − Rδ, δ = z_b − z_a ∈ [δ_min, δ_max].
-            let r = if d.has_abs { d.r } else { 0.0 };
+            // z_lo − z_hi = g − Rδ, δ = z_b − z_a ∈ [δ_min, δ_max]. Stage 1's folded norms at
+            // their apex (`Data::kink0`, u_0 = 0) share that δ: their duals (1, δ·ŵ) with
+            // ŵ = W B/‖W B‖ add −δ·kink0 to g (below).
+            let apex = k == 0 && d.kink0 > 0.0 && uk == 0.0;
+            let r = if d.has_abs { d.r } else { 0.0 } + if apex { d.kink0 } else { 0.0 };
             let (dmin, dmax) = if uk > 0.0 {
                 (-1.0, -1.0)
             } else if uk < 0.0 {
@@ -156,17 +160,41 @@ impl FastSolver {
             };
             let b = t.clamp(blo, bhi);
             z.bx[k] = [b.max(0.0), (-b).max(0.0)];
+            let delta = if r > 0.0 {
+                ((g - t) / r).clamp(dmin, dmax)
+            } else {
+                0.0
+            };
+            if apex {
+                folded_apex_duals(d, delta, &mut z.sc[..2], &mut nu[0]);
+            }
             if d.has_abs {
-                let delta = if r > 0.0 {
-                    ((g - t) / r).clamp(dmin, dmax)
-                } else {
-                    0.0
-                };
                 z.ab[k] = [0.5 * (1.0 - delta), 0.5 * (1.0 + delta)];
                 let ta = y.ta[k];
                 s.ab[k] = [ta - d.r * uk, ta + d.r * uk];
             }
         }
+    }
+}
+
+/// The duals `(1, δ·ŵ)`, ŵ = W B/‖W B‖, of stage 1's two norm cones at their apex when they
+/// are folded into the kink of |u_0| (`Data::kink0`), and their force `−δ·Wᵀŵ` on the costate
+/// ν_0: together `−δ·kink0` on `B·ν_0`, the share of the kink that |R u_0|'s own δ does not
+/// carry.
+fn folded_apex_duals(d: &super::data::Data, delta: f64, cones: &mut [[f64; 3]], nu0: &mut Vec2) {
+    let (wa, wb) = d.soc_mats(1);
+    for (cone, w) in cones.iter_mut().zip([wa, wb]) {
+        let wbv = mat_vec(w, d.b);
+        let len = wbv[0].hypot(wbv[1]);
+        let unit = if len > 0.0 {
+            [wbv[0] / len, wbv[1] / len]
+        } else {
+            [0.0; 2]
+        };
+        *cone = [1.0, delta * unit[0], delta * unit[1]];
+        let back = mat_t_vec(w, unit);
+        nu0[0] -= delta * back[0];
+        nu0[1] -= delta * back[1];
     }
 }
 

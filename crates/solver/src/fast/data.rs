@@ -232,6 +232,11 @@ pub struct Data {
     /// |R|.
     pub r: f64,
     pub has_abs: bool,
+    /// ‖W_a B‖ + ‖W_b B‖ when stage 1's norm arguments are exactly `W B u_0` (x₀ = 0, d₀ = 0,
+    /// r₁ = 0: the leading stage of a lifted free initial state), else 0. Those two terms are
+    /// then `kink0·|u_0|`, a second kink at u_0 = 0, which the active set folds into |R u_0|
+    /// (at their apex they would otherwise stop it).
+    pub kink0: f64,
     pub w: f64,
     pub lo: Vec<f64>,
     pub hi: Vec<f64>,
@@ -304,6 +309,16 @@ impl Data {
         2 * self.n + 2 * self.ab_len() + self.hard.len() + 2 * self.soft.len() + 2 * self.n
     }
 
+    /// The weight of the kink of `|u_k|` in the objective: |R|, plus `kink0` at k = 0.
+    #[inline(always)]
+    pub fn r_at(&self, k: usize) -> f64 {
+        if k == 0 {
+            self.r + self.kink0
+        } else {
+            self.r
+        }
+    }
+
     pub fn ab_len(&self) -> usize {
         if self.has_abs {
             self.n
@@ -361,6 +376,12 @@ impl Data {
             let (_, wb) = self.soc_mats(m);
             self.wr.push(mat_vec(wb, p.reference[m]));
         }
+        self.kink0 = if self.e[0] == [0.0; 2] && self.wr[0] == [0.0; 2] {
+            let (wa, wb) = self.soc_mats(1);
+            norm(mat_vec(wa, self.b)) + norm(mat_vec(wb, self.b))
+        } else {
+            0.0
+        };
         let r0 = [p.x0[0] - p.reference[0][0], p.x0[1] - p.reference[0][1]];
         let qx = mat_vec(&p.q, p.x0);
         let fr = mat_vec(&p.f, r0);
