@@ -3,10 +3,10 @@
 //! previous plan, then the terminal controller, braking when the gap is short) — never a NaN.
 
 use super::follower::{Fallback, FollowerObservation, SolveRecord};
-use super::horizon;
 use super::physics::Physics;
 use super::plan::NominalTrajectory;
 use super::tube::Tube;
+use super::{horizon, rpi_horizon};
 use crate::error::Result;
 use crate::solver::algebra::dot;
 use crate::solver::{new_solver, Backend, HorizonSolver, SolverSettings};
@@ -69,7 +69,13 @@ impl PredictiveEngine {
     ) -> EngineStep {
         let p = &build.problem;
         let pre = build.prefix;
-        let warm = self.last_solution.as_ref().map(|s| shift_solution(s, pre));
+        let warm = self.last_solution.as_ref().map(|s| {
+            let mut w = shift_solution(s, pre);
+            if pre == rpi_horizon::PREFIX {
+                rpi_horizon::reanchor_warm_start(&mut w, p);
+            }
+            w
+        });
         if let Some(every) = self.capture_every {
             if every > 0 && obs.step.is_multiple_of(every) {
                 self.captured.push(CapturedSolve {
@@ -175,7 +181,8 @@ impl PredictiveEngine {
 }
 
 /// The previous solution moved one step on, as a warm start; the `prefix` leading stages (the
-/// re-anchoring of a free x̄(0)) stay where they are.
+/// re-anchoring of a free x̄(0)) stay where they are (the RPI engine then re-anchors them:
+/// [`rpi_horizon::reanchor_warm_start`]).
 fn shift_solution(s: &HorizonSolution, prefix: usize) -> HorizonSolution {
     let mut t = s.clone();
     if t.u.len() > prefix + 1 {

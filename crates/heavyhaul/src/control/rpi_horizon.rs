@@ -12,8 +12,8 @@
 
 use super::horizon::HorizonBuild;
 use super::rpi::RpiDesign;
-use crate::solver::algebra::dot;
-use crate::solver::{StateConstraint, Vec2};
+use crate::solver::algebra::{dot, mat_vec, sub};
+use crate::solver::{HorizonProblem, HorizonSolution, StateConstraint, Vec2};
 
 /// Leading stages of the lifted program.
 pub const PREFIX: usize = 2;
@@ -47,4 +47,87 @@ pub fn lift(mut b: HorizonBuild, x: Vec2, rpi: &RpiDesign) -> HorizonBuild {
     }
     b.prefix = PREFIX;
     b
+}
+
+/// Re-anchors a warm start shifted past the prefix (`s.x[PREFIX]` is then last step's x̄(1)):
+/// the leading inputs become those that place x_2 = x̄(0) there from this step's x(k), the
+/// candidate of Mayne et al.'s feasibility argument, clamped into their bounds. The shifted
+/// plan kept the previous step's leading inputs, which steer from the previous x(k) instead.
+pub fn reanchor_warm_start(s: &mut HorizonSolution, p: &HorizonProblem) {
+    if p.horizon <= PREFIX || s.u.len() != p.horizon || s.x.len() <= PREFIX {
+        return;
+    }
+    let x = p.affine[PREFIX - 1];
+    let e = sub(s.x[PREFIX], x);
+    let ab = mat_vec(&p.a, p.b);
+    let det = ab[0] * p.b[1] - p.b[0] * ab[1];
+    if det.abs() < f64::EPSILON || !det.is_finite() {
+        return;
+    }
+    // (u_0, u_1) = [AB, B]⁻¹ e.
+    let u = [
+        (p.b[1] * e[0] - p.b[0] * e[1]) / det,
+        (ab[0] * e[1] - ab[1] * e[0]) / det,
+    ];
+    for (m, v) in u.into_iter().enumerate() {
+        s.u[m] = v.clamp(p.u_lo[m], p.u_hi[m]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::instances::typical;
+    use crate::solver::SolveStatus;
+
+    /// A typical program lifted as [`lift`] does (without Z's facets), from state `x`.
+    fn lifted(x: Vec2, bound: f64) -> HorizonProblem {
+        let mut p = typical(1, 40);
+        p.horizon += PREFIX;
+        p.x0 = [0.0, 0.0];
+        p.affine.splice(0..0, [[0.0, 0.0], x]);
+        p.reference.splice(0..0, [[0.0, 0.0], [0.0, 0.0]]);
+        p.u_lo.splice(0..0, [-bound, -bound]);
+        p.u_hi.splice(0..0, [bound, bound]);
+        p
+    }
+
+    fn x2(p: &HorizonProblem, u: &[f64]) -> Vec2 {
+        let x1 = [p.b[0] * u[0], p.b[1] * u[0]];
+        let ax = mat_vec(&p.a, x1);
+        let d = p.affine[1];
+        [ax[0] + p.b[0] * u[1] + d[0], ax[1] + p.b[1] * u[1] + d[1]]
+    }
+
+    fn shifted(p: &HorizonProblem, target: Vec2) -> HorizonSolution {
+        let mut x = vec![[0.0; 2]; p.horizon + 1];
+        x[PREFIX] = target;
+        HorizonSolution {
+            status: SolveStatus::Solved,
+            u: vec![0.01; p.horizon],
+            x,
+            slack: Vec::new(),
+            objective: 0.0,
+            iterations: 0,
+        }
+    }
+
+    #[test]
+    fn the_warm_start_is_reanchored_at_last_steps_successor() {
+        let x = [0.3, -0.02];
+        let p = lifted(x, 100.0);
+        let target = [0.25, 0.01];
+        let mut s = shifted(&p, target);
+        reanchor_warm_start(&mut s, &p);
+        let got = x2(&p, &s.u);
+        assert!((got[0] - target[0]).abs() < 1e-12 && (got[1] - target[1]).abs() < 1e-12);
+        // The nominal stages are left as shifted.
+        assert!(s.u[PREFIX..].iter().all(|&u| u == 0.01));
+        // Out of reach of the bounds: clamped into them.
+        let p = lifted(x, 1e-3);
+        let mut s = shifted(&p, [5.0, 1.0]);
+        reanchor_warm_start(&mut s, &p);
+        assert!(s.u[..PREFIX].iter().all(|u| u.abs() <= 1e-3));
+        assert!(s.u[..PREFIX].iter().any(|u| u.abs() == 1e-3));
+    }
 }
