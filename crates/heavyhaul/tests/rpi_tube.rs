@@ -175,3 +175,43 @@ fn rpi_programs_agree_on_both_backends() {
         );
     }
 }
+
+/// Two runs that needed slacks of 1e-6–4e-5 where the hard program was feasible: the terminal
+/// set's rows were short (|K_f A_f^j| ≈ 0.005), so the shared penalty per unit of slack sat
+/// below their multipliers. With unit normals the exact penalty is exact again.
+#[test]
+fn thin_terminal_sets_are_met_without_a_slack() {
+    let s = paper();
+    let start = s.metrics.steady_state_start_s;
+    for (cond, seed, steps) in [
+        (RailCondition::Dry, 3_927_652_418_698_952_807, 1_820),
+        (RailCondition::Snow, 15_796_728_339_908_084_359, 1_920),
+    ] {
+        let r = run(&s, cond, 1.0, seed, steps);
+        let m = heavyhaul::metrics::compute(&r, start);
+        assert_eq!(
+            m.softened_constraint_steps_in_window, 0,
+            "{cond} seed {seed}"
+        );
+    }
+}
+
+/// Where the program cannot meet everything (snow, the leader asking more than the tightened
+/// traction) it gives way on the terminal set, not on x(k) − x̄(0) ∈ Z: the tube holds. With
+/// Z's facet rows as light as the terminal rows this run left Z (gauge 1.11 at t = 366 s).
+#[test]
+fn the_tube_outranks_the_terminal_set_when_the_program_must_give() {
+    let s = paper();
+    let r = run(&s, RailCondition::Snow, 1.0, 2_936_881_176_524_048_644, 760);
+    let softened = r
+        .rows
+        .iter()
+        .filter(|row| row.train > 1 && row.max_slack > 1e-6)
+        .count();
+    assert!(
+        softened > 0,
+        "the run no longer reaches an infeasible program"
+    );
+    let g = max_gauge(&r);
+    assert!(g <= 1.0 + 1e-9, "left Z: gauge {g}");
+}

@@ -192,7 +192,7 @@ pub fn build_with(
 
 /// The Gilbert–Tan terminal set of the RPI design at stage n, v_lo ≤ K_f A_f^j x̄_n ≤ v_hi for
 /// j ≤ t*, with the terminal stage's tightened deviation-input bounds (softened like the
-/// paper's X_f). When the holding input itself is outside them (0 ∉ (v_lo, v_hi)) no set is
+/// paper's X_f, with unit normals). When the holding input itself is outside them (0 ∉ (v_lo, v_hi)) no set is
 /// invariant for the terminal law; the paper's X_f (j = 0 alone) is posed instead.
 fn terminal_set(
     soft: &mut Vec<StateConstraint>,
@@ -207,15 +207,21 @@ fn terminal_set(
         1
     };
     for &c in &r.terminal_directions[..count] {
+        // Unit normals: the slack is then a distance in the state plane. The raw c_j = K_f A_f^j
+        // are short (|c_j| ≈ 0.005), and against them the penalty per unit slack fell below the
+        // constraint's multiplier: the exact penalty was not exact and the solver bought a slack
+        // of ~1e-5 m/s² where the hard program is feasible.
+        let norm = c[0].hypot(c[1]);
+        let unit = [c[0] / norm, c[1] / norm];
         soft.push(StateConstraint {
             stage: n,
-            g: c,
-            h: v_lo,
+            g: unit,
+            h: v_lo / norm,
         });
         soft.push(StateConstraint {
             stage: n,
-            g: [-c[0], -c[1]],
-            h: -v_hi,
+            g: [-unit[0], -unit[1]],
+            h: -v_hi / norm,
         });
     }
     Ok(())

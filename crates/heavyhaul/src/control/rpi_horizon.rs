@@ -18,6 +18,12 @@ use crate::solver::{HorizonProblem, HorizonSolution, StateConstraint, Vec2};
 /// Leading stages of the lifted program.
 pub const PREFIX: usize = 2;
 
+/// The length of Z's facet normals in the program, against the unit normals of the terminal set
+/// and the penalty per unit of slack shared by all: when the program cannot meet every
+/// constraint (the leader asks more than the tightened traction), the terminal set and the
+/// spacing rows give way before x(k) − x̄(0) ∈ Z, on which the tube's guarantee rests.
+pub const ANCHOR_PRIORITY: f64 = 1e3;
+
 /// Lifts a built program (x0 = the measured state `x`) so that x̄(0) is free within x ⊕ (−Z).
 pub fn lift(mut b: HorizonBuild, x: Vec2, rpi: &RpiDesign) -> HorizonBuild {
     let p = &mut b.problem;
@@ -31,8 +37,10 @@ pub fn lift(mut b: HorizonBuild, x: Vec2, rpi: &RpiDesign) -> HorizonBuild {
     for c in p.soft.iter_mut().chain(p.hard.iter_mut()) {
         c.stage += PREFIX;
     }
-    // |n·(x − x̄0)| ≤ h_Z(n) for every facet normal n of Z.
-    for (n, h) in rpi.z().facets() {
+    // |n·(x − x̄0)| ≤ h_Z(n) for every facet normal n of Z, weighted by ANCHOR_PRIORITY.
+    for (unit, h_unit) in rpi.z().facets() {
+        let n = [ANCHOR_PRIORITY * unit[0], ANCHOR_PRIORITY * unit[1]];
+        let h = ANCHOR_PRIORITY * h_unit;
         let nx = dot(n, x);
         p.soft.push(StateConstraint {
             stage: PREFIX,
@@ -51,8 +59,8 @@ pub fn lift(mut b: HorizonBuild, x: Vec2, rpi: &RpiDesign) -> HorizonBuild {
 
 /// Re-anchors a warm start shifted past the prefix (`s.x[PREFIX]` is then last step's x̄(1)):
 /// the leading inputs become those that place x_2 = x̄(0) there from this step's x(k), the
-/// candidate of Mayne et al.'s feasibility argument, clamped into their bounds. The shifted
-/// plan kept the previous step's leading inputs, which steer from the previous x(k) instead.
+/// candidate of Mayne et al.'s feasibility argument, when they are within their bounds. The
+/// shifted plan kept the previous step's leading inputs, which steer from the previous x(k).
 pub fn reanchor_warm_start(s: &mut HorizonSolution, p: &HorizonProblem) {
     if p.horizon <= PREFIX || s.u.len() != p.horizon || s.x.len() <= PREFIX {
         return;
@@ -69,9 +77,13 @@ pub fn reanchor_warm_start(s: &mut HorizonSolution, p: &HorizonProblem) {
         (p.b[1] * e[0] - p.b[0] * e[1]) / det,
         (ab[0] * e[1] - ab[1] * e[0]) / det,
     ];
-    for (m, v) in u.into_iter().enumerate() {
-        s.u[m] = v.clamp(p.u_lo[m], p.u_hi[m]);
+    // Out of reach (x(k) far outside x̄(1) ⊕ Z, a stalled or overridden train): clamped inputs
+    // would not place x̄(0) where the shifted states start, and that inconsistent start sent
+    // the fast path into numerical errors (the reversed heavy-haul line, wet); keep the shift.
+    if (0..PREFIX).any(|m| !(p.u_lo[m]..=p.u_hi[m]).contains(&u[m])) {
+        return;
     }
+    s.u[..PREFIX].copy_from_slice(&u);
 }
 
 #[cfg(test)]
@@ -123,11 +135,10 @@ mod tests {
         assert!((got[0] - target[0]).abs() < 1e-12 && (got[1] - target[1]).abs() < 1e-12);
         // The nominal stages are left as shifted.
         assert!(s.u[PREFIX..].iter().all(|&u| u == 0.01));
-        // Out of reach of the bounds: clamped into them.
+        // Out of reach of the bounds: the shifted plan is left as it was.
         let p = lifted(x, 1e-3);
         let mut s = shifted(&p, [5.0, 1.0]);
         reanchor_warm_start(&mut s, &p);
-        assert!(s.u[..PREFIX].iter().all(|u| u.abs() <= 1e-3));
-        assert!(s.u[..PREFIX].iter().any(|u| u.abs() == 1e-3));
+        assert!(s.u.iter().all(|&u| u == 0.01));
     }
 }
