@@ -33,6 +33,13 @@ def serial(seeds):
     return rows
 
 
+def serial_one_core(seeds):
+    """The same runs one by one in one Rust call on this thread, the followers of a step decided
+    in sequence: what one core does (heavyhaul.run gives a run's followers the spare cores)."""
+    runs = [{"condition": c, "rho": r, "seed": s} for c in GRID["condition"] for r in GRID["rho"] for s in seeds]
+    return [flatten(m) for m in heavyhaul._heavyhaul.run_batch(heavyhaul.Scenario.from_file(PAPER), runs)]
+
+
 def sweep_against_serial(seeds, workers, rounds):
     """Sweep and serial runs alternated over `rounds` rounds (the order flipped each round), so
     that a slow stretch of a shared machine hits both; the ratio is given per round and as the
@@ -46,25 +53,34 @@ def sweep_against_serial(seeds, workers, rounds):
     started = time.perf_counter() - t0
     print(f"{4 * len(seeds)} runs of {PAPER.name} (2 conditions x 2 rho x {len(seeds)} seeds, tube-mpc)")
     print(f"  local cluster of {workers} worker processes started in {started:.1f} s (not counted below)")
-    ratios, same = [], True
+    ratios, ratios_one, same = [], [], True
+    order = ("sweep", "serial", "one_core")
     try:
         for r in range(rounds):
             times = {}
-            for which in (("sweep", "serial") if r % 2 == 0 else ("serial", "sweep")):
+            for which in (order if r % 2 == 0 else order[::-1]):
                 t0 = time.perf_counter()
                 if which == "sweep":
                     table = heavyhaul.sweep(PAPER, grid=GRID, seeds=seeds, client=client, progress=False)
-                else:
+                elif which == "serial":
                     rows = serial(seeds)
+                else:
+                    rows_one = serial_one_core(seeds)
                 times[which] = time.perf_counter() - t0
             same &= all({k: row[k] for k in ref} == ref for row, ref in zip(table.to_dict("records"), rows))
+            same &= rows_one == rows
             ratios.append(times["sweep"] / times["serial"])
-            print(f"  round {r + 1}: serial heavyhaul.run {times['serial']:6.2f} s, sweep {times['sweep']:6.2f} s  ({ratios[-1]:.2f} x serial)")
+            ratios_one.append(times["sweep"] / times["one_core"])
+            print(
+                f"  round {r + 1}: serial heavyhaul.run {times['serial']:6.2f} s, one core {times['one_core']:6.2f} s,"
+                f" sweep {times['sweep']:6.2f} s  ({ratios[-1]:.2f} x serial, {ratios_one[-1]:.2f} x one core)"
+            )
     finally:
         client.close()
         cluster.close()
-    print(f"  median ratio over {rounds} rounds: {statistics.median(ratios):.2f} x serial (target <= 0.7)")
-    print(f"  same table as serial in every round: {same}")
+    print(f"  median ratio over {rounds} rounds: {statistics.median(ratios):.2f} x serial heavyhaul.run (target <= 0.7),"
+          f" {statistics.median(ratios_one):.2f} x one core")
+    print(f"  same table as serial (both ways) in every round: {same}")
 
 
 def overhead(repeats):
