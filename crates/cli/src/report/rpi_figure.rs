@@ -8,7 +8,7 @@ use heavyhaul::control::ControllerKind;
 use heavyhaul::experiments::study::{Study, StudyRun};
 use heavyhaul::sim::record::Row;
 use heavyhaul::RailCondition;
-use heavyhaul_plot::{Figure, LineStyle, Panel, Series};
+use heavyhaul_plot::{Figure, Panel, Series};
 
 /// The figure's file stem; `markdown` embeds it after Figs. 6–8.
 pub const ID: &str = "fig08b_rpi_tube";
@@ -58,13 +58,7 @@ fn error_plane(run: &StudyRun, high: Option<&StudyRun>, c: RailCondition) -> Opt
         series.push(dots("ρ = 1.5, every follower", h, 3));
     }
     series.push(dots("ρ = 1, every follower", run, 0));
-    series.push(Series {
-        name: "Z".into(),
-        points: outline,
-        color: Some(2),
-        style: LineStyle::Solid,
-        width: 2,
-    });
+    series.push(Series::line("Z", outline).color(2));
     Some(Panel {
         title: format!("{} rail: one-step error and Z", c.label()),
         x_label: "spacing error [m]".into(),
@@ -85,13 +79,7 @@ fn dots(name: &str, run: &StudyRun, color: usize) -> Series {
             points.push((f64::NAN, f64::NAN));
         }
     }
-    Series {
-        name: name.into(),
-        points,
-        color: Some(color),
-        style: LineStyle::Solid,
-        width: 1,
-    }
+    thin(name, points, color)
 }
 
 /// The largest gauge over the followers at each step, ρ = 1 (and 1.5), with the bound 1.
@@ -101,13 +89,12 @@ fn gauge_panel(run: &StudyRun, high: Option<&StudyRun>, c: RailCondition) -> Pan
         series.push(largest_gauge("ρ = 1.5", h, 3));
     }
     let end = run.result.rows.last().map_or(1.0, |r| r.time_s);
-    series.push(Series {
-        name: "bound (the edge of Z)".into(),
-        points: vec![(0.0, 1.0), (end, 1.0)],
-        color: Some(2),
-        style: LineStyle::Dashed,
-        width: 2,
-    });
+    let bound = vec![(0.0, 1.0), (end, 1.0)];
+    series.push(
+        Series::line("bound (the edge of Z)", bound)
+            .color(2)
+            .dashed(),
+    );
     Panel {
         title: format!("{} rail: gauge in Z, largest follower", c.label()),
         x_label: "time [s]".into(),
@@ -130,13 +117,12 @@ fn largest_gauge(name: &str, run: &StudyRun, color: usize) -> Series {
             (step[0].time_s, g)
         })
         .collect();
-    Series {
-        name: name.into(),
-        points,
-        color: Some(color),
-        style: LineStyle::Solid,
-        width: 1,
-    }
+    thin(name, points, color)
+}
+
+/// A solid 1 px line of a fixed colour.
+fn thin(name: &str, points: Vec<(f64, f64)>, color: usize) -> Series {
+    Series::line(name, points).color(color).width(1)
 }
 
 #[cfg(test)]
