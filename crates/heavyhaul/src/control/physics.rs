@@ -8,9 +8,9 @@ use crate::error::Result;
 use crate::scenario::Scenario;
 use crate::train::grade_map::GradeForceMap;
 
-/// Points of [`Physics::grade_zoh`] without a track map: a step of travel (≈ 10 m) spans under one vehicle
-/// length, so 32 points resolve the staircase to 1/32 of it.
-pub const GRADE_MEAN_POINTS: usize = 32;
+/// Points of [`Physics::grade_zoh`] without a track map: a step of travel (≈ 10 m) spans under
+/// one vehicle length, so 32 points resolve the staircase to 1/32 of it.
+pub const GRADE_SAMPLE_POINTS: usize = 32;
 
 #[derive(Clone, Copy)]
 pub struct Physics<'a> {
@@ -93,7 +93,7 @@ impl<'a> Physics<'a> {
     /// The gradient's exact zero-order-hold term over one step of δ = `delta_s` on the path
     /// `path` (head positions, travelled at a steady pace): ∫₀^δ col₂(e^{A^c(δ−τ)})·p(s(τ)) dτ,
     /// col₂(e^{A^c t}) = [(e^{ht} − 1)/h, e^{ht}]. With the track map the staircase is
-    /// integrated piece by piece; without it p is sampled at [`GRADE_MEAN_POINTS`] points.
+    /// integrated piece by piece; without it p is sampled at [`GRADE_SAMPLE_POINTS`] points.
     /// The spacing channel weighs where in the step the gradient changes, which a mean does not.
     pub fn grade_zoh(&self, path: (f64, f64), h: f64, delta_s: f64) -> Result<[f64; 2]> {
         let (a, b) = (path.0.min(path.1), path.0.max(path.1));
@@ -104,10 +104,10 @@ impl<'a> Physics<'a> {
                 .into_iter()
                 .map(|(s, f)| (s, -f / mass))
                 .collect(),
-            _ if b > a => (0..GRADE_MEAN_POINTS)
+            _ if b > a => (0..GRADE_SAMPLE_POINTS)
                 .map(|i| {
-                    let s = a + i as f64 / GRADE_MEAN_POINTS as f64 * (b - a);
-                    let mid = s + 0.5 / GRADE_MEAN_POINTS as f64 * (b - a);
+                    let s = a + i as f64 / GRADE_SAMPLE_POINTS as f64 * (b - a);
+                    let mid = s + 0.5 / GRADE_SAMPLE_POINTS as f64 * (b - a);
                     Ok((s, self.grade_accel(mid)?))
                 })
                 .collect::<Result<_>>()?,
