@@ -101,6 +101,10 @@ pub struct Metrics {
     /// The same inside the statistics window (`window.start_s` on): recursive feasibility
     /// after the initial transient.
     pub softened_constraint_steps_in_window: usize,
+    /// RPI solves whose terminal set was centred on an artificial reference (the formation's
+    /// out of reach), over the run and inside the window.
+    pub artificial_reference_steps: usize,
+    pub artificial_reference_steps_in_window: usize,
     /// The largest tube gauge over every follower step of the run, the transient included
     /// (the RPI controller's polygon; 0 for the others, which report none).
     pub max_tube_gauge: f64,
@@ -176,7 +180,7 @@ pub struct SolveTimes {
     pub mean_iterations: f64,
 }
 
-const SLACK_TOL: f64 = 1e-6;
+use crate::control::follower::SOFTENED_SLACK as SLACK_TOL;
 
 fn accumulate(errs: &mut (f64, f64, f64, f64, usize), ds: f64, dv: f64) {
     errs.0 = errs.0.max(dv.abs());
@@ -289,6 +293,12 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
             .rows
             .iter()
             .filter(|r| s.in_window(r) && r.max_slack > SLACK_TOL)
+            .count(),
+        artificial_reference_steps: counts.artificial_reference_steps,
+        artificial_reference_steps_in_window: s
+            .rows
+            .iter()
+            .filter(|r| s.in_window(r) && r.artificial_reference)
             .count(),
         max_tube_gauge: s
             .rows
@@ -470,6 +480,7 @@ struct EventCounts {
     solver_fallbacks: usize,
     solver_failures: usize,
     softened_constraint_steps: usize,
+    artificial_reference_steps: usize,
 }
 
 impl EventCounts {
@@ -486,6 +497,7 @@ impl EventCounts {
                     && r.solver_status != "almost_solved"
             }),
             softened_constraint_steps: count(|r| r.max_slack > SLACK_TOL),
+            artificial_reference_steps: count(|r| r.artificial_reference),
         }
     }
 }

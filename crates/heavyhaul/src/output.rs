@@ -124,12 +124,13 @@ pub fn summary_table(m: &crate::metrics::Metrics) -> String {
     );
     let _ = writeln!(
         s,
-        "safety violations {}, speed-limit violations {}, actuator violations {}, solver fallbacks {}, softened-constraint steps {}, string-infeasible steps {}",
+        "safety violations {}, speed-limit violations {}, actuator violations {}, solver fallbacks {}, softened-constraint steps {}, artificial-reference steps {}, string-infeasible steps {}",
         m.safety_violations,
         m.speed_limit_violations,
         m.actuator_violations,
         m.solver_fallbacks,
         m.softened_constraint_steps,
+        m.artificial_reference_steps,
         m.counters.string_infeasible_steps
     );
     s

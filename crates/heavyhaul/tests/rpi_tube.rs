@@ -6,7 +6,9 @@ use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
 use heavyhaul::scenario::{self, Scenario};
 use heavyhaul::sim::{self, Overrides, RunSpec};
-use heavyhaul::solver::{new_solver, Backend, SolveStatus, SolverSettings};
+use heavyhaul::solver::{
+    new_solver, Backend, HorizonProblem, HorizonSolver, SolveStatus, SolverSettings,
+};
 use proptest::prelude::*;
 use std::path::Path;
 
@@ -196,22 +198,79 @@ fn thin_terminal_sets_are_met_without_a_slack() {
     }
 }
 
-/// Where the program cannot meet everything (snow, the leader asking more than the tightened
-/// traction) it gives way on the terminal set, not on x(k) − x̄(0) ∈ Z: the tube holds. With
-/// Z's facet rows as light as the terminal rows this run left Z (gauge 1.11 at t = 366 s).
+/// Where no acceleration fits the platoon (snow: the leader on a descent, train 4 on a climb,
+/// `string_infeasible`), the formation is out of train 4's tightened traction and its terminal
+/// set cannot be met: before the artificial reference this run softened it (at t = 366 s).
+/// Posed again about the terminal state the exact penalty reached, the program keeps a hard
+/// solution through the stretch, and the run reports where it did so.
 #[test]
-fn the_tube_outranks_the_terminal_set_when_the_program_must_give() {
+fn an_artificial_reference_keeps_the_program_feasible_where_the_formation_is_out_of_reach() {
     let s = paper();
-    let r = run(&s, RailCondition::Snow, 1.0, 2_936_881_176_524_048_644, 760);
-    let softened = r
-        .rows
-        .iter()
-        .filter(|row| row.train > 1 && row.max_slack > 1e-6)
-        .count();
+    let r = run(&s, RailCondition::Snow, 1.0, 2_936_881_176_524_048_644, 820);
     assert!(
-        softened > 0,
-        "the run no longer reaches an infeasible program"
+        r.counters.string_infeasible_steps > 20,
+        "the run no longer reaches a string-infeasible stretch"
     );
-    let g = max_gauge(&r);
-    assert!(g <= 1.0 + 1e-9, "left Z: gauge {g}");
+    let m = heavyhaul::metrics::compute(&r, s.metrics.steady_state_start_s);
+    assert_eq!(m.softened_constraint_steps_in_window, 0);
+    assert!(m.artificial_reference_steps_in_window > 0);
+    // Only the followers' solves are re-posed, and only where the leader could not be followed.
+    for row in r.rows.iter().filter(|row| row.artificial_reference) {
+        assert!(row.train > 1 && row.max_slack <= 1e-6, "t {}", row.time_s);
+    }
+    assert!(max_gauge(&r) <= 1.0 + 1e-9);
+}
+
+/// Where the program cannot meet everything it gives way on the other rows, not on
+/// x(k) − x̄(0) ∈ Z, on which the tube rests: a captured snow program with a spacing row at
+/// stage 3 ten metres out of reach. With Z's facet rows as light as the others (unit normals)
+/// the same program moves x̄(0) out of Z instead.
+#[test]
+fn the_tube_outranks_the_other_rows_when_the_program_must_give() {
+    let s = paper();
+    let o = Overrides {
+        controller: Some(ControllerKind::RpiTubeMpc),
+        condition: Some(RailCondition::Snow),
+        steps: Some(240),
+        ..Overrides::default()
+    };
+    let mut spec = o.resolve(&s);
+    spec.record_timing = false;
+    spec.capture_problems_every = Some(60);
+    let r = sim::run(&s, spec).unwrap();
+    let z = r.design.rpi().unwrap().z().clone();
+    let mut fast = new_solver(Backend::Fast, &SolverSettings::for_backend(Backend::Fast));
+    let mut checked = 0;
+    for c in r.captured_problems.iter().skip(4) {
+        let mut p = c.problem.clone();
+        let x = p.affine[1];
+        let plan = fast.solve(&p, None);
+        assert_eq!(plan.status, SolveStatus::Solved);
+        p.soft.push(heavyhaul::solver::StateConstraint {
+            stage: 3,
+            g: [1.0, 0.0],
+            h: plan.x[3][0] + 10.0,
+        });
+        let gauge = |p: &HorizonProblem, fast: &mut Box<dyn HorizonSolver + Send>| {
+            let sol = fast.solve(p, None);
+            assert!(sol.status.is_usable());
+            assert!(sol.slack.iter().copied().fold(0.0, f64::max) > 1.0);
+            z.gauge([x[0] - sol.x[2][0], x[1] - sol.x[2][1]])
+        };
+        let g = gauge(&p, &mut fast);
+        assert!(g <= 1.0 + 1e-6, "left Z: gauge {g}");
+        // The same program with Z's rows at unit length.
+        for row in p.soft.iter_mut().filter(|row| row.stage == 2) {
+            let len = row.g[0].hypot(row.g[1]);
+            row.g = [row.g[0] / len, row.g[1] / len];
+            row.h /= len;
+        }
+        let light = gauge(&p, &mut fast);
+        assert!(
+            light > 1.001,
+            "with unit normals the program kept Z: gauge {light}"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 2);
 }

@@ -129,6 +129,10 @@ impl Fallback {
     }
 }
 
+/// A slack above this counts as a softened constraint (in the metrics, and where the RPI
+/// follower re-poses its program).
+pub const SOFTENED_SLACK: f64 = 1e-6;
+
 /// One solve, as recorded.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolveRecord {
@@ -137,6 +141,9 @@ pub struct SolveRecord {
     pub iterations: u32,
     /// Largest slack of a softened state/terminal constraint (0 when all hold).
     pub max_slack: f64,
+    /// The RPI program was posed again with its terminal set about an artificial reference
+    /// (the formation's could not be met without a slack; `control::rpi::artificial`).
+    pub artificial_reference: bool,
 }
 
 /// What a follower commands at step k.

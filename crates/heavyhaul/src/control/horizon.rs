@@ -14,10 +14,12 @@
 
 use super::follower::FollowerObservation;
 use super::physics::Physics;
+use super::rpi::artificial::centre_input;
+use super::rpi::terminal::admissible_count;
 use super::rpi::RpiDesign;
 use super::tube::Tube;
 use crate::error::Result;
-use crate::solver::algebra::add_scaled;
+use crate::solver::algebra::{add_scaled, dot};
 use crate::solver::{HorizonProblem, StateConstraint, Vec2};
 
 /// The program and the per-stage data the controller needs again (fallbacks, terminal law).
@@ -49,17 +51,31 @@ pub fn build(
     build_with(phys, obs, x0, tube, None)
 }
 
+/// Where the RPI program's terminal set is centred.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TerminalCentre {
+    /// On the formation (x̄_n = 0), Mayne et al.'s set.
+    Formation,
+    /// On an artificial reference x̄_n = x_c ([`super::rpi::artificial`]), for when the
+    /// formation's set cannot be met.
+    Artificial(Vec2),
+}
+
 /// [`build`] for a controller with a polygonal tube `rpi` (SPEC §13): ϕ2 is tightened by the
 /// support function of Z itself rather than its box, and the terminal set is the RPI design's
-/// (Gilbert–Tan set of its Riccati K_f, weight P).
+/// (Gilbert–Tan set of its Riccati K_f, weight P), centred as asked.
 #[allow(clippy::needless_range_loop)]
 pub fn build_with(
     phys: &Physics,
     obs: &FollowerObservation,
     x0: Vec2,
     tube: &Tube,
-    rpi: Option<&RpiDesign>,
+    rpi: Option<(&RpiDesign, TerminalCentre)>,
 ) -> Result<HorizonBuild> {
+    let (rpi, centre) = match rpi {
+        Some((d, c)) => (Some(d), c),
+        None => (None, TerminalCentre::Formation),
+    };
     let sc = phys.scenario;
     let d = phys.design;
     let n = phys.horizon();
@@ -74,6 +90,7 @@ pub fn build_with(
     let mut u_hi = Vec::with_capacity(n);
     let mut hold_input = Vec::with_capacity(n + 1);
     let mut soft = Vec::with_capacity(3 * n + 2);
+    let mut terminal_bounds = (0.0, 0.0);
 
     let (pred_s, pred_v) = obs.predecessor_tube;
     let reference: Vec<Vec2> = match obs.predecessor {
@@ -149,8 +166,8 @@ pub fn build_with(
             g: [0.0, 1.0],
             h: v1 - v_lim - own.rate_mps + tube.speed_bound_mps,
         });
-        if let (true, Some(rd)) = (m == n, rpi) {
-            terminal_set(&mut soft, n, rd, lim.u_min - dc[1], lim.u_max - dc[1])?;
+        if m == n && rpi.is_some() {
+            terminal_bounds = (lim.u_min - dc[1], lim.u_max - dc[1]);
         } else if m == n {
             // Terminal set X_f: K_f x̄ + d_2/δ ∈ Ū.
             let kf = d.k_f;
@@ -165,6 +182,18 @@ pub fn build_with(
                 h: dc[1] - lim.u_max,
             });
         }
+    }
+
+    if let Some(rd) = rpi {
+        let (lo, hi) = terminal_bounds;
+        let (c, lo, hi) = match centre {
+            TerminalCentre::Formation => ([0.0, 0.0], lo, hi),
+            TerminalCentre::Artificial(x_c) => {
+                let v_c = centre_input(rd.k_f, x_c, lo, hi);
+                (x_c, lo - v_c, hi - v_c)
+            }
+        };
+        terminal_set(&mut soft, n, rd, c, lo, hi)?;
     }
 
     Ok(HorizonBuild {
@@ -190,38 +219,42 @@ pub fn build_with(
     })
 }
 
-/// The Gilbert–Tan terminal set of the RPI design at stage n, v_lo ≤ K_f A_f^j x̄_n ≤ v_hi for
-/// j ≤ t*, with the terminal stage's tightened deviation-input bounds (softened like the
-/// paper's X_f, with unit normals). When the holding input itself is outside them (0 ∉ (v_lo, v_hi)) no set is
+/// The Gilbert–Tan terminal set of the RPI design at stage n about `centre`,
+/// v_lo ≤ K_f A_f^j (x̄_n − centre) ≤ v_hi for j ≤ t*, with the terminal stage's tightened
+/// deviation-input bounds taken about the centre's input (softened like the paper's X_f, with
+/// unit normals). When 0 ∉ (v_lo, v_hi) (the formation's holding input outside them) no set is
 /// invariant for the terminal law; the paper's X_f (j = 0 alone) is posed instead.
 fn terminal_set(
     soft: &mut Vec<StateConstraint>,
     n: usize,
     r: &RpiDesign,
+    centre: Vec2,
     v_lo: f64,
     v_hi: f64,
 ) -> Result<()> {
+    let dirs = &r.terminal_directions;
     let count = if v_lo < 0.0 && v_hi > 0.0 {
-        super::rpi::terminal::admissible_count(&r.terminal_directions, v_lo, v_hi)?
+        admissible_count(dirs, v_lo, v_hi)?
     } else {
         1
     };
-    for &c in &r.terminal_directions[..count] {
+    for &c in &dirs[..count] {
         // Unit normals: the slack is then a distance in the state plane. The raw c_j = K_f A_f^j
         // are short (|c_j| ≈ 0.005), and against them the penalty per unit slack fell below the
         // constraint's multiplier: the exact penalty was not exact and the solver bought a slack
         // of ~1e-5 m/s² where the hard program is feasible.
         let norm = c[0].hypot(c[1]);
         let unit = [c[0] / norm, c[1] / norm];
+        let shift = dot(unit, centre);
         soft.push(StateConstraint {
             stage: n,
             g: unit,
-            h: v_lo / norm,
+            h: v_lo / norm + shift,
         });
         soft.push(StateConstraint {
             stage: n,
             g: [-unit[0], -unit[1]],
-            h: -v_hi / norm,
+            h: -v_hi / norm - shift,
         });
     }
     Ok(())

@@ -2,7 +2,7 @@
 //! with the train's own solver object, and recover safely when the solve fails (the shifted
 //! previous plan, then the terminal controller, braking when the gap is short) — never a NaN.
 
-use super::follower::{Fallback, FollowerObservation, SolveRecord};
+use super::follower::{Fallback, FollowerObservation, SolveRecord, SOFTENED_SLACK};
 use super::physics::Physics;
 use super::plan::NominalTrajectory;
 use super::tube::Tube;
@@ -56,6 +56,41 @@ impl PredictiveEngine {
     ) -> Result<EngineStep> {
         let build = horizon::build(phys, obs, x0, tube)?;
         Ok(self.solve(phys, obs, &build, x0))
+    }
+
+    /// Solves `first`; when its solution needs a softened constraint, solves the program
+    /// `second` makes of that solution too, from the same warm start, and keeps whichever needs
+    /// the smaller slack (`first` on a tie), with the time and iterations of both.
+    pub fn solve_or_repose(
+        &mut self,
+        phys: &Physics,
+        obs: &FollowerObservation,
+        first: &horizon::HorizonBuild,
+        x0: Vec2,
+        second: impl FnOnce(&EngineStep) -> Result<horizon::HorizonBuild>,
+    ) -> Result<EngineStep> {
+        let before = (self.last_solution.clone(), self.last_plan.clone());
+        let one = self.solve(phys, obs, first, x0);
+        if one.fallback.is_some() || one.solve.max_slack <= SOFTENED_SLACK {
+            return Ok(one);
+        }
+        let again = second(&one)?;
+        let after_one = (self.last_solution.take(), self.last_plan.take());
+        (self.last_solution, self.last_plan) = before;
+        let two = self.solve(phys, obs, &again, x0);
+        let time_s = one.solve.time_s + two.solve.time_s;
+        let iterations = one.solve.iterations + two.solve.iterations;
+        let mut best = if two.fallback.is_none() && two.solve.max_slack < one.solve.max_slack {
+            let mut two = two;
+            two.solve.artificial_reference = true;
+            two
+        } else {
+            (self.last_solution, self.last_plan) = after_one;
+            one
+        };
+        best.solve.time_s = time_s;
+        best.solve.iterations = iterations;
+        Ok(best)
     }
 
     /// Solves a built program; `x0` is where a fallback starts its nominal (the program's x_0,
@@ -129,6 +164,7 @@ impl PredictiveEngine {
                     time_s,
                     iterations,
                     max_slack,
+                    artificial_reference: false,
                 },
                 fallback: None,
             };
@@ -174,6 +210,7 @@ impl PredictiveEngine {
                 time_s,
                 iterations,
                 max_slack: 0.0,
+                artificial_reference: false,
             },
             fallback: Some(fallback),
         }

@@ -1,15 +1,17 @@
 //! The RPI Tube-MPC follower (SPEC §13; Mayne, Seron and Raković 2005): every step the program
 //! chooses the nominal x̄(0) within Z of the measured state together with the nominal inputs,
-//! under constraints tightened by Z and K·Z and the Gilbert–Tan terminal set; the applied input
-//! is u = ū(0) + K·(x − x̄(0)) with the full-state gain K.
+//! under constraints tightened by Z and K·Z and the Gilbert–Tan terminal set about the formation
+//! (about an artificial reference when the formation's cannot be met: [`super::rpi::artificial`]);
+//! the applied input is u = ū(0) + K·(x − x̄(0)) with the full-state gain K.
 //!
 //! The tube's promise: x(k+1) − x̄(1) ∈ Z, x̄(1) the nominal successor of the chosen x̄(0) under
 //! what was realised ([`successor`]; Z holds W_η ⊕ W_m). That one-step error is what the
 //! follower reports as its tube error ([`FollowerCommand::tube_gauge`] = its gauge in Z).
 
 use super::follower::{FollowerCommand, FollowerController, FollowerObservation, Realized};
+use super::horizon::TerminalCentre;
 use super::physics::Physics;
-use super::predictive::PredictiveEngine;
+use super::predictive::{EngineStep, PredictiveEngine};
 use super::rpi::successor::{self, Chosen};
 use super::tube::Tube;
 use super::{horizon, rpi_horizon};
@@ -57,9 +59,19 @@ impl FollowerController for RpiTubeMpc {
         let rpi = phys.design.rpi()?;
         self.tube = rpi.tube;
         let x = obs.state;
-        let built = horizon::build_with(phys, obs, x, &rpi.tube, Some(rpi))?;
-        let lifted = rpi_horizon::lift(built, x, rpi);
-        let step = self.engine.solve(phys, obs, &lifted, x);
+        let pose = |centre| -> Result<horizon::HorizonBuild> {
+            let built = horizon::build_with(phys, obs, x, &rpi.tube, Some((rpi, centre)))?;
+            Ok(rpi_horizon::lift(built, x, rpi))
+        };
+        // The formation's terminal set; posed again about the terminal state the exact penalty
+        // reached when it could not be met (the leader asking more than the tightened inputs
+        // allow: an artificial reference, see `rpi::artificial`).
+        let first = pose(TerminalCentre::Formation)?;
+        let second = |s: &EngineStep| {
+            let x_c = s.trajectory.states.last().copied().unwrap_or(x);
+            pose(TerminalCentre::Artificial(x_c))
+        };
+        let step = self.engine.solve_or_repose(phys, obs, &first, x, second)?;
         let x_bar = step.trajectory.states[0];
         let u = step.u_nominal + dot(rpi.gain, sub(x, x_bar));
         // The tube error: the measured state against last step's one-step nominal.

@@ -107,6 +107,8 @@ pub struct Campaign {
     pub solver_fallbacks: usize,
     /// Softened-constraint steps inside the statistics window, over all runs.
     pub softened_constraint_steps_in_window: usize,
+    /// RPI steps inside the window whose terminal set was centred on an artificial reference.
+    pub artificial_reference_steps_in_window: usize,
     #[serde(skip)]
     pub settings: CampaignSettings,
     /// One record per run, in seed order.
@@ -130,6 +132,8 @@ pub struct RunRecord {
     /// Absent from shards written before it was kept.
     #[serde(default)]
     pub softened_constraint_steps_in_window: usize,
+    #[serde(default)]
+    pub artificial_reference_steps_in_window: usize,
     pub values: Vec<f64>,
 }
 
@@ -150,6 +154,7 @@ impl RunRecord {
             actuator_violations: m.actuator_violations,
             solver_fallbacks: m.solver_fallbacks,
             softened_constraint_steps_in_window: m.softened_constraint_steps_in_window,
+            artificial_reference_steps_in_window: m.artificial_reference_steps_in_window,
             values: METRICS.iter().map(|(_, get)| get(m)).collect(),
         }
     }
@@ -294,6 +299,7 @@ impl Campaign {
             actuator_violations: sum(|r| r.actuator_violations),
             solver_fallbacks: sum(|r| r.solver_fallbacks),
             softened_constraint_steps_in_window: sum(|r| r.softened_constraint_steps_in_window),
+            artificial_reference_steps_in_window: sum(|r| r.artificial_reference_steps_in_window),
             settings,
             records,
         }
@@ -332,8 +338,8 @@ pub fn campaign_table(c: &Campaign) -> String {
     }
     let _ = writeln!(
         s,
-        "safety violations: {} samples in {} runs; speed-tube violations: {}; spacing-tube violations: {}; actuator violations: {}; solver fallbacks: {}; softened-constraint steps in the window: {}",
-        c.safety_violations, c.runs_with_safety_violations, c.speed_tube_violations, c.spacing_tube_violations, c.actuator_violations, c.solver_fallbacks, c.softened_constraint_steps_in_window
+        "safety violations: {} samples in {} runs; speed-tube violations: {}; spacing-tube violations: {}; actuator violations: {}; solver fallbacks: {}; softened-constraint steps in the window: {}; artificial-reference steps in the window: {}",
+        c.safety_violations, c.runs_with_safety_violations, c.speed_tube_violations, c.spacing_tube_violations, c.actuator_violations, c.solver_fallbacks, c.softened_constraint_steps_in_window, c.artificial_reference_steps_in_window
     );
     s
 }

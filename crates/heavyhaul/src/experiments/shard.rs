@@ -346,6 +346,7 @@ mod tests {
             actuator_violations: 4,
             solver_fallbacks: 5,
             softened_constraint_steps_in_window: 6,
+            artificial_reference_steps_in_window: 7,
             values: values.clone(),
         };
         let text = toml::to_string(&record).unwrap();

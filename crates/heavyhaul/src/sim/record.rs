@@ -47,6 +47,8 @@ pub struct Row {
     /// Fallback taken after a failed solve, or the communication mode, empty when normal.
     pub fallback: String,
     pub max_slack: f64,
+    /// The RPI program's terminal set was centred on an artificial reference, not the formation.
+    pub artificial_reference: bool,
     /// Steps since the last message from the predecessor was received.
     pub message_age_steps: usize,
     pub safe_mode: bool,

@@ -1,8 +1,10 @@
 //! The full-state tube of SPEC §13 (Mayne, Seron and Raković 2005): the ancillary gain
 //! ([`gain`]), the tube Z as an outer ε-approximation of the mRPI set ([`rpi_set`], exact in 2-D
 //! as a [`zonotope`]), the tightening of the follower's constraints by Z and KZ ([`tightening`])
-//! and the terminal set ([`terminal`]). [`RpiDesign`] bundles them for one rail condition.
+//! and the terminal set ([`terminal`]), and its centre when the formation is out of reach
+//! ([`artificial`]). [`RpiDesign`] bundles them for one rail condition.
 
+pub mod artificial;
 pub mod gain;
 pub mod mismatch;
 pub mod report;

@@ -34,7 +34,9 @@ pub struct RpiSummary {
     pub terminal_constraints: usize,
     pub terminal_eigen_moduli: [f64; 2],
     /// Recursive feasibility: Z is RPI (by construction) and the tightened input set at cruise
-    /// is non-empty and holds 0, so the shifted solution stays admissible.
+    /// is non-empty and holds 0, so the shifted solution stays admissible for an admissible
+    /// reference (one the leader does not ask beyond U ⊖ KZ; otherwise the terminal set moves to
+    /// an artificial reference, `rpi::artificial`).
     pub recursively_feasible: bool,
     /// Stability: A + BK and A + BK_f Schur stable and (35) with the Riccati P negative
     /// semi-definite.
@@ -98,7 +100,7 @@ impl RpiSummary {
             self.tightened_u_min_mps2,
             self.tightened_u_max_mps2,
             self.terminal_constraints,
-            if self.recursively_feasible { "yes" } else { "NO (the tightened input set excludes 0)" },
+            if self.recursively_feasible { "yes (for a reference within U - KZ; beyond it the terminal set is centred on an artificial reference)" } else { "NO (the tightened input set excludes 0)" },
             if self.stability_conditions_hold { "hold" } else { "FAIL" }
         )
     }
