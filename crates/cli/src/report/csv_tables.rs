@@ -164,6 +164,7 @@ struct MonteCarloRunRow {
     safety_violations: usize,
     solver_fallbacks: usize,
     softened_constraint_steps_in_window: usize,
+    artificial_reference_steps_in_window: usize,
 }
 
 fn table4_csv(t: &Tables) -> Result<Vec<u8>> {
@@ -265,6 +266,7 @@ pub fn montecarlo_runs_csv(c: &Campaign) -> Result<Vec<u8>> {
             safety_violations: r.safety_violations,
             solver_fallbacks: r.solver_fallbacks,
             softened_constraint_steps_in_window: r.softened_constraint_steps_in_window,
+            artificial_reference_steps_in_window: r.artificial_reference_steps_in_window,
         }
     }))
 }

@@ -79,7 +79,7 @@ pub fn report(
     let mut o = String::new();
     settings_section(&mut o, s);
     adhesion_section(&mut o, study, paper, &figs);
-    tube_section(&mut o, t, &figs);
+    tube_section(&mut o, study, t, &figs);
     group_section(&mut o, study, &figs);
     controllers_section(&mut o, t, &figs);
     solve_time_section(&mut o, t, s);
@@ -161,7 +161,7 @@ fn adhesion_section(o: &mut String, study: &Study, paper: &PaperReference, figs:
 }
 
 /// 2. Table 4 and the tube figures.
-fn tube_section(o: &mut String, t: &Tables, figs: &FigureLinks) {
+fn tube_section(o: &mut String, study: &Study, t: &Tables, figs: &FigureLinks) {
     let _ = writeln!(o, "## 2. Tube statistics (Table 4, Figs. 6–8)\n");
     let rows: Vec<Vec<String>> = t
         .table4
@@ -231,6 +231,7 @@ fn tube_section(o: &mut String, t: &Tables, figs: &FigureLinks) {
         if worst1 <= 1.0 { " (≤ 1)" } else { " (> 1: see the note below)" }
     );
     rpi_tube_paragraph(o, t);
+    rpi_feasibility_paragraph(o, study);
     for p in ["fig06_", "fig07_", "fig08_", super::rpi_figure::ID] {
         figs.embed(o, p);
     }
@@ -460,6 +461,31 @@ fn rpi_tube_paragraph(o: &mut String, t: &Tables) {
         return;
     }
     let _ = writeln!(o, "The RPI Tube-MPC (SPEC §13, not in the paper) has one tube for both errors, the polygon Z, and both of its ratios are the gauge of the one-step error x(k) − x̄(1|k−1) in Z. At ρ = 1 the largest is {:.2}{}; at ρ = 1.5 it is {:.2}, outside Z in up to {:.2} % of a follower's samples: Z is the (ε-outer) minimal invariant set of the design bound η and the derived plant–model mismatch W_m (about 1 % of Z), with no other padding (Table 4's RPI rows give each follower's share of samples outside Z and its largest gauge).\n", worst(1.0), if worst(1.0) <= 1.0 { " (≤ 1: inside Z at every step)" } else { " (> 1)" }, worst(1.5), rate(1.5));
+}
+
+/// The RPI Tube-MPC's programs at ρ = 1 inside the statistics window: softened, fallen back, or
+/// re-posed about an artificial reference (where the leader asked more than U ⊖ KZ).
+fn rpi_feasibility_paragraph(o: &mut String, study: &Study) {
+    let parts: Vec<String> = study
+        .config
+        .conditions
+        .iter()
+        .filter_map(|&c| study.get(ControllerKind::RpiTubeMpc, c, 1.0).map(|r| (c, r)))
+        .map(|(c, r)| {
+            let m = &r.metrics;
+            format!(
+                "{c} {} softened, {} fallbacks, {} on an artificial reference ({} string-infeasible leader steps in the run)",
+                m.softened_constraint_steps_in_window,
+                m.solver_fallbacks,
+                m.artificial_reference_steps_in_window,
+                m.counters.string_infeasible_steps
+            )
+        })
+        .collect();
+    if parts.is_empty() {
+        return;
+    }
+    let _ = writeln!(o, "Its programs at ρ = 1, follower steps inside the statistics window: {}. Where the leader asks a follower for more than its tightened inputs U ⊖ KZ allow, no terminal set around the formation can be reached; the program is then posed again with the terminal set centred on the terminal state the exact penalty reached (an artificial reference, as in MPC for tracking), and has a hard solution there (ARCHITECTURE.md, *The RPI tube*).\n", parts.join("; "));
 }
 
 /// How the RPI Tube-MPC's adjacent maximum spacing error compares with MPC's and Tube-MPC's.
