@@ -3,6 +3,7 @@
 //! (Table 7), and the counts of safety, actuator and solver events.
 
 use crate::adhesion::RailCondition;
+use crate::control::follower::SOFTENED_SLACK;
 use crate::control::tube::Tube;
 use crate::control::ControllerKind;
 use crate::sim::adaptation::TrainAdaptation;
@@ -180,8 +181,6 @@ pub struct SolveTimes {
     pub mean_iterations: f64,
 }
 
-use crate::control::follower::SOFTENED_SLACK as SLACK_TOL;
-
 fn accumulate(errs: &mut (f64, f64, f64, f64, usize), ds: f64, dv: f64) {
     errs.0 = errs.0.max(dv.abs());
     errs.1 += dv.abs();
@@ -292,7 +291,7 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
         softened_constraint_steps_in_window: s
             .rows
             .iter()
-            .filter(|r| s.in_window(r) && r.max_slack > SLACK_TOL)
+            .filter(|r| s.in_window(r) && r.max_slack > SOFTENED_SLACK)
             .count(),
         artificial_reference_steps: counts.artificial_reference_steps,
         artificial_reference_steps_in_window: s
@@ -496,7 +495,7 @@ impl EventCounts {
                     && r.solver_status != "solved"
                     && r.solver_status != "almost_solved"
             }),
-            softened_constraint_steps: count(|r| r.max_slack > SLACK_TOL),
+            softened_constraint_steps: count(|r| r.max_slack > SOFTENED_SLACK),
             artificial_reference_steps: count(|r| r.artificial_reference),
         }
     }

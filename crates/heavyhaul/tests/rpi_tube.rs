@@ -201,8 +201,8 @@ fn thin_terminal_sets_are_met_without_a_slack() {
 /// Where no acceleration fits the platoon (snow: the leader on a descent, train 4 on a climb,
 /// `string_infeasible`), the formation is out of train 4's tightened traction and its terminal
 /// set cannot be met: before the artificial reference this run softened it (at t = 366 s).
-/// Posed again about the terminal state the exact penalty reached, the program keeps a hard
-/// solution through the stretch, and the run reports where it did so.
+/// Posed again about the artificial reference, the program keeps a hard solution through the
+/// stretch, and the run reports where it did so.
 #[test]
 fn an_artificial_reference_keeps_the_program_feasible_where_the_formation_is_out_of_reach() {
     let s = paper();

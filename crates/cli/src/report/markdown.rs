@@ -463,8 +463,8 @@ fn rpi_tube_paragraph(o: &mut String, t: &Tables) {
     let _ = writeln!(o, "The RPI Tube-MPC (SPEC §13, not in the paper) has one tube for both errors, the polygon Z, and both of its ratios are the gauge of the one-step error x(k) − x̄(1|k−1) in Z. At ρ = 1 the largest is {:.2}{}; at ρ = 1.5 it is {:.2}, outside Z in up to {:.2} % of a follower's samples: Z is the (ε-outer) minimal invariant set of the design bound η and the derived plant–model mismatch W_m (about 1 % of Z), with no other padding (Table 4's RPI rows give each follower's share of samples outside Z and its largest gauge).\n", worst(1.0), if worst(1.0) <= 1.0 { " (≤ 1: inside Z at every step)" } else { " (> 1)" }, worst(1.5), rate(1.5));
 }
 
-/// The RPI Tube-MPC's programs at ρ = 1 inside the statistics window: softened, fallen back, or
-/// re-posed about an artificial reference (where the leader asked more than U ⊖ KZ).
+/// The RPI Tube-MPC's programs at ρ = 1: softened and re-posed about an artificial reference
+/// inside the statistics window (where the leader asked more than U ⊖ KZ), fallbacks in the run.
 fn rpi_feasibility_paragraph(o: &mut String, study: &Study) {
     let parts: Vec<String> = study
         .config
@@ -474,10 +474,10 @@ fn rpi_feasibility_paragraph(o: &mut String, study: &Study) {
         .map(|(c, r)| {
             let m = &r.metrics;
             format!(
-                "{c} {} softened, {} fallbacks, {} on an artificial reference ({} string-infeasible leader steps in the run)",
+                "{c}: {} softened and {} on an artificial reference in the window, {} fallbacks and {} string-infeasible leader steps in the run",
                 m.softened_constraint_steps_in_window,
-                m.solver_fallbacks,
                 m.artificial_reference_steps_in_window,
+                m.solver_fallbacks,
                 m.counters.string_infeasible_steps
             )
         })
@@ -485,7 +485,7 @@ fn rpi_feasibility_paragraph(o: &mut String, study: &Study) {
     if parts.is_empty() {
         return;
     }
-    let _ = writeln!(o, "Its programs at ρ = 1, follower steps inside the statistics window: {}. Where the leader asks a follower for more than its tightened inputs U ⊖ KZ allow, no terminal set around the formation can be reached; the program is then posed again with the terminal set centred on the terminal state the exact penalty reached (an artificial reference, as in MPC for tracking), and has a hard solution there (ARCHITECTURE.md, *The RPI tube*).\n", parts.join("; "));
+    let _ = writeln!(o, "Its programs at ρ = 1 (follower steps): {}. Where the leader asks a follower for more than its tightened inputs U ⊖ KZ allow, the formation's terminal set cannot be reached; the follower then poses its program again with the terminal set about an artificial reference that falls behind at the input it has and returns to the formation when it can (as in MPC for tracking; ARCHITECTURE.md, *The RPI tube*). A step counts as softened when the program it keeps needs a slack.\n", parts.join("; "));
 }
 
 /// How the RPI Tube-MPC's adjacent maximum spacing error compares with MPC's and Tube-MPC's.

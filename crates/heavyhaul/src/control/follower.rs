@@ -141,9 +141,9 @@ pub struct SolveRecord {
     pub iterations: u32,
     /// Largest slack of a softened state/terminal constraint (0 when all hold).
     pub max_slack: f64,
-    /// The RPI program was posed again with its terminal set about an artificial reference
-    /// (the formation's could not be met without a slack; `control::rpi::artificial`).
-    pub artificial_reference: bool,
+    /// The solve is of a program posed again after the first needed a slack (the RPI
+    /// follower's terminal set about its artificial reference, `control::rpi::artificial`).
+    pub reposed: bool,
 }
 
 /// What a follower commands at step k.

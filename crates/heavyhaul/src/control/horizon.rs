@@ -56,7 +56,7 @@ pub fn build(
 pub enum TerminalCentre {
     /// On the formation (x̄_n = 0), Mayne et al.'s set.
     Formation,
-    /// On an artificial reference x̄_n = x_c ([`super::rpi::artificial`]), for when the
+    /// On the artificial reference starting at x_c ([`super::rpi::artificial`]), for when the
     /// formation's set cannot be met.
     Artificial(Vec2),
 }
@@ -258,4 +258,96 @@ fn terminal_set(
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::model::PredictionModel;
+    use crate::control::rpi::mismatch::PlantMismatch;
+    use crate::scenario::{Discretisation, RpiTubeSettings};
+    use crate::solver::algebra::{diag, mat_vec, sub};
+    use crate::train::Davis;
+
+    fn design() -> (PredictionModel, RpiDesign) {
+        let v = 68.0 / 3.6;
+        let model = PredictionModel::new(&Davis::default(), v, 0.5, Discretisation::Zoh);
+        let mismatch = PlantMismatch::new(&Davis::default(), v, 80.0 / 3.6);
+        let s = RpiTubeSettings::default();
+        let q = diag([0.5, 0.5]);
+        let d = RpiDesign::new(&model, 0.00622, &mismatch, &s, &q, 50.0, 40).unwrap();
+        (model, d)
+    }
+
+    fn meets(rows: &[StateConstraint], x: Vec2, tol: f64) -> bool {
+        rows.iter().all(|c| dot(c.g, x) >= c.h - tol)
+    }
+
+    /// About the formation the rows are the Gilbert–Tan set itself; about an artificial reference
+    /// (the leader asking more than the bounds allow: hold above the traction) they hold the
+    /// reference's start, and the terminal law about the moving reference keeps every state of
+    /// the set in the set about the moved reference, with its input within the bounds.
+    #[test]
+    fn the_terminal_set_about_an_artificial_reference_is_invariant_in_its_frame() {
+        let (model, d) = design();
+        let (a, b, k_f) = (model.a, model.b, d.k_f);
+        // Deviation bounds of a terminal stage whose holding input is 0.004 above the traction.
+        let (lo, hi) = (-0.05, -0.004);
+        let affine = [b[0] * 0.004, b[1] * 0.004];
+        let x_c = [0.8, 0.05];
+        let v_c = centre_input(k_f, x_c, lo, hi);
+        let mut rows = Vec::new();
+        terminal_set(&mut rows, 40, &d, x_c, lo - v_c, hi - v_c).unwrap();
+        assert!(
+            rows.len() >= 4 && meets(&rows, x_c, -1e-9),
+            "x_c strictly inside"
+        );
+        // Vertices of the set, by pairs of rows.
+        let mut vertices = Vec::new();
+        for (i, r1) in rows.iter().enumerate() {
+            for r2 in &rows[i + 1..] {
+                let det = r1.g[0] * r2.g[1] - r1.g[1] * r2.g[0];
+                if det.abs() < 1e-12 {
+                    continue;
+                }
+                let x = [
+                    (r1.h * r2.g[1] - r2.h * r1.g[1]) / det,
+                    (r1.g[0] * r2.h - r2.g[0] * r1.h) / det,
+                ];
+                if meets(&rows, x, 1e-9) {
+                    vertices.push(x);
+                }
+            }
+        }
+        assert!(vertices.len() >= 4);
+        for x0 in vertices {
+            let (mut x, mut r) = (x0, x_c);
+            for _ in 0..200 {
+                let u = v_c + dot(k_f, sub(x, r));
+                assert!(u >= lo - 1e-9 && u <= hi + 1e-9, "input {u}");
+                let step = |s: Vec2, v: f64| {
+                    let m = mat_vec(&a, s);
+                    [m[0] + b[0] * v + affine[0], m[1] + b[1] * v + affine[1]]
+                };
+                (x, r) = (step(x, u), step(r, v_c));
+                let mut moved = Vec::new();
+                terminal_set(&mut moved, 40, &d, r, lo - v_c, hi - v_c).unwrap();
+                assert!(
+                    meets(&moved, x, 1e-9),
+                    "left the set about the moved reference"
+                );
+            }
+        }
+        // About the formation (centre 0) the rows carry no shift.
+        let (mut at_zero, mut plain) = (Vec::new(), Vec::new());
+        terminal_set(&mut at_zero, 40, &d, [0.0, 0.0], -0.03, 0.02).unwrap();
+        let count = admissible_count(&d.terminal_directions, -0.03, 0.02).unwrap();
+        for &c in &d.terminal_directions[..count] {
+            let n = c[0].hypot(c[1]);
+            plain.push((c[0] / n, c[1] / n, -0.03 / n));
+            plain.push((-c[0] / n, -c[1] / n, -0.02 / n));
+        }
+        let got: Vec<_> = at_zero.iter().map(|c| (c.g[0], c.g[1], c.h)).collect();
+        assert_eq!(got, plain);
+    }
 }

@@ -58,9 +58,10 @@ impl PredictiveEngine {
         Ok(self.solve(phys, obs, &build, x0))
     }
 
-    /// Solves `first`; when its solution needs a softened constraint, solves the program
-    /// `second` makes of that solution too, from the same warm start, and keeps whichever needs
-    /// the smaller slack (`first` on a tie), with the time and iterations of both.
+    /// Solves `first`; when its solution needs a softened constraint, also solves the program
+    /// `second` poses from that solution (from the same warm start) and keeps whichever needs
+    /// the smaller slack (`first` on a tie or when `second` cannot pose one), with the time and
+    /// iterations of both.
     pub fn solve_or_repose(
         &mut self,
         phys: &Physics,
@@ -74,7 +75,9 @@ impl PredictiveEngine {
         if one.fallback.is_some() || one.solve.max_slack <= SOFTENED_SLACK {
             return Ok(one);
         }
-        let again = second(&one)?;
+        let Ok(again) = second(&one) else {
+            return Ok(one);
+        };
         let after_one = (self.last_solution.take(), self.last_plan.take());
         (self.last_solution, self.last_plan) = before;
         let two = self.solve(phys, obs, &again, x0);
@@ -82,7 +85,7 @@ impl PredictiveEngine {
         let iterations = one.solve.iterations + two.solve.iterations;
         let mut best = if two.fallback.is_none() && two.solve.max_slack < one.solve.max_slack {
             let mut two = two;
-            two.solve.artificial_reference = true;
+            two.solve.reposed = true;
             two
         } else {
             (self.last_solution, self.last_plan) = after_one;
@@ -164,7 +167,7 @@ impl PredictiveEngine {
                     time_s,
                     iterations,
                     max_slack,
-                    artificial_reference: false,
+                    reposed: false,
                 },
                 fallback: None,
             };
@@ -210,7 +213,7 @@ impl PredictiveEngine {
                 time_s,
                 iterations,
                 max_slack: 0.0,
-                artificial_reference: false,
+                reposed: false,
             },
             fallback: Some(fallback),
         }

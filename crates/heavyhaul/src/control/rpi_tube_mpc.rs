@@ -63,13 +63,13 @@ impl FollowerController for RpiTubeMpc {
             let built = horizon::build_with(phys, obs, x, &rpi.tube, Some((rpi, centre)))?;
             Ok(rpi_horizon::lift(built, x, rpi))
         };
-        // The formation's terminal set; posed again about the terminal state the exact penalty
-        // reached when it could not be met (the leader asking more than the tightened inputs
-        // allow: an artificial reference, see `rpi::artificial`).
+        // The formation's terminal set; posed again about the artificial reference from the
+        // terminal state the exact penalty reached when it could not be met (the leader asking
+        // more than the tightened inputs allow, see `rpi::artificial`).
         let first = pose(TerminalCentre::Formation)?;
-        let second = |s: &EngineStep| {
-            let x_c = s.trajectory.states.last().copied().unwrap_or(x);
-            pose(TerminalCentre::Artificial(x_c))
+        let second = |one: &EngineStep| {
+            let states = &one.trajectory.states;
+            pose(TerminalCentre::Artificial(states[states.len() - 1]))
         };
         let step = self.engine.solve_or_repose(phys, obs, &first, x, second)?;
         let x_bar = step.trajectory.states[0];

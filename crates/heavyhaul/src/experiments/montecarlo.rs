@@ -132,6 +132,7 @@ pub struct RunRecord {
     /// Absent from shards written before it was kept.
     #[serde(default)]
     pub softened_constraint_steps_in_window: usize,
+    /// RPI steps in the window on an artificial reference; absent from older shards.
     #[serde(default)]
     pub artificial_reference_steps_in_window: usize,
     pub values: Vec<f64>,

@@ -1,15 +1,17 @@
 //! The artificial terminal reference (SPEC §13). Mayne et al.'s recursive feasibility assumes an
-//! admissible reference. Where the leader asks a follower for more than its tightened input set
-//! allows (snow, a climb the leader does not share: `string_infeasible`), no terminal set around
-//! the formation can be reached, and the program is met only by softening it. As in MPC for
-//! tracking (Limon, Alvarado, Alamo and Camacho 2008, Automatica 44:2382) the terminal set is
-//! then centred on an artificial reference instead: a terminal state x_c, continued by the
-//! admissible input v_c = sat(K_f·x_c). Limon et al. choose (x_c, v_c) as decision variables with
-//! an offset cost; here the exact-penalty program chooses x_c (its terminal state, which the
-//! penalty has brought as near the formation's set as the inputs allow), and the program is
-//! posed again about it. Its first solution is then a candidate that meets every row it met
-//! before, the terminal set included, so the second has a hard solution whenever the first
-//! softened the terminal set alone.
+//! admissible reference. Where the leader asks a follower for more than its tightened inputs
+//! allow (snow, a climb the leader does not share: `string_infeasible`), the formation has no
+//! admissible steady state, no terminal set around it can be reached, and the program is met
+//! only by softening it. The follower then poses it again with the terminal set about an
+//! artificial reference: the trajectory r from the terminal state x_c the exact penalty reached,
+//! continued by the admissible input v_c = sat(K_f·x_c), r⁺ = A·r + B·v_c + d_n. The set is the
+//! Gilbert–Tan set of u = v_c + K_f·(x − r) with the bounds taken about v_c, invariant in r's
+//! moving frame while the terminal stage's data hold (as the formation's is). The first
+//! solution meets it, so the second program has a hard solution whenever the first softened
+//! the terminal rows alone: by construction, since r is chosen afresh each such step, not by
+//! Mayne et al.'s argument. MPC for tracking (Limon, Alvarado, Alamo and Camacho 2008,
+//! Automatica 44:2382) makes r a decision variable with an offset cost, outside the stage-wise
+//! form (ARCHITECTURE.md, *The RPI tube*, has what else was tried).
 
 use crate::solver::algebra::{dot, Vec2};
 

@@ -100,7 +100,7 @@ impl RpiSummary {
             self.tightened_u_min_mps2,
             self.tightened_u_max_mps2,
             self.terminal_constraints,
-            if self.recursively_feasible { "yes (for a reference within U - KZ; beyond it the terminal set is centred on an artificial reference)" } else { "NO (the tightened input set excludes 0)" },
+            if self.recursively_feasible { "yes (for a reference within U - KZ; beyond it the terminal set moves to an artificial reference)" } else { "NO (the tightened input set excludes 0)" },
             if self.stability_conditions_hold { "hold" } else { "FAIL" }
         )
     }

@@ -65,7 +65,7 @@ pub(super) fn row(
             .map_or(String::new(), |s| status_name(s.status).to_string()),
         fallback: t.fallback.map_or(String::new(), |f| f.name().to_string()),
         max_slack: t.solve.map_or(0.0, |s| s.max_slack),
-        artificial_reference: t.solve.is_some_and(|s| s.artificial_reference),
+        artificial_reference: t.solve.is_some_and(|s| s.reposed),
         message_age_steps: t.message_age,
         safe_mode: t.safe_mode,
         safety_violation: c.spacing_violation,
