@@ -90,7 +90,6 @@ pub fn build_with(
     let mut u_hi = Vec::with_capacity(n);
     let mut hold_input = Vec::with_capacity(n + 1);
     let mut soft = Vec::with_capacity(3 * n + 2);
-    let mut terminal_bounds = (0.0, 0.0);
 
     let (pred_s, pred_v) = obs.predecessor_tube;
     let reference: Vec<Vec2> = match obs.predecessor {
@@ -166,8 +165,15 @@ pub fn build_with(
             g: [0.0, 1.0],
             h: v1 - v_lim - own.rate_mps + tube.speed_bound_mps,
         });
-        if m == n && rpi.is_some() {
-            terminal_bounds = (lim.u_min - dc[1], lim.u_max - dc[1]);
+        if let (true, Some(rd)) = (m == n, rpi) {
+            terminal_set(
+                &mut soft,
+                n,
+                rd,
+                centre,
+                lim.u_min - dc[1],
+                lim.u_max - dc[1],
+            )?;
         } else if m == n {
             // Terminal set X_f: K_f x̄ + d_2/δ ∈ Ū.
             let kf = d.k_f;
@@ -182,18 +188,6 @@ pub fn build_with(
                 h: dc[1] - lim.u_max,
             });
         }
-    }
-
-    if let Some(rd) = rpi {
-        let (lo, hi) = terminal_bounds;
-        let (c, lo, hi) = match centre {
-            TerminalCentre::Formation => ([0.0, 0.0], lo, hi),
-            TerminalCentre::Artificial(x_c) => {
-                let v_c = centre_input(rd.k_f, x_c, lo, hi);
-                (x_c, lo - v_c, hi - v_c)
-            }
-        };
-        terminal_set(&mut soft, n, rd, c, lo, hi)?;
     }
 
     Ok(HorizonBuild {
@@ -219,12 +213,33 @@ pub fn build_with(
     })
 }
 
-/// The Gilbert–Tan terminal set of the RPI design at stage n about `centre`,
-/// v_lo ≤ K_f A_f^j (x̄_n − centre) ≤ v_hi for j ≤ t*, with the terminal stage's tightened
-/// deviation-input bounds taken about the centre's input (softened like the paper's X_f, with
-/// unit normals). When 0 ∉ (v_lo, v_hi) (the formation's holding input outside them) no set is
-/// invariant for the terminal law; the paper's X_f (j = 0 alone) is posed instead.
+/// The Gilbert–Tan terminal set of the RPI design at stage n about its centre c with input v_c,
+/// v_lo − v_c ≤ K_f A_f^j (x̄_n − c) ≤ v_hi − v_c for j ≤ t*; (v_lo, v_hi) are the terminal
+/// stage's tightened deviation-input bounds, (c, v_c) = (0, 0) for the formation (softened like
+/// the paper's X_f, with unit normals). When 0 ∉ (v_lo − v_c, v_hi − v_c) (the formation's
+/// holding input outside the bounds) no set is invariant for the terminal law; the paper's X_f
+/// (j = 0 alone) is posed instead.
 fn terminal_set(
+    soft: &mut Vec<StateConstraint>,
+    n: usize,
+    r: &RpiDesign,
+    centre: TerminalCentre,
+    v_lo: f64,
+    v_hi: f64,
+) -> Result<()> {
+    let (centre, v_lo, v_hi) = match centre {
+        TerminalCentre::Formation => ([0.0, 0.0], v_lo, v_hi),
+        TerminalCentre::Artificial(x_c) => {
+            let v_c = centre_input(r.k_f, x_c, v_lo, v_hi);
+            (x_c, v_lo - v_c, v_hi - v_c)
+        }
+    };
+    rows_about(soft, n, r, centre, v_lo, v_hi)
+}
+
+/// The rows of the terminal set about the state `centre`, with the bounds already taken about
+/// its input.
+fn rows_about(
     soft: &mut Vec<StateConstraint>,
     n: usize,
     r: &RpiDesign,
@@ -297,7 +312,7 @@ mod tests {
         let x_c = [0.8, 0.05];
         let v_c = centre_input(k_f, x_c, lo, hi);
         let mut rows = Vec::new();
-        terminal_set(&mut rows, 40, &d, x_c, lo - v_c, hi - v_c).unwrap();
+        terminal_set(&mut rows, 40, &d, TerminalCentre::Artificial(x_c), lo, hi).unwrap();
         assert!(
             rows.len() >= 4 && meets(&rows, x_c, -1e-9),
             "x_c strictly inside"
@@ -331,7 +346,7 @@ mod tests {
                 };
                 (x, r) = (step(x, u), step(r, v_c));
                 let mut moved = Vec::new();
-                terminal_set(&mut moved, 40, &d, r, lo - v_c, hi - v_c).unwrap();
+                rows_about(&mut moved, 40, &d, r, lo - v_c, hi - v_c).unwrap();
                 assert!(
                     meets(&moved, x, 1e-9),
                     "left the set about the moved reference"
@@ -340,7 +355,7 @@ mod tests {
         }
         // About the formation (centre 0) the rows carry no shift.
         let (mut at_zero, mut plain) = (Vec::new(), Vec::new());
-        terminal_set(&mut at_zero, 40, &d, [0.0, 0.0], -0.03, 0.02).unwrap();
+        terminal_set(&mut at_zero, 40, &d, TerminalCentre::Formation, -0.03, 0.02).unwrap();
         let count = admissible_count(&d.terminal_directions, -0.03, 0.02).unwrap();
         for &c in &d.terminal_directions[..count] {
             let n = c[0].hypot(c[1]);
