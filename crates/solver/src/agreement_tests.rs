@@ -747,15 +747,21 @@ fn clarabel_data_updates_match_rebuilds() {
     assert_eq!(reused.updates, 11);
 }
 
+/// The fast path with its default settings, and the same without the active-set polish.
+fn fast_and_interior_point_alone() -> (FastSolver, FastSolver) {
+    let settings = SolverSettings::for_backend(Backend::Fast);
+    let fast = FastSolver::new(settings.clone());
+    let mut ipm = FastSolver::new(settings);
+    ipm.active_set_enabled = false;
+    (fast, ipm)
+}
+
 /// The polish (active-set Newton method, accepted only through the certificate) against the
 /// interior-point method alone, on random and on typical follower instances: the same answers,
 /// never a worse objective, and the polish is actually used.
 #[test]
 fn polished_solves_agree_with_the_interior_point_method_alone() {
-    let settings = SolverSettings::for_backend(Backend::Fast);
-    let mut polish = FastSolver::new(settings.clone());
-    let mut ipm = FastSolver::new(settings);
-    ipm.active_set_enabled = false;
+    let (mut polish, mut ipm) = fast_and_interior_point_alone();
     let mut rng = ChaCha8Rng::seed_from_u64(0x0090_115E);
     let mut problems: Vec<HorizonProblem> = (0..400).map(|_| random_instance(&mut rng)).collect();
     problems.extend((0..200).map(|seed| instances::typical(seed, 40)));
@@ -871,10 +877,7 @@ fn feasible_phase_changes_no_answer() {
 /// answers, and the warm polish decides many of the pairs.
 #[test]
 fn warm_polished_solves_agree_with_the_interior_point_method_alone() {
-    let settings = SolverSettings::for_backend(Backend::Fast);
-    let mut fast = FastSolver::new(settings.clone());
-    let mut ipm = FastSolver::new(settings);
-    ipm.active_set_enabled = false;
+    let (mut fast, mut ipm) = fast_and_interior_point_alone();
     let mut rng = ChaCha8Rng::seed_from_u64(0x0057_A27E);
     let (mut warm_polished, mut pairs) = (0, 0);
     let mut failures = Vec::new();
@@ -1000,10 +1003,7 @@ fn compare_lifted(p: &HorizonProblem, f: &HorizonSolution, c: &HorizonSolution) 
 /// `Data::kink0`); without the fold every such polish declined.
 #[test]
 fn lifted_free_initial_states_are_polished_and_agree() {
-    let settings = SolverSettings::for_backend(Backend::Fast);
-    let mut fast = FastSolver::new(settings.clone());
-    let mut ipm = FastSolver::new(settings);
-    ipm.active_set_enabled = false;
+    let (mut fast, mut ipm) = fast_and_interior_point_alone();
     let mut reference = new_solver(Backend::Clarabel, &reference_settings());
     let mut rng = ChaCha8Rng::seed_from_u64(0x0F12_EE00);
     let mut problems: Vec<HorizonProblem> = (0..150)
