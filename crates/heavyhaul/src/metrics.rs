@@ -258,6 +258,8 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
         .collect();
     let (leader_referenced, adjacent) = platoon_tracking_errors(&s);
     let counts = EventCounts::of(s.rows);
+    let in_window =
+        |event: fn(&Row) -> bool| s.rows.iter().filter(|r| s.in_window(r) && event(r)).count();
     let f = &followers;
     Metrics {
         controller: run.spec.controller,
@@ -288,17 +290,9 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
         solver_fallbacks: counts.solver_fallbacks,
         solver_failures: counts.solver_failures,
         softened_constraint_steps: counts.softened_constraint_steps,
-        softened_constraint_steps_in_window: s
-            .rows
-            .iter()
-            .filter(|r| s.in_window(r) && r.max_slack > SOFTENED_SLACK)
-            .count(),
+        softened_constraint_steps_in_window: in_window(softened),
         artificial_reference_steps: counts.artificial_reference_steps,
-        artificial_reference_steps_in_window: s
-            .rows
-            .iter()
-            .filter(|r| s.in_window(r) && r.artificial_reference)
-            .count(),
+        artificial_reference_steps_in_window: in_window(|r| r.artificial_reference),
         max_tube_gauge: s
             .rows
             .iter()
@@ -471,6 +465,11 @@ fn solve_times(s: &Samples) -> SolveTimes {
     }
 }
 
+/// A solve that needed a softened constraint.
+fn softened(r: &Row) -> bool {
+    r.max_slack > SOFTENED_SLACK
+}
+
 /// Rows (over every train and step) with each kind of event.
 struct EventCounts {
     safety_violations: usize,
@@ -495,7 +494,7 @@ impl EventCounts {
                     && r.solver_status != "solved"
                     && r.solver_status != "almost_solved"
             }),
-            softened_constraint_steps: count(|r| r.max_slack > SOFTENED_SLACK),
+            softened_constraint_steps: count(softened),
             artificial_reference_steps: count(|r| r.artificial_reference),
         }
     }
