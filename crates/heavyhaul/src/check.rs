@@ -3,7 +3,7 @@
 
 use crate::adhesion::RailCondition;
 use crate::control::design::{check_report, check_report_with_designs, ControlDesign};
-use crate::control::Physics;
+use crate::control::ControlContext;
 use crate::error::{Error, InputError, Location, Result};
 use crate::line::line_check::{check_line, describe};
 use crate::line::{ExtraBraking, LineWarning};
@@ -33,7 +33,7 @@ pub struct DesignSummary {
     /// Whether each matrix of the stability condition (35) is negative (semi-)definite.
     pub stability_35_holds: [bool; 2],
     /// The RPI Tube-MPC design (SPEC §13); `None` when it cannot be built for this scenario.
-    pub rpi: Option<crate::control::rpi::report::RpiSummary>,
+    pub rpi: Option<crate::control::design::rpi::report::RpiSummary>,
 }
 
 impl DesignSummary {
@@ -51,7 +51,7 @@ impl DesignSummary {
             terminal_eigen_moduli: d.terminal_eigen_moduli,
             terminal_schur_stable: d.terminal_schur_stable,
             stability_35_holds: d.stability_35.map(|c| c.negative_semidefinite),
-            rpi: crate::control::rpi::report::RpiSummary::of(d),
+            rpi: crate::control::design::rpi::report::RpiSummary::of(d),
         }
     }
 }
@@ -92,8 +92,8 @@ pub fn check_scenario_with_air_brake(
     let any_design = designs
         .first()
         .ok_or_else(|| Error::Other("no rail condition was designed".into()))?;
-    let phys = Physics::new(scenario, any_design).with_grade_map(&grade_map);
-    let line_warnings = check_line(&phys, air)?;
+    let ctx = ControlContext::new(scenario, any_design).with_grade_map(&grade_map);
+    let line_warnings = check_line(&ctx, air)?;
     Ok(CheckReport {
         file: file.to_path_buf(),
         designs: designs.iter().map(DesignSummary::of).collect(),

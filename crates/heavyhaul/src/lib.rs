@@ -38,7 +38,7 @@
 //! # Plug in a follower controller of your own
 //!
 //! ```
-//! use heavyhaul::control::{FollowerCommand, FollowerObservation, Physics, Tube};
+//! use heavyhaul::control::{FollowerCommand, FollowerObservation, ControlContext, Tube};
 //! use heavyhaul::{ClosedLoop, ControllerKind, FollowerController, RunSpec};
 //!
 //! /// A saturated PD law on the leader-referenced errors [Δs, Δv].
@@ -50,11 +50,11 @@
 //!     }
 //!     fn command(
 //!         &mut self,
-//!         phys: &Physics,
+//!         ctx: &ControlContext,
 //!         obs: &FollowerObservation,
 //!     ) -> heavyhaul::error::Result<FollowerCommand> {
 //!         let raw = 0.01 * obs.state[0] + 0.4 * obs.state[1];
-//!         let u = phys.nominal_limits(obs.speed_mps).saturate(raw);
+//!         let u = ctx.nominal_limits(obs.speed_mps).saturate(raw);
 //!         Ok(FollowerCommand::direct(u, obs.state))
 //!     }
 //! }

@@ -3,8 +3,8 @@
 //! (Table 7), and the counts of safety, actuator and solver events.
 
 use crate::adhesion::RailCondition;
+use crate::control::design::tube::Tube;
 use crate::control::follower::SOFTENED_SLACK;
-use crate::control::tube::Tube;
 use crate::control::ControllerKind;
 use crate::sim::adaptation::TrainAdaptation;
 use crate::sim::record::Row;

@@ -5,7 +5,7 @@
 
 use heavyhaul::adhesion::preview::{PreviewBoard, Report};
 use heavyhaul::adhesion::{Evidence, RailCondition};
-use heavyhaul::control::adaptive::DesignSet;
+use heavyhaul::control::design::DesignSet;
 use heavyhaul::control::{ControlDesign, ControllerKind};
 use heavyhaul::experiments::adhesion_study::{run_study, worst_condition, Way};
 use heavyhaul::scenario::{self, Scenario};

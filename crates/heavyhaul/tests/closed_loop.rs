@@ -371,8 +371,8 @@ fn stepping_by_hand_gives_the_same_run_as_sim_run() {
 fn followers_plugged_in_by_the_caller_run_the_same_loop() {
     let s = paper();
     let spec = spec(&s, ControllerKind::Mpc, RailCondition::Wet, 1.0, 4, 60);
-    let mut plugged = sim::ClosedLoop::with_followers(&s, spec, |phys, options| {
-        heavyhaul::control::new_follower(ControllerKind::Mpc, phys.scenario, phys.design, options)
+    let mut plugged = sim::ClosedLoop::with_followers(&s, spec, |ctx, options| {
+        heavyhaul::control::new_follower(ControllerKind::Mpc, ctx.scenario, ctx.design, options)
     })
     .unwrap();
     while !plugged.is_done() {

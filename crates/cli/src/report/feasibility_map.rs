@@ -42,7 +42,7 @@ pub fn map_figure(map: &FeasibilityMap, path: &Path) -> Figure {
         ))
 }
 
-type Interval = heavyhaul::control::AccelInterval;
+type Interval = heavyhaul::line::AccelInterval;
 
 fn panel(
     map: &FeasibilityMap,

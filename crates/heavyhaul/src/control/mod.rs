@@ -1,42 +1,26 @@
-//! Controllers: offline design ([`design`]: model, tube, terminal ingredients), the leader's
-//! planner, the per-step cone programs (`horizon`, `predictive`) and the four follower
-//! controllers behind one interface ([`follower::FollowerController`]).
+//! Controllers, by role:
+//! - [`design`]: the offline design of a run (prediction model, DARE, the paper's tube, the
+//!   RPI set, one design per rail condition);
+//! - [`leader`]: the leader's speed loop and what it plans and broadcasts (its nominal run, the
+//!   air-brake schedule and policy, the gap plan, the look-ahead profile);
+//! - [`follower`]: the follower interface, the predictive engine and its cone programs, and the
+//!   PID, MPC, Tube-MPC, RPI Tube-MPC and adaptive followers behind it.
+//!
+//! [`ControlContext`] is what all of them know of the world during a run.
 
-pub mod adaptive;
-pub(crate) mod air_policy;
-pub mod air_schedule;
-pub(crate) mod dare;
+pub mod context;
 pub mod design;
-pub mod envelope;
 pub mod follower;
-pub mod gap_plan;
-pub(crate) mod gap_planner;
-pub(crate) mod horizon;
-pub(crate) mod leader;
-pub(crate) mod lookahead;
-pub(crate) mod model;
-pub mod momentum;
-pub(crate) mod mpc;
-pub(crate) mod nominal_run;
-pub mod physics;
-pub(crate) mod pid;
-pub mod plan;
-pub(crate) mod predictive;
-pub mod rpi;
-pub(crate) mod rpi_horizon;
-pub(crate) mod rpi_tube_mpc;
-pub mod tube;
-pub(crate) mod tube_mpc;
+pub mod leader;
 
+pub use context::ControlContext;
+pub use design::tube::Tube;
 pub use design::ControlDesign;
 pub use follower::{
     ControllerKind, Fallback, FollowerCommand, FollowerController, FollowerObservation,
     FollowerOptions, Realized, SolveRecord,
 };
-pub use leader::AccelInterval;
-pub use physics::Physics;
-pub use plan::{LeaderPlan, NominalTrajectory};
-pub use tube::Tube;
+pub use leader::broadcast::{LeaderPlan, NominalTrajectory};
 
 use crate::scenario::Scenario;
 
@@ -47,29 +31,21 @@ pub fn new_follower(
     design: &design::ControlDesign,
     options: follower::FollowerOptions,
 ) -> Box<dyn FollowerController> {
-    let record_timing = options.record_timing;
     let backend = scenario.control.solver;
     let n = scenario.control.horizon_steps;
     match kind {
-        ControllerKind::TubeMpc => {
-            let mut c = tube_mpc::TubeMpc::new(backend, design.tube);
-            c.set_record_timing(record_timing);
-            c.set_capture(options.capture_every);
-            Box::new(c)
-        }
-        ControllerKind::Mpc => {
-            let mut c = mpc::StandardMpc::new(backend, n);
-            c.set_record_timing(record_timing);
-            c.set_capture(options.capture_every);
-            Box::new(c)
-        }
+        ControllerKind::TubeMpc => Box::new(follower::tube_mpc::TubeMpc::new(
+            backend,
+            design.tube,
+            options,
+        )),
+        ControllerKind::Mpc => Box::new(follower::mpc::StandardMpc::new(backend, n, options)),
         ControllerKind::RpiTubeMpc => {
             let tube = design.rpi.as_ref().map_or(Tube::none(n), |d| d.tube);
-            let mut c = rpi_tube_mpc::RpiTubeMpc::new(backend, tube);
-            c.set_record_timing(record_timing);
-            c.set_capture(options.capture_every);
-            Box::new(c)
+            Box::new(follower::rpi_tube_mpc::RpiTubeMpc::new(
+                backend, tube, options,
+            ))
         }
-        ControllerKind::Pid => Box::new(pid::Pid::new(scenario.pid, n)),
+        ControllerKind::Pid => Box::new(follower::pid::Pid::new(scenario.pid, n)),
     }
 }

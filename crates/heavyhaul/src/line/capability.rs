@@ -2,9 +2,9 @@
 //! μ: [u_min(μ, v) − air(v) + passive(s, v), u_max(μ, v) + passive(s, v)], passive = −r(v)/M +
 //! the per-vehicle gradient acceleration (SPEC §12, feasibility map).
 
-use crate::control::AccelInterval;
-use crate::control::Physics;
+use crate::control::ControlContext;
 use crate::error::Result;
+use crate::line::AccelInterval;
 use std::fmt;
 use std::sync::Arc;
 
@@ -76,7 +76,7 @@ impl fmt::Debug for ExtraBraking {
 /// a margin taken off both sides of the electric set (the tube's, for Tube-MPC; 0 nominal).
 #[derive(Clone, Copy)]
 pub struct Capability<'a> {
-    pub phys: &'a Physics<'a>,
+    pub ctx: &'a ControlContext<'a>,
     pub mu: f64,
     pub extra: &'a ExtraBraking,
     pub margin_mps2: f64,
@@ -86,8 +86,8 @@ impl Capability<'_> {
     /// The accelerations the train can hold with its head at `position_m` at speed `v_mps`:
     /// u ∈ U(μ, v) ⊖ margin, plus the extra brake on the low side, plus the passive acceleration.
     pub fn interval(&self, position_m: f64, v_mps: f64) -> Result<AccelInterval> {
-        let lim = self.phys.limits(self.mu, v_mps).tightened(self.margin_mps2);
-        let passive = self.phys.passive_accel(position_m, v_mps)?;
+        let lim = self.ctx.limits(self.mu, v_mps).tightened(self.margin_mps2);
+        let passive = self.ctx.passive_accel(position_m, v_mps)?;
         Ok(AccelInterval {
             lo: lim.u_min - self.extra.decel_mps2(v_mps) + passive,
             hi: lim.u_max + passive,

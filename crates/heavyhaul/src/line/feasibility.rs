@@ -6,8 +6,9 @@
 use super::capability::{Capability, ExtraBraking};
 use super::stretch::{grid, runs, Stretch};
 use crate::adhesion::RailCondition;
-use crate::control::{AccelInterval, ControlDesign, Physics};
+use crate::control::{ControlContext, ControlDesign};
 use crate::error::{Error, InputError, Location, Result};
+use crate::line::AccelInterval;
 use crate::scenario::Scenario;
 use crate::train::grade_map::GradeForceMap;
 use serde::Serialize;
@@ -129,14 +130,14 @@ impl FeasibilityMap {
     ) -> Result<Self> {
         options.validate_as(Path::new("feasibility options"), str::to_string)?;
         let grade_map = GradeForceMap::new(&scenario.train, &scenario.track)?;
-        let phys = Physics::new(scenario, design).with_grade_map(&grade_map);
+        let ctx = ControlContext::new(scenario, design).with_grade_map(&grade_map);
         let v = options
             .speed_mps
             .unwrap_or(scenario.leader.cruise_speed_mps);
-        let gap_m = phys.desired_gap(v);
+        let gap_m = ctx.desired_gap(v);
         let margin = design.tube.input_margin_mps2;
         let cap = |m| Capability {
-            phys: &phys,
+            ctx: &ctx,
             mu: design.mu0,
             extra,
             margin_mps2: m,

@@ -6,7 +6,7 @@
 use super::capability::{Capability, ExtraBraking};
 use super::stretch::{grid, runs, Stretch};
 use crate::adhesion::RailCondition;
-use crate::control::Physics;
+use crate::control::ControlContext;
 use crate::error::Result;
 use crate::units::kmh_to_mps;
 use serde::Serialize;
@@ -64,10 +64,10 @@ pub struct LineWarning {
 }
 
 /// Every warning for every rail condition, in [`RailCondition::ALL`]'s order, then by kind and
-/// position. `phys` gives the train and line (its design is not used: μ0 comes from the
+/// position. `ctx` gives the train and line (its design is not used: μ0 comes from the
 /// scenario per condition); `air` is the air brake, [`ExtraBraking::none`] skipping (c).
-pub fn check_line(phys: &Physics, air: &ExtraBraking) -> Result<Vec<LineWarning>> {
-    let s = phys.scenario;
+pub fn check_line(ctx: &ControlContext, air: &ExtraBraking) -> Result<Vec<LineWarning>> {
+    let s = ctx.scenario;
     let behind = s.train.consist.vehicle_centre_offsets_m();
     let first = s.track.start_m() + behind.last().copied().unwrap_or(0.0);
     let heads = grid(s.track.start_m(), LINE_CHECK_STEP_M, first, s.track.end_m());
@@ -75,16 +75,16 @@ pub fn check_line(phys: &Physics, air: &ExtraBraking) -> Result<Vec<LineWarning>
     let mut out = Vec::new();
     for cond in RailCondition::ALL {
         let electric = Capability {
-            phys,
+            ctx,
             mu: s.adhesion.mu0(cond),
             extra: &none,
             margin_mps2: 0.0,
         };
         let climb = |h: f64| {
-            let v = kmh_to_mps(MIN_CLIMB_SPEED_KMH).min(phys.speed_limit(h));
+            let v = kmh_to_mps(MIN_CLIMB_SPEED_KMH).min(ctx.speed_limit(h));
             Ok(-electric.interval(h, v)?.hi)
         };
-        let hold = |c: Capability, h: f64| Ok(c.interval(h, phys.speed_limit(h))?.lo);
+        let hold = |c: Capability, h: f64| Ok(c.interval(h, ctx.speed_limit(h))?.lo);
         out.extend(warnings(cond, LineWarningKind::Climb, &heads, climb, -1.0)?);
         let kind = LineWarningKind::DescentElectric;
         out.extend(warnings(cond, kind, &heads, |h| hold(electric, h), 1.0)?);

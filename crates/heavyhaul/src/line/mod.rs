@@ -7,12 +7,16 @@
 //! added to the braking side only, never to the input set U that the 0.1 m/s² bound applies to.
 
 pub mod capability;
+pub mod envelope;
 pub mod feasibility;
+pub mod interval;
 pub mod line_check;
+pub mod momentum;
 pub mod stretch;
 
 pub use capability::{Capability, ExtraBraking};
 pub use feasibility::{FeasibilityMap, FeasibilityOptions, InfeasibleStretch, MapSample};
+pub use interval::AccelInterval;
 pub use line_check::{check_line, LineWarning, LineWarningKind, MIN_CLIMB_SPEED_KMH};
 pub use stretch::Stretch;
 

@@ -6,7 +6,7 @@ use super::feasibility::{FeasibilityMap, FeasibilityOptions};
 use super::line_check::{check_line, describe, LineWarningKind};
 use super::{Capability, ExtraBraking};
 use crate::adhesion::RailCondition;
-use crate::control::{ControlDesign, Physics};
+use crate::control::{ControlContext, ControlDesign};
 use crate::scenario::{self, Scenario};
 use crate::track::synthetic::{Preset, SyntheticSpec};
 use crate::track::{Segment, TrackProfile};
@@ -62,10 +62,10 @@ fn one_capability_value_by_hand() {
     // g/1000 = 0.017827; gradient 2 g/1000 = 0.019620: passive −0.037447.
     let s = on_line(&[(0.0, 2.0)], 10_000.0);
     let d = ControlDesign::new(&s, RailCondition::Dry).unwrap();
-    let phys = Physics::new(&s, &d);
+    let ctx = ControlContext::new(&s, &d);
     let air = ExtraBraking::full_service(|_| 0.3);
     let cap = Capability {
-        phys: &phys,
+        ctx: &ctx,
         mu: d.mu0,
         extra: &air,
         margin_mps2: 0.0,
@@ -93,9 +93,9 @@ fn on_a_constant_grade_the_intersection_is_the_single_trains_range() {
             FeasibilityMap::compute(&s, cond, &ExtraBraking::none(), Default::default()).unwrap();
         assert!(map.samples.len() > 200);
         let d = ControlDesign::new(&s, cond).unwrap();
-        let phys = Physics::new(&s, &d);
+        let ctx = ControlContext::new(&s, &d);
         let cap = Capability {
-            phys: &phys,
+            ctx: &ctx,
             mu: d.mu0,
             extra: &ExtraBraking::none(),
             margin_mps2: 0.0,
@@ -200,8 +200,8 @@ fn the_line_check_names_a_60_permille_climb_and_a_10_permille_descent() {
         40_000.0,
     );
     let d = ControlDesign::new(&s, RailCondition::Dry).unwrap();
-    let phys = Physics::new(&s, &d);
-    let w = check_line(&phys, &ExtraBraking::none()).unwrap();
+    let ctx = ControlContext::new(&s, &d);
+    let w = check_line(&ctx, &ExtraBraking::none()).unwrap();
     let named = |cond, kind| -> Vec<String> {
         w.iter()
             .filter(|x| x.condition == cond && x.kind == kind)
@@ -227,9 +227,9 @@ fn the_line_check_names_a_60_permille_climb_and_a_10_permille_descent() {
     assert!(text.contains("km 20.4–25.3"), "{text}");
     // Full service (0.3 m/s², 1675 kN) holds the descent; a weak one (0.005 m/s², 28 kN) does
     // not, over a shorter stretch inside the electric one.
-    let strong = check_line(&phys, &ExtraBraking::full_service(|_| 0.3)).unwrap();
+    let strong = check_line(&ctx, &ExtraBraking::full_service(|_| 0.3)).unwrap();
     assert!(strong.iter().all(|x| x.kind != DescentWithAirBrake));
-    let weak = check_line(&phys, &ExtraBraking::full_service(|_| 0.005)).unwrap();
+    let weak = check_line(&ctx, &ExtraBraking::full_service(|_| 0.005)).unwrap();
     let both: Vec<_> = weak
         .iter()
         .filter(|x| x.condition == RailCondition::Dry && x.kind == DescentWithAirBrake)
@@ -238,8 +238,8 @@ fn the_line_check_names_a_60_permille_climb_and_a_10_permille_descent() {
     assert!(both[0].stretch.start_m > 20_470.0 && both[0].stretch.end_m < 25_230.0);
     // A gentle line gives no warning at all on dry rail.
     let flat = on_line(&[(0.0, 1.0)], 20_000.0);
-    let phys = Physics::new(&flat, &d);
-    assert!(check_line(&phys, &ExtraBraking::none())
+    let ctx = ControlContext::new(&flat, &d);
+    assert!(check_line(&ctx, &ExtraBraking::none())
         .unwrap()
         .iter()
         .all(|x| x.condition != RailCondition::Dry));
@@ -252,15 +252,15 @@ fn the_heavy_haul_climb_is_carried_over_under_snow() {
     let mut s = paper();
     s.track = SyntheticSpec::preset(Preset::HeavyHaul).build().unwrap();
     let d = ControlDesign::new(&s, RailCondition::Snow).unwrap();
-    let phys = Physics::new(&s, &d);
+    let ctx = ControlContext::new(&s, &d);
     let mu = d.mu0 * s.adhesion.actual_min_factor;
     let (mut x, mut v) = (22_000.0, kmh_to_mps(68.0));
     let mut v_min = v;
     let dt = 0.1;
     while x < 24_600.0 + 700.0 {
-        let passive = phys.passive_accel(x, v).unwrap();
+        let passive = ctx.passive_accel(x, v).unwrap();
         let hold = (kmh_to_mps(68.0) - v) * 0.05 - passive;
-        let u = hold.min(phys.limits(mu, v).u_max);
+        let u = hold.min(ctx.limits(mu, v).u_max);
         v += (u + passive) * dt;
         x += v * dt;
         v_min = v_min.min(v);

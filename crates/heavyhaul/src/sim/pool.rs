@@ -3,15 +3,15 @@
 //! path returns the decisions in train order, so the run does not depend on it.
 
 use super::lockstep::Helpers;
-use crate::control::air_schedule::AirSchedule;
+use crate::control::context::ControlContext;
 use crate::control::design::ControlDesign;
-use crate::control::envelope::SpeedEnvelope;
 use crate::control::follower::{FollowerCommand, FollowerController, FollowerObservation};
-use crate::control::gap_plan::GapPlan;
-use crate::control::nominal_run::LeaderMotion;
-use crate::control::physics::Physics;
-use crate::control::plan::{LeaderPlan, NominalTrajectory};
+use crate::control::leader::air_schedule::AirSchedule;
+use crate::control::leader::broadcast::{LeaderPlan, NominalTrajectory};
+use crate::control::leader::gap_plan::GapPlan;
+use crate::control::leader::nominal_run::LeaderMotion;
 use crate::error::Result;
+use crate::line::envelope::SpeedEnvelope;
 use crate::plant::TrainState;
 use crate::scenario::Scenario;
 use crate::solver::Vec2;
@@ -39,8 +39,8 @@ pub(crate) struct World {
 }
 
 impl World {
-    pub fn phys(&self) -> Physics<'_> {
-        Physics::new(&self.scenario, &self.design)
+    pub fn ctx(&self) -> ControlContext<'_> {
+        ControlContext::new(&self.scenario, &self.design)
             .with_grade_map(&self.grade_map)
             .with_gap_plan(self.gap_plan.as_ref())
     }
@@ -98,11 +98,11 @@ impl FollowerPool {
         }
         let world = Arc::clone(world);
         let helpers = Helpers::start(n_helpers, move |(k, mut fs, ps): HelperJob| {
-            let phys = world.phys();
+            let ctx = world.ctx();
             let r = fs
                 .iter_mut()
                 .zip(&ps)
-                .map(|(f, p)| decide(&phys, k, f, p))
+                .map(|(f, p)| decide(&ctx, k, f, p))
                 .collect();
             (fs, ps, r)
         });
@@ -116,7 +116,7 @@ impl FollowerPool {
     /// The decisions of step `k` into `out`, in train order.
     pub fn decide_all(
         &self,
-        phys: &Physics,
+        ctx: &ControlContext,
         k: usize,
         followers: &mut Followers,
         prepared: &mut Vec<Prepared>,
@@ -128,22 +128,22 @@ impl FollowerPool {
                 followers
                     .iter_mut()
                     .zip(prepared.iter())
-                    .map(|(f, p)| decide(phys, k, f, p)),
+                    .map(|(f, p)| decide(ctx, k, f, p)),
             ),
             FollowerPool::Rayon => out.par_extend(
                 followers
                     .par_iter_mut()
                     .zip(prepared.par_iter())
-                    .map(|(f, p)| decide(phys, k, f, p)),
+                    .map(|(f, p)| decide(ctx, k, f, p)),
             ),
-            FollowerPool::Lockstep(h) => decide_with_helpers(h, phys, k, followers, prepared, out),
+            FollowerPool::Lockstep(h) => decide_with_helpers(h, ctx, k, followers, prepared, out),
         }
     }
 }
 
 /// One follower's decision at step k from what it observed.
 fn decide(
-    phys: &Physics,
+    ctx: &ControlContext,
     k: usize,
     f: &mut Box<dyn FollowerController>,
     p: &Prepared,
@@ -163,14 +163,14 @@ fn decide(
         inject_solver_failure: p.inject,
         air_accel_mps2: &p.air_accel_mps2,
     };
-    f.command(phys, &obs)
+    f.command(ctx, &obs)
 }
 
 /// The last followers go to the helpers in contiguous shares, the first ones are decided here;
 /// the results come back in train order.
 fn decide_with_helpers(
     helpers: &Helpers<HelperJob, HelperDone>,
-    phys: &Physics,
+    ctx: &ControlContext,
     k: usize,
     followers: &mut Followers,
     prepared: &mut Vec<Prepared>,
@@ -195,7 +195,7 @@ fn decide_with_helpers(
         followers
             .iter_mut()
             .zip(prepared.iter())
-            .map(|(f, p)| decide(phys, k, f, p)),
+            .map(|(f, p)| decide(ctx, k, f, p)),
     );
     // Helpers were posted from the last share backwards: collect them forwards.
     let first_posted = helpers.len() - posted;

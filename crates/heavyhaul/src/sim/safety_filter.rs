@@ -3,7 +3,7 @@
 //! below the safety spacing (25): the filter caps the input where either is near, and the run
 //! counts and logs every step it does.
 
-use crate::control::physics::Physics;
+use crate::control::context::ControlContext;
 use crate::error::Result;
 
 /// The speed the filter keeps below the line limit, m/s.
@@ -63,9 +63,9 @@ pub struct Situation {
 }
 
 /// The command `u` of a follower in `at`, made safe.
-pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
-    let lim = phys.limits(at.mu0, at.speed_mps);
-    let track = &phys.scenario.track;
+pub fn filter(ctx: &ControlContext, at: &Situation, u: f64) -> Result<Filtered> {
+    let lim = ctx.limits(at.mu0, at.speed_mps);
+    let track = &ctx.scenario.track;
     let ahead = (at.position_m + at.speed_mps * SPEED_PREVIEW_S).min(track.end_m());
     let v_lim = track.min_speed_limit_mps(at.position_m.min(ahead), ahead)?;
     let ceiling = v_lim - SPEED_MARGIN_MPS;
@@ -76,7 +76,7 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
             - at.passive_mps2;
         cap = cap.min(curve);
     }
-    let (electric_cap, air_for_limits) = electric_curve(phys, at, lim.u_min)?;
+    let (electric_cap, air_for_limits) = electric_curve(ctx, at, lim.u_min)?;
     cap = cap.min(electric_cap);
     let mut out = Filtered {
         u_mps2: u,
@@ -89,7 +89,7 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
     // the spacing would not yet call for the air brake: the air brake takes its build-up time to
     // act, so it is asked for as if the gap had already closed by what the closing speed eats in
     // that time.
-    let room = at.gap_m - phys.scenario.platoon.safety_margin_m - SPACING_MARGIN_M;
+    let room = at.gap_m - ctx.scenario.platoon.safety_margin_m - SPACING_MARGIN_M;
     let closing = (at.speed_mps - at.predecessor_speed_mps).max(0.0);
     let v_spacing_air = spacing_speed_cap(at, lim.u_min, room - closing * AIR_BUILD_UP_S);
     // Momentum first: the caps of the line limit and the safety spacing below outrank it, and
@@ -136,7 +136,7 @@ pub fn filter(phys: &Physics, at: &Situation, u: f64) -> Result<Filtered> {
 /// margin): S_m + (v² − v_p²)/(2|U_min|) ≤ gap − margin with the electric brake, or, with the air
 /// brake's deceleration d beside it after its build-up time t_b,
 /// (v² − v_p²)/(2d) + (v − v_p)·t_b ≤ room, i.e. v = −d·t_b + √((v_p + d·t_b)² + 2·d·room);
-/// the faster of the two (see `Physics::safety_spacing_braked`).
+/// the faster of the two (see `ControlContext::safety_spacing_braked`).
 fn spacing_speed_cap(at: &Situation, u_min: f64, room: f64) -> f64 {
     let (v_p, room) = (at.predecessor_speed_mps, room.max(0.0));
     // On a descent the brakes slow the train by what is left after the gradient takes its part.
@@ -154,8 +154,8 @@ fn spacing_speed_cap(at: &Situation, u_min: f64, room: f64) -> f64 {
 /// train can count on whatever its air brake's reservoirs hold (a brake still recharging gives
 /// little). Returns the cap on the input and the deceleration the air brake must add (≥ 0)
 /// where the electric brake would not do after the air brake's build-up time.
-fn electric_curve(phys: &Physics, at: &Situation, u_min: f64) -> Result<(f64, f64)> {
-    let track = &phys.scenario.track;
+fn electric_curve(ctx: &ControlContext, at: &Situation, u_min: f64) -> Result<(f64, f64)> {
+    let track = &ctx.scenario.track;
     let v = at.speed_mps;
     let decel = (ELECTRIC_CURVE_SHARE * (-u_min - at.passive_mps2)).max(0.0);
     let reach = v * AIR_BUILD_UP_S + v * v / (2.0 * decel.max(0.05));
@@ -209,35 +209,35 @@ mod tests {
     fn commands_near_the_limit_or_the_safety_spacing_are_capped_and_others_pass() {
         let sc = crate::scenario::load("../../scenarios/paper.toml".as_ref()).unwrap();
         let design = ControlDesign::new(&sc, RailCondition::Dry).unwrap();
-        let phys = Physics::new(&sc, &design);
-        let v_lim = phys
+        let ctx = ControlContext::new(&sc, &design);
+        let v_lim = ctx
             .speed_limit(10_000.0)
             .min(sc.track.min_speed_limit_mps(10_000.0, 10_300.0).unwrap());
         // Far from both: untouched.
-        let f = filter(&phys, &situation(19.0, 900.0), 0.05).unwrap();
+        let f = filter(&ctx, &situation(19.0, 900.0), 0.05).unwrap();
         assert_eq!(
             (f.u_mps2, f.speed_capped, f.spacing_braked),
             (0.05, false, false)
         );
         // At the limit: no more than what holds the ceiling.
-        let f = filter(&phys, &situation(v_lim, 900.0), 0.05).unwrap();
+        let f = filter(&ctx, &situation(v_lim, 900.0), 0.05).unwrap();
         assert!(f.speed_capped && f.u_mps2 < 0.0, "{f:?}");
         // Faster than the gap allows (19 m/s behind 18 m/s with 160 m of gap): full brake.
-        let f = filter(&phys, &situation(19.0, 160.0), 0.05).unwrap();
+        let f = filter(&ctx, &situation(19.0, 160.0), 0.05).unwrap();
         assert!(f.spacing_braked);
-        assert_eq!(f.u_mps2, phys.nominal_limits(19.0).u_min);
+        assert_eq!(f.u_mps2, ctx.nominal_limits(19.0).u_min);
         // Below the speed the gap allows: left alone.
-        let f = filter(&phys, &situation(17.0, 520.0), 0.05).unwrap();
+        let f = filter(&ctx, &situation(17.0, 520.0), 0.05).unwrap();
         assert!(!f.spacing_braked);
         // The cap is the speed at which the safety spacing plus the margin equals the gap.
         // (U_min depends on the speed: iterate to the fixed point.)
         let room = 520.0 - sc.platoon.safety_margin_m - SPACING_MARGIN_M;
         let mut v_max = 19.0;
         for _ in 0..50 {
-            let u_min = phys.nominal_limits(v_max).u_min.abs();
+            let u_min = ctx.nominal_limits(v_max).u_min.abs();
             v_max = (18.0f64 * 18.0 + 2.0 * u_min * room).sqrt();
         }
-        let f = filter(&phys, &situation(v_max, 520.0), 0.05).unwrap();
+        let f = filter(&ctx, &situation(v_max, 520.0), 0.05).unwrap();
         assert!(f.spacing_braked && f.u_mps2.abs() < 1e-9, "{f:?}");
     }
 
@@ -249,26 +249,26 @@ mod tests {
     fn a_command_beyond_the_electric_brake_still_owes_the_air_brake_the_rest() {
         let sc = crate::scenario::load("../../scenarios/paper.toml".as_ref()).unwrap();
         let design = ControlDesign::new(&sc, RailCondition::Dry).unwrap();
-        let phys = Physics::new(&sc, &design);
+        let ctx = ControlContext::new(&sc, &design);
         let v_lim = sc.track.min_speed_limit_mps(10_000.0, 10_300.0).unwrap();
         let mut at = situation(v_lim, 5_000.0); // the spacing owes nothing
         at.predecessor_speed_mps = v_lim;
         at.passive_mps2 = 0.07; // a descent the electric brake cannot hold
         at.descent_mps2 = 0.07;
-        let u_min = phys.limits(at.mu0, at.speed_mps).u_min;
+        let u_min = ctx.limits(at.mu0, at.speed_mps).u_min;
         let cap = -SPEED_MARGIN_MPS / RECOVERY_S - at.passive_mps2;
         assert!(
             cap < u_min,
             "the case needs a cap beyond the electric brake"
         );
-        let owed = filter(&phys, &at, 0.05).unwrap().shortfall_mps2;
+        let owed = filter(&ctx, &at, 0.05).unwrap().shortfall_mps2;
         assert!(
             owed >= u_min - cap - 1e-12 && owed > 0.0,
             "{owed} < {}",
             u_min - cap
         );
         for asked in [u_min, u_min - 0.5] {
-            let f = filter(&phys, &at, asked).unwrap();
+            let f = filter(&ctx, &at, asked).unwrap();
             assert_eq!(f.shortfall_mps2, owed, "asked {asked}: {f:?}");
             assert!(f.u_mps2 <= u_min.max(asked), "asked {asked}: {f:?}");
         }
@@ -281,12 +281,12 @@ mod tests {
     }
 
     /// The spacing cap inverts the safety spacing: at the cap speed, the air-brake spacing of
-    /// `Physics::safety_spacing_braked` fills the room exactly; with no air brake, eq. (25); on a
+    /// `ControlContext::safety_spacing_braked` fills the room exactly; with no air brake, eq. (25); on a
     /// descent the cap is lower.
     #[test]
     fn the_spacing_cap_is_the_speed_at_which_the_braked_spacing_fills_the_room() {
         let (sc, design) = paper_physics();
-        let phys = Physics::new(&sc, &design);
+        let ctx = ControlContext::new(&sc, &design);
         let room = 600.0;
         let mut at = situation(20.0, 0.0);
         at.air_decel_mps2 = 0.3;
@@ -294,15 +294,15 @@ mod tests {
         let mut v = 20.0;
         for _ in 0..60 {
             // U_min depends on the speed: iterate to the fixed point.
-            v = spacing_speed_cap(&at, phys.nominal_limits(v).u_min, room);
+            v = spacing_speed_cap(&at, ctx.nominal_limits(v).u_min, room);
         }
-        let u_min = phys.nominal_limits(v).u_min;
+        let u_min = ctx.nominal_limits(v).u_min;
         let spacing =
-            phys.safety_spacing_braked(18.0, v, u_min, 0.3, 8.7) - sc.platoon.safety_margin_m;
+            ctx.safety_spacing_braked(18.0, v, u_min, 0.3, 8.7) - sc.platoon.safety_margin_m;
         assert!((spacing - room).abs() < 1e-6, "{spacing} at {v} m/s");
         // The air brake lets the train run faster than the electric brake alone would.
         at.air_decel_mps2 = 0.0;
-        let u_min = phys.nominal_limits(v).u_min;
+        let u_min = ctx.nominal_limits(v).u_min;
         let electric = spacing_speed_cap(&at, u_min, room);
         assert!((electric - (18.0f64.powi(2) + 2.0 * u_min.abs() * room).sqrt()).abs() < 1e-12);
         assert!(electric < v);
@@ -325,9 +325,9 @@ mod tests {
             speed_limit_kmh,
         };
         sc.track = TrackProfile::new(&[seg(0.0, 80.0), seg(11_500.0, 60.0)], 30_000.0).unwrap();
-        let phys = Physics::new(&sc, &design);
+        let ctx = ControlContext::new(&sc, &design);
         let v = 78.0 / 3.6;
-        let u_min = phys.nominal_limits(v).u_min;
+        let u_min = ctx.nominal_limits(v).u_min;
         let decel = ELECTRIC_CURVE_SHARE * -u_min;
         let target = 60.0 / 3.6 - SPEED_MARGIN_MPS;
         // Where the electric curve through the drop meets 78 km/h.
@@ -337,12 +337,12 @@ mod tests {
             gap_m: f64::INFINITY,
             ..situation(v, 0.0)
         };
-        let (cap, air) = electric_curve(&phys, &at(start - 400.0), u_min).unwrap();
+        let (cap, air) = electric_curve(&ctx, &at(start - 400.0), u_min).unwrap();
         assert!(cap > 0.0 && air == 0.0, "{cap} {air}");
-        let (cap, _) = electric_curve(&phys, &at(start + 400.0), u_min).unwrap();
+        let (cap, _) = electric_curve(&ctx, &at(start + 400.0), u_min).unwrap();
         assert!(cap <= u_min, "{cap}");
         // Too near for the electric brake after the air brake's build-up: air is asked for.
-        let (_, air) = electric_curve(&phys, &at(11_500.0 - 300.0), u_min).unwrap();
+        let (_, air) = electric_curve(&ctx, &at(11_500.0 - 300.0), u_min).unwrap();
         assert!(air > 0.0);
     }
 }

@@ -8,13 +8,13 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use heavyhaul::adhesion::RailCondition;
+use heavyhaul::control::context::ControlContext;
+use heavyhaul::control::design::tube::Tube;
 use heavyhaul::control::design::ControlDesign;
+use heavyhaul::control::follower::program;
 use heavyhaul::control::follower::FollowerObservation;
-use heavyhaul::control::horizon;
+use heavyhaul::control::leader::broadcast::NominalTrajectory;
 use heavyhaul::control::leader::LeaderController;
-use heavyhaul::control::physics::Physics;
-use heavyhaul::control::plan::NominalTrajectory;
-use heavyhaul::control::tube::Tube;
 use heavyhaul::plant::TrainState;
 use heavyhaul::solver::algebra::{mat_vec, Mat2, Vec2};
 use heavyhaul::solver::HorizonProblem;
@@ -224,18 +224,18 @@ fn instances() -> Vec<Instance> {
     let mut out = Vec::new();
     for cond in RailCondition::ALL {
         let design = ControlDesign::new(&s, cond).unwrap();
-        let phys = Physics::new(&s, &design);
+        let ctx = ControlContext::new(&s, &design);
         let v1 = s.platoon.initial_speed_mps;
         let lead = TrainState {
             position_m: s.platoon.leader_start_m,
             speed_mps: v1,
         };
-        let gap = phys.desired_gap(v1);
+        let gap = ctx.desired_gap(v1);
         let others: Vec<(f64, f64)> = (1..4)
             .map(|j| (lead.position_m - j as f64 * gap, v1))
             .collect();
         let (plan, _) = LeaderController { envelope: None }
-            .plan(&phys, 0, lead, &others, &[])
+            .plan(&ctx, 0, lead, &others, &[])
             .unwrap();
         let n = s.control.horizon_steps;
         let pred = NominalTrajectory {
@@ -291,7 +291,7 @@ fn instances() -> Vec<Instance> {
             };
             out.push(Instance {
                 name,
-                problem: horizon::build(&phys, &obs, x0, &t).unwrap().problem,
+                problem: program::build(&ctx, &obs, x0, &t).unwrap().problem,
             });
         }
     }
@@ -345,20 +345,20 @@ fn built_constraints_are_the_papers_phi() {
     )
     .unwrap();
     let design = ControlDesign::new(&s, RailCondition::Dry).unwrap();
-    let phys = Physics::new(&s, &design);
+    let ctx = ControlContext::new(&s, &design);
     let v1 = s.platoon.initial_speed_mps;
     let lead = TrainState {
         position_m: s.platoon.leader_start_m,
         speed_mps: v1,
     };
     let (plan, _) = LeaderController { envelope: None }
-        .plan(&phys, 0, lead, &[], &[])
+        .plan(&ctx, 0, lead, &[], &[])
         .unwrap();
     let obs = FollowerObservation {
         step: 0,
         index: 2,
         state: [0.0, 0.0],
-        position_m: lead.position_m - phys.desired_gap(v1),
+        position_m: lead.position_m - ctx.desired_gap(v1),
         speed_mps: v1,
         leader: &plan,
         predecessor: None,
@@ -369,7 +369,7 @@ fn built_constraints_are_the_papers_phi() {
         air_accel_mps2: &[],
     };
     let t = design.tube;
-    let p = horizon::build(&phys, &obs, [0.0, 0.0], &t).unwrap().problem;
+    let p = program::build(&ctx, &obs, [0.0, 0.0], &t).unwrap().problem;
     let c1 = &p.soft[0];
     assert_eq!(c1.stage, 1);
     let v = plan.speed_mps[1];

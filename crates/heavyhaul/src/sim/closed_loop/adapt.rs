@@ -9,7 +9,8 @@ use crate::adhesion::preview::{PreviewBoard, Report};
 use crate::adhesion::{
     mu0_at, zone_at, AdhesionEstimator, EstimatorSettings, Observation, RailCondition,
 };
-use crate::control::adaptive::{AdaptiveFollower, DesignSet};
+use crate::control::design::DesignSet;
+use crate::control::follower::adaptive::AdaptiveFollower;
 use crate::sim::adaptation::{TrainAdaptation, ZoneEntry};
 
 /// How long a richer design must stay the target before a train switches up to it, s (an
@@ -142,16 +143,16 @@ impl ClosedLoop {
     /// restart on the new one.
     pub(super) fn select_designs(&mut self) {
         let world = self.world.clone();
-        let phys = world.phys();
+        let ctx = world.ctx();
         let (k, time_s) = (self.step, self.time_s(self.step));
         for j in 0..self.trains {
             let st = self.states[j];
-            let target = self.adaptation.target(phys.scenario, j, st.position_m);
-            let dt = phys.delta_s();
+            let target = self.adaptation.target(ctx.scenario, j, st.position_m);
+            let dt = ctx.delta_s();
             if let Some(c) = target.and_then(|c| self.adaptation.decide(j, k, c, dt)) {
                 let switched = match j {
                     0 => c != self.adaptation.current[0],
-                    _ => self.followers[j - 1].select_design(&phys, c),
+                    _ => self.followers[j - 1].select_design(&ctx, c),
                 };
                 if switched {
                     let stats = &mut self.adaptation.stats[j];
@@ -189,14 +190,14 @@ impl ClosedLoop {
     /// After the plants moved: each train's observation, its estimate, its report, the counts.
     pub(super) fn estimate_adhesion(&mut self) -> Result<()> {
         let world = self.world.clone();
-        let phys = world.phys();
-        let dt = phys.delta_s();
-        let n_p = phys.horizon();
+        let ctx = world.ctx();
+        let dt = ctx.delta_s();
+        let n_p = ctx.horizon();
         let (k, time_s) = (self.step, self.time_s(self.step));
         for j in 0..self.trains {
             let (st, next) = (self.states[j], self.next_states[j]);
             let t = &self.scratch.trains[j];
-            let obs = observation(&phys, st, next, t, dt)?;
+            let obs = observation(&ctx, st, next, t, dt)?;
             let est = &mut self.adaptation.estimators[j];
             est.update(&obs);
             self.adaptation.board.report(Report {
@@ -271,23 +272,23 @@ fn rail_need(ad: &crate::scenario::AdhesionSettings, rail_mu0: f64) -> RailCondi
 /// What train `j`'s locomotive observed over the step: commanded and applied force, the slip
 /// signal (the command beyond the rail's limit) and the acceleration against the model.
 fn observation(
-    phys: &Physics,
+    ctx: &ControlContext,
     st: TrainState,
     next: TrainState,
     t: &TrainStep,
     dt: f64,
 ) -> Result<Observation> {
-    let mass = phys.scenario.train.mass_kg();
+    let mass = ctx.scenario.train.mass_kg();
     let v = st.speed_mps;
-    let other = phys.limits(1.0, v);
+    let other = ctx.limits(1.0, v);
     let other_limit = if t.u_commanded >= 0.0 {
         other.u_max
     } else {
         -other.u_min
     };
-    let rail_limit_n = phys.scenario.locomotive.adhesion_force_n(t.mu_actual);
+    let rail_limit_n = ctx.scenario.locomotive.adhesion_force_n(t.mu_actual);
     let commanded_n = t.u_commanded * mass;
-    let model = t.u_commanded + phys.passive_accel(st.position_m, v)? - t.air_brake_n / mass;
+    let model = t.u_commanded + ctx.passive_accel(st.position_m, v)? - t.air_brake_n / mass;
     Ok(Observation {
         commanded_n,
         applied_n: t.force_n,
@@ -314,13 +315,13 @@ pub(super) fn adaptive_designs(
 /// An adaptive follower of the spec's controller, starting on the run condition's design.
 pub(super) fn adaptive_follower(
     spec: &RunSpec,
-    phys: &Physics,
+    ctx: &ControlContext,
     designs: &Arc<DesignSet>,
     options: FollowerOptions,
 ) -> Box<dyn FollowerController> {
     let f = AdaptiveFollower::new(
         spec.controller,
-        phys,
+        ctx,
         designs.clone(),
         spec.condition,
         options,

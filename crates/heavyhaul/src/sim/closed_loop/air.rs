@@ -31,12 +31,12 @@ impl ClosedLoop {
         self.scratch.air_accel.resize(self.trains, Vec::new());
         let motion = self.world.nominal_motion.as_ref();
         let recharge_s = self.world.scenario.air_brake.recharge_time_s;
-        let phys = self.world.phys();
+        let ctx = self.world.ctx();
         // Whether the electric brake alone (at the share the leader's policy applies at) holds
         // the train at (s, v): releasing there cannot run it away.
         let electric_holds = |s: f64, v: f64| {
-            let u_min = phys.nominal_limits(v).u_min;
-            phys.passive_accel(s, v)
+            let u_min = ctx.nominal_limits(v).u_min;
+            ctx.passive_accel(s, v)
                 .is_ok_and(|p| p < -ELECTRIC_HOLD_SHARE * u_min)
         };
         // The schedule's reduction at a position, with two exceptions for a train that runs
@@ -110,9 +110,9 @@ impl ClosedLoop {
     /// released brake gives little until its reservoirs recharge, so a release the filter would
     /// answer with a new application (at a fraction of the pressure) is not made.
     fn release_needs_air(&self, j: usize) -> Result<bool> {
-        let phys = self.world.phys();
-        let at = self.situation(&phys, j, (0.0, 0.0), 0.0)?;
-        let f = safety_filter::filter(&phys, &at, 0.0)?;
+        let ctx = self.world.ctx();
+        let at = self.situation(&ctx, j, (0.0, 0.0), 0.0)?;
+        let f = safety_filter::filter(&ctx, &at, 0.0)?;
         Ok(f.shortfall_mps2 > 0.0 || f.spacing_braked)
     }
 

@@ -11,19 +11,19 @@ impl ClosedLoop {
     /// safety spacing is near (see [`safety_filter`]); each override is counted and logged.
     pub(super) fn enforce_safety(&mut self) -> Result<()> {
         let world = Arc::clone(&self.world);
-        let phys = world.phys();
+        let ctx = world.ctx();
         for j in 0..self.trains {
             let st = self.states[j];
             let t = self.scratch.trains[j];
             let air_now = self.scratch.air_accel.get(j).map_or(0.0, |a| a[0]);
-            let at = self.situation(&phys, j, self.counted_air_brake(j), air_now)?;
-            let f = safety_filter::filter(&phys, &at, t.u_commanded)?;
+            let at = self.situation(&ctx, j, self.counted_air_brake(j), air_now)?;
+            let f = safety_filter::filter(&ctx, &at, t.u_commanded)?;
             let air = self.escalate_to_air_brake(j, st.speed_mps, f.shortfall_mps2);
             let overridden = f.speed_capped || f.spacing_braked || air;
             self.counters.momentum_floor_steps += u64::from(f.momentum_raised);
             // Whatever a controller asks, the command stays within its set U(μ0, v) (to the
             // monitor's tolerance: a solver's last digit is left alone).
-            let lim = phys.nominal_limits(st.speed_mps);
+            let lim = ctx.nominal_limits(st.speed_mps);
             let tol = safety::INPUT_TOLERANCE_MPS2;
             let inside = (lim.u_min - tol..=lim.u_max + tol).contains(&f.u_mps2);
             let u = if inside {
@@ -53,7 +53,7 @@ impl ClosedLoop {
     /// build-up time) and the air brake's acceleration now.
     pub(super) fn situation(
         &self,
-        phys: &Physics,
+        ctx: &ControlContext,
         j: usize,
         (air_decel_mps2, air_build_up_s): (f64, f64),
         air_accel_mps2: f64,
@@ -61,15 +61,12 @@ impl ClosedLoop {
         let world = &self.world;
         let st = self.states[j];
         let (predecessor_speed_mps, gap_m) = match j.checked_sub(1).map(|i| self.states[i]) {
-            Some(p) => (
-                p.speed_mps,
-                safety::gap_m(phys, p.position_m, st.position_m),
-            ),
+            Some(p) => (p.speed_mps, safety::gap_m(ctx, p.position_m, st.position_m)),
             None => (0.0, f64::INFINITY),
         };
         let at_speed = |e: &SpeedEnvelope, s: f64| (e.speed_at(s), e.slope_at(s));
         let ahead = st.position_m + st.speed_mps * world.scenario.leader.reaction_time_s;
-        let passive = phys.passive_accel(st.position_m, st.speed_mps)?;
+        let passive = ctx.passive_accel(st.position_m, st.speed_mps)?;
         Ok(Situation {
             mu0: self.design_mu0(j),
             position_m: st.position_m,
@@ -95,11 +92,11 @@ impl ClosedLoop {
 
     /// The electric brake's limit of train `j` on the rail it is on (the zone its locomotive is
     /// in), for the safety spacing the monitor checks; the design's without zones.
-    pub(super) fn rail_u_min(&self, phys: &Physics, j: usize) -> f64 {
+    pub(super) fn rail_u_min(&self, ctx: &ControlContext, j: usize) -> f64 {
         let sc = &self.world.scenario;
         let st = self.states[j];
         if sc.adhesion.zones.is_empty() {
-            return phys.nominal_limits(st.speed_mps).u_min;
+            return ctx.nominal_limits(st.speed_mps).u_min;
         }
         let base = sc.adhesion.mu0(self.spec.condition);
         let mu0 = mu0_at(
@@ -108,20 +105,20 @@ impl ClosedLoop {
             self.time_s(self.step),
             base,
         );
-        phys.limits(mu0, st.speed_mps).u_min
+        ctx.limits(mu0, st.speed_mps).u_min
     }
 
     /// Stalls: a train standing on the line is logged where it stopped and why (SPEC §12).
     pub(super) fn watch_stalls(&mut self) -> Result<()> {
         let world = Arc::clone(&self.world);
-        let phys = world.phys();
+        let ctx = world.ctx();
         for j in 0..self.trains {
             let st = self.states[j];
             let stalled = st.speed_mps < STALL_SPEED_MPS && self.scratch.trains[j].u_applied > 0.0;
             self.counters.stalled_steps += u64::from(stalled);
             if let Some(kind) = self.edges.stall[j].update(stalled) {
                 let detail = if stalled {
-                    stall_reason(&phys, st, self.scratch.trains[j].mu_actual)?
+                    stall_reason(&ctx, st, self.scratch.trains[j].mu_actual)?
                 } else {
                     "moving again".into()
                 };
@@ -133,12 +130,12 @@ impl ClosedLoop {
 }
 
 /// Where a train stopped and why: its traction against the gradient and the resistance.
-pub(super) fn stall_reason(phys: &Physics, st: TrainState, mu: f64) -> Result<String> {
-    let sc = phys.scenario;
+pub(super) fn stall_reason(ctx: &ControlContext, st: TrainState, mu: f64) -> Result<String> {
+    let sc = ctx.scenario;
     let v = st.speed_mps;
     let traction = sc.locomotive.max_traction_n(mu, v);
     let adhesion = sc.locomotive.adhesion_force_n(mu);
-    let grade = -phys.grade_accel(st.position_m)? * sc.train.mass_kg();
+    let grade = -ctx.grade_accel(st.position_m)? * sc.train.mass_kg();
     let resistance = sc.train.running_resistance_n(v);
     let binding = if adhesion <= traction + 1e-6 {
         "adhesion"

@@ -11,23 +11,23 @@ use super::safety_filter::{self, Situation};
 use super::{safety, status_name, RunCounters, RunResult, RunSpec};
 use crate::adhesion::mu0_at;
 use crate::brake::{AirBrake, CommandOutcome};
+use crate::control::context::ControlContext;
+use crate::control::design::tube::Tube;
 use crate::control::design::ControlDesign;
-use crate::control::envelope::SpeedEnvelope;
 use crate::control::follower::{
     ControllerKind, Fallback, FollowerCommand, FollowerController, FollowerOptions, Realized,
     SolveRecord,
 };
-use crate::control::gap_plan::GapPlan;
-use crate::control::gap_planner::GapPlanner;
+use crate::control::leader::broadcast::{LeaderPlan, NominalTrajectory};
+use crate::control::leader::gap_plan::GapPlan;
+use crate::control::leader::gap_planner::GapPlanner;
+use crate::control::leader::lookahead::{formation_envelope, formation_offsets, PlannedBraking};
+use crate::control::leader::nominal_run::{nominal_run, NominalRun};
 use crate::control::leader::LeaderController;
-use crate::control::lookahead::{formation_envelope, formation_offsets, PlannedBraking};
-use crate::control::momentum::momentum_envelope;
 use crate::control::new_follower;
-use crate::control::nominal_run::{nominal_run, NominalRun};
-use crate::control::physics::Physics;
-use crate::control::plan::{LeaderPlan, NominalTrajectory};
-use crate::control::tube::Tube;
 use crate::error::{Error, Result};
+use crate::line::envelope::SpeedEnvelope;
+use crate::line::momentum::momentum_envelope;
 use crate::plant::{Plant, TrainState};
 use crate::scenario::{FaultSettings, Scenario};
 use crate::solver::{Mat2, Vec2};
@@ -219,8 +219,8 @@ impl ClosedLoop {
     /// A run of `spec` on `scenario` with the spec's controller on every follower.
     pub fn new(scenario: &Scenario, spec: RunSpec) -> Result<Self> {
         let kind = spec.controller;
-        Self::with_followers(scenario, spec, |phys, options| {
-            new_follower(kind, phys.scenario, phys.design, options)
+        Self::with_followers(scenario, spec, |ctx, options| {
+            new_follower(kind, ctx.scenario, ctx.design, options)
         })
     }
 
@@ -231,7 +231,7 @@ impl ClosedLoop {
     pub fn with_followers(
         scenario: &Scenario,
         spec: RunSpec,
-        mut make: impl FnMut(&Physics, FollowerOptions) -> Box<dyn FollowerController>,
+        mut make: impl FnMut(&ControlContext, FollowerOptions) -> Box<dyn FollowerController>,
     ) -> Result<Self> {
         let mut scenario = scenario.clone();
         scenario.control.solver = spec.solver;
@@ -279,17 +279,17 @@ impl ClosedLoop {
             record_timing: spec.record_timing,
             capture_every: spec.capture_problems_every,
         };
-        let phys = world.phys();
+        let ctx = world.ctx();
         let followers: Followers = match &designs {
             Some(set) => (1..trains)
-                .map(|_| adapt::adaptive_follower(&spec, &phys, set, options))
+                .map(|_| adapt::adaptive_follower(&spec, &ctx, set, options))
                 .collect(),
-            None => (1..trains).map(|_| make(&phys, options)).collect(),
+            None => (1..trains).map(|_| make(&ctx, options)).collect(),
         };
         let bound = adapt::disturbance_bound(sc, world.design.eta_mps2, spec.rho);
         let adaptation = adapt::Adaptation::new(sc, designs, design_condition, trains, bound);
-        let states = initial_states(&phys);
-        check_start_speeds(&phys, &states)?;
+        let states = initial_states(&ctx);
+        check_start_speeds(&ctx, &states)?;
         let chains = chain::Chains::new(sc, &states);
         let air_brakes = air_brakes(sc, trains, spec.seed);
         // PID followers decide in microseconds: a thread hand-off would cost more than it saves.
@@ -423,9 +423,9 @@ impl ClosedLoop {
     /// Leader: plans its speed with the string-feasibility rule (SPEC §5).
     fn plan_leader(&mut self) -> Result<LeaderPlan> {
         let world = self.world.clone();
-        let phys = Physics {
+        let ctx = ControlContext {
             design: self.adaptation.leader_design(&world.design),
-            ..world.phys()
+            ..world.ctx()
         };
         let others = &mut self.scratch.others;
         others.clear();
@@ -438,7 +438,7 @@ impl ClosedLoop {
             envelope: self.world.envelope.as_ref(),
         };
         let air = self.scratch.air_accel.first().map_or(&[][..], |a| &a[..]);
-        let (plan, info) = leader.plan(&phys, self.step, self.states[0], others, air)?;
+        let (plan, info) = leader.plan(&ctx, self.step, self.states[0], others, air)?;
         self.counters.string_infeasible_steps += usize::from(info.string_infeasible);
         self.counters.limit_priority_steps += u64::from(info.limit_priority);
         self.scratch.string_infeasible = info.string_infeasible;
@@ -478,10 +478,10 @@ impl ClosedLoop {
     fn decide_followers(&mut self, plan: &LeaderPlan) -> Result<()> {
         self.measure_spacing();
         self.observe_followers(plan);
-        let phys = self.world.phys();
+        let ctx = self.world.ctx();
         let s = &mut self.scratch;
         self.pool.decide_all(
-            &phys,
+            &ctx,
             self.step,
             &mut self.followers,
             &mut s.prepared,
@@ -506,28 +506,28 @@ impl ClosedLoop {
     /// The spacing of every follower to its predecessor, once per step (the followers see it,
     /// the monitor checks it).
     fn measure_spacing(&mut self) {
-        let phys = self.world.phys();
+        let ctx = self.world.ctx();
         for j in 1..self.trains {
             let (prev, own) = (self.states[j - 1], self.states[j]);
-            let mut gap = safety::gap_m(&phys, prev.position_m, own.position_m);
+            let mut gap = safety::gap_m(&ctx, prev.position_m, own.position_m);
             if !self.chains.is_empty() {
                 // The predecessor's real tail: its chain is longer or shorter than rigid.
-                gap -= self.chains.stretch_m(j - 1, phys.scenario.train.length_m());
+                gap -= self.chains.stretch_m(j - 1, ctx.scenario.train.length_m());
             }
-            let u_min = self.rail_u_min(&phys, j);
-            let electric = phys.safety_spacing_for(prev.speed_mps, own.speed_mps, u_min);
+            let u_min = self.rail_u_min(&ctx, j);
+            let electric = ctx.safety_spacing_for(prev.speed_mps, own.speed_mps, u_min);
             let (air, build_up) = self.counted_air_brake(j);
             let safe =
-                phys.safety_spacing_braked(prev.speed_mps, own.speed_mps, u_min, air, build_up);
+                ctx.safety_spacing_braked(prev.speed_mps, own.speed_mps, u_min, air, build_up);
             self.counters.electric_spacing_violation_steps += u64::from(gap < electric);
             let (s1, v1) = (self.states[0].position_m, self.states[0].speed_mps);
-            let pl = &phys.scenario.platoon;
-            let opened = phys.gap_plan.map_or(0.0, |p| p.pair_opening_m(j + 1, s1));
+            let pl = &ctx.scenario.platoon;
+            let opened = ctx.gap_plan.map_or(0.0, |p| p.pair_opening_m(j + 1, s1));
             let t = &mut self.scratch.trains[j];
             t.gap_m = gap;
             t.safety_spacing_m = safe;
             t.desired_spacing_m = pl.time_headway_s * v1 + pl.standstill_spacing_m + opened;
-            self.counters.opened_gap_steps += u64::from(j == 1 && opened_any(&phys, s1));
+            self.counters.opened_gap_steps += u64::from(j == 1 && opened_any(&ctx, s1));
         }
         self.scratch.trains[0].gap_m = 0.0;
         self.scratch.trains[0].safety_spacing_m = 0.0;
@@ -535,16 +535,16 @@ impl ClosedLoop {
 
     /// What every follower observes: its errors, the messages it has, an injected fault.
     fn observe_followers(&mut self, plan: &LeaderPlan) {
-        let phys = self.world.phys();
-        let (k, dt) = (self.step, phys.delta_s());
+        let ctx = self.world.ctx();
+        let (k, dt) = (self.step, ctx.delta_s());
         let (s1, v1) = (self.states[0].position_m, self.states[0].speed_mps);
         self.scratch.prepared.clear();
         let a1 = plan.accel_mps2[0];
         for i in 2..=self.trains {
             let j = i - 1;
             let st = self.states[j];
-            let d_i = (i - 1) as f64 * phys.desired_gap(v1);
-            let e = phys.offset_terms(i, s1, v1, a1);
+            let d_i = (i - 1) as f64 * ctx.desired_gap(v1);
+            let e = ctx.offset_terms(i, s1, v1, a1);
             let x = [
                 s1 - st.position_m - d_i - e.offset_m,
                 v1 - st.speed_mps - e.rate_mps,
@@ -568,14 +568,14 @@ impl ClosedLoop {
                     Some(m) => (
                         Some(
                             m.payload
-                                .shifted(k - m.payload.step, &self.a_f, phys.design.k_f),
+                                .shifted(k - m.payload.step, &self.a_f, ctx.design.k_f),
                         ),
                         k - m.sent_step,
                     ),
                     None => (None, k),
                 }
             };
-            let inject = draw_solver_failure(&mut self.fault_rng, &phys.scenario.faults, k);
+            let inject = draw_solver_failure(&mut self.fault_rng, &ctx.scenario.faults, k);
             self.counters.injected_solver_failures +=
                 u64::from(inject && self.spec.controller != ControllerKind::Pid);
             let predecessor_tube = match (&pred, self.tube) {
@@ -602,18 +602,18 @@ impl ClosedLoop {
     /// One follower's command: safe mode when its messages are too old, its events, and the
     /// trajectory it sends to its successor.
     fn take_command(&mut self, n: usize, mut cmd: FollowerCommand) -> Result<()> {
-        let phys = self.world.phys();
+        let ctx = self.world.ctx();
         let p = &self.scratch.prepared[n];
         let (i, x, st, age, inject) = (p.index, p.state, p.train, p.message_age, p.inject);
         let j = i - 1;
         let faults = &self.world.scenario.faults;
-        let safe_after = (faults.safe_mode_after_s / phys.delta_s()).ceil() as usize;
+        let safe_after = (faults.safe_mode_after_s / ctx.delta_s()).ceil() as usize;
         let safe_mode = self.step >= safe_after.max(1) && age > safe_after;
         if safe_mode {
             // Safe-distance mode: no fresh information; brake moderately to open the gap.
             self.counters.safe_mode_steps += 1;
-            let lim = phys.nominal_limits(st.speed_mps);
-            let passive = phys.passive_accel(st.position_m, st.speed_mps)?;
+            let lim = ctx.nominal_limits(st.speed_mps);
+            let passive = ctx.passive_accel(st.position_m, st.speed_mps)?;
             let target = SAFE_MODE_BRAKE_FRACTION * (lim.u_min + passive).min(0.0);
             cmd.u_commanded = lim.saturate(target - passive);
         }
@@ -674,10 +674,10 @@ impl ClosedLoop {
     /// Apply: the actual adhesion limits the commanded input (15); the mismatch is the
     /// disturbance w_μ (17).
     fn apply_inputs(&mut self) {
-        let phys = self.world.phys();
-        let ad = &phys.scenario.adhesion;
+        let ctx = self.world.ctx();
+        let ad = &ctx.scenario.adhesion;
         let base_mu0 = ad.mu0(self.spec.condition);
-        let mass = phys.scenario.train.mass_kg();
+        let mass = ctx.scenario.train.mass_kg();
         let min_factor = ad.actual_min_factor;
         let (k, time_s) = (self.step, self.time_s(self.step));
         for (j, t) in self.scratch.trains.iter_mut().enumerate() {
@@ -685,8 +685,8 @@ impl ClosedLoop {
             self.counters.adhesion_below_design_steps += u64::from(factor < min_factor - 1e-12);
             let (position, speed) = (self.states[j].position_m, self.states[j].speed_mps);
             t.mu_actual = mu0_at(&ad.zones, position, time_s, base_mu0) * factor;
-            let actual = phys.limits(t.mu_actual, speed);
-            let nominal = phys.nominal_limits(speed);
+            let actual = ctx.limits(t.mu_actual, speed);
+            let nominal = ctx.nominal_limits(speed);
             t.u_applied = actual.saturate(t.u_commanded);
             t.w_mps2 = self.disturbance.w_mps2[k][j];
             t.w_mu_mps2 = t.u_applied - nominal.saturate(t.u_commanded);
@@ -746,12 +746,12 @@ impl ClosedLoop {
 
     /// Monitor: speed, actuator and spacing checks; one row per train.
     fn monitor(&mut self) {
-        let phys = self.world.phys();
+        let ctx = self.world.ctx();
         for j in 0..self.trains {
             let t = self.scratch.trains[j];
             let st = self.states[j];
             let (speed_violation, actuator_violation) = safety::check_train(
-                &phys,
+                &ctx,
                 st.position_m,
                 st.speed_mps,
                 t.u_commanded,
@@ -778,7 +778,7 @@ impl ClosedLoop {
                 spacing_violation,
                 has_tube,
             };
-            let row = row(&phys, self.time_s(self.step), self.step, j, st, &t, checks);
+            let row = row(&ctx, self.time_s(self.step), self.step, j, st, &t, checks);
             self.rows.push(row);
         }
     }
@@ -786,25 +786,25 @@ impl ClosedLoop {
     /// Nominal update: the followers' models learn what happened; their trajectories go out
     /// for the next step.
     fn update_nominal(&mut self) -> Result<()> {
-        let phys = self.world.phys();
-        let dt = phys.delta_s();
+        let ctx = self.world.ctx();
+        let dt = ctx.delta_s();
         let leader_accel = (self.next_states[0].speed_mps - self.states[0].speed_mps) / dt;
         let (s1, v1) = (self.states[0].position_m, self.states[0].speed_mps);
         for j in 1..self.trains {
-            let offset = phys.offset_terms(j + 1, s1, v1, leader_accel);
-            let air = self.scratch.trains[j].air_brake_n / phys.scenario.train.mass_kg();
+            let offset = ctx.offset_terms(j + 1, s1, v1, leader_accel);
+            let air = self.scratch.trains[j].air_brake_n / ctx.scenario.train.mass_kg();
             let path_m = (self.states[j].position_m, self.next_states[j].position_m);
             let realized = Realized {
                 leader_accel_mps2: leader_accel,
                 leader_speed_mps: v1,
-                grade_accel_mps2: phys.grade_accel(path_m.0)? - air,
+                grade_accel_mps2: ctx.grade_accel(path_m.0)? - air,
                 path_m,
                 air_brake_accel_mps2: air,
-                offset_affine_mps2: phys.design.model.offset_affine(&offset),
+                offset_affine_mps2: ctx.design.model.offset_affine(&offset),
                 leader_travel_m: self.next_states[0].position_m - s1,
                 u_commanded_mps2: self.scratch.trains[j].u_commanded,
             };
-            self.followers[j - 1].observe(&phys, j + 1, &realized);
+            self.followers[j - 1].observe(&ctx, j + 1, &realized);
             if let Some(b) = self.scratch.broadcasts[j].take() {
                 if j + 1 < self.trains {
                     self.network
@@ -882,9 +882,9 @@ fn draw_solver_failure(rng: &mut ChaCha8Rng, faults: &FaultSettings, step: usize
 }
 
 /// Some gap of the platoon is opened at the leader's position.
-fn opened_any(phys: &Physics, s1: f64) -> bool {
-    let trains = phys.scenario.platoon.trains;
-    phys.gap_plan
+fn opened_any(ctx: &ControlContext, s1: f64) -> bool {
+    let trains = ctx.scenario.platoon.trains;
+    ctx.gap_plan
         .is_some_and(|p| (2..=trains).any(|i| p.pair_opening_m(i, s1) > OPENED_GAP_M))
 }
 

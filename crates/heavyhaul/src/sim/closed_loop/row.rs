@@ -13,7 +13,7 @@ pub(super) struct Checks {
 
 /// Train `j`'s row of step `k`, from its state at the step's start.
 pub(super) fn row(
-    phys: &Physics,
+    ctx: &ControlContext,
     time_s: f64,
     k: usize,
     j: usize,
@@ -21,7 +21,7 @@ pub(super) fn row(
     t: &TrainStep,
     c: Checks,
 ) -> Row {
-    let tube = t.tube.unwrap_or(phys.design.tube);
+    let tube = t.tube.unwrap_or(ctx.design.tube);
     let (x, x_bar, force) = (t.x, t.x_bar, t.force_n);
     Row {
         time_s,
@@ -52,12 +52,12 @@ pub(super) fn row(
         traction_kn: force.max(0.0) / 1000.0,
         braking_kn: (-force).max(0.0) / 1000.0,
         mu_actual: t.mu_actual,
-        adhesion_limit_kn: phys.scenario.locomotive.adhesion_force_n(t.mu_actual) / 1000.0,
+        adhesion_limit_kn: ctx.scenario.locomotive.adhesion_force_n(t.mu_actual) / 1000.0,
         disturbance_mps2: t.w_mps2 + t.w_mu_mps2,
         gap_m: t.gap_m,
         safety_spacing_m: t.safety_spacing_m,
         desired_spacing_m: t.desired_spacing_m,
-        speed_limit_mps: phys.speed_limit(st.position_m),
+        speed_limit_mps: ctx.speed_limit(st.position_m),
         solve_time_s: t.solve.map_or(0.0, |s| s.time_s),
         solve_iterations: t.solve.map_or(0, |s| s.iterations),
         solver_status: t

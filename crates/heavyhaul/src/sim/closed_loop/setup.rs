@@ -15,21 +15,21 @@ pub(super) fn plan_gaps(
     let Some(nominal) = nominal.filter(|_| ls.gap_planning) else {
         return Ok(None);
     };
-    let phys = Physics::new(scenario, design).with_grade_map(grade_map);
+    let ctx = ControlContext::new(scenario, design).with_grade_map(grade_map);
     let planner = GapPlanner {
         margin_m: ls.gap_margin_m,
         opening_accel_mps2: ls.gap_opening_accel_mps2,
     };
-    let plan = planner.plan(&phys, &nominal.motion)?;
-    check_room(&phys.with_gap_plan(Some(&plan)))?;
+    let plan = planner.plan(&ctx, &nominal.motion)?;
+    check_room(&ctx.with_gap_plan(Some(&plan)))?;
     Ok(Some(plan))
 }
 
 /// The gaps planned at the start must leave the last train on the track.
-pub(super) fn check_room(phys: &Physics) -> Result<()> {
-    let sc = phys.scenario;
+pub(super) fn check_room(ctx: &ControlContext) -> Result<()> {
+    let sc = ctx.scenario;
     let first_head = sc.track.start_m() + sc.train.length_m();
-    let last = initial_states(phys)
+    let last = initial_states(ctx)
         .last()
         .map_or(first_head, |s| s.position_m);
     if last < first_head {
@@ -43,9 +43,9 @@ pub(super) fn check_room(phys: &Physics) -> Result<()> {
 
 /// No train may start above the line limit where it stands (a run would count that as a
 /// violation no controller could avoid).
-pub(super) fn check_start_speeds(phys: &Physics, states: &[TrainState]) -> Result<()> {
+pub(super) fn check_start_speeds(ctx: &ControlContext, states: &[TrainState]) -> Result<()> {
     for (j, st) in states.iter().enumerate() {
-        let limit = phys.speed_limit(st.position_m);
+        let limit = ctx.speed_limit(st.position_m);
         if st.speed_mps > limit + safety::SPEED_TOLERANCE_MPS {
             return Err(Error::Other(format!(
                 "train {} starts at km {:.2} at {:.1} km/h, above the line limit of {:.1} km/h there; lower [platoon] initial_speed_kmh or move [platoon] leader_start_m",
@@ -70,9 +70,9 @@ pub(super) fn nominal_leader_run(
     if !(scenario.leader.gap_planning || scenario.air_brake.enabled) {
         return Ok(None);
     }
-    let phys = Physics::new(scenario, design).with_grade_map(grade_map);
-    let leader = initial_states(&phys)[0];
-    nominal_run(&phys, envelope.as_ref(), leader, steps).map(Some)
+    let ctx = ControlContext::new(scenario, design).with_grade_map(grade_map);
+    let leader = initial_states(&ctx)[0];
+    nominal_run(&ctx, envelope.as_ref(), leader, steps).map(Some)
 }
 
 /// The design with the air brake's force spread added to η (SPEC §12): ± the spread of the
@@ -104,7 +104,7 @@ pub(super) fn look_ahead_envelope(
     if !scenario.leader.look_ahead {
         return Ok(None);
     }
-    let phys = Physics::new(scenario, design).with_grade_map(grade_map);
+    let ctx = ControlContext::new(scenario, design).with_grade_map(grade_map);
     let ab = &scenario.air_brake;
     let (wagons, mass) = (
         scenario.train.consist.wagon_count(),
@@ -118,9 +118,9 @@ pub(super) fn look_ahead_envelope(
         electric_share: scenario.leader.electric_brake_share,
         air_decel_mps2: &air,
     };
-    let formation = formation_offsets(&phys);
+    let formation = formation_offsets(&ctx);
     let offsets = offsets.unwrap_or(&formation);
-    formation_envelope(&phys, &braking, offsets).map(Some)
+    formation_envelope(&ctx, &braking, offsets).map(Some)
 }
 
 /// The least speed that clears the climbs ahead at full traction on the worst adhesion of the
@@ -133,14 +133,14 @@ pub(super) fn momentum_floor(
     if !scenario.leader.look_ahead {
         return Ok(None);
     }
-    let phys = Physics::new(scenario, design).with_grade_map(grade_map);
+    let ctx = ControlContext::new(scenario, design).with_grade_map(grade_map);
     let mu = design.mu0 * scenario.adhesion.actual_min_factor;
-    momentum_envelope(&phys, mu).map(Some)
+    momentum_envelope(&ctx, mu).map(Some)
 }
 
 /// Initial states: Δv_i = v_1 − v_i, Δs_i = s_1 − s_i − d_i.
-pub(super) fn initial_states(phys: &Physics) -> Vec<TrainState> {
-    let pl = &phys.scenario.platoon;
+pub(super) fn initial_states(ctx: &ControlContext) -> Vec<TrainState> {
+    let pl = &ctx.scenario.platoon;
     let v1 = pl.initial_speed_mps;
     (0..pl.trains)
         .map(|j| {
@@ -150,10 +150,10 @@ pub(super) fn initial_states(phys: &Physics) -> Vec<TrainState> {
                     speed_mps: v1,
                 }
             } else {
-                let opened = phys.offset_terms(j + 1, pl.leader_start_m, v1, 0.0);
+                let opened = ctx.offset_terms(j + 1, pl.leader_start_m, v1, 0.0);
                 TrainState {
                     position_m: pl.leader_start_m
-                        - j as f64 * phys.desired_gap(v1)
+                        - j as f64 * ctx.desired_gap(v1)
                         - opened.offset_m
                         - pl.initial_spacing_error_m,
                     speed_mps: v1 - opened.rate_mps - pl.initial_speed_error_mps,

@@ -1,19 +1,19 @@
 //! What every controller knows of the world and that does not change during a run: the train,
 //! the track map, the locomotive's limits under the nominal adhesion μ0, and the offline design.
 
-use super::design::ControlDesign;
-use super::gap_plan::{GapPlan, OffsetTerms};
 use crate::adhesion::InputLimits;
+use crate::control::design::ControlDesign;
+use crate::control::leader::gap_plan::{GapPlan, OffsetTerms};
 use crate::error::Result;
 use crate::scenario::Scenario;
 use crate::train::grade_map::GradeForceMap;
 
-/// Points of [`Physics::grade_zoh`] without a track map: a step of travel (≈ 10 m) spans under
+/// Points of [`ControlContext::grade_zoh`] without a track map: a step of travel (≈ 10 m) spans under
 /// one vehicle length, so 32 points resolve the staircase to 1/32 of it.
 pub const GRADE_SAMPLE_POINTS: usize = 32;
 
 #[derive(Clone, Copy)]
-pub struct Physics<'a> {
+pub struct ControlContext<'a> {
     pub scenario: &'a Scenario,
     pub design: &'a ControlDesign,
     /// The precomputed gradient force (exact, faster); the per-vehicle sum when absent.
@@ -22,9 +22,9 @@ pub struct Physics<'a> {
     pub gap_plan: Option<&'a GapPlan>,
 }
 
-impl<'a> Physics<'a> {
+impl<'a> ControlContext<'a> {
     pub fn new(scenario: &'a Scenario, design: &'a ControlDesign) -> Self {
-        Physics {
+        ControlContext {
             scenario,
             design,
             grade_map: None,
@@ -195,7 +195,7 @@ pub fn zoh_weights(h: f64, delta_s: f64, t0: f64, t1: f64) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::model::PredictionModel;
+    use crate::control::design::model::PredictionModel;
     use crate::scenario::Discretisation;
     use crate::train::Davis;
 

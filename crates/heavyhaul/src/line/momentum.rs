@@ -6,9 +6,9 @@
 //! v(s)² = max(V_c², v(s + ds)² − 2·a(s + ds, v)·ds) where a climb is ahead and 0 elsewhere,
 //! with a the net acceleration at full traction and V_c the speed kept over the crest.
 
-use super::envelope::{SpeedEnvelope, ENVELOPE_STEP_M};
-use super::physics::Physics;
+use crate::control::context::ControlContext;
 use crate::error::Result;
+use crate::line::envelope::{SpeedEnvelope, ENVELOPE_STEP_M};
 
 /// The speed a train keeps over the crest of a climb it cannot hold, m/s (an assumption: a
 /// margin against a further dip in adhesion, 10 km/h).
@@ -16,15 +16,15 @@ pub const CREST_SPEED_MPS: f64 = 10.0 / 3.6;
 
 /// The least speed along the line at which a train, at full traction on adhesion `mu`, still
 /// clears every climb ahead (zero where no climb needs momentum).
-pub fn momentum_envelope(phys: &Physics, mu: f64) -> Result<SpeedEnvelope> {
-    let track = &phys.scenario.track;
+pub fn momentum_envelope(ctx: &ControlContext, mu: f64) -> Result<SpeedEnvelope> {
+    let track = &ctx.scenario.track;
     let (start, end, step) = (track.start_m(), track.end_m(), ENVELOPE_STEP_M);
     let n = ((end - start) / step).ceil() as usize;
     let s_at = |k: usize| (start + k as f64 * step).min(end);
     // The gradient force needs the whole train on the track.
-    let first_head = (start + phys.scenario.train.length_m()).min(end);
+    let first_head = (start + ctx.scenario.train.length_m()).min(end);
     let net = |s: f64, v: f64| -> Result<f64> {
-        Ok(phys.limits(mu, v).u_max + phys.passive_accel(s.max(first_head), v)?)
+        Ok(ctx.limits(mu, v).u_max + ctx.passive_accel(s.max(first_head), v)?)
     };
     let mut speed = vec![0.0; n + 1];
     for k in (0..n).rev() {
@@ -73,10 +73,10 @@ mod tests {
         )
         .unwrap();
         let design = ControlDesign::new(&sc, RailCondition::Snow).unwrap();
-        let phys = Physics::new(&sc, &design);
+        let ctx = ControlContext::new(&sc, &design);
         let mu = design.mu0;
-        let env = momentum_envelope(&phys, mu).unwrap();
-        let net = |s: f64, v: f64| phys.limits(mu, v).u_max + phys.passive_accel(s, v).unwrap();
+        let env = momentum_envelope(&ctx, mu).unwrap();
+        let net = |s: f64, v: f64| ctx.limits(mu, v).u_max + ctx.passive_accel(s, v).unwrap();
         assert!(
             net(20_500.0, 10.0) < 0.0,
             "the climb must be one the train cannot hold"

@@ -3,9 +3,9 @@
 //! train's line limit at its own position, and it may count only on the braking of the train
 //! placed worst, at the worst-case adhesion μ' = factor·μ0 of the rail condition.
 
-use super::envelope::{SpeedEnvelope, ENVELOPE_STEP_M};
-use super::physics::Physics;
+use crate::control::context::ControlContext;
 use crate::error::Result;
+use crate::line::envelope::{SpeedEnvelope, ENVELOPE_STEP_M};
 
 /// What the braking curves count on, per unit mass: the planned electric and air braking of
 /// one train at a speed, m/s² (≥ 0).
@@ -18,30 +18,30 @@ pub struct PlannedBraking<'a> {
 
 impl PlannedBraking<'_> {
     /// Brakes only (no grade, no resistance), m/s².
-    pub fn brake_decel_mps2(&self, phys: &Physics, v_mps: f64) -> f64 {
-        -self.electric_share * phys.limits(self.mu, v_mps).u_min + (self.air_decel_mps2)(v_mps)
+    pub fn brake_decel_mps2(&self, ctx: &ControlContext, v_mps: f64) -> f64 {
+        -self.electric_share * ctx.limits(self.mu, v_mps).u_min + (self.air_decel_mps2)(v_mps)
     }
 }
 
 /// Offsets of the trains' heads behind the leader's, m (0 for the leader).
-pub fn formation_offsets(phys: &Physics) -> Vec<f64> {
-    let pl = &phys.scenario.platoon;
-    let gap = phys.desired_gap(phys.scenario.leader.cruise_speed_mps);
+pub fn formation_offsets(ctx: &ControlContext) -> Vec<f64> {
+    let pl = &ctx.scenario.platoon;
+    let gap = ctx.desired_gap(ctx.scenario.leader.cruise_speed_mps);
     (0..pl.trains).map(|j| j as f64 * gap).collect()
 }
 
 /// The profile the leader plans with, over the whole line: the line limit less the leader's
 /// margin at every train's position, lowered by the braking curves of the worst-placed train.
 pub fn formation_envelope(
-    phys: &Physics,
+    ctx: &ControlContext,
     braking: &PlannedBraking,
     offsets_m: &[f64],
 ) -> Result<SpeedEnvelope> {
-    let track = &phys.scenario.track;
+    let track = &ctx.scenario.track;
     let (start, end) = (track.start_m(), track.end_m());
-    let margin = phys.scenario.leader.speed_limit_margin_mps;
+    let margin = ctx.scenario.leader.speed_limit_margin_mps;
     // The gradient force needs the whole train on the track.
-    let first_head = (start + phys.scenario.train.length_m()).min(end);
+    let first_head = (start + ctx.scenario.train.length_m()).min(end);
     let clamp = |s: f64| s.clamp(first_head, end);
     let limit = |s: f64| -> Result<f64> {
         let mut v = f64::INFINITY;
@@ -50,12 +50,12 @@ pub fn formation_envelope(
         }
         Ok(v - margin)
     };
-    let resistance = &phys.scenario.train.resistance;
+    let resistance = &ctx.scenario.train.resistance;
     let decel = |s: f64, v: f64| -> Result<f64> {
-        let brakes = braking.brake_decel_mps2(phys, v) + resistance.deceleration(v.max(0.0));
+        let brakes = braking.brake_decel_mps2(ctx, v) + resistance.deceleration(v.max(0.0));
         let mut worst = f64::INFINITY;
         for off in offsets_m {
-            worst = worst.min(brakes - phys.grade_accel(clamp(s - off))?);
+            worst = worst.min(brakes - ctx.grade_accel(clamp(s - off))?);
         }
         Ok(worst)
     };
@@ -93,21 +93,21 @@ mod tests {
     fn a_train_on_the_profile_meets_the_limit_drop() {
         let sc = scenario_on(&[seg(0.0, -6.0, 80.0), seg(20_000.0, -6.0, 50.0)], 40_000.0);
         let design = ControlDesign::new(&sc, crate::adhesion::RailCondition::Dry).unwrap();
-        let phys = Physics::new(&sc, &design);
+        let ctx = ControlContext::new(&sc, &design);
         let air = |_: f64| 0.1;
         let braking = PlannedBraking {
             mu: design.mu0 * 0.8,
             electric_share: 0.5,
             air_decel_mps2: &air,
         };
-        let env = formation_envelope(&phys, &braking, &[0.0]).unwrap();
+        let env = formation_envelope(&ctx, &braking, &[0.0]).unwrap();
         let margin = sc.leader.speed_limit_margin_mps;
         let lo = kmh_to_mps(50.0) - margin;
         assert!((env.speed_at(20_000.0) - lo).abs() < 1e-9);
         // Net deceleration on the profile: brakes + resistance − grade (6 ‰ of g, per vehicle
         // equal on a constant grade).
         let b = |v: f64| {
-            braking.brake_decel_mps2(&phys, v) + sc.train.resistance.deceleration(v) - 6e-3 * G
+            braking.brake_decel_mps2(&ctx, v) + sc.train.resistance.deceleration(v) - 6e-3 * G
         };
         let (mut s, mut v) = (20_000.0, lo);
         let hi = kmh_to_mps(80.0) - margin;

@@ -75,7 +75,7 @@ impl PredictionModel {
 
     /// The speed channel's extra known term when the error is taken against a planned offset
     /// E (x_2 = Δv − Ė): h·Ė − Ë, m/s².
-    pub fn offset_affine(&self, offset: &crate::control::gap_plan::OffsetTerms) -> f64 {
+    pub fn offset_affine(&self, offset: &crate::control::leader::gap_plan::OffsetTerms) -> f64 {
         self.h * offset.rate_mps - offset.accel_mps2
     }
 

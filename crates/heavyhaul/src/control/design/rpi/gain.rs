@@ -1,7 +1,7 @@
 //! The ancillary gain K = [k_s, k_v] of u = ū + K(x − x̄): a discrete LQR on the prediction
 //! model (A, B) with the `[rpi_tube]` weights, or the scenario's explicit gain.
 
-use crate::control::dare::{eigen_moduli, lqr_gain, solve_dare};
+use crate::control::design::dare::{eigen_moduli, lqr_gain, solve_dare};
 use crate::error::Error;
 use crate::scenario::RpiTubeSettings;
 use crate::solver::algebra::{add_outer, diag, Mat2, Vec2};

@@ -2,11 +2,13 @@
 //! with the train's own solver object, and recover safely when the solve fails (the shifted
 //! previous plan, then the terminal controller, braking when the gap is short) — never a NaN.
 
-use super::follower::{Fallback, FollowerObservation, SolveRecord, SOFTENED_SLACK};
-use super::physics::Physics;
-use super::plan::NominalTrajectory;
-use super::tube::Tube;
-use super::{horizon, rpi_horizon};
+use crate::control::context::ControlContext;
+use crate::control::design::tube::Tube;
+use crate::control::follower::{program, rpi_program};
+use crate::control::follower::{
+    Fallback, FollowerObservation, FollowerOptions, SolveRecord, SOFTENED_SLACK,
+};
+use crate::control::leader::broadcast::NominalTrajectory;
 use crate::error::Result;
 use crate::solver::algebra::dot;
 use crate::solver::{new_solver, Backend, HorizonSolver, SolverSettings};
@@ -21,10 +23,8 @@ pub struct PredictiveEngine {
     /// The last plan actually followed (optimal or fallback), for shifting.
     last_plan: Option<NominalTrajectory>,
     last_solution: Option<HorizonSolution>,
-    pub record_timing: bool,
-    /// Keep every k-th program built (for benchmarks on real instances).
-    pub capture_every: Option<usize>,
-    pub captured: Vec<CapturedSolve>,
+    options: FollowerOptions,
+    captured: Vec<CapturedSolve>,
 }
 
 /// One step's decision of the engine.
@@ -36,26 +36,31 @@ pub struct EngineStep {
 }
 
 impl PredictiveEngine {
-    pub fn new(backend: Backend) -> Self {
+    /// An engine on `backend` with its timing and capture options, given once.
+    pub fn new(backend: Backend, options: FollowerOptions) -> Self {
         PredictiveEngine {
             solver: new_solver(backend, &SolverSettings::for_backend(backend)),
             last_plan: None,
             last_solution: None,
-            record_timing: true,
-            capture_every: None,
+            options,
             captured: Vec::new(),
         }
     }
 
+    /// The programs kept so far (see [`FollowerOptions::capture_every`]), handed over once.
+    pub fn take_captured(&mut self) -> Vec<CapturedSolve> {
+        std::mem::take(&mut self.captured)
+    }
+
     pub fn step(
         &mut self,
-        phys: &Physics,
+        ctx: &ControlContext,
         obs: &FollowerObservation,
         x0: Vec2,
         tube: &Tube,
     ) -> Result<EngineStep> {
-        let build = horizon::build(phys, obs, x0, tube)?;
-        Ok(self.solve(phys, obs, &build, x0))
+        let build = program::build(ctx, obs, x0, tube)?;
+        Ok(self.solve(ctx, obs, &build, x0))
     }
 
     /// Solves `first`; when its solution needs a softened constraint, also solves the program
@@ -64,14 +69,14 @@ impl PredictiveEngine {
     /// iterations of both.
     pub fn solve_or_repose(
         &mut self,
-        phys: &Physics,
+        ctx: &ControlContext,
         obs: &FollowerObservation,
-        first: &horizon::HorizonBuild,
+        first: &program::HorizonBuild,
         x0: Vec2,
-        second: impl FnOnce(&EngineStep) -> Result<horizon::HorizonBuild>,
+        second: impl FnOnce(&EngineStep) -> Result<program::HorizonBuild>,
     ) -> Result<EngineStep> {
         let before = (self.last_solution.clone(), self.last_plan.clone());
-        let one = self.solve(phys, obs, first, x0);
+        let one = self.solve(ctx, obs, first, x0);
         if one.fallback.is_some() || one.solve.max_slack <= SOFTENED_SLACK {
             return Ok(one);
         }
@@ -80,7 +85,7 @@ impl PredictiveEngine {
         };
         let after_one = (self.last_solution.take(), self.last_plan.take());
         (self.last_solution, self.last_plan) = before;
-        let two = self.solve(phys, obs, &again, x0);
+        let two = self.solve(ctx, obs, &again, x0);
         let time_s = one.solve.time_s + two.solve.time_s;
         let iterations = one.solve.iterations + two.solve.iterations;
         let mut best = if two.fallback.is_none() && two.solve.max_slack < one.solve.max_slack {
@@ -100,21 +105,21 @@ impl PredictiveEngine {
     /// or the measured state when x̄(0) is free). Nominal stage m is program stage m + prefix.
     pub fn solve(
         &mut self,
-        phys: &Physics,
+        ctx: &ControlContext,
         obs: &FollowerObservation,
-        build: &horizon::HorizonBuild,
+        build: &program::HorizonBuild,
         x0: Vec2,
     ) -> EngineStep {
         let p = &build.problem;
         let pre = build.prefix;
         let warm = self.last_solution.as_ref().map(|s| {
             let mut w = shift_solution(s, pre);
-            if pre == rpi_horizon::PREFIX {
-                rpi_horizon::reanchor_warm_start(&mut w, p);
+            if pre == rpi_program::PREFIX {
+                rpi_program::reanchor_warm_start(&mut w, p);
             }
             w
         });
-        if let Some(every) = self.capture_every {
+        if let Some(every) = self.options.capture_every {
             if every > 0 && obs.step.is_multiple_of(every) {
                 self.captured.push(CapturedSolve {
                     problem: p.clone(),
@@ -128,7 +133,7 @@ impl PredictiveEngine {
         } else {
             Some(self.solver.solve(p, warm.as_ref()))
         };
-        let time_s = if self.record_timing {
+        let time_s = if self.options.record_timing {
             t0.elapsed().as_secs_f64()
         } else {
             0.0
@@ -174,17 +179,17 @@ impl PredictiveEngine {
         }
         // Fallback.
         self.last_solution = None;
-        let d = phys.design;
+        let d = ctx.design;
         let a_f = d.terminal_matrix();
         let short_gap = obs.gap_m < obs.safety_spacing_m + BRAKE_GAP_MARGIN_M;
         let stale = self
             .last_plan
             .as_ref()
-            .filter(|t| obs.step - t.step < phys.horizon());
+            .filter(|t| obs.step - t.step < ctx.horizon());
         let (u0, trajectory, fallback) = if short_gap {
             (
                 build.input(0, p.u_lo[pre]),
-                rollout(phys, obs.step, x0, Some(p.u_lo[pre]), build),
+                rollout(ctx, obs.step, x0, Some(p.u_lo[pre]), build),
                 Fallback::Brake,
             )
         } else if let Some(prev) = stale {
@@ -198,7 +203,7 @@ impl PredictiveEngine {
             t.states[0] = x0;
             (u, t, Fallback::ShiftedPlan)
         } else {
-            let t = rollout(phys, obs.step, x0, None, build);
+            let t = rollout(ctx, obs.step, x0, None, build);
             (t.inputs[0], t, Fallback::TerminalController)
         };
         if fallback != Fallback::ShiftedPlan {
@@ -222,7 +227,7 @@ impl PredictiveEngine {
 
 /// The previous solution moved one step on, as a warm start; the `prefix` leading stages (the
 /// re-anchoring of a free x̄(0)) stay where they are (the RPI engine then re-anchors them:
-/// [`rpi_horizon::reanchor_warm_start`]).
+/// [`rpi_program::reanchor_warm_start`]).
 fn shift_solution(s: &HorizonSolution, prefix: usize) -> HorizonSolution {
     let mut t = s.clone();
     if t.u.len() > prefix + 1 {
@@ -241,13 +246,13 @@ fn shift_solution(s: &HorizonSolution, prefix: usize) -> HorizonSolution {
 /// The nominal trajectory of the terminal controller v = K_f·x (ū = u_hold + K_f·x, eq. 36),
 /// optionally with a fixed first deviation `first` (braking).
 fn rollout(
-    phys: &Physics,
+    ctx: &ControlContext,
     step: usize,
     x0: Vec2,
     first: Option<f64>,
-    build: &horizon::HorizonBuild,
+    build: &program::HorizonBuild,
 ) -> NominalTrajectory {
-    let d = phys.design;
+    let d = ctx.design;
     let p = &build.problem;
     let pre = build.prefix;
     let n = p.horizon - pre;

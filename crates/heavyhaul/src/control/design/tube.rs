@@ -6,7 +6,7 @@
 //! which accumulates s̃⁺ = s̃ + (Φ12 − k_tube·Γ12)·ṽ − Γ12·w, stays within n_p times the per-step
 //! bound over a window of n_p steps started from s̃ = 0 (= η·δ·n_p/(k_tube − h) for Euler).
 
-use super::model::PredictionModel;
+use crate::control::design::model::PredictionModel;
 use crate::error::Error;
 use serde::Serialize;
 

@@ -1,20 +1,22 @@
 //! The RPI Tube-MPC follower (SPEC §13; Mayne, Seron and Raković 2005): every step the program
 //! chooses the nominal x̄(0) within Z of the measured state together with the nominal inputs,
 //! under constraints tightened by Z and K·Z and the Gilbert–Tan terminal set about the formation
-//! (about an artificial reference when the formation's cannot be met: [`super::rpi::artificial`]);
+//! (about an artificial reference when the formation's cannot be met: [`crate::control::follower::artificial`]);
 //! the applied input is u = ū(0) + K·(x − x̄(0)) with the full-state gain K.
 //!
 //! The tube's promise: x(k+1) − x̄(1) ∈ Z, x̄(1) the nominal successor of the chosen x̄(0) under
 //! what was realised ([`successor`]; Z holds W_η ⊕ W_m). That one-step error is what the
 //! follower reports as its tube error ([`FollowerCommand::tube_gauge`] = its gauge in Z).
 
-use super::follower::{FollowerCommand, FollowerController, FollowerObservation, Realized};
-use super::horizon::TerminalCentre;
-use super::physics::Physics;
-use super::predictive::{EngineStep, PredictiveEngine};
-use super::rpi::successor::{self, Chosen};
-use super::tube::Tube;
-use super::{horizon, rpi_horizon};
+use crate::control::context::ControlContext;
+use crate::control::design::tube::Tube;
+use crate::control::follower::engine::{EngineStep, PredictiveEngine};
+use crate::control::follower::program::TerminalCentre;
+use crate::control::follower::successor::{self, Chosen};
+use crate::control::follower::{program, rpi_program, FollowerOptions};
+use crate::control::follower::{
+    FollowerCommand, FollowerController, FollowerObservation, Realized,
+};
 use crate::error::Result;
 use crate::solver::algebra::{dot, sub};
 use crate::solver::{Backend, Vec2};
@@ -30,19 +32,13 @@ pub struct RpiTubeMpc {
 
 impl RpiTubeMpc {
     /// `tube` is the box hull of Z the successor tightens with (the design's).
-    pub fn new(backend: Backend, tube: Tube) -> Self {
+    pub fn new(backend: Backend, tube: Tube, options: FollowerOptions) -> Self {
         RpiTubeMpc {
-            engine: PredictiveEngine::new(backend),
+            engine: PredictiveEngine::new(backend, options),
             tube,
             chosen: None,
             predicted: None,
         }
-    }
-    pub fn set_record_timing(&mut self, on: bool) {
-        self.engine.record_timing = on;
-    }
-    pub fn set_capture(&mut self, every: Option<usize>) {
-        self.engine.capture_every = every;
     }
 }
 
@@ -52,16 +48,20 @@ impl FollowerController for RpiTubeMpc {
     }
 
     fn take_captured(&mut self) -> Vec<crate::solver::CapturedSolve> {
-        std::mem::take(&mut self.engine.captured)
+        self.engine.take_captured()
     }
 
-    fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand> {
-        let rpi = phys.design.rpi()?;
+    fn command(
+        &mut self,
+        ctx: &ControlContext,
+        obs: &FollowerObservation,
+    ) -> Result<FollowerCommand> {
+        let rpi = ctx.design.rpi()?;
         self.tube = rpi.tube;
         let x = obs.state;
-        let pose = |centre| -> Result<horizon::HorizonBuild> {
-            let built = horizon::build_with(phys, obs, x, &rpi.tube, Some((rpi, centre)))?;
-            Ok(rpi_horizon::lift(built, x, rpi))
+        let pose = |centre| -> Result<program::HorizonBuild> {
+            let built = program::build_with(ctx, obs, x, &rpi.tube, Some((rpi, centre)))?;
+            Ok(rpi_program::lift(built, x, rpi))
         };
         // The formation's terminal set; posed again about the artificial reference from the
         // terminal state the exact penalty reached when it could not be met (the leader asking
@@ -71,7 +71,7 @@ impl FollowerController for RpiTubeMpc {
             let states = &one.trajectory.states;
             pose(TerminalCentre::Artificial(states[states.len() - 1]))
         };
-        let step = self.engine.solve_or_repose(phys, obs, &first, x, second)?;
+        let step = self.engine.solve_or_repose(ctx, obs, &first, x, second)?;
         let x_bar = step.trajectory.states[0];
         let u = step.u_nominal + dot(rpi.gain, sub(x, x_bar));
         // The tube error: the measured state against last step's one-step nominal.
@@ -96,9 +96,9 @@ impl FollowerController for RpiTubeMpc {
     }
 
     /// x̄(1|k): the chosen nominal moved on by what was realised ([`successor`]).
-    fn observe(&mut self, phys: &Physics, index: usize, r: &Realized) {
+    fn observe(&mut self, ctx: &ControlContext, index: usize, r: &Realized) {
         if let Some(c) = self.chosen {
-            self.predicted = Some(successor::realised_successor(phys, index, &c, r));
+            self.predicted = Some(successor::realised_successor(ctx, index, &c, r));
         }
     }
 }

@@ -2,9 +2,20 @@
 //! commands, and what it learns after the plant has moved. A new controller is one file that
 //! implements [`FollowerController`].
 
-use super::physics::Physics;
-use super::plan::{LeaderPlan, NominalTrajectory};
-use super::tube::Tube;
+pub mod adaptive;
+pub(crate) mod artificial;
+pub(crate) mod engine;
+pub(crate) mod mpc;
+pub(crate) mod pid;
+pub(crate) mod program;
+pub(crate) mod rpi_program;
+pub(crate) mod rpi_tube_mpc;
+pub(crate) mod successor;
+pub(crate) mod tube_mpc;
+
+use crate::control::context::ControlContext;
+use crate::control::design::tube::Tube;
+use crate::control::leader::broadcast::{LeaderPlan, NominalTrajectory};
 use crate::error::Result;
 use crate::solver::{SolveStatus, Vec2};
 use serde::{Deserialize, Serialize};
@@ -189,7 +200,7 @@ pub struct Realized {
     /// The follower's own gradient acceleration at the start of the step, m/s².
     pub grade_accel_mps2: f64,
     /// The follower's measured head positions at the start and end of the step, m: the path
-    /// along which a controller can integrate the gradient ([`Physics::grade_zoh`]).
+    /// along which a controller can integrate the gradient ([`ControlContext::grade_zoh`]).
     pub path_m: (f64, f64),
     /// The follower's air-brake deceleration over the step (included in `grade_accel_mps2`),
     /// m/s².
@@ -210,18 +221,22 @@ pub struct Realized {
 pub trait FollowerController: Send {
     /// The error tube this controller guarantees (zero for controllers without one).
     fn tube(&self) -> Tube;
-    fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand>;
+    fn command(
+        &mut self,
+        ctx: &ControlContext,
+        obs: &FollowerObservation,
+    ) -> Result<FollowerCommand>;
     /// The programs kept for benchmarking (see [`FollowerOptions::capture_every`]).
     fn take_captured(&mut self) -> Vec<crate::solver::CapturedSolve> {
         Vec::new()
     }
     /// Called after the plant step with what was realised.
-    fn observe(&mut self, _phys: &Physics, _index: usize, _realized: &Realized) {}
+    fn observe(&mut self, _phys: &ControlContext, _index: usize, _realized: &Realized) {}
     /// Asked to plan on the design of `condition` from the next step on (the adaptive design,
     /// issue 18); whether it switched. Controllers with one design ignore it.
     fn select_design(
         &mut self,
-        _phys: &Physics,
+        _phys: &ControlContext,
         _condition: crate::adhesion::RailCondition,
     ) -> bool {
         false

@@ -2,13 +2,13 @@
 //! its start, without disturbances. It gives the motion the gap planner replicates and, with an
 //! air brake, the air-brake cycles its policy chooses, as the platoon's position schedule.
 
-use super::air_policy::{AirPolicy, AirSituation};
-use super::air_schedule::AirSchedule;
-use super::envelope::SpeedEnvelope;
-use super::leader::LeaderController;
-use super::physics::Physics;
 use crate::brake::AirBrake;
+use crate::control::context::ControlContext;
+use crate::control::leader::air_policy::{AirPolicy, AirSituation};
+use crate::control::leader::air_schedule::AirSchedule;
+use crate::control::leader::LeaderController;
 use crate::error::{Error, Result};
+use crate::line::envelope::SpeedEnvelope;
 use crate::plant::TrainState;
 
 /// The leader's nominal motion, sampled every control step from t = 0.
@@ -57,13 +57,13 @@ pub struct NominalRun {
 
 /// The leader from `start` for `steps` (or to the line's end), with its air brake if it has one.
 pub fn nominal_run(
-    phys: &Physics,
+    ctx: &ControlContext,
     envelope: Option<&SpeedEnvelope>,
     start: TrainState,
     steps: usize,
 ) -> Result<NominalRun> {
-    let sc = phys.scenario;
-    let dt = phys.delta_s();
+    let sc = ctx.scenario;
+    let dt = ctx.delta_s();
     let controller = LeaderController { envelope };
     let end = sc.track.end_m() - 1.0;
     let mass = sc.train.mass_kg();
@@ -83,14 +83,14 @@ pub fn nominal_run(
         let time_s = k as f64 * dt;
         let air = match brake.as_mut() {
             Some(b) => {
-                let r = decide(phys, &controller, &mut policy, b, st, time_s)?;
+                let r = decide(ctx, &controller, &mut policy, b, st, time_s)?;
                 b.command(time_s, r)?;
                 schedule.push(st.position_m, b.reduction_pa());
                 -b.retarding_force_n(st.speed_mps) / mass
             }
             None => 0.0,
         };
-        let a = controller.first_accel(phys, st, &[], air)?;
+        let a = controller.first_accel(ctx, st, &[], air)?;
         let v = (st.speed_mps + a * dt).max(0.0);
         if v < 0.5 || st.position_m >= end {
             break;
@@ -114,7 +114,7 @@ pub fn nominal_run(
 
 /// The policy's reduction at a step of the nominal run.
 fn decide(
-    phys: &Physics,
+    ctx: &ControlContext,
     controller: &LeaderController,
     policy: &mut AirPolicy,
     brake: &AirBrake,
@@ -122,9 +122,9 @@ fn decide(
     time_s: f64,
 ) -> Result<f64> {
     let (s, v) = (st.position_m, st.speed_mps);
-    let ahead_m = (s + v * phys.scenario.leader.reaction_time_s).min(phys.scenario.track.end_m());
-    let (reference_mps, desired_now_mps2) = controller.desired(phys, s, v)?;
-    let (_, desired_ahead_mps2) = controller.desired(phys, ahead_m, v)?;
+    let ahead_m = (s + v * ctx.scenario.leader.reaction_time_s).min(ctx.scenario.track.end_m());
+    let (reference_mps, desired_now_mps2) = controller.desired(ctx, s, v)?;
+    let (_, desired_ahead_mps2) = controller.desired(ctx, ahead_m, v)?;
     let at = AirSituation {
         time_s,
         position_m: s,
@@ -134,5 +134,5 @@ fn decide(
         desired_ahead_mps2,
         ahead_m,
     };
-    policy.decide(phys, brake, &at)
+    policy.decide(ctx, brake, &at)
 }

@@ -4,19 +4,17 @@
 //! and the terminal set ([`terminal`]), and its centre when the formation is out of reach
 //! ([`artificial`]). [`RpiDesign`] bundles them for one rail condition.
 
-pub mod artificial;
 pub mod gain;
 pub mod mismatch;
 pub mod report;
 pub mod rpi_set;
-pub mod successor;
 pub mod terminal;
 pub mod tightening;
 pub mod zonotope;
 
-use super::dare::{eigen_moduli, lqr_gain, solve_dare};
-use super::model::PredictionModel;
-use super::tube::Tube;
+use crate::control::design::dare::{eigen_moduli, lqr_gain, solve_dare};
+use crate::control::design::model::PredictionModel;
+use crate::control::design::tube::Tube;
 use crate::error::Error;
 use crate::scenario::RpiTubeSettings;
 use crate::solver::algebra::{add_outer, mat_vec, Mat2, Vec2};

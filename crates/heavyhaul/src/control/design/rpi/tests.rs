@@ -2,7 +2,7 @@
 //! snowy rail.
 
 use super::*;
-use crate::control::rpi::mismatch::PlantMismatch;
+use crate::control::design::rpi::mismatch::PlantMismatch;
 use crate::scenario::Discretisation;
 use crate::solver::algebra::diag;
 use crate::train::Davis;

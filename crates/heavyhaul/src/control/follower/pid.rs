@@ -4,9 +4,9 @@
 //! output clamped to [−0.1, 0.1] m/s² and to the adhesion limits, with conditional integration
 //! against wind-up.
 
-use super::follower::{FollowerCommand, FollowerController, FollowerObservation};
-use super::physics::Physics;
-use super::tube::Tube;
+use crate::control::context::ControlContext;
+use crate::control::design::tube::Tube;
+use crate::control::follower::{FollowerCommand, FollowerController, FollowerObservation};
 use crate::error::Result;
 use crate::scenario::PidGains;
 
@@ -31,24 +31,28 @@ impl FollowerController for Pid {
         Tube::none(self.horizon)
     }
 
-    fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand> {
-        let dt = phys.delta_s();
-        let m = &phys.design.model;
+    fn command(
+        &mut self,
+        ctx: &ControlContext,
+        obs: &FollowerObservation,
+    ) -> Result<FollowerCommand> {
+        let dt = ctx.delta_s();
+        let m = &ctx.design.model;
         let air = obs.air_accel_mps2.first().copied().unwrap_or(0.0);
-        let p_i = phys.grade_accel(obs.position_m)? + air;
+        let p_i = ctx.grade_accel(obs.position_m)? + air;
         let (s1, v1, a1) = (
             obs.leader.position_m[0],
             obs.leader.speed_mps[0],
             obs.leader.accel_mps2[0],
         );
-        let offset = phys.offset_terms(obs.index, s1, v1, a1);
+        let offset = ctx.offset_terms(obs.index, s1, v1, a1);
         let feed_forward =
-            m.continuous_affine(obs.index, phys.scenario.platoon.time_headway_s, a1, v1, p_i)[1]
+            m.continuous_affine(obs.index, ctx.scenario.platoon.time_headway_s, a1, v1, p_i)[1]
                 + m.offset_affine(&offset);
         let (e, de) = (obs.state[0], obs.state[1]);
         let g = self.gains;
         let raw = feed_forward + g.kp * e + g.ki * (self.integral + e * dt) + g.kd * de;
-        let lim = phys.nominal_limits(obs.speed_mps);
+        let lim = ctx.nominal_limits(obs.speed_mps);
         let u = lim.saturate(raw);
         // Integrate unless saturated in the direction the error pushes.
         let saturated = (raw > lim.u_max && e > 0.0) || (raw < lim.u_min && e < 0.0);

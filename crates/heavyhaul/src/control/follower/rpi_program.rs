@@ -10,8 +10,8 @@
 //! x(k) (which Mayne et al. do not have). It leaves the tube's guarantee and recursive
 //! feasibility as they are (any x̄(0) in x(k) ⊕ (−Z) is admissible, the shifted one included).
 
-use super::horizon::HorizonBuild;
-use super::rpi::RpiDesign;
+use crate::control::design::rpi::RpiDesign;
+use crate::control::follower::program::HorizonBuild;
 use crate::solver::algebra::{dot, mat_vec, sub};
 use crate::solver::{HorizonProblem, HorizonSolution, StateConstraint, Vec2};
 

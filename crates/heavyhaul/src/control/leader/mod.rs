@@ -4,28 +4,24 @@
 //! its tightened input set. It re-plans from its measured state every step and broadcasts the
 //! plan; it is the same leader for every follower controller in a comparison.
 
-use super::envelope::SpeedEnvelope;
-use super::physics::Physics;
-use super::plan::LeaderPlan;
+pub(crate) mod air_policy;
+pub mod air_schedule;
+pub mod broadcast;
+pub mod gap_plan;
+pub(crate) mod gap_planner;
+pub(crate) mod lookahead;
+pub(crate) mod nominal_run;
+
+use crate::control::context::ControlContext;
+use crate::control::leader::broadcast::LeaderPlan;
 use crate::error::Result;
+use crate::line::envelope::SpeedEnvelope;
+use crate::line::AccelInterval;
 use crate::plant::TrainState;
-
-/// The interval of accelerations every listed train can produce, and whether it is empty.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AccelInterval {
-    pub lo: f64,
-    pub hi: f64,
-}
-
-impl AccelInterval {
-    pub fn is_empty(&self) -> bool {
-        self.lo > self.hi
-    }
-}
 
 /// Accelerations a with u = a − passive ∈ U(μ0, v) ⊖ margin for every (position, speed) given.
 pub fn common_accel_interval(
-    phys: &Physics,
+    ctx: &ControlContext,
     trains: &[(f64, f64)],
     margin: f64,
 ) -> Result<AccelInterval> {
@@ -34,8 +30,8 @@ pub fn common_accel_interval(
         hi: f64::INFINITY,
     };
     for &(s, v) in trains {
-        let lim = phys.nominal_limits(v).tightened(margin);
-        let passive = phys.passive_accel(s, v)?;
+        let lim = ctx.nominal_limits(v).tightened(margin);
+        let passive = ctx.passive_accel(s, v)?;
         iv.lo = iv.lo.max(lim.u_min + passive);
         iv.hi = iv.hi.min(lim.u_max + passive);
     }
@@ -63,8 +59,8 @@ const LIMIT_RECOVERY_S: f64 = 2.0;
 impl LeaderController<'_> {
     /// The desired speed and acceleration at (s, v): the cruise capped by the line limit over
     /// the next kilometre, or by the look-ahead profile (with its slope as feed-forward).
-    pub fn desired(&self, phys: &Physics, s: f64, v: f64) -> Result<(f64, f64)> {
-        let sc = phys.scenario;
+    pub fn desired(&self, ctx: &ControlContext, s: f64, v: f64) -> Result<(f64, f64)> {
+        let sc = ctx.scenario;
         let ls = &sc.leader;
         let v_ref = match self.envelope {
             Some(env) => {
@@ -90,10 +86,10 @@ impl LeaderController<'_> {
 
     /// The most acceleration the line limit allows at (s, v): back to the profile, halfway to
     /// the limit, within [`LIMIT_RECOVERY_S`] (unbounded without a profile).
-    fn limit_cap(&self, phys: &Physics, s: f64, v: f64) -> f64 {
+    fn limit_cap(&self, ctx: &ControlContext, s: f64, v: f64) -> f64 {
         match self.envelope {
             Some(env) => {
-                let ceiling = env.speed_at(s) + 0.5 * phys.scenario.leader.speed_limit_margin_mps;
+                let ceiling = env.speed_at(s) + 0.5 * ctx.scenario.leader.speed_limit_margin_mps;
                 (ceiling - v) / LIMIT_RECOVERY_S + v * env.slope_at(s).min(0.0)
             }
             None => f64::INFINITY,
@@ -105,14 +101,14 @@ impl LeaderController<'_> {
     /// own air brake's predicted acceleration per step (≤ 0; empty: none).
     pub fn plan(
         &self,
-        phys: &Physics,
+        ctx: &ControlContext,
         step: usize,
         leader: TrainState,
         others: &[(f64, f64)],
         air_accel_mps2: &[f64],
     ) -> Result<(LeaderPlan, LeaderStep)> {
-        let n = phys.horizon();
-        let dt = phys.delta_s();
+        let n = ctx.horizon();
+        let dt = ctx.delta_s();
         let mut plan = LeaderPlan {
             step,
             position_m: Vec::with_capacity(n + 1),
@@ -131,7 +127,7 @@ impl LeaderController<'_> {
             plan.speed_mps.push(v);
             let air = air_accel_mps2.get(m).copied().unwrap_or(0.0);
             let at = Stage { s, v, air };
-            let (a, u, flags) = self.stage(phys, leader, at, others, &mut trains)?;
+            let (a, u, flags) = self.stage(ctx, leader, at, others, &mut trains)?;
             if m == 0 {
                 info = flags;
             }
@@ -149,7 +145,7 @@ impl LeaderController<'_> {
     /// for the nominal run, which needs no horizon.
     pub fn first_accel(
         &self,
-        phys: &Physics,
+        ctx: &ControlContext,
         leader: TrainState,
         others: &[(f64, f64)],
         air_accel_mps2: f64,
@@ -160,7 +156,7 @@ impl LeaderController<'_> {
             air: air_accel_mps2,
         };
         let mut trains = Vec::with_capacity(others.len());
-        Ok(self.stage(phys, leader, at, others, &mut trains)?.0)
+        Ok(self.stage(ctx, leader, at, others, &mut trains)?.0)
     }
 
     /// One stage of the plan: (acceleration, input, what decided it). The desired acceleration
@@ -169,18 +165,18 @@ impl LeaderController<'_> {
     /// cap; then the leader's own untightened set.
     fn stage(
         &self,
-        phys: &Physics,
+        ctx: &ControlContext,
         leader: TrainState,
         at: Stage,
         others: &[(f64, f64)],
         trains: &mut Vec<(f64, f64)>,
     ) -> Result<(f64, f64, LeaderStep)> {
-        let ls = &phys.scenario.leader;
-        let margin = phys.design.tube.input_margin_mps2 + ls.follower_reserve_mps2;
+        let ls = &ctx.scenario.leader;
+        let margin = ctx.design.tube.input_margin_mps2 + ls.follower_reserve_mps2;
         let (s, v) = (at.s, at.v);
-        let (_, a_des) = self.desired(phys, s, v)?;
-        let own_passive = phys.passive_accel(s, v)? + at.air;
-        let own = phys.nominal_limits(v);
+        let (_, a_des) = self.desired(ctx, s, v)?;
+        let own_passive = ctx.passive_accel(s, v)? + at.air;
+        let own = ctx.nominal_limits(v);
         let own_iv = AccelInterval {
             lo: own.u_min + own_passive,
             hi: own.u_max + own_passive,
@@ -197,7 +193,7 @@ impl LeaderController<'_> {
             for &(sj, vj) in others {
                 trains.push((sj + shift, vj + (v - leader.speed_mps)));
             }
-            let all = common_accel_interval(phys, trains, margin)?;
+            let all = common_accel_interval(ctx, trains, margin)?;
             iv.lo = iv.lo.max(all.lo);
             iv.hi = iv.hi.min(all.hi);
         }
@@ -212,7 +208,7 @@ impl LeaderController<'_> {
         } else {
             a_des.clamp(iv.lo, iv.hi)
         };
-        let cap = self.limit_cap(phys, s, v).max(a_des);
+        let cap = self.limit_cap(ctx, s, v).max(a_des);
         flags.limit_priority = a > cap;
         let a = a.min(cap).clamp(own_iv.lo, own_iv.hi);
         Ok((a, a - own_passive, flags))

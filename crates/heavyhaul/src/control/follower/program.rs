@@ -12,12 +12,12 @@
 //! followers fall behind on every climb. In the deviation variable the program keeps exactly the
 //! [`HorizonProblem`] form: x⁺ = A x + B v + (D + B·u_hold), bounds shifted by u_hold.
 
-use super::follower::FollowerObservation;
-use super::physics::Physics;
-use super::rpi::artificial::centre_input;
-use super::rpi::terminal::admissible_count;
-use super::rpi::RpiDesign;
-use super::tube::Tube;
+use crate::control::context::ControlContext;
+use crate::control::design::rpi::terminal::admissible_count;
+use crate::control::design::rpi::RpiDesign;
+use crate::control::design::tube::Tube;
+use crate::control::follower::artificial::centre_input;
+use crate::control::follower::FollowerObservation;
 use crate::error::Result;
 use crate::solver::algebra::{add_scaled, dot};
 use crate::solver::{HorizonProblem, StateConstraint, Vec2};
@@ -29,7 +29,7 @@ pub struct HorizonBuild {
     /// u_hold per stage m = 0 ..= n (d^c_2: the input that holds Δv).
     pub hold_input: Vec<f64>,
     /// Leading stages before the nominal's stage 0 (2 when x̄(0) is free, see
-    /// [`super::rpi_horizon`]; 0 otherwise): nominal stage m is the program's stage m + prefix.
+    /// [`crate::control::follower::rpi_program`]; 0 otherwise): nominal stage m is the program's stage m + prefix.
     pub prefix: usize,
 }
 
@@ -43,12 +43,12 @@ impl HorizonBuild {
 /// Builds the program from the initial state `x0` (the nominal x̄ for Tube-MPC, the measured x
 /// for standard MPC); `tube` is the controller's own tube (zero for standard MPC).
 pub fn build(
-    phys: &Physics,
+    ctx: &ControlContext,
     obs: &FollowerObservation,
     x0: Vec2,
     tube: &Tube,
 ) -> Result<HorizonBuild> {
-    build_with(phys, obs, x0, tube, None)
+    build_with(ctx, obs, x0, tube, None)
 }
 
 /// Where the RPI program's terminal set is centred.
@@ -56,7 +56,7 @@ pub fn build(
 pub enum TerminalCentre {
     /// On the formation (x̄_n = 0), Mayne et al.'s set.
     Formation,
-    /// On the artificial reference starting at x_c ([`super::rpi::artificial`]), for when the
+    /// On the artificial reference starting at x_c ([`crate::control::follower::artificial`]), for when the
     /// formation's set cannot be met.
     Artificial(Vec2),
 }
@@ -66,7 +66,7 @@ pub enum TerminalCentre {
 /// (Gilbert–Tan set of its Riccati K_f, weight P), centred as asked.
 #[allow(clippy::needless_range_loop)]
 pub fn build_with(
-    phys: &Physics,
+    ctx: &ControlContext,
     obs: &FollowerObservation,
     x0: Vec2,
     tube: &Tube,
@@ -76,9 +76,9 @@ pub fn build_with(
         Some((d, c)) => (Some(d), c),
         None => (None, TerminalCentre::Formation),
     };
-    let sc = phys.scenario;
-    let d = phys.design;
-    let n = phys.horizon();
+    let sc = ctx.scenario;
+    let d = ctx.design;
+    let n = ctx.horizon();
     let pl = &sc.platoon;
     let i = obs.index;
     let lead = obs.leader;
@@ -102,18 +102,18 @@ pub fn build_with(
         let s1 = lead.position_m[m];
         let a1 = if m < n { lead.accel_mps2[m] } else { 0.0 };
         let d_i = k * (pl.time_headway_s * v1 + pl.standstill_spacing_m + pl.train_length_m);
-        let own = phys.offset_terms(i, s1, v1, a1);
-        let ahead = phys.offset_terms(i - 1, s1, v1, a1);
+        let own = ctx.offset_terms(i, s1, v1, a1);
+        let ahead = ctx.offset_terms(i - 1, s1, v1, a1);
         // Predicted head position and speed of this follower.
         let s_i = (s1 - d_i - own.offset_m - obs.state[0]).max(sc.track.start_m());
         let v_i = (v1 - obs.state[1] - own.rate_mps).max(0.0);
         // Its own known acceleration: the gradient and its air brake's predicted force.
         let air = obs.air_accel_mps2.get(m).copied().unwrap_or(0.0);
-        let p_i = phys.grade_accel(s_i.min(sc.track.end_m()))? + air;
+        let p_i = ctx.grade_accel(s_i.min(sc.track.end_m()))? + air;
         let mut dc = model.continuous_affine(i, pl.time_headway_s, a1, v1, p_i);
         dc[1] += model.offset_affine(&own);
         hold_input.push(dc[1]);
-        let lim = phys.nominal_limits(v_i).tightened(tube.input_margin_mps2);
+        let lim = ctx.nominal_limits(v_i).tightened(tube.input_margin_mps2);
         if m < n {
             let d_m = model.discrete_affine(dc);
             let hold = dc[1];
@@ -133,8 +133,8 @@ pub fn build_with(
         // Safety-spacing constraints on x_m against the predecessor's estimate (28)/(34).
         let r = reference[m];
         let base = pl.time_headway_s * v1 + pl.standstill_spacing_m - pl.safety_margin_m;
-        let u_min = phys.nominal_limits(v_i).u_min.min(-1e-6);
-        let v_lim = phys.speed_limit(s_i);
+        let u_min = ctx.nominal_limits(v_i).u_min.min(-1e-6);
+        let v_lim = ctx.speed_limit(s_i);
         let c = v_lim / u_min; // negative
         let tight_s = tube.spacing_bound_m + pred_s;
         let tight_v = tube.speed_bound_mps + pred_v;
@@ -278,8 +278,8 @@ fn rows_about(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::model::PredictionModel;
-    use crate::control::rpi::mismatch::PlantMismatch;
+    use crate::control::design::model::PredictionModel;
+    use crate::control::design::rpi::mismatch::PlantMismatch;
     use crate::scenario::{Discretisation, RpiTubeSettings};
     use crate::solver::algebra::{diag, mat_vec, sub};
     use crate::train::Davis;

@@ -2,13 +2,21 @@
 //! condition, the tube and the tightened input margin, the terminal weight and gain, and the
 //! stability conditions (35) evaluated numerically and reported rather than assumed.
 
-use super::dare::{eigen_moduli, lqr_gain, solve_dare, sym_eigenvalues};
-use super::model::PredictionModel;
-use super::rpi::mismatch::PlantMismatch;
-use super::rpi::RpiDesign;
-use super::tube::Tube;
+pub(crate) mod dare;
+pub mod design_set;
+pub(crate) mod model;
+pub mod rpi;
+pub mod tube;
+
+pub use design_set::DesignSet;
+
 use crate::adhesion::disturbance_bound::EtaProblem;
 use crate::adhesion::{eta, InputLimits, RailCondition};
+use crate::control::design::dare::{eigen_moduli, lqr_gain, solve_dare, sym_eigenvalues};
+use crate::control::design::model::PredictionModel;
+use crate::control::design::rpi::mismatch::PlantMismatch;
+use crate::control::design::rpi::RpiDesign;
+use crate::control::design::tube::Tube;
 use crate::error::Error;
 use crate::scenario::{Scenario, TerminalWeight};
 use crate::solver::algebra::{add_outer, congruence, diag, mat_t_vec, mat_vec, Mat2, Vec2};
@@ -336,7 +344,7 @@ fn rpi_lines(out: &mut String, designs: &[ControlDesign]) {
         "  rpi-tube-mpc (SPEC §13): full-state gain, tube Z = outer eps-approximation of the mRPI set"
     );
     for d in designs {
-        match super::rpi::report::RpiSummary::of(d) {
+        match crate::control::design::rpi::report::RpiSummary::of(d) {
             Some(r) => {
                 let _ = writeln!(out, "{}", r.line(d.condition.name()));
             }

@@ -2,10 +2,12 @@
 //! Tube-MPC, but no tube and no tightening; it restarts from the measured state every step and
 //! applies its first input directly.
 
-use super::follower::{FollowerCommand, FollowerController, FollowerObservation};
-use super::physics::Physics;
-use super::predictive::PredictiveEngine;
-use super::tube::Tube;
+use crate::control::context::ControlContext;
+use crate::control::design::tube::Tube;
+use crate::control::follower::engine::PredictiveEngine;
+use crate::control::follower::{
+    FollowerCommand, FollowerController, FollowerObservation, FollowerOptions,
+};
 use crate::error::Result;
 use crate::solver::Backend;
 
@@ -15,17 +17,11 @@ pub struct StandardMpc {
 }
 
 impl StandardMpc {
-    pub fn new(backend: Backend, horizon: usize) -> Self {
+    pub fn new(backend: Backend, horizon: usize, options: FollowerOptions) -> Self {
         StandardMpc {
-            engine: PredictiveEngine::new(backend),
+            engine: PredictiveEngine::new(backend, options),
             horizon,
         }
-    }
-    pub fn set_record_timing(&mut self, on: bool) {
-        self.engine.record_timing = on;
-    }
-    pub fn set_capture(&mut self, every: Option<usize>) {
-        self.engine.capture_every = every;
     }
 }
 
@@ -35,13 +31,17 @@ impl FollowerController for StandardMpc {
     }
 
     fn take_captured(&mut self) -> Vec<crate::solver::CapturedSolve> {
-        std::mem::take(&mut self.engine.captured)
+        self.engine.take_captured()
     }
 
-    fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand> {
+    fn command(
+        &mut self,
+        ctx: &ControlContext,
+        obs: &FollowerObservation,
+    ) -> Result<FollowerCommand> {
         let step = self
             .engine
-            .step(phys, obs, obs.state, &Tube::none(self.horizon))?;
+            .step(ctx, obs, obs.state, &Tube::none(self.horizon))?;
         Ok(FollowerCommand {
             u_commanded: step.u_nominal,
             u_nominal: step.u_nominal,

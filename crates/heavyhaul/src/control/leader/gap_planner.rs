@@ -9,9 +9,9 @@
 //! come within a margin of the safety spacing (25), that pair's spacing is opened by the deficit
 //! along a ramp that starts before the stretch and closes after it.
 
-use super::gap_plan::{GapPlan, OffsetTable, Opening};
-use super::nominal_run::LeaderMotion;
-use super::physics::Physics;
+use crate::control::context::ControlContext;
+use crate::control::leader::gap_plan::{GapPlan, OffsetTable, Opening};
+use crate::control::leader::nominal_run::LeaderMotion;
 use crate::error::{Error, Result};
 
 /// Passes over the deficits at most.
@@ -34,14 +34,14 @@ pub struct GapPlanner {
 
 impl GapPlanner {
     /// The plan for the leader's nominal `motion`.
-    pub fn plan(&self, phys: &Physics, motion: &LeaderMotion) -> Result<GapPlan> {
-        let tau = self.headway_s(phys, motion.speed_mps[0])?;
+    pub fn plan(&self, ctx: &ControlContext, motion: &LeaderMotion) -> Result<GapPlan> {
+        let tau = self.headway_s(ctx, motion.speed_mps[0])?;
         let mut plan = GapPlan {
-            table: Some(replica_table(phys, motion, tau)),
+            table: Some(replica_table(ctx, motion, tau)),
             openings: Vec::new(),
         };
         for _ in 0..MAX_PASSES {
-            let added = self.openings(phys, motion, tau, &plan);
+            let added = self.openings(ctx, motion, tau, &plan);
             if added.is_empty() {
                 break;
             }
@@ -51,20 +51,26 @@ impl GapPlanner {
     }
 
     /// τ: the time the rigid formation's spacing takes at the initial speed.
-    fn headway_s(&self, phys: &Physics, v0: f64) -> Result<f64> {
+    fn headway_s(&self, ctx: &ControlContext, v0: f64) -> Result<f64> {
         if v0 < 1.0 {
             return Err(Error::Other(format!(
                 "gap planning needs a moving platoon: initial speed {v0:.2} m/s"
             )));
         }
-        Ok(phys.desired_gap(v0) / v0)
+        Ok(ctx.desired_gap(v0) / v0)
     }
 
     /// New openings where the replica's gaps (with the openings so far) come short.
-    fn openings(&self, phys: &Physics, m: &LeaderMotion, tau: f64, plan: &GapPlan) -> Vec<Opening> {
-        let trains = phys.scenario.platoon.trains;
-        let length = phys.scenario.train.length_m();
-        let v = phys.scenario.leader.cruise_speed_mps;
+    fn openings(
+        &self,
+        ctx: &ControlContext,
+        m: &LeaderMotion,
+        tau: f64,
+        plan: &GapPlan,
+    ) -> Vec<Opening> {
+        let trains = ctx.scenario.platoon.trains;
+        let length = ctx.scenario.train.length_m();
+        let v = ctx.scenario.leader.cruise_speed_mps;
         let mut added = Vec::new();
         for i in 2..=trains {
             let deficit: Vec<f64> = (0..m.position_m.len())
@@ -75,7 +81,7 @@ impl GapPlanner {
                     let extra = plan.openings.iter().filter(|o| o.train == i);
                     let opened: f64 = extra.map(|o| o.value_at(m.position_m[k])).sum();
                     let gap = sp - so - length + opened;
-                    phys.safety_spacing(vp, vo) + self.margin_m - gap
+                    ctx.safety_spacing(vp, vo) + self.margin_m - gap
                 })
                 .collect();
             for (a, b, height) in short_stretches(&deficit) {
@@ -104,8 +110,8 @@ impl GapPlanner {
 
 /// E_i(s) = s − s_1(t(s) − τ_i) − (i − 1)·(t_d·v_1 + S_d + L) on a grid of leader positions,
 /// smoothed, with its derivatives by central differences.
-fn replica_table(phys: &Physics, m: &LeaderMotion, tau: f64) -> OffsetTable {
-    let trains = phys.scenario.platoon.trains;
+fn replica_table(ctx: &ControlContext, m: &LeaderMotion, tau: f64) -> OffsetTable {
+    let trains = ctx.scenario.platoon.trains;
     let start = m.position_m[0];
     let end = *m.position_m.last().expect("two samples");
     let n = ((end - start) / TABLE_STEP_M).floor() as usize + 1;
@@ -117,7 +123,7 @@ fn replica_table(phys: &Physics, m: &LeaderMotion, tau: f64) -> OffsetTable {
                 let t = m.time_at(s);
                 let (_, v1) = m.at(t);
                 let (behind, _) = m.at(t - j as f64 * tau);
-                s - behind - j as f64 * phys.desired_gap(v1)
+                s - behind - j as f64 * ctx.desired_gap(v1)
             })
             .collect();
         *row = differentiate(&smooth(&raw), TABLE_STEP_M);
@@ -209,15 +215,15 @@ mod tests {
         let sc = crate::scenario::load("../../scenarios/paper.toml".as_ref()).unwrap();
         let design =
             crate::control::ControlDesign::new(&sc, crate::adhesion::RailCondition::Dry).unwrap();
-        let phys = Physics::new(&sc, &design);
+        let ctx = ControlContext::new(&sc, &design);
         let v = 19.0;
         let m = LeaderMotion {
             dt: 0.5,
             position_m: (0..2000).map(|k| 5000.0 + v * 0.5 * k as f64).collect(),
             speed_mps: vec![v; 2000],
         };
-        let tau = phys.desired_gap(v) / v;
-        let t = replica_table(&phys, &m, tau);
+        let tau = ctx.desired_gap(v) / v;
+        let t = replica_table(&ctx, &m, tau);
         for row in &t.values[1..] {
             assert!(row.iter().all(|e| e[0].abs() < 1e-6 && e[1].abs() < 1e-9));
         }

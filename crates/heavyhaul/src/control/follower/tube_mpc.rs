@@ -3,10 +3,12 @@
 //! solved from it under the tightened sets (33)–(34); the applied input adds the ancillary
 //! feedback u = ū + K_tube·(x − x̄) (31), K_tube = [0, k_tube].
 
-use super::follower::{FollowerCommand, FollowerController, FollowerObservation, Realized};
-use super::physics::Physics;
-use super::predictive::PredictiveEngine;
-use super::tube::Tube;
+use crate::control::context::ControlContext;
+use crate::control::design::tube::Tube;
+use crate::control::follower::engine::PredictiveEngine;
+use crate::control::follower::{
+    FollowerCommand, FollowerController, FollowerObservation, FollowerOptions, Realized,
+};
 use crate::error::Result;
 use crate::solver::Backend;
 use crate::solver::Vec2;
@@ -21,19 +23,13 @@ pub struct TubeMpc {
 }
 
 impl TubeMpc {
-    pub fn new(backend: Backend, tube: Tube) -> Self {
+    pub fn new(backend: Backend, tube: Tube, options: FollowerOptions) -> Self {
         TubeMpc {
-            engine: PredictiveEngine::new(backend),
+            engine: PredictiveEngine::new(backend, options),
             tube,
             nominal: None,
             last_nominal_input: 0.0,
         }
-    }
-    pub fn set_record_timing(&mut self, on: bool) {
-        self.engine.record_timing = on;
-    }
-    pub fn set_capture(&mut self, every: Option<usize>) {
-        self.engine.capture_every = every;
     }
 }
 
@@ -43,12 +39,16 @@ impl FollowerController for TubeMpc {
     }
 
     fn take_captured(&mut self) -> Vec<crate::solver::CapturedSolve> {
-        std::mem::take(&mut self.engine.captured)
+        self.engine.take_captured()
     }
 
-    fn command(&mut self, phys: &Physics, obs: &FollowerObservation) -> Result<FollowerCommand> {
+    fn command(
+        &mut self,
+        ctx: &ControlContext,
+        obs: &FollowerObservation,
+    ) -> Result<FollowerCommand> {
         let x_bar = *self.nominal.get_or_insert(obs.state);
-        let step = self.engine.step(phys, obs, x_bar, &self.tube)?;
+        let step = self.engine.step(ctx, obs, x_bar, &self.tube)?;
         let v_err = obs.state[1] - x_bar[1];
         let u = step.u_nominal + self.tube.k_tube * v_err;
         self.last_nominal_input = step.u_nominal;
@@ -65,12 +65,12 @@ impl FollowerController for TubeMpc {
 
     /// x̄(k+1) = A x̄(k) + B ū(k) + D_i(k), with D_i from the leader's realised motion
     /// (communicated) and the follower's gradient at its own position (track map).
-    fn observe(&mut self, phys: &Physics, index: usize, r: &Realized) {
+    fn observe(&mut self, ctx: &ControlContext, index: usize, r: &Realized) {
         if let Some(x) = self.nominal {
-            let m = &phys.design.model;
+            let m = &ctx.design.model;
             let mut dc = m.continuous_affine(
                 index,
-                phys.scenario.platoon.time_headway_s,
+                ctx.scenario.platoon.time_headway_s,
                 r.leader_accel_mps2,
                 r.leader_speed_mps,
                 r.grade_accel_mps2,

@@ -6,8 +6,8 @@
 //! over-brakes and the stretch ahead can be held electrically through a recharge, or when the
 //! speed has fallen a band below the profile (the cycle: release, recharge, apply again).
 
-use super::physics::Physics;
 use crate::brake::{AirBrake, REDUCTION_STEP_PA};
+use crate::control::context::ControlContext;
 use crate::error::Result;
 
 /// Share of the electric brake's capacity beyond which the air brake is applied.
@@ -46,14 +46,19 @@ pub struct AirSituation {
 
 impl AirPolicy {
     /// The reduction to command, Pa (0: release), given the brake's state.
-    pub fn decide(&mut self, phys: &Physics, brake: &AirBrake, at: &AirSituation) -> Result<f64> {
+    pub fn decide(
+        &mut self,
+        ctx: &ControlContext,
+        brake: &AirBrake,
+        at: &AirSituation,
+    ) -> Result<f64> {
         let s = brake.settings();
-        let mass = phys.scenario.train.mass_kg();
+        let mass = ctx.scenario.train.mass_kg();
         let v = at.speed_mps;
         let air_now = brake.retarding_force_n(v) / mass;
-        let lim = phys.nominal_limits(v);
-        let demand_now = at.desired_now_mps2 - phys.passive_accel(at.position_m, v)? + air_now;
-        let demand_ahead = at.desired_ahead_mps2 - phys.passive_accel(at.ahead_m, v)? + air_now;
+        let lim = ctx.nominal_limits(v);
+        let demand_now = at.desired_now_mps2 - ctx.passive_accel(at.position_m, v)? + air_now;
+        let demand_ahead = at.desired_ahead_mps2 - ctx.passive_accel(at.ahead_m, v)? + air_now;
         let worst = demand_now.min(demand_ahead);
         let held = brake.reduction_pa();
         if held == 0.0 {
@@ -63,12 +68,12 @@ impl AirPolicy {
             }
             self.since_s = at.time_s;
             let missing = KEEP_SHARE * lim.u_min - worst + air_now;
-            return Ok(self.sized(phys, brake, missing.max(0.0), v));
+            return Ok(self.sized(ctx, brake, missing.max(0.0), v));
         }
         let held_for = at.time_s - self.since_s;
         let over_braking = demand_now > RELEASE_SHARE * lim.u_max;
         let too_slow = v < at.reference_mps - RELEASE_BAND_MPS;
-        if held_for >= MIN_HOLD_S && (too_slow || over_braking && self.holds_ahead(phys, at)?) {
+        if held_for >= MIN_HOLD_S && (too_slow || over_braking && self.holds_ahead(ctx, at)?) {
             return Ok(0.0);
         }
         if held_for >= DEEPEN_EVERY_S && worst < APPLY_SHARE * lim.u_min {
@@ -79,23 +84,23 @@ impl AirPolicy {
     }
 
     /// The lightest admissible reduction whose steady deceleration covers `missing_mps2`.
-    fn sized(&self, phys: &Physics, brake: &AirBrake, missing_mps2: f64, v: f64) -> f64 {
+    fn sized(&self, ctx: &ControlContext, brake: &AirBrake, missing_mps2: f64, v: f64) -> f64 {
         let s = brake.settings();
-        let (wagons, mass) = (brake.wagon_count(), phys.scenario.train.mass_kg());
+        let (wagons, mass) = (brake.wagon_count(), ctx.scenario.train.mass_kg());
         s.reduction_covering(missing_mps2, s.min_reduction_pa, v, wagons, mass)
     }
 
     /// The electric brake alone (at the apply share) holds the speed over the stretch the
     /// train covers during a release and a recharge.
-    fn holds_ahead(&self, phys: &Physics, at: &AirSituation) -> Result<bool> {
-        let brake_time = phys.scenario.air_brake.recharge_time_s
-            + 2.0 * phys.scenario.air_brake.release_time_constant_s;
+    fn holds_ahead(&self, ctx: &ControlContext, at: &AirSituation) -> Result<bool> {
+        let brake_time = ctx.scenario.air_brake.recharge_time_s
+            + 2.0 * ctx.scenario.air_brake.release_time_constant_s;
         let v = at.speed_mps;
-        let reach = (at.position_m + v * brake_time).min(phys.scenario.track.end_m());
-        let lim = phys.nominal_limits(v);
+        let reach = (at.position_m + v * brake_time).min(ctx.scenario.track.end_m());
+        let lim = ctx.nominal_limits(v);
         let mut s = at.position_m;
         while s <= reach {
-            if phys.passive_accel(s, v)? > -APPLY_SHARE * lim.u_min {
+            if ctx.passive_accel(s, v)? > -APPLY_SHARE * lim.u_min {
                 return Ok(false);
             }
             s += 100.0;
