@@ -126,8 +126,29 @@ pub enum Error {
     Csv(#[from] csv::Error),
     #[error("cannot write JSON: {0}")]
     Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    Plant(#[from] PlantError),
     #[error("{0}")]
     Other(String),
+}
+
+/// A plant that could not advance: its inputs or its integrator left the finite numbers.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlantError {
+    #[error(
+        "{plant} step with non-finite input: force {force_n} N, extra {extra_mps2} m/s², period {period_s} s"
+    )]
+    NonFiniteInput {
+        /// Which plant: `rigid` or `multi-mass`.
+        plant: &'static str,
+        force_n: f64,
+        extra_mps2: f64,
+        period_s: f64,
+    },
+    #[error("multi-mass plant: non-finite Newton step")]
+    NonFiniteNewtonStep,
+    #[error("multi-mass plant: Newton did not converge in a sub-step of {substep_s:.2e} s")]
+    NewtonDidNotConverge { substep_s: f64 },
 }
 
 impl From<InputError> for Error {

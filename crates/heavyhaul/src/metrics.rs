@@ -9,6 +9,7 @@ use crate::control::ControllerKind;
 use crate::sim::adaptation::TrainAdaptation;
 use crate::sim::record::Row;
 use crate::sim::{RunCounters, RunResult};
+use crate::solver::SolveStatus;
 use serde::Serialize;
 
 #[derive(Debug, Clone, Copy, Serialize, PartialEq, Default)]
@@ -347,7 +348,7 @@ fn follower_metrics(
         leader_referenced: follower_tracking_errors(s, j),
         solve_time_s: MinMaxMean::of(&solve),
         safety_violations: rows().filter(|r| r.safety_violation).count(),
-        solver_fallbacks: rows().filter(|r| !r.fallback.is_empty()).count(),
+        solver_fallbacks: rows().filter(|r| r.fallback.is_some()).count(),
     }
 }
 
@@ -355,7 +356,7 @@ fn follower_metrics(
 fn follower_solve_times<'a>(s: &'a Samples, j: usize) -> impl Iterator<Item = f64> + 'a {
     (0..s.steps)
         .map(move |k| s.at(k, j))
-        .filter(|r| !r.solver_status.is_empty())
+        .filter(|r| r.solver_status.is_some())
         .map(|r| r.solve_time_s)
 }
 
@@ -445,13 +446,13 @@ fn solve_times(s: &Samples) -> SolveTimes {
         .flat_map(|j| follower_solve_times(s, j))
         .collect();
     let group: Vec<f64> = (0..s.steps)
-        .filter(|&k| (1..s.trains).any(|j| !s.at(k, j).solver_status.is_empty()))
+        .filter(|&k| (1..s.trains).any(|j| s.at(k, j).solver_status.is_some()))
         .map(|k| (1..s.trains).map(|j| s.at(k, j).solve_time_s).sum())
         .collect();
     let iters: Vec<f64> = s
         .rows
         .iter()
-        .filter(|r| !r.solver_status.is_empty())
+        .filter(|r| r.solver_status.is_some())
         .map(|r| r.solve_iterations as f64)
         .collect();
     SolveTimes {
@@ -488,11 +489,10 @@ impl EventCounts {
             safety_violations: count(|r| r.safety_violation),
             speed_limit_violations: count(|r| r.speed_limit_violation),
             actuator_violations: count(|r| r.actuator_violation),
-            solver_fallbacks: count(|r| !r.fallback.is_empty()),
+            solver_fallbacks: count(|r| r.fallback.is_some()),
             solver_failures: count(|r| {
-                !r.solver_status.is_empty()
-                    && r.solver_status != "solved"
-                    && r.solver_status != "almost_solved"
+                r.solver_status
+                    .is_some_and(|s| !matches!(s, SolveStatus::Solved | SolveStatus::AlmostSolved))
             }),
             softened_constraint_steps: count(softened),
             artificial_reference_steps: count(|r| r.artificial_reference),

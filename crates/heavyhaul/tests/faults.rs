@@ -74,8 +74,7 @@ fn solver_failures_at_chosen_steps() {
     let kinds: std::collections::BTreeSet<&str> = r
         .rows
         .iter()
-        .map(|x| x.fallback.as_str())
-        .filter(|f| !f.is_empty())
+        .filter_map(|x| x.fallback.map(|f| f.name()))
         .collect();
     assert!(
         kinds.contains("shifted_plan") && kinds.contains("terminal_controller"),

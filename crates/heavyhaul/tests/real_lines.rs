@@ -61,7 +61,7 @@ fn the_heavy_haul_line_is_run_safely_by_the_predictive_controllers() {
         ] {
             let r = run_one(&s, controller, condition);
             assert_eq!(violations(&r), (0, 0), "{controller} {condition}");
-            let fallbacks = r.rows.iter().filter(|w| !w.fallback.is_empty()).count();
+            let fallbacks = r.rows.iter().filter(|w| w.fallback.is_some()).count();
             assert_eq!(fallbacks, 0, "{controller} {condition}");
             assert!(
                 r.counters.air_brake_applications >= s.platoon.trains as u64,
@@ -143,7 +143,7 @@ fn other_lines_within_ten_permille_are_run_safely() {
         .collect();
     for (name, controller, condition, r) in results {
         assert_eq!(violations(&r), (0, 0), "{name}: {controller} {condition}");
-        let fallbacks = r.rows.iter().filter(|w| !w.fallback.is_empty()).count();
+        let fallbacks = r.rows.iter().filter(|w| w.fallback.is_some()).count();
         assert_eq!(fallbacks, 0, "{name}: {controller} {condition}");
         if name.ends_with("from km 14")
             && condition == RailCondition::Wet

@@ -98,7 +98,7 @@ fn rpi_programs_stay_feasible_after_the_transient() {
                 .filter(|row| row.train > 1 && row.time_s >= start)
             {
                 assert!(
-                    row.fallback.is_empty(),
+                    row.fallback.is_none(),
                     "{cond} seed {seed} t {}",
                     row.time_s
                 );

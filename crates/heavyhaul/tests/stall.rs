@@ -2,6 +2,7 @@
 //! as an event, with every command inside its input set and every number finite.
 
 use heavyhaul::control::ControllerKind;
+use heavyhaul::sim::events::EventDetail;
 use heavyhaul::sim::{run, EventKind, Overrides};
 use heavyhaul::track::{Segment, TrackProfile};
 use heavyhaul::{Scenario, ScenarioConfig};
@@ -36,9 +37,19 @@ fn a_train_that_stops_on_a_climb_is_an_event_and_its_commands_stay_in_their_sets
             .iter()
             .find(|e| e.kind == EventKind::StallStart && e.train == 1)
             .unwrap_or_else(|| panic!("{controller}: the leader's stall is not logged"));
-        assert!(stall.detail.contains("60.0 ‰"), "{}", stall.detail);
+        let EventDetail::Stall(at) = stall.detail else {
+            panic!("{controller}: a stall without its data: {:?}", stall.detail);
+        };
+        assert_eq!(at.gradient_permille, 60.0, "{}", stall.detail);
+        // Its traction cannot hold it: it stalled, it was not braked to a stop.
+        assert!(!at.braked_to_stop(), "{}", stall.detail);
+        assert!(
+            stall.detail.to_string().contains("60.0 ‰"),
+            "{}",
+            stall.detail
+        );
         // The head stops within the climb: the train (686 m) runs onto it with its momentum.
-        let km: f64 = stall.detail["stopped at km ".len()..][..4].parse().unwrap();
+        let km = at.position_m / 1000.0;
         assert!((3.5..4.6).contains(&km), "stopped at km {km}");
         assert!(r.counters.stalled_steps > 0);
         for row in &r.rows {

@@ -220,7 +220,7 @@ fn figure(study: &AdhesionStudy, s: &Scenario) -> Figure {
                 Series::line("μ̂ (estimate)", train_series(r, 2, |x| x.mu_estimate)).color(3),
             );
         for i in 1..=last {
-            let pts = train_series(r, i, |x| design_mu0(s, &x.design));
+            let pts = train_series(r, i, |x| design_mu0(s, x.design));
             p3 = p3.with_series(Series::line(format!("train {i}"), pts).color(i - 1));
         }
         p2 = shade_zones(p2, r, s);
@@ -244,10 +244,8 @@ fn train_series(
         .collect()
 }
 
-fn design_mu0(s: &Scenario, design: &str) -> f64 {
-    design
-        .parse::<heavyhaul::RailCondition>()
-        .map_or(f64::NAN, |c| s.adhesion.mu0(c))
+fn design_mu0(s: &Scenario, design: Option<heavyhaul::RailCondition>) -> f64 {
+    design.map_or(f64::NAN, |c| s.adhesion.mu0(c))
 }
 
 /// Shades the times train 2's locomotive is in a zone.

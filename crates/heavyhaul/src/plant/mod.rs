@@ -12,7 +12,7 @@
 pub mod multi_mass;
 
 use crate::brake::{AirBrake, ShoeFriction};
-use crate::error::{Error, Result};
+use crate::error::{PlantError, Result};
 use crate::solver::algebra::{add_scaled, Vec2};
 use crate::track::TrackProfile;
 use crate::train::Train;
@@ -41,17 +41,21 @@ where
 }
 
 /// A plant step's sub-steps: their count and length for `period_s` cut into steps of at most
-/// `substep_s`, after checking the step's input (`what` names the plant in the error).
+/// `substep_s`, after checking the step's input (`plant` names the plant in the error).
 pub(crate) fn substeps(
-    what: &str,
+    plant: &'static str,
     (force_n, extra_mps2): (f64, f64),
     period_s: f64,
     substep_s: f64,
 ) -> Result<(usize, f64)> {
     if !(force_n.is_finite() && extra_mps2.is_finite() && period_s > 0.0) {
-        return Err(Error::Other(format!(
-            "{what} step with non-finite input: force {force_n} N, extra {extra_mps2} m/s², period {period_s} s"
-        )));
+        return Err(PlantError::NonFiniteInput {
+            plant,
+            force_n,
+            extra_mps2,
+            period_s,
+        }
+        .into());
     }
     let n = (period_s / substep_s).ceil().max(1.0) as usize;
     Ok((n, period_s / n as f64))

@@ -1,7 +1,10 @@
 //! What the closed loop logs besides the rows: faults, fallbacks and mode changes, written as
 //! `events.csv`. Kinds are an enum; their names are the strings of the file.
 
-use serde::Serialize;
+use crate::adhesion::RailCondition;
+use crate::control::follower::Fallback;
+use crate::solver::SolveStatus;
+use serde::{Serialize, Serializer};
 use std::fmt;
 
 /// What happened.
@@ -99,7 +102,208 @@ pub struct Event {
     pub step: usize,
     pub train: usize,
     pub kind: EventKind,
-    pub detail: String,
+    /// What the event carries; `events.csv` writes its sentence.
+    pub detail: EventDetail,
+}
+
+/// The data of an event. Its `Display` (and its serialisation) is the sentence of `events.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EventDetail {
+    /// No acceleration fits every train of the platoon.
+    StringInfeasible,
+    /// The line limit overrides the string-feasibility rule.
+    LimitPriority,
+    /// Some train's actual adhesion is below `min_factor`·μ0.
+    LowAdhesion {
+        min_factor: f64,
+    },
+    /// The safety filter overrides the controller, for `cause`, with or without the air brake.
+    SafetyOverride {
+        cause: OverrideCause,
+        with_air_brake: bool,
+    },
+    /// A train stopped on the line, and why.
+    Stall(Stall),
+    /// A stalled train moves again.
+    MovingAgain,
+    /// An air-brake application of `reduction_kpa`, reduced to `recharge_fraction` of it when
+    /// the reservoirs had not recharged (1: not reduced).
+    AirBrakeApplied {
+        reduction_kpa: f64,
+        recharge_fraction: f64,
+    },
+    AirBrakeDeepened {
+        reduction_kpa: f64,
+    },
+    AirBrakeReleased,
+    AirBrakeRefused {
+        reduction_kpa: f64,
+        recharged_in_s: f64,
+    },
+    /// The last message from the predecessor is `age_steps` old (safe mode after `limit_steps`).
+    MessageAge {
+        age_steps: usize,
+        limit_steps: usize,
+    },
+    /// A solve ended with `status` (none: skipped) and the follower used `fallback`.
+    SolverFallback {
+        status: Option<SolveStatus>,
+        injected: bool,
+        fallback: Fallback,
+    },
+    /// The gap fell below the safety spacing.
+    SafetyViolation {
+        gap_m: f64,
+        safety_spacing_m: f64,
+    },
+    /// The follower now plans on the design of `condition`.
+    DesignSwitch {
+        condition: RailCondition,
+    },
+}
+
+/// What made the safety filter override a controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OverrideCause {
+    SafetySpacing,
+    LineLimit,
+    SafetySpacingAhead,
+}
+
+/// Where a train stopped and the forces that stopped it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stall {
+    pub position_m: f64,
+    pub gradient_permille: f64,
+    /// The most traction the train had, N, and whether adhesion (not the characteristic) bound
+    /// it at the adhesion coefficient `mu`.
+    pub traction_n: f64,
+    pub adhesion_bound: bool,
+    pub mu: f64,
+    /// The gradient force against the train and its running resistance, N.
+    pub grade_n: f64,
+    pub resistance_n: f64,
+}
+
+impl Stall {
+    /// Its traction would have moved it: it was braked to a stop.
+    pub fn braked_to_stop(&self) -> bool {
+        self.traction_n > self.grade_n + self.resistance_n
+    }
+}
+
+impl fmt::Display for OverrideCause {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            OverrideCause::SafetySpacing => "the safety spacing",
+            OverrideCause::LineLimit => "the line limit",
+            OverrideCause::SafetySpacingAhead => "the safety spacing ahead",
+        })
+    }
+}
+
+impl fmt::Display for Stall {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (km, grade) = (self.position_m / 1000.0, self.gradient_permille);
+        let traction_kn = self.traction_n / 1000.0;
+        if self.braked_to_stop() {
+            return write!(
+                f,
+                "stopped at km {km:.2} on {grade:.1} ‰, braked to a stop (its traction, {traction_kn:.0} kN, would move it against {:.0} kN of gradient and resistance)",
+                (self.grade_n + self.resistance_n) / 1000.0
+            );
+        }
+        let binding = if self.adhesion_bound {
+            "adhesion"
+        } else {
+            "the traction characteristic"
+        };
+        write!(
+            f,
+            "stopped at km {km:.2} on {grade:.1} ‰: the most traction, {traction_kn:.0} kN (limited by {binding}, μ {:.3}), is below the gradient force {:.0} kN plus the resistance {:.0} kN",
+            self.mu,
+            self.grade_n / 1000.0,
+            self.resistance_n / 1000.0
+        )
+    }
+}
+
+impl fmt::Display for EventDetail {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use EventDetail::*;
+        match self {
+            StringInfeasible => f.write_str("no acceleration fits every train of the platoon"),
+            LimitPriority => f.write_str("the line limit overrides the string-feasibility rule"),
+            LowAdhesion { min_factor } => write!(f, "actual adhesion below {min_factor}·mu0"),
+            SafetyOverride {
+                cause,
+                with_air_brake,
+            } => {
+                let with_air = if *with_air_brake {
+                    ", with the air brake"
+                } else {
+                    ""
+                };
+                write!(f, "{cause} overrides the controller{with_air}")
+            }
+            Stall(s) => s.fmt(f),
+            MovingAgain => f.write_str("moving again"),
+            AirBrakeApplied {
+                reduction_kpa: kpa,
+                recharge_fraction,
+            } if *recharge_fraction < 1.0 => write!(
+                f,
+                "{kpa:.0} kPa, reduced to {:.0} % (reservoirs not recharged)",
+                100.0 * recharge_fraction
+            ),
+            AirBrakeApplied { reduction_kpa, .. } => write!(f, "{reduction_kpa:.0} kPa"),
+            AirBrakeDeepened { reduction_kpa } => write!(f, "deepened to {reduction_kpa:.0} kPa"),
+            AirBrakeReleased => f.write_str("release"),
+            AirBrakeRefused {
+                reduction_kpa: kpa,
+                recharged_in_s,
+            } => write!(
+                f,
+                "{kpa:.0} kPa refused: reservoirs recharged in {recharged_in_s:.0} s"
+            ),
+            MessageAge {
+                age_steps,
+                limit_steps,
+            } => write!(
+                f,
+                "last message {age_steps} steps old (limit {limit_steps})"
+            ),
+            SolverFallback {
+                status,
+                injected,
+                fallback,
+            } => write!(
+                f,
+                "solve {} ({}), used {}",
+                status.map_or("skipped", crate::sim::status_name),
+                if *injected {
+                    "injected fault"
+                } else {
+                    "solver"
+                },
+                fallback.name()
+            ),
+            SafetyViolation {
+                gap_m,
+                safety_spacing_m,
+            } => write!(
+                f,
+                "gap {gap_m:.1} m below the safety spacing {safety_spacing_m:.1} m"
+            ),
+            DesignSwitch { condition } => write!(f, "design switched to {condition}"),
+        }
+    }
+}
+
+impl Serialize for EventDetail {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
 }
 
 /// A condition logged when it starts and when it ends, not at every step it holds.
@@ -169,13 +373,16 @@ mod tests {
             step: 3,
             train: 2,
             kind: EventKind::SafetyViolation,
-            detail: "x".into(),
+            detail: EventDetail::SafetyViolation {
+                gap_m: 101.26,
+                safety_spacing_m: 150.0,
+            },
         })
         .unwrap();
         let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
         assert_eq!(
             text,
-            "time_s,step,train,kind,detail\n1.5,3,2,safety_violation,x\n"
+            "time_s,step,train,kind,detail\n1.5,3,2,safety_violation,gap 101.3 m below the safety spacing 150.0 m\n"
         );
     }
 }

@@ -1,7 +1,37 @@
 //! The recorded state history: one row per train per step (ALTRIOS-style), written as
 //! `timeseries.csv`. Units are in the column names.
 
-use serde::Serialize;
+use crate::adhesion::RailCondition;
+use crate::control::follower::Fallback;
+use crate::solver::SolveStatus;
+use serde::{Serialize, Serializer};
+
+/// A value a row column spells by name; an absent one is an empty cell.
+pub trait Label: Copy {
+    fn label(self) -> &'static str;
+}
+
+impl Label for SolveStatus {
+    fn label(self) -> &'static str {
+        crate::sim::status_name(self)
+    }
+}
+
+impl Label for Fallback {
+    fn label(self) -> &'static str {
+        self.name()
+    }
+}
+
+impl Label for RailCondition {
+    fn label(self) -> &'static str {
+        self.name()
+    }
+}
+
+fn label_or_empty<T: Label, S: Serializer>(v: &Option<T>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(v.map_or("", T::label))
+}
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Row {
@@ -43,9 +73,11 @@ pub struct Row {
     pub solve_time_s: f64,
     pub solve_iterations: u32,
     /// Solver status (`solved`, `max_iterations`, ...), empty where no solver runs.
-    pub solver_status: String,
-    /// Fallback taken after a failed solve, or the communication mode, empty when normal.
-    pub fallback: String,
+    #[serde(serialize_with = "label_or_empty")]
+    pub solver_status: Option<SolveStatus>,
+    /// Fallback taken after a failed solve, empty when normal.
+    #[serde(serialize_with = "label_or_empty")]
+    pub fallback: Option<Fallback>,
     pub max_slack: f64,
     /// The RPI program's terminal set was centred on an artificial reference, not the formation.
     pub artificial_reference: bool,
@@ -62,7 +94,8 @@ pub struct Row {
     /// The train's adhesion estimate μ̂ after the step (issue 18).
     pub mu_estimate: f64,
     /// The rail condition of the design the train planned on.
-    pub design: String,
+    #[serde(serialize_with = "label_or_empty")]
+    pub design: Option<RailCondition>,
     /// The tube error's gauge in the polygonal tube Z (min λ with x − x̄ ∈ λZ; ≤ 1 inside):
     /// the RPI controller's; 0 for the others.
     pub tube_gauge: f64,

@@ -10,7 +10,7 @@
 use super::draft_gear::GearForce;
 use super::vehicle_chain::{brake_force, VehicleChain};
 use crate::brake::ShoeFriction;
-use crate::error::{Error, Result};
+use crate::error::{PlantError, Result};
 use crate::track::TrackProfile;
 
 /// γ of the SDIRK2 tableau.
@@ -152,9 +152,7 @@ fn stage(
             set_state(ws, k);
             let trial = assemble(chain, loads, a, k, ws);
             if !trial.is_finite() {
-                return Err(Error::Other(
-                    "multi-mass plant: non-finite Newton step".into(),
-                ));
+                return Err(PlantError::NonFiniteNewtonStep.into());
             }
             if trial <= (1.0 - 1e-4 * fraction) * norm || fraction < 1.0 / 1024.0 {
                 norm = trial;

@@ -20,7 +20,7 @@ pub use vehicle_chain::VehicleChain;
 
 use super::TrainState;
 use crate::brake::{AirBrake, ShoeFriction};
-use crate::error::{Error, Result};
+use crate::error::{PlantError, Result};
 use crate::track::TrackProfile;
 use integrator::{sdirk2_step, shoe_per_mass, Loads, Workspace};
 
@@ -227,9 +227,7 @@ impl MultiMassPlant {
             return Ok(());
         }
         if depth >= MAX_HALVINGS {
-            return Err(Error::Other(format!(
-                "multi-mass plant: Newton did not converge in a sub-step of {h:.2e} s"
-            )));
+            return Err(PlantError::NewtonDidNotConverge { substep_s: h }.into());
         }
         self.substep(track, loads, state, 0.5 * h, depth + 1)?;
         self.substep(track, loads, state, 0.5 * h, depth + 1)

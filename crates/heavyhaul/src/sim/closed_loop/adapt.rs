@@ -166,7 +166,7 @@ impl ClosedLoop {
                     self.adaptation.current[j] = c;
                     self.adaptation.last_switch[j] = Some(k);
                     self.adaptation.stats[j].switched(c, time_s, st.position_m);
-                    let detail = format!("design switched to {c}");
+                    let detail = EventDetail::DesignSwitch { condition: c };
                     self.log(j + 1, EventKind::DesignSwitch, detail);
                 }
             }

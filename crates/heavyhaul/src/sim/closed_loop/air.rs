@@ -224,28 +224,30 @@ pub(super) fn air_brakes(sc: &Scenario, trains: usize, seed: u64) -> Vec<AirBrak
 pub(super) fn air_brake_event(
     outcome: CommandOutcome,
     reduction_pa: f64,
-) -> Option<(EventKind, String)> {
-    let kpa = reduction_pa / 1000.0;
+) -> Option<(EventKind, EventDetail)> {
+    let reduction_kpa = reduction_pa / 1000.0;
     match outcome {
         CommandOutcome::Unchanged => None,
-        CommandOutcome::Applied { recharge_fraction } if recharge_fraction < 1.0 => Some((
+        CommandOutcome::Applied { recharge_fraction } => Some((
             EventKind::AirBrakeApply,
-            format!(
-                "{kpa:.0} kPa, reduced to {:.0} % (reservoirs not recharged)",
-                100.0 * recharge_fraction
-            ),
+            EventDetail::AirBrakeApplied {
+                reduction_kpa,
+                recharge_fraction,
+            },
         )),
-        CommandOutcome::Applied { .. } => Some((EventKind::AirBrakeApply, format!("{kpa:.0} kPa"))),
         CommandOutcome::Deepened => Some((
             EventKind::AirBrakeApply,
-            format!("deepened to {kpa:.0} kPa"),
+            EventDetail::AirBrakeDeepened { reduction_kpa },
         )),
         CommandOutcome::Released | CommandOutcome::ReleasedByLighterReduction => {
-            Some((EventKind::AirBrakeRelease, "release".into()))
+            Some((EventKind::AirBrakeRelease, EventDetail::AirBrakeReleased))
         }
         CommandOutcome::Refused { recharged_in_s } => Some((
             EventKind::AirBrakeRefused,
-            format!("{kpa:.0} kPa refused: reservoirs recharged in {recharged_in_s:.0} s"),
+            EventDetail::AirBrakeRefused {
+                reduction_kpa,
+                recharged_in_s,
+            },
         )),
     }
 }

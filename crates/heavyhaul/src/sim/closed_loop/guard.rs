@@ -2,6 +2,7 @@
 //! stalls logged where and why they happen.
 
 use super::*;
+use crate::sim::events::{OverrideCause, Stall};
 
 /// A train below this speed while it applies traction has stalled, m/s.
 const STALL_SPEED_MPS: f64 = 0.5;
@@ -34,15 +35,17 @@ impl ClosedLoop {
             self.scratch.trains[j].u_commanded = u;
             self.counters.safety_override_steps += u64::from(overridden);
             if let Some(kind) = self.edges.safety_override[j].update(overridden) {
-                let why = if f.spacing_braked {
-                    "the safety spacing"
+                let cause = if f.spacing_braked {
+                    OverrideCause::SafetySpacing
                 } else if f.speed_capped {
-                    "the line limit"
+                    OverrideCause::LineLimit
                 } else {
-                    "the safety spacing ahead"
+                    OverrideCause::SafetySpacingAhead
                 };
-                let with_air = if air { ", with the air brake" } else { "" };
-                let detail = format!("{why} overrides the controller{with_air}");
+                let detail = EventDetail::SafetyOverride {
+                    cause,
+                    with_air_brake: air,
+                };
                 self.log(j + 1, kind, detail);
             }
         }
@@ -118,9 +121,9 @@ impl ClosedLoop {
             self.counters.stalled_steps += u64::from(stalled);
             if let Some(kind) = self.edges.stall[j].update(stalled) {
                 let detail = if stalled {
-                    stall_reason(&ctx, st, self.scratch.trains[j].mu_actual)?
+                    EventDetail::Stall(stall_reason(&ctx, st, self.scratch.trains[j].mu_actual)?)
                 } else {
-                    "moving again".into()
+                    EventDetail::MovingAgain
                 };
                 self.log(j + 1, kind, detail);
             }
@@ -130,34 +133,18 @@ impl ClosedLoop {
 }
 
 /// Where a train stopped and why: its traction against the gradient and the resistance.
-pub(super) fn stall_reason(ctx: &ControlContext, st: TrainState, mu: f64) -> Result<String> {
+pub(super) fn stall_reason(ctx: &ControlContext, st: TrainState, mu: f64) -> Result<Stall> {
     let sc = ctx.scenario;
     let v = st.speed_mps;
-    let traction = sc.locomotive.max_traction_n(mu, v);
+    let traction_n = sc.locomotive.max_traction_n(mu, v);
     let adhesion = sc.locomotive.adhesion_force_n(mu);
-    let grade = -ctx.grade_accel(st.position_m)? * sc.train.mass_kg();
-    let resistance = sc.train.running_resistance_n(v);
-    let binding = if adhesion <= traction + 1e-6 {
-        "adhesion"
-    } else {
-        "the traction characteristic"
-    };
-    if traction > grade + resistance {
-        return Ok(format!(
-            "stopped at km {:.2} on {:.1} ‰, braked to a stop (its traction, {:.0} kN, would move it against {:.0} kN of gradient and resistance)",
-            st.position_m / 1000.0,
-            sc.track.gradient_permille_at(st.position_m)?,
-            traction / 1000.0,
-            (grade + resistance) / 1000.0
-        ));
-    }
-    Ok(format!(
-        "stopped at km {:.2} on {:.1} ‰: the most traction, {:.0} kN (limited by {binding}, μ {:.3}), is below the gradient force {:.0} kN plus the resistance {:.0} kN",
-        st.position_m / 1000.0,
-        sc.track.gradient_permille_at(st.position_m)?,
-        traction / 1000.0,
+    Ok(Stall {
+        position_m: st.position_m,
+        gradient_permille: sc.track.gradient_permille_at(st.position_m)?,
+        traction_n,
+        adhesion_bound: adhesion <= traction_n + 1e-6,
         mu,
-        grade / 1000.0,
-        resistance / 1000.0
-    ))
+        grade_n: -ctx.grade_accel(st.position_m)? * sc.train.mass_kg(),
+        resistance_n: sc.train.running_resistance_n(v),
+    })
 }

@@ -4,11 +4,11 @@
 
 use super::comms::{Link, Network};
 use super::disturbance::{stream_seed, DisturbanceSequence};
-use super::events::{EdgeTrigger, Event, EventKind};
+use super::events::{EdgeTrigger, Event, EventDetail, EventKind};
 use super::pool::{FollowerPool, Followers, Prepared, World};
 use super::record::Row;
 use super::safety_filter::{self, Situation};
-use super::{safety, status_name, RunCounters, RunResult, RunSpec};
+use super::{safety, RunCounters, RunResult, RunSpec};
 use crate::adhesion::mu0_at;
 use crate::brake::{AirBrake, CommandOutcome};
 use crate::control::context::ControlContext;
@@ -410,7 +410,7 @@ impl ClosedLoop {
         k as f64 * self.world.scenario.control.sampling_time_s
     }
 
-    fn log(&mut self, train: usize, kind: EventKind, detail: String) {
+    fn log(&mut self, train: usize, kind: EventKind, detail: EventDetail) {
         self.events.push(Event {
             time_s: self.time_s(self.step),
             step: self.step,
@@ -443,12 +443,10 @@ impl ClosedLoop {
         self.counters.limit_priority_steps += u64::from(info.limit_priority);
         self.scratch.string_infeasible = info.string_infeasible;
         if let Some(kind) = self.edges.string_infeasible.update(info.string_infeasible) {
-            let detail = "no acceleration fits every train of the platoon".into();
-            self.log(1, kind, detail);
+            self.log(1, kind, EventDetail::StringInfeasible);
         }
         if let Some(kind) = self.edges.limit_priority.update(info.limit_priority) {
-            let detail = "the line limit overrides the string-feasibility rule".into();
-            self.log(1, kind, detail);
+            self.log(1, kind, EventDetail::LimitPriority);
         }
         Ok(plan)
     }
@@ -461,7 +459,7 @@ impl ClosedLoop {
             .iter()
             .any(|&f| f < min_factor - 1e-12);
         if let Some(kind) = self.edges.low_adhesion.update(low) {
-            self.log(0, kind, format!("actual adhesion below {min_factor}·mu0"));
+            self.log(0, kind, EventDetail::LowAdhesion { min_factor });
         }
     }
 
@@ -621,16 +619,18 @@ impl ClosedLoop {
             self.limit_rate(j, &mut cmd);
         }
         if let Some(kind) = self.edges.safe_mode[j].update(safe_mode) {
-            let detail = format!("last message {age} steps old (limit {safe_after})");
+            let detail = EventDetail::MessageAge {
+                age_steps: age,
+                limit_steps: safe_after,
+            };
             self.log(i, kind, detail);
         }
         if let Some(f) = cmd.fallback {
-            let detail = format!(
-                "solve {} ({}), used {}",
-                cmd.solve.map_or("skipped", |s| status_name(s.status)),
-                if inject { "injected fault" } else { "solver" },
-                f.name()
-            );
+            let detail = EventDetail::SolverFallback {
+                status: cmd.solve.map(|s| s.status),
+                injected: inject,
+                fallback: f,
+            };
             self.log(i, EventKind::SolverFallback, detail);
         }
         // Every follower reports to its successor; controllers without a plan send their
@@ -765,10 +765,10 @@ impl ClosedLoop {
                     step: self.step,
                     train: j + 1,
                     kind: EventKind::SafetyViolation,
-                    detail: format!(
-                        "gap {:.1} m below the safety spacing {:.1} m",
-                        t.gap_m, t.safety_spacing_m
-                    ),
+                    detail: EventDetail::SafetyViolation {
+                        gap_m: t.gap_m,
+                        safety_spacing_m: t.safety_spacing_m,
+                    },
                 });
             }
             let has_tube = j > 0 && self.spec.controller.has_tube();

@@ -60,10 +60,8 @@ pub(super) fn row(
         speed_limit_mps: ctx.speed_limit(st.position_m),
         solve_time_s: t.solve.map_or(0.0, |s| s.time_s),
         solve_iterations: t.solve.map_or(0, |s| s.iterations),
-        solver_status: t
-            .solve
-            .map_or(String::new(), |s| status_name(s.status).to_string()),
-        fallback: t.fallback.map_or(String::new(), |f| f.name().to_string()),
+        solver_status: t.solve.map(|s| s.status),
+        fallback: t.fallback,
         max_slack: t.solve.map_or(0.0, |s| s.max_slack),
         artificial_reference: t.solve.is_some_and(|s| s.reposed),
         message_age_steps: t.message_age,
@@ -74,7 +72,7 @@ pub(super) fn row(
         air_brake_kn: t.air_brake_n / 1000.0,
         brake_pipe_reduction_kpa: t.brake_pipe_reduction_pa / 1000.0,
         mu_estimate: t.mu_estimate,
-        design: t.design.map_or(String::new(), |c| c.name().to_string()),
+        design: t.design,
         tube_gauge: t.tube_gauge,
         coupler_force_max_tension_kn: t.coupler.map(|c| c.max_tension_n / 1000.0),
         coupler_max_tension_index: t.coupler.map(|c| c.tension_index),
