@@ -280,7 +280,7 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
     })
 }
 
-/// The fast closed loop on the multi-mass plant (issue 16: at most 5× the rigid
+/// The fast closed loop on the multi-mass plant (its target: at most 5× the rigid
 /// `closed_loop_2000_steps` row of the same bench run), the median of `loop_runs` runs.
 fn multi_mass_loop(s: &Scenario, opts: BenchOptions) -> Result<BenchRow> {
     let mut sc = s.clone();

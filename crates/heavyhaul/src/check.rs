@@ -32,7 +32,7 @@ pub struct DesignSummary {
     pub terminal_schur_stable: bool,
     /// Whether each matrix of the stability condition (35) is negative (semi-)definite.
     pub stability_35_holds: [bool; 2],
-    /// The RPI Tube-MPC design (SPEC §13); `None` when it cannot be built for this scenario.
+    /// The RPI Tube-MPC design (docs/method.md §13); `None` when it cannot be built for this scenario.
     pub rpi: Option<crate::control::design::rpi::report::RpiSummary>,
 }
 

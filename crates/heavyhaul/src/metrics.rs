@@ -1,4 +1,4 @@
-//! Run metrics (SPEC §9), each with its window: tube statistics (Table 4), leader-referenced and
+//! Run metrics (docs/method.md §9), each with its window: tube statistics (Table 4), leader-referenced and
 //! adjacent tracking errors (Table 5), solve times (Table 6), forces, limits and spacing
 //! (Table 7), and the counts of safety, actuator and solver events.
 
@@ -84,7 +84,7 @@ pub struct Metrics {
     pub window: Window,
     pub followers: Vec<FollowerMetrics>,
     /// Per train, leader first, when the run met a rail-condition zone or switched a design:
-    /// its estimates, designs and zone entries (issue 18).
+    /// its estimates, designs and zone entries.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub adaptation: Vec<TrainAdaptation>,
     pub leader_referenced: TrackingErrors,
@@ -112,7 +112,7 @@ pub struct Metrics {
     pub max_tube_gauge: f64,
     pub counters: RunCounters,
     /// Per train, leader first, on the multi-mass plant (empty on the rigid one): the coupler
-    /// force extremes over the whole run and the steps over the limit (issue 16).
+    /// force extremes over the whole run and the steps over the limit.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub couplers: Vec<CouplerMetrics>,
 }

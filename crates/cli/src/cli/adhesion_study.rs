@@ -1,5 +1,5 @@
 //! `heavyhaul adhesion-study`: a scenario with rail-condition zones run three ways (fixed design
-//! of the run's condition, fixed worst-case design, adaptive with preview; issue 18) into one
+//! of the run's condition, fixed worst-case design, adaptive with preview) into one
 //! table (`adhesion_study.csv`, `adhesion_study.md`, `adhesion_study.json`) and one figure.
 
 use anyhow::{Context, Result};

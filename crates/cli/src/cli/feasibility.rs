@@ -1,5 +1,5 @@
-//! `heavyhaul feasibility`: the formation feasibility map of a scenario's line (issue 14,
-//! item 5) as `feasibility.csv`, a figure (PNG + SVG) and a summary of the infeasible stretches
+//! `heavyhaul feasibility`: the formation feasibility map of a scenario's line
+//! (docs/line-safety.md) as `feasibility.csv`, a figure (PNG + SVG) and a summary of the infeasible stretches
 //! in km, printed and written as `feasibility.json`.
 
 use crate::report::feasibility_map::map_figure;

@@ -91,7 +91,7 @@ pub enum Command {
         #[arg(long)]
         steps: Option<usize>,
         /// `multi-mass`: also run ρ = 1 on the multi-mass plant and add the plant comparison to
-        /// the report (issue 16).
+        /// the report.
         #[arg(long, value_enum, default_value = "rigid")]
         plant: PlantArg,
     },
@@ -220,7 +220,7 @@ pub enum ControllerArg {
     Mpc,
     /// PID with the same feed-forward.
     Pid,
-    /// Tube-MPC with a full-state gain and an RPI tube (SPEC §13, not the paper's).
+    /// Tube-MPC with a full-state gain and an RPI tube (docs/method.md §13, not the paper's).
     #[value(alias = "rpi_tube_mpc")]
     RpiTubeMpc,
 }

@@ -1,5 +1,5 @@
 //! `reproduce --plant multi-mass`: coupler forces along the first follower against time
-//! (issue 16), from one Tube-MPC run on the multi-mass plant, dry rail, ρ = 1: a line per
+//!, from one Tube-MPC run on the multi-mass plant, dry rail, ρ = 1: a line per
 //! coupler at a few places along the train.
 
 use super::figures::{FigureFile, Planned};

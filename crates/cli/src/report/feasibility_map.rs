@@ -1,4 +1,4 @@
-//! The formation feasibility map (issue 14, item 5) as both `heavyhaul feasibility` and the
+//! The formation feasibility map  as both `heavyhaul feasibility` and the
 //! report draw it: the air brake it counts on the braking side, and its two-panel figure.
 
 use heavyhaul::line::{FeasibilityMap, InfeasibleStretch};

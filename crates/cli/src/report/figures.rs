@@ -286,7 +286,7 @@ fn gradient_profile(study: &Study, scenario: &Scenario) -> Planned {
     )
 }
 
-/// The rail-condition zones (issue 18) shaded over the panel's height, one band each (none:
+/// The rail-condition zones shaded over the panel's height, one band each (none:
 /// the figure as before).
 fn with_zones(mut p: Panel, scenario: &Scenario, half_range: f64) -> Panel {
     let end = scenario.track.end_m();

@@ -1,4 +1,4 @@
-//! The figures of a study on a real heavy-haul line (issue 14), drawn only for scenarios whose
+//! The figures of a study on a real heavy-haul line, drawn only for scenarios whose
 //! trains carry an air brake or whose leader looks ahead or plans gaps, so that the paper's
 //! report stays as it was. Per rail condition at ρ = 1: the speed of every train against the
 //! line limit, the air-brake cycles beside the electric brake, the desired and actual gaps with

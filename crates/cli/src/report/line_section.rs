@@ -1,4 +1,4 @@
-//! The report.md section of a study on a real heavy-haul line (issue 14): per rail condition
+//! The report.md section of a study on a real heavy-haul line: per rail condition
 //! and controller at ρ = 1 the safety and speed-limit counts and how often each of the line's
 //! mechanisms acted (the counters of metrics.json), the infeasible stretches of the formation
 //! feasibility map in km, and the line figures.
@@ -26,7 +26,7 @@ pub const HEADER: [&str; 10] = [
 pub(super) fn section(o: &mut String, study: &Study, maps: &[FeasibilityMap], figs: &FigureLinks) {
     let _ = writeln!(
         o,
-        "## 8. On the line: speed limit, air brake, gaps and feasibility (issue 14)\n"
+        "## 8. On the line: speed limit, air brake, gaps and feasibility\n"
     );
     let _ = writeln!(o, "This scenario's trains carry the wagons' air brake, or its leader plans its speed along the line or opens gaps, so the report shows what the line asked of the platoon. The targets are no safety violation, no speed-limit violation and no solver fallback at ρ = 1. Counts per run, ρ = 1 (train-steps for violations, overrides and stalls; steps for opened gaps and limit priority; applications summed over the trains):\n");
     let rows: Vec<Vec<String>> = at_rho_one(study).map(counter_row).collect();

@@ -227,7 +227,7 @@ fn tube_section(o: &mut String, study: &Study, t: &Tables, figs: &FigureLinks) {
         .fold(0.0, f64::max);
     let _ = writeln!(
         o,
-        "At ρ = 1 the largest speed-tube ratio is {worst1:.2}{}: the speed error stays in its tube at every step, as Theorem 1 guarantees. At ρ = 1.5 the disturbance leaves the design bound and the speed tube is violated (largest ratio {worst15:.2}, up to {rate15:.2} % of the samples); the paper reports 15.8–19.5 % and ratios 1.95–4.57. Our rates are lower because our disturbance is i.i.d. uniform in [−ρη, ρη] and the speed error (pole α ≈ 0.5) only reaches the bound after several draws of the same sign near the extreme; the paper does not say how it drew its disturbance. The *spacing* tube is only a finite-horizon bound (the spacing channel is marginally stable and K_tube = [0, k_tube] does not feed the spacing error back, SPEC §11): over a long run s̃ drifts like a random walk and leaves the pointwise bound even at ρ = 1, while over every window of n_p steps started from zero it stays inside (the `max_windowed_spacing_tube_ratio` of `results.json`, checked by the test suite).\n",
+        "At ρ = 1 the largest speed-tube ratio is {worst1:.2}{}: the speed error stays in its tube at every step, as Theorem 1 guarantees. At ρ = 1.5 the disturbance leaves the design bound and the speed tube is violated (largest ratio {worst15:.2}, up to {rate15:.2} % of the samples); the paper reports 15.8–19.5 % and ratios 1.95–4.57. Our rates are lower because our disturbance is i.i.d. uniform in [−ρη, ρη] and the speed error (pole α ≈ 0.5) only reaches the bound after several draws of the same sign near the extreme; the paper does not say how it drew its disturbance. The *spacing* tube is only a finite-horizon bound (the spacing channel is marginally stable and K_tube = [0, k_tube] does not feed the spacing error back, docs/method.md §11): over a long run s̃ drifts like a random walk and leaves the pointwise bound even at ρ = 1, while over every window of n_p steps started from zero it stays inside (the `max_windowed_spacing_tube_ratio` of `results.json`, checked by the test suite).\n",
         if worst1 <= 1.0 { " (≤ 1)" } else { " (> 1: see the note below)" }
     );
     rpi_tube_paragraph(o, t);
@@ -253,7 +253,7 @@ fn group_section(o: &mut String, study: &Study, figs: &FigureLinks) {
             )
         })
         .collect();
-    let _ = writeln!(o, "The followers' speeds converge to the leader's and stay with it. The leader limits its acceleration to what every train can produce at its own position (SPEC §5); steps at which no common acceleration existed (string infeasibility), Tube-MPC at ρ = 1: {}.\n", snow_infeasible.join(", "));
+    let _ = writeln!(o, "The followers' speeds converge to the leader's and stay with it. The leader limits its acceleration to what every train can produce at its own position (docs/method.md §5); steps at which no common acceleration existed (string infeasibility), Tube-MPC at ρ = 1: {}.\n", snow_infeasible.join(", "));
 }
 
 /// 4. Table 5, the reductions and the controller figures.
@@ -423,11 +423,11 @@ fn forces_section(o: &mut String, t: &Tables) {
 fn differences_section(o: &mut String) {
     let _ = writeln!(o, "## 7. Where we differ from the paper, and why\n");
     let _ = writeln!(o, "- **The line and the draws.** The paper's gradient profile and its disturbance sequence are unpublished; ours are a synthetic profile and seeded i.i.d. draws. Errors depend on both, so we match magnitudes and orderings, not digits.");
-    let _ = writeln!(o, "- **Units (SPEC §11).** The resistance coefficients are N/kN (not N) and the gradients ‰ (not %): read literally the paper's numbers are physically impossible for a 5584 t train. The consist's lengths sum to 686.2 m, not 686.4 m.");
+    let _ = writeln!(o, "- **Units (docs/method.md §11).** The resistance coefficients are N/kN (not N) and the gradients ‰ (not %): read literally the paper's numbers are physically impossible for a 5584 t train. The consist's lengths sum to 686.2 m, not 686.4 m.");
     let _ = writeln!(o, "- **Unstated values.** t_d = 1 s (it reproduces the paper's 818.7 m minimum spacing), v_lim = 80 km/h, and the leader's trajectory (cruise at 68 km/h, its acceleration limited to what every train can follow).");
     let _ = writeln!(o, "- **Terminal weight.** With the paper's P = diag(4, 4), K_f has no spacing term and A + B·K_f keeps an eigenvalue at 1; we use the Riccati P (Schur stable) and report the stability conditions (35), which hold only with equality for it (`heavyhaul check`).");
     let _ = writeln!(o, "- **The input cost.** ‖R·ū‖ is read as the cost of the deviation from the input that holds the formation (d_2/δ), as the paper's own proof (A24) does; taken literally, R = 50 against Q = 0.5 makes the followers fall behind on every climb.");
-    let _ = writeln!(o, "- **The tube's spacing channel.** K_tube = [0, k_tube] does not feed the spacing error back, so under i.i.d. disturbances Tube-MPC's actual spacing drifts with s̃ while standard MPC re-plans from the measured state: expect MPC's spacing errors to be the smaller ones, as the independent reference of SPEC §7.1 found. We report what the runs show and tune nothing to the paper's ordering.");
+    let _ = writeln!(o, "- **The tube's spacing channel.** K_tube = [0, k_tube] does not feed the spacing error back, so under i.i.d. disturbances Tube-MPC's actual spacing drifts with s̃ while standard MPC re-plans from the measured state: expect MPC's spacing errors to be the smaller ones, as the independent reference of docs/method.md §7.1 found. We report what the runs show and tune nothing to the paper's ordering.");
     let _ = writeln!(o, "- **Prediction model.** The default is the exact zero-order-hold discretisation of the paper's linear model (the forward-Euler model (9) is `control.discretisation = \"euler\"`): against the continuous plant, Euler's missing δ²/2 term in the spacing channel alone moves s̃ by δ/2·ΔΔv over a transient, as large as the whole snow spacing tube.");
 }
 
@@ -460,7 +460,7 @@ fn rpi_tube_paragraph(o: &mut String, t: &Tables) {
     if rows(1.0).next().is_none() {
         return;
     }
-    let _ = writeln!(o, "The RPI Tube-MPC (SPEC §13, not in the paper) has one tube for both errors, the polygon Z, and both of its ratios are the gauge of the one-step error x(k) − x̄(1|k−1) in Z. At ρ = 1 the largest is {:.2}{}; at ρ = 1.5 it is {:.2}, outside Z in up to {:.2} % of a follower's samples: Z is the (ε-outer) minimal invariant set of the design bound η and the derived plant–model mismatch W_m (about 1 % of Z), with no other padding (Table 4's RPI rows give each follower's share of samples outside Z and its largest gauge).\n", worst(1.0), if worst(1.0) <= 1.0 { " (≤ 1: inside Z at every step)" } else { " (> 1)" }, worst(1.5), rate(1.5));
+    let _ = writeln!(o, "The RPI Tube-MPC (docs/method.md §13, not in the paper) has one tube for both errors, the polygon Z, and both of its ratios are the gauge of the one-step error x(k) − x̄(1|k−1) in Z. At ρ = 1 the largest is {:.2}{}; at ρ = 1.5 it is {:.2}, outside Z in up to {:.2} % of a follower's samples: Z is the (ε-outer) minimal invariant set of the design bound η and the derived plant–model mismatch W_m (about 1 % of Z), with no other padding (Table 4's RPI rows give each follower's share of samples outside Z and its largest gauge).\n", worst(1.0), if worst(1.0) <= 1.0 { " (≤ 1: inside Z at every step)" } else { " (> 1)" }, worst(1.5), rate(1.5));
 }
 
 /// The RPI Tube-MPC's programs at ρ = 1: softened and re-posed about an artificial reference

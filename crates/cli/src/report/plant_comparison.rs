@@ -1,5 +1,5 @@
 //! `reproduce --plant multi_mass`: report.md's section comparing each controller on the rigid
-//! and the multi-mass plant at ρ = 1 (issue 16): tracking errors, the steps that left the tube,
+//! and the multi-mass plant at ρ = 1: tracking errors, the steps that left the tube,
 //! coupler-force extremes and the steps over the coupler limit.
 
 use heavyhaul::experiments::study::{Study, StudyRun};

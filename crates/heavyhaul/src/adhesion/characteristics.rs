@@ -1,4 +1,4 @@
-//! Locomotive traction and braking characteristics (SPEC §4.1): a piecewise-linear table of
+//! Locomotive traction and braking characteristics (docs/method.md §4.1): a piecewise-linear table of
 //! force against speed, held constant beyond its ends, capped by a constant-power hyperbola.
 
 use crate::units::{kmh_to_mps, kn_to_n, kw_to_w};

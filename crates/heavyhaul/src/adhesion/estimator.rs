@@ -1,4 +1,4 @@
-//! One train's online estimate of its available adhesion μ′ (issue 18), from what the
+//! One train's online estimate of its available adhesion μ′, from what the
 //! locomotive observes each step:
 //! - the commanded force against the applied one: held below the command and below the
 //!   characteristic (and the input bound), the force is at the adhesion limit, so

@@ -1,4 +1,4 @@
-//! Wheel–rail adhesion and what it allows the locomotive to do (SPEC §4): the adhesion curves
+//! Wheel–rail adhesion and what it allows the locomotive to do (docs/method.md §4): the adhesion curves
 //! (eq. 11), the locomotive's traction and braking characteristics, the resulting input limits
 //! U_min/U_max(μ, v) (eqs. 20–22), the saturation mismatch (eqs. 14–17) and the design
 //! disturbance bound η (eq. 18).

@@ -1,4 +1,4 @@
-//! Adhesion preview through the platoon (issue 18): every train broadcasts its estimate tagged
+//! Adhesion preview through the platoon: every train broadcasts its estimate tagged
 //! with its locomotive's position; the board keeps, per 50 m cell of line, what was reported
 //! there. A follower reads the cells its locomotive is about to enter, which only trains ahead
 //! have reported. A cell's value falls with any lower report, and rises only with a report

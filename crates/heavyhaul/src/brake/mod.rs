@@ -1,4 +1,4 @@
-//! The wagons' pneumatic brake (SPEC §12): an empirical freight air-brake model of the kind
+//! The wagons' pneumatic brake (docs/method.md §12): an empirical freight air-brake model of the kind
 //! reviewed by Wu, Cole et al. (2021), "Freight train air brake models", Int. J. Rail Transp.
 //! 11:1. The locomotive commands a brake-pipe reduction; each wagon's cylinder follows it after
 //! its propagation delay, first-order; the shoe force is proportional to the cylinder pressure

@@ -169,7 +169,7 @@ mod tests {
         }
     }
 
-    /// SPEC §12 / issue 14: full service ≈ 0.3–0.5 m/s² for the loaded train (54 × 100 t +
+    /// docs/method.md §12: full service ≈ 0.3–0.5 m/s² for the loaded train (54 × 100 t +
     /// 184 t), a minimum reduction about a quarter to a third of that, over the running speeds.
     #[test]
     fn defaults_give_the_sanity_decelerations_of_a_loaded_train() {

@@ -1,4 +1,4 @@
-//! The changing-adhesion experiment (issue 18): one scenario with rail-condition zones, run
+//! The changing-adhesion experiment: one scenario with rail-condition zones, run
 //! three ways with the same disturbance draws: the fixed design of the run's condition (dry), the
 //! fixed design of the poorest condition the line has (the worst case), and the adaptive design
 //! with preview. One row per way.

@@ -1,5 +1,5 @@
-//! The study of the paper (SPEC §10): three rail conditions × the actual-to-design disturbance
-//! levels ρ = 1 and 1.5 × PID, MPC, Tube-MPC and the RPI Tube-MPC (SPEC §13), every controller of a (condition, ρ) pair seeing
+//! The study of the paper (docs/method.md §10): three rail conditions × the actual-to-design disturbance
+//! levels ρ = 1 and 1.5 × PID, MPC, Tube-MPC and the RPI Tube-MPC (docs/method.md §13), every controller of a (condition, ρ) pair seeing
 //! the same disturbance draws. Runs go in parallel over a rayon pool; a front end may watch them
 //! through a [`ProgressHandle`].
 

@@ -1,6 +1,6 @@
 //! The acceleration interval one train can hold at head position s and speed v under adhesion
 //! μ: [u_min(μ, v) − air(v) + passive(s, v), u_max(μ, v) + passive(s, v)], passive = −r(v)/M +
-//! the per-vehicle gradient acceleration (SPEC §12, feasibility map).
+//! the per-vehicle gradient acceleration (docs/method.md §12, feasibility map).
 
 use crate::control::ControlContext;
 use crate::error::Result;

@@ -1,4 +1,4 @@
-//! The leader's look-ahead speed profile (SPEC §12), in the manner of OSRD's envelope
+//! The leader's look-ahead speed profile (docs/method.md §12), in the manner of OSRD's envelope
 //! simulation: the line limit, lowered by braking curves integrated backwards from every limit
 //! drop and from every descent on which the braking the plan may count on cannot hold the
 //! speed. Backwards from the end of the line, v(s)² = min(V(s)², v(s + ds)² + 2·b(s, v)·ds), where

@@ -1,4 +1,4 @@
-//! The formation feasibility map (SPEC §12): for leader positions s on a grid, with train i's
+//! The formation feasibility map (docs/method.md §12): for leader positions s on a grid, with train i's
 //! head at s − (i−1)·(S_d + t_d·v + L) (the formation at speed v), each train's holdable
 //! acceleration interval, their common intersection and the stretches where it is empty — for
 //! the nominal input sets and for the Tube-MPC's tightened ones.

@@ -1,4 +1,4 @@
-//! The line check of `heavyhaul check` (issue 14, item 7): per rail condition, the stretches of
+//! The line check of `heavyhaul check` : per rail condition, the stretches of
 //! head positions where one train (a) cannot climb at its minimum speed, (b) cannot hold the
 //! line limit on a descent with the electric brake alone, (c) nor with the air brake at full
 //! service too. Warnings only: they never refuse a scenario.
@@ -13,7 +13,7 @@ use serde::Serialize;
 use std::fmt::Write;
 
 /// The speed a climbing train must hold, km/h: the SS4's rated (continuous) speed, where the
-/// `[traction]` table's linear part ends (SPEC §4.1). Chinese traction calculation sizes the
+/// `[traction]` table's linear part ends (docs/method.md §4.1). Chinese traction calculation sizes the
 /// ruling gradient at the locomotive's calculation speed (TB/T 1407); taking the SS4B's as the
 /// platoon's minimum is an assumption.
 pub const MIN_CLIMB_SPEED_KMH: f64 = 51.5;

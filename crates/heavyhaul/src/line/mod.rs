@@ -1,4 +1,4 @@
-//! What a line asks of the platoon (SPEC §12): the acceleration each train can hold at its own
+//! What a line asks of the platoon (docs/method.md §12): the acceleration each train can hold at its own
 //! position ([`capability`]), whether the formation can share one acceleration along the line
 //! ([`feasibility`], the formation feasibility map) and the stretches where a single train
 //! cannot climb or hold the line limit ([`line_check`], the warnings of `heavyhaul check`).

@@ -1,4 +1,4 @@
-//! The momentum a train needs for the climbs ahead (SPEC §12): where full traction on the
+//! The momentum a train needs for the climbs ahead (docs/method.md §12): where full traction on the
 //! adhesion the train can count on is less than the gradient and the resistance, the train
 //! loses speed, and a train that slows or stops before such a climb stalls on it (under snow
 //! a 5584 t train cannot restart on +6 ‰). The least speed that still clears every climb ahead

@@ -1,4 +1,4 @@
-//! The simulated "real" train (SPEC §3.5): the train-level nonlinear model (4),
+//! The simulated "real" train (docs/method.md §3.5): the train-level nonlinear model (4),
 //! M·dv/dt = F − r(v) − F_g(s), ds/dt = v, with the full quadratic resistance and the per-vehicle
 //! gradient force, integrated by classical RK4 sub-steps under a zero-order-hold force.
 //!
@@ -66,7 +66,7 @@ pub(crate) fn substeps(
 pub struct Plant<'a> {
     pub train: &'a Train,
     pub track: &'a TrackProfile,
-    /// RK4 sub-step, s (≤ 0.1 s by SPEC).
+    /// RK4 sub-step, s (≤ 0.1 s, docs/method.md §3.5).
     pub substep_s: f64,
     /// The precomputed exact gradient force; the per-vehicle sum when absent.
     pub grade_map: Option<&'a crate::train::grade_map::GradeForceMap>,

@@ -1,4 +1,4 @@
-//! Reading a track profile from CSV (SPEC §3.4):
+//! Reading a track profile from CSV (docs/method.md §3.4):
 //! `position_m, gradient_permille[, curve_radius_m][, speed_limit_kmh]`, one header line, columns
 //! in any order. Every problem is reported with the file, the line and the value.
 

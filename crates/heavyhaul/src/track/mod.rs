@@ -1,5 +1,5 @@
 //! The line: gradient, curvature and speed limit as piecewise-constant functions of position
-//! (SPEC §3.4), loaded from CSV ([`load`]), generated ([`synthetic`]) or converted from other
+//! (docs/method.md §3.4), loaded from CSV ([`load`]), generated ([`synthetic`]) or converted from other
 //! formats ([`import`]).
 
 pub mod import;
@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::units::kmh_to_mps;
 use serde::Serialize;
 
-/// Line speed limit where the profile gives none, km/h (SPEC §3.4).
+/// Line speed limit where the profile gives none, km/h (docs/method.md §3.4).
 pub const DEFAULT_SPEED_LIMIT_KMH: f64 = 80.0;
 
 /// A track profile. Row k of the source starts segment k, which runs to row k + 1; the last row
@@ -156,7 +156,7 @@ impl TrackProfile {
 
     /// Sums `weight_j · (i + 600/R)(head − offset_j)` over points given by their offsets behind
     /// `head_m`, offsets non-decreasing. One binary search, then a walk backwards: O(points +
-    /// segments spanned). This is the per-vehicle summation of SPEC §3.3.
+    /// segments spanned). This is the per-vehicle summation of docs/method.md §3.3.
     pub fn weighted_grade_sum(&self, head_m: f64, offsets_weights: &[(f64, f64)]) -> Result<f64> {
         let Some(&(last_offset, _)) = offsets_weights.last() else {
             return Ok(0.0);

@@ -1,5 +1,5 @@
 //! Random lines of the heavy-haul kind, seeded, for testing a platoon on lines nobody tuned it
-//! for (issue 14: "any other real line of grades within ±10 ‰"). Each line is 64 km of constant
+//! for ("any other real line of grades within ±10 ‰"). Each line is 64 km of constant
 //! stretches 1.5–5 km long joined by 500 m ramps: level and gentle ones (±3 ‰), long descents
 //! (−4 to −10 ‰, at least every fourth stretch) and climbs (+3 to +10 ‰, at most 2 km where steeper than +4 ‰), with one or two
 //! 60 km/h stretches and four curves.

@@ -2,10 +2,10 @@
 //! is generated here, deterministically, from long-wavelength sinusoids plus short Gaussian humps
 //! and dips: gradients vary continuously within ±4 ‰ (sampled in short constant steps), with a few
 //! curves. The `gentle` preset keeps the gradient difference across the 4.5 km platoon small
-//! enough that the formation stays string-feasible (SPEC §5) in all three rail conditions most of
+//! enough that the formation stays string-feasible (docs/method.md §5) in all three rail conditions most of
 //! the time (its steep parts are shorter than the train spacing, so one train at a time stands on
-//! them); the `harsh` preset (±4 ‰ over a 6 km period, SPEC's reference) shows what happens beyond.
-//! The `heavy_haul` preset is a 64 km line of a real heavy-haul kind (issue 14, SPEC §12): a
+//! them); the `harsh` preset (±4 ‰ over a 6 km period, the method's reference) shows what happens beyond.
+//! The `heavy_haul` preset is a 64 km line of a real heavy-haul kind (docs/method.md §12): a
 //! piecewise-linear profile with long descents at −10 ‰, a short +6 ‰ climb, long gentle climbs, a
 //! 60 km/h stretch and curves.
 
@@ -310,7 +310,7 @@ mod tests {
         }
     }
 
-    /// Issue 14, item 9: at least 60 km, descents to −10 ‰ over several km, climbs to +6 ‰ with
+    /// A heavy-haul line as docs/method.md §12 asks for: at least 60 km, descents to −10 ‰ over several km, climbs to +6 ‰ with
     /// the steepest about 1–1.5 km long, a stretch below the 68 km/h cruise, a few curves.
     #[test]
     fn heavy_haul_preset_has_the_features_asked_for() {

@@ -18,7 +18,7 @@ pub struct Consist {
 }
 
 impl Default for Consist {
-    /// The `[consist]` defaults, SPEC §3.1: SS4B + 54 C80, 5584 t, M_μ = 184 t. The lengths sum
+    /// The `[consist]` defaults, docs/method.md §3.1: SS4B + 54 C80, 5584 t, M_μ = 184 t. The lengths sum
     /// to 686.2 m, not the 686.4 m of Table 2; geometry uses the consist's own length.
     fn default() -> Self {
         crate::scenario::ConsistConfig::default().consist()
@@ -87,7 +87,7 @@ mod tests {
     fn default_matches_table_2() {
         let c = Consist::default();
         assert!((c.total_mass_kg() - 5584.0e3).abs() < 1e-6);
-        // 32.8 + 54 × 12.1 = 686.2 m: SPEC §3.1 (and Table 2) say 686.4 m; the vehicles decide.
+        // 32.8 + 54 × 12.1 = 686.2 m: docs/method.md §3.1 (and Table 2) say 686.4 m; the vehicles decide.
         assert!((c.total_length_m() - 686.2).abs() < 1e-9);
         assert_eq!(c.vehicles.len(), 55);
         let o = c.vehicle_centre_offsets_m();

@@ -2,7 +2,7 @@
 //! position, precomputed once per run. The force only changes when a vehicle's centre crosses a
 //! segment boundary, i.e. at head positions boundary + offset_j; between two such events it is
 //! constant. Sorting the events and accumulating their steps gives an O(log n) lookup that equals
-//! the per-vehicle summation of SPEC §3.3 (checked against it in the tests) — the reference stays
+//! the per-vehicle summation of docs/method.md §3.3 (checked against it in the tests) — the reference stays
 //! [`super::Train::grade_force_n`].
 
 use super::Train;

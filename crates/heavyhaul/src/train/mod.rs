@@ -1,4 +1,4 @@
-//! One train: its consist (SPEC §3.1), running resistance (eq. 2, §3.2) and the gradient force
+//! One train: its consist (docs/method.md §3.1), running resistance (eq. 2, §3.2) and the gradient force
 //! summed over its vehicles at their own positions (eqs. 3–4, §3.3).
 
 pub mod consist;

@@ -1,4 +1,4 @@
-//! Davis running resistance (eq. 2) in N/kN of train weight (SPEC §3.2: the paper's Table 2
+//! Davis running resistance (eq. 2) in N/kN of train weight (docs/method.md §3.2: the paper's Table 2
 //! coefficients are N/kN with v in m/s; read literally as N they would be ~1e6 too small).
 
 use crate::units::{specific_to_force, G};

@@ -83,7 +83,7 @@ pub struct ControlDesign {
     /// Nominal and tightened input limits at the cruise speed.
     pub limits_at_cruise: InputLimits,
     pub tightened_at_cruise: InputLimits,
-    /// The full-state tube of the `rpi-tube-mpc` follower (SPEC §13), or why it cannot be built
+    /// The full-state tube of the `rpi-tube-mpc` follower (docs/method.md §13), or why it cannot be built
     /// for this scenario (only an error when that controller is asked for).
     #[serde(skip)]
     pub rpi: std::result::Result<RpiDesign, String>,
@@ -341,7 +341,7 @@ pub fn check_report_with_designs(s: &Scenario) -> Result<(String, Vec<ControlDes
 fn rpi_lines(out: &mut String, designs: &[ControlDesign]) {
     let _ = writeln!(
         out,
-        "  rpi-tube-mpc (SPEC §13): full-state gain, tube Z = outer eps-approximation of the mRPI set"
+        "  rpi-tube-mpc (docs/method.md §13): full-state gain, tube Z = outer eps-approximation of the mRPI set"
     );
     for d in designs {
         match crate::control::design::rpi::report::RpiSummary::of(d) {

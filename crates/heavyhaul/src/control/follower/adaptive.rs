@@ -1,4 +1,4 @@
-//! The adaptive design (issue 18): the offline design of every rail condition, computed once per
+//! The adaptive design: the offline design of every rail condition, computed once per
 //! run, and a follower that switches between them. A switch restarts the Tube-MPC's nominal
 //! state at the measured one (Algorithm 1's first step), so the new tube holds from the switch
 //! on; the state constraints the restart cannot meet at once are softened (slacks, counted by

@@ -1,4 +1,4 @@
-//! The artificial terminal reference (SPEC §13). Mayne et al.'s recursive feasibility assumes an
+//! The artificial terminal reference (docs/method.md §13). Mayne et al.'s recursive feasibility assumes an
 //! admissible reference. Where the leader asks a follower for more than its tightened inputs
 //! allow (snow, a climb the leader does not share: `string_infeasible`), the formation has no
 //! admissible steady state, no terminal set around it can be reached, and the program is met

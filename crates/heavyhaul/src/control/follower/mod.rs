@@ -32,7 +32,7 @@ pub enum ControllerKind {
     Mpc,
     #[default]
     TubeMpc,
-    /// The full-state RPI tube of SPEC §13 (not in the paper).
+    /// The full-state RPI tube of docs/method.md §13 (not in the paper).
     RpiTubeMpc,
 }
 
@@ -231,12 +231,12 @@ pub trait FollowerController: Send {
         Vec::new()
     }
     /// Called after the plant step with what was realised.
-    fn observe(&mut self, _phys: &ControlContext, _index: usize, _realized: &Realized) {}
-    /// Asked to plan on the design of `condition` from the next step on (the adaptive design,
-    /// issue 18); whether it switched. Controllers with one design ignore it.
+    fn observe(&mut self, _ctx: &ControlContext, _index: usize, _realized: &Realized) {}
+    /// Asked to plan on the design of `condition` from the next step on (the adaptive design
+    /// of the adhesion zones); whether it switched. Controllers with one design ignore it.
     fn select_design(
         &mut self,
-        _phys: &ControlContext,
+        _ctx: &ControlContext,
         _condition: crate::adhesion::RailCondition,
     ) -> bool {
         false

@@ -1,4 +1,4 @@
-//! Standard distributed MPC (the baseline of SPEC §7.2): the same program, cost and weights as
+//! Standard distributed MPC (the baseline of docs/method.md §7.2): the same program, cost and weights as
 //! Tube-MPC, but no tube and no tightening; it restarts from the measured state every step and
 //! applies its first input directly.
 

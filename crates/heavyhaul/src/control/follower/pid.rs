@@ -1,4 +1,4 @@
-//! PID baseline (SPEC §7.3) on the leader-referenced errors: e = Δs_i, de/dt ≈ Δv_i, with the same
+//! PID baseline (docs/method.md §7.3) on the leader-referenced errors: e = Δs_i, de/dt ≈ Δv_i, with the same
 //! known feed-forward every controller gets through communication (the input that holds Δv
 //! given the leader's planned acceleration and the follower's own gradient, d_2/δ of eq. 9),
 //! output clamped to [−0.1, 0.1] m/s² and to the adhesion limits, with conditional integration

@@ -61,7 +61,7 @@ pub enum TerminalCentre {
     Artificial(Vec2),
 }
 
-/// [`build`] for a controller with a polygonal tube `rpi` (SPEC §13): ϕ2 is tightened by the
+/// [`build`] for a controller with a polygonal tube `rpi` (docs/method.md §13): ϕ2 is tightened by the
 /// support function of Z itself rather than its box, and the terminal set is the RPI design's
 /// (Gilbert–Tan set of its Riccati K_f, weight P), centred as asked.
 #[allow(clippy::needless_range_loop)]

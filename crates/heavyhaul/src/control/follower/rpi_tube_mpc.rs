@@ -1,4 +1,4 @@
-//! The RPI Tube-MPC follower (SPEC §13; Mayne, Seron and Raković 2005): every step the program
+//! The RPI Tube-MPC follower (docs/method.md §13; Mayne, Seron and Raković 2005): every step the program
 //! chooses the nominal x̄(0) within Z of the measured state together with the nominal inputs,
 //! under constraints tightened by Z and K·Z and the Gilbert–Tan terminal set about the formation
 //! (about an artificial reference when the formation's cannot be met: [`crate::control::follower::artificial`]);

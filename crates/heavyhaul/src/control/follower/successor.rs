@@ -1,6 +1,6 @@
 //! x̄(1|k): the nominal successor the tube is measured against, x(k+1) − x̄(1|k) ∈ Z. It is the
 //! chosen x̄(0) and ū(0) moved on by the model under everything that is known once the step is
-//! over, so that what is left is the disturbance W_η ⊕ W_m the tube holds (issue 15):
+//! over, so that what is left is the disturbance W_η ⊕ W_m the tube holds:
 //! - the leader's motion: its mean acceleration and, on the spacing channel, how it varied within
 //!   the step (its travel against v₁δ + ā₁δ²/2);
 //! - the follower's gradient, integrated exactly along the staircase the head passed

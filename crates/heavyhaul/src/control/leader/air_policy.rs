@@ -1,4 +1,4 @@
-//! How the leader uses the air brake (SPEC §12): in cycles, with the electric brake doing the
+//! How the leader uses the air brake (docs/method.md §12): in cycles, with the electric brake doing the
 //! fine control. A hysteresis on the electric demand, the input the leader needs besides the air
 //! brake's current force: apply when the electric brake would have to give more than a share of
 //! its capacity (now or at the point the air brake would reach its effect), sized so the electric

@@ -1,4 +1,4 @@
-//! The platoon's air-brake plan (SPEC §12): brake-pipe reductions by position along the line.
+//! The platoon's air-brake plan (docs/method.md §12): brake-pipe reductions by position along the line.
 //! The leader plans it from its nominal run and broadcasts it; every train applies it when its
 //! own head passes each position, so each meets the same grades with the same air brake, and the
 //! electric brake trims (the air brake is a feed-forward channel, too slow and coarse to control).

@@ -1,4 +1,4 @@
-//! Planned gaps (SPEC §12, gap planning): follower i's desired position is s_1 − d_i − E_i(s_1),
+//! Planned gaps (docs/method.md §12, gap planning): follower i's desired position is s_1 − d_i − E_i(s_1),
 //! where E_i, a function of the leader's position, has two parts: a tabulated offset (the
 //! spatial replica of the leader's planned motion, see `gap_planner`) and the extra spacing opened
 //! ahead of it. Each opening rises and falls along smooth cosine ramps, so that E, dE/ds and

@@ -1,4 +1,4 @@
-//! Plans the platoon's gaps (SPEC §12) from the leader's nominal motion along the line.
+//! Plans the platoon's gaps (docs/method.md §12) from the leader's nominal motion along the line.
 //!
 //! Where gradients differ along the platoon, no common acceleration may exist: a rigid formation
 //! (same speed at the same time) is then impossible. The plan instead has every follower repeat

@@ -1,4 +1,4 @@
-//! The platoon's look-ahead speed profile (SPEC §12). The formation moves as one, so with the
+//! The platoon's look-ahead speed profile (docs/method.md §12). The formation moves as one, so with the
 //! leader's head at s, train i stands at s − (i−1)·D: the profile at s must respect every
 //! train's line limit at its own position, and it may count only on the braking of the train
 //! placed worst, at the worst-case adhesion μ' = factor·μ0 of the rail condition.

@@ -1,5 +1,5 @@
 //! The leader's controller: it tracks the desired cruise (capped below the line limit) with a
-//! speed loop and gradient feed-forward, and — the string-feasibility rule of SPEC §5 — limits
+//! speed loop and gradient feed-forward, and — the string-feasibility rule of docs/method.md §5 — limits
 //! its acceleration to what every train of the platoon can produce at its own position within
 //! its tightened input set. It re-plans from its measured state every step and broadcasts the
 //! plan; it is the same leader for every follower controller in a comparison.
@@ -44,7 +44,7 @@ pub struct LeaderStep {
     /// The common interval at m = 0 was empty: no acceleration fits every train.
     pub string_infeasible: bool,
     /// At m = 0 the string-feasibility rule asked for more acceleration than the line limit
-    /// allows: the formation gave way (SPEC §12, safety before formation).
+    /// allows: the formation gave way (docs/method.md §12, safety before formation).
     pub limit_priority: bool,
 }
 

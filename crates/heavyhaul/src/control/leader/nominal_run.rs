@@ -1,4 +1,4 @@
-//! The leader's nominal run (SPEC §12): the leader alone, as it will plan, along the line from
+//! The leader's nominal run (docs/method.md §12): the leader alone, as it will plan, along the line from
 //! its start, without disturbances. It gives the motion the gap planner replicates and, with an
 //! air brake, the air-brake cycles its policy chooses, as the platoon's position schedule.
 

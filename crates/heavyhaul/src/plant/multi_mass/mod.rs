@@ -1,4 +1,4 @@
-//! The multi-mass plant (SPEC §14, issue 16): one lumped mass per vehicle (or per group of
+//! The multi-mass plant (docs/method.md §14): one lumped mass per vehicle (or per group of
 //! wagons), a draft-gear coupling between neighbours, external forces on each mass at its own
 //! position, integrated by an implicit SDIRK2 step. The controllers keep the train-level model;
 //! this plant is the mismatch they must survive.

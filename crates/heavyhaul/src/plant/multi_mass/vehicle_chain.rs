@@ -1,6 +1,6 @@
 //! The train as a chain of lumped masses: the locomotive alone, then the wagons in groups of
 //! `vehicles_per_mass`, and the external forces on each mass at its own position and speed
-//! (SPEC §14): its share of the Davis resistance (N/kN of its own weight, eq. 2), the gradient
+//! (docs/method.md §14): its share of the Davis resistance (N/kN of its own weight, eq. 2), the gradient
 //! and curve force of each of its vehicles at that vehicle's centre (eq. 3), the air brake of its
 //! own wagons, and the additive disturbance as the same acceleration on every mass.
 

@@ -77,7 +77,7 @@ pub fn read(bytes: &[u8], origin: &Path, smooth_m: Option<f64>) -> Result<RawLin
     }
     if columns.index[4].is_none() {
         notes.push(format!(
-            "no speed_limit_kmh column: {DEFAULT_SPEED_LIMIT_KMH} km/h assumed (SPEC §3.4)"
+            "no speed_limit_kmh column: {DEFAULT_SPEED_LIMIT_KMH} km/h assumed (docs/method.md §3.4)"
         ));
     }
     Ok(RawLine {

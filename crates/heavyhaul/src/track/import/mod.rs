@@ -1,4 +1,4 @@
-//! Real lines in: a line's data from another format, converted to our track profile (SPEC §12).
+//! Real lines in: a line's data from another format, converted to our track profile (docs/method.md §12).
 //!
 //! Each format ([`elevation`], [`ttobench`], [`railml`]) reads its file into a [`RawLine`]: the
 //! gradient, curve radius and speed limit as step functions of the source's own positions, plus

@@ -107,7 +107,7 @@ pub fn read(bytes: &[u8], origin: &Path) -> Result<RawLine> {
             speed_limit_kmh,
             start_m,
             DEFAULT_SPEED_LIMIT_KMH,
-            "speed limit: 80 km/h (SPEC §3.4)",
+            "speed limit: 80 km/h (docs/method.md §3.4)",
             &mut notes,
         ),
         notes,

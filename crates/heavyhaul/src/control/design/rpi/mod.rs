@@ -1,4 +1,4 @@
-//! The full-state tube of SPEC §13 (Mayne, Seron and Raković 2005): the ancillary gain
+//! The full-state tube of docs/method.md §13 (Mayne, Seron and Raković 2005): the ancillary gain
 //! ([`gain`]), the tube Z as an outer ε-approximation of the mRPI set ([`rpi_set`], exact in 2-D
 //! as a [`zonotope`]), the tightening of the follower's constraints by Z and KZ ([`tightening`])
 //! and the terminal set ([`terminal`]), and its centre when the formation is out of reach
