@@ -53,7 +53,7 @@ fn imported_line_runs_in_a_scenario() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("length       45.000 km"), "{out}");
     assert!(out.contains("smoothing    grades over 250 m"), "{out}");
-    let profile = heavyhaul::track::load::load_track_csv(&track).unwrap();
+    let profile = heavyhaul::track::load_track_csv(&track).unwrap();
     let extreme = profile
         .gradient_steps()
         .iter()
@@ -142,7 +142,7 @@ fn each_format_reports_what_it_found() {
             assert!(out.contains(n), "{format}: report lacks {n:?}:\n{out}");
         }
         assert!(
-            heavyhaul::track::load::load_track_csv(&out_csv).is_ok(),
+            heavyhaul::track::load_track_csv(&out_csv).is_ok(),
             "{format}"
         );
     }

@@ -75,6 +75,8 @@
 //! # }
 //! ```
 
+#![warn(missing_docs)]
+
 extern crate self as heavyhaul;
 
 pub use heavyhaul_solver as solver;

@@ -3,8 +3,8 @@
 //! the preview); the design set's thresholds; the preview board's rules; and the issue's
 //! targets for the Tube-MPC at ρ = 1.
 
-use heavyhaul::adhesion::preview::{PreviewBoard, Report};
 use heavyhaul::adhesion::{Evidence, RailCondition};
+use heavyhaul::adhesion::{PreviewBoard, PreviewReport as Report};
 use heavyhaul::control::design::DesignSet;
 use heavyhaul::control::{ControlDesign, ControllerKind};
 use heavyhaul::experiments::adhesion_study::{run_study, worst_condition, Way};

@@ -4,7 +4,7 @@
 use heavyhaul::track::import::{
     import_bytes, import_track, ImportOptions, ImportedTrack, TrackFormat,
 };
-use heavyhaul::track::load::parse_track_csv;
+use heavyhaul::track::parse_track_csv;
 use heavyhaul::track::{Segment, TrackProfile};
 use std::path::{Path, PathBuf};
 

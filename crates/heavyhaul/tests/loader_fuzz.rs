@@ -3,7 +3,7 @@
 //! and passes or fails the consistency check cleanly.
 
 use heavyhaul::scenario;
-use heavyhaul::track::load::parse_track_csv;
+use heavyhaul::track::parse_track_csv;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 

@@ -78,7 +78,7 @@ fn the_heavy_haul_line_is_run_safely_by_the_predictive_controllers() {
 /// keeps the safety spacing and the line limit without a solver fallback.
 #[test]
 fn other_lines_within_ten_permille_are_run_safely() {
-    use heavyhaul::track::random_line::random_line;
+    use heavyhaul::track::random_line;
     use heavyhaul::track::synthetic::{Preset, SyntheticSpec};
     let base = scenario("heavy-haul-line.toml");
     let on = |track: heavyhaul::track::TrackProfile, start_m: f64, duration_s: f64| {

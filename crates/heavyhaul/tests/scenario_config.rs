@@ -5,7 +5,7 @@ use heavyhaul::adhesion::RailCondition;
 use heavyhaul::brake::EarlyApplication;
 use heavyhaul::scenario::{self, DisturbanceModel, Scenario, ScenarioConfig};
 use heavyhaul::solver::Backend;
-use heavyhaul::track::load::write_track_csv;
+use heavyhaul::track::write_track_csv;
 use heavyhaul::track::{Segment, TrackProfile};
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};

@@ -5,7 +5,7 @@ use anyhow::{Context, Result};
 use heavyhaul::output::write_atomic;
 use heavyhaul::scenario::{self, Scenario};
 use heavyhaul::sim::Overrides;
-use heavyhaul::track::{load::write_track_csv, synthetic};
+use heavyhaul::track::{synthetic, write_track_csv};
 use std::path::Path;
 
 pub fn dispatch(cmd: Command) -> Result<()> {
@@ -132,7 +132,7 @@ fn make_track(preset: &str, seed: u64, reverse: bool, out: &Path) -> Result<()> 
         .find(|p| p.name() == preset)
     {
         Some(p) => synthetic::SyntheticSpec::preset(p),
-        None if preset == "random" => heavyhaul::track::random_line::random_line(seed),
+        None if preset == "random" => heavyhaul::track::random_line(seed),
         None => {
             anyhow::bail!("unknown preset `{preset}`; allowed: gentle, harsh, heavy-haul, random")
         }

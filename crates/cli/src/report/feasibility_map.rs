@@ -19,8 +19,8 @@ pub fn map_figure(map: &FeasibilityMap, path: &Path) -> Figure {
         map.condition,
         map.speed_mps * 3.6
     );
-    let nominal = |t: &heavyhaul::line::feasibility::TrainSample| t.nominal;
-    let tight = |t: &heavyhaul::line::feasibility::TrainSample| t.tightened;
+    let nominal = |t: &heavyhaul::line::TrainSample| t.nominal;
+    let tight = |t: &heavyhaul::line::TrainSample| t.tightened;
     Figure::new(title, 1)
         .with_panel_size(1100, 420)
         .with_panel(panel(
@@ -47,7 +47,7 @@ type Interval = heavyhaul::line::AccelInterval;
 fn panel(
     map: &FeasibilityMap,
     title: &str,
-    own: impl Fn(&heavyhaul::line::feasibility::TrainSample) -> Interval,
+    own: impl Fn(&heavyhaul::line::TrainSample) -> Interval,
     common: impl Fn(&heavyhaul::line::MapSample) -> Interval,
     stretches: &[InfeasibleStretch],
 ) -> Panel {

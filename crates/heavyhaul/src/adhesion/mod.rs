@@ -3,21 +3,22 @@
 //! U_min/U_max(μ, v) (eqs. 20–22), the saturation mismatch (eqs. 14–17) and the design
 //! disturbance bound η (eq. 18).
 
-pub mod characteristics;
-pub mod curve;
+pub(crate) mod characteristics;
+pub(crate) mod curve;
 pub(crate) mod disturbance_bound;
-pub mod estimator;
-pub mod limits;
-pub mod preview;
+pub(crate) mod estimator;
+pub(crate) mod limits;
+pub(crate) mod preview;
 pub mod summary;
-pub mod zones;
+pub(crate) mod zones;
 
 pub use characteristics::Characteristic;
 pub use curve::AdhesionCurve;
 pub use disturbance_bound::{eta, EtaSpeedRange};
 pub use estimator::{AdhesionEstimator, EstimatorSettings, Evidence, Observation};
 pub use limits::{InputLimits, Locomotive};
-pub use zones::{mu0_at, zone_at, AdhesionZone};
+pub use preview::{PreviewBoard, Report as PreviewReport, CELL_M as PREVIEW_CELL_M};
+pub use zones::{describe as describe_zones, mu0_at, zone_at, AdhesionZone};
 
 use serde::{Deserialize, Serialize};
 use std::fmt;

@@ -12,9 +12,9 @@
 //! The plant adds the force (`plant::Plant::advance_with_air_brake`); what to command and when
 //! is the controllers' business.
 
-pub mod air;
-pub mod settings;
-pub mod shoe;
+pub(crate) mod air;
+pub(crate) mod settings;
+pub(crate) mod shoe;
 mod wagon;
 
 pub use air::{AirBrake, CommandOutcome};

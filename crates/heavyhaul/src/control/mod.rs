@@ -8,10 +8,10 @@
 //!
 //! [`ControlContext`] is what all of them know of the world during a run.
 
-pub mod context;
+pub(crate) mod context;
 pub mod design;
 pub mod follower;
-pub mod leader;
+pub(crate) mod leader;
 
 pub use context::ControlContext;
 pub use design::tube::Tube;

@@ -6,18 +6,23 @@
 //! The pneumatic brake is not an electric input: it enters as [`ExtraBraking`], a deceleration
 //! added to the braking side only, never to the input set U that the 0.1 m/s² bound applies to.
 
-pub mod capability;
-pub mod envelope;
-pub mod feasibility;
-pub mod interval;
-pub mod line_check;
-pub mod momentum;
-pub mod stretch;
+pub(crate) mod capability;
+pub(crate) mod envelope;
+pub(crate) mod feasibility;
+pub(crate) mod interval;
+pub(crate) mod line_check;
+pub(crate) mod momentum;
+pub(crate) mod stretch;
 
 pub use capability::{Capability, ExtraBraking};
-pub use feasibility::{FeasibilityMap, FeasibilityOptions, InfeasibleStretch, MapSample};
+pub use envelope::SpeedEnvelope;
+pub use feasibility::{
+    FeasibilityMap, FeasibilityOptions, InfeasibleStretch, MapSample, TrainSample, DEFAULT_STEP_M,
+};
 pub use interval::AccelInterval;
-pub use line_check::{check_line, LineWarning, LineWarningKind, MIN_CLIMB_SPEED_KMH};
+pub use line_check::{
+    check_line, LineWarning, LineWarningKind, LINE_CHECK_STEP_M, MIN_CLIMB_SPEED_KMH,
+};
 pub use stretch::Stretch;
 
 #[cfg(test)]

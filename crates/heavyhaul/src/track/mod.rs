@@ -3,9 +3,14 @@
 //! formats ([`import`]).
 
 pub mod import;
-pub mod load;
-pub mod random_line;
+pub(crate) mod load;
+pub(crate) mod random_line;
 pub mod synthetic;
+
+pub use load::{
+    load_track_csv, parse_track_csv, write_track_csv, MAX_GRADIENT_PERMILLE, MIN_CURVE_RADIUS_M,
+};
+pub use random_line::{random_line, RANDOM_LINE_LENGTH_M, RANDOM_LINE_MAX_PERMILLE};
 
 use crate::error::{Error, Result};
 use crate::units::kmh_to_mps;

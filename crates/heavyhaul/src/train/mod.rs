@@ -1,11 +1,12 @@
 //! One train: its consist (docs/method.md §3.1), running resistance (eq. 2, §3.2) and the gradient force
 //! summed over its vehicles at their own positions (eqs. 3–4, §3.3).
 
-pub mod consist;
-pub mod grade_map;
-pub mod resistance;
+pub(crate) mod consist;
+pub(crate) mod grade_map;
+pub(crate) mod resistance;
 
 pub use consist::{Consist, Vehicle};
+pub use grade_map::GradeForceMap;
 pub use resistance::Davis;
 
 use crate::error::Result;

@@ -3,10 +3,10 @@
 //! stability conditions (35) evaluated numerically and reported rather than assumed.
 
 pub(crate) mod dare;
-pub mod design_set;
+pub(crate) mod design_set;
 pub(crate) mod model;
 pub mod rpi;
-pub mod tube;
+pub(crate) mod tube;
 
 pub use design_set::DesignSet;
 

@@ -2,7 +2,7 @@
 //! commands, and what it learns after the plant has moved. A new controller is one file that
 //! implements [`FollowerController`].
 
-pub mod adaptive;
+pub(crate) mod adaptive;
 pub(crate) mod artificial;
 pub(crate) mod engine;
 pub(crate) mod mpc;

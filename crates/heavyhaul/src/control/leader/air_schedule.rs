@@ -41,18 +41,6 @@ impl AirSchedule {
     pub fn deepest_reduction_pa(&self) -> f64 {
         self.changes.iter().map(|c| c.1).fold(0.0, f64::max)
     }
-
-    /// The applications: (from, to, reduction) for each stretch held applied.
-    pub fn applications(&self, end_m: f64) -> Vec<(f64, f64, f64)> {
-        let mut out = Vec::new();
-        for (k, &(s, r)) in self.changes.iter().enumerate() {
-            if r > 0.0 {
-                let to = self.changes.get(k + 1).map_or(end_m, |c| c.0);
-                out.push((s, to, r));
-            }
-        }
-        out
-    }
 }
 
 #[cfg(test)]
