@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! Small, self-contained plotting layer for the report generator, on plotters.
 //!
 //! Plain data in ([`Figure`] → [`Panel`] → [`Series`] / [`Band`]), files out

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! Solvers for the per-train horizon cone program ([`HorizonProblem`]).
 //!
 //! Two interchangeable backends behind [`HorizonSolver`]:
