@@ -8,7 +8,8 @@ use crate::control::ControllerKind;
 use crate::error::{Error, Result};
 use crate::metrics::{compute, FollowerMetrics, Metrics};
 use crate::scenario::Scenario;
-use crate::sim::{disturbance::stream_seed, run, Overrides, RunSpec};
+use crate::sim::streams::RandomStream;
+use crate::sim::{run, Overrides, RunSpec};
 use crate::solver::Backend;
 use serde::{Deserialize, Serialize};
 
@@ -43,7 +44,7 @@ pub struct CampaignSettings {
 
 /// The seed of run `index` of a campaign: one derivation for whole and sharded campaigns.
 pub fn run_seed(base_seed: u64, index: usize) -> u64 {
-    stream_seed(base_seed, 1000 + index as u64)
+    RandomStream::CampaignRun(index).seed(base_seed)
 }
 
 /// Quantiles of one metric over the runs.

@@ -5,10 +5,11 @@
 //!   with the given correlation time) and w arises through saturation (15)–(17);
 //! - replay: w per step and train from a CSV file (`step, train, w_mps2`).
 
+use super::streams::RandomStream;
+use crate::adhesion::RailCondition;
 use crate::error::{InputError, InputErrors, Location};
 use crate::scenario::{DisturbanceKind, Scenario};
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::RngExt;
 use std::path::Path;
 
 /// The realised sequence for one run: per step, per train (index 0 = leader).
@@ -20,28 +21,16 @@ pub struct DisturbanceSequence {
     pub mu_factor: Vec<Vec<f64>>,
 }
 
-/// The seed of a named stream of a run, so that streams do not overlap: every random stream is
-/// a `ChaCha8Rng` seeded with this. It is the SplitMix64 finaliser (a portable, well-mixed
-/// combination), used only to derive seeds, never as a generator. The streams: `16·c + 1` the
-/// uniform disturbance and `16·c + 2` the adhesion wander of rail condition `c`, 3 the message
-/// losses, 4 the injected solver failures, `1000 + k` the seed of a campaign's run `k`.
-pub fn stream_seed(seed: u64, stream: u64) -> u64 {
-    let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 impl DisturbanceSequence {
-    /// Draws the sequence for `steps` steps of `trains` trains. `stream` separates experiments
-    /// that should not share draws (the rail condition): every controller of one comparison uses
-    /// the same `(seed, stream)` and so the same sequence.
+    /// Draws the sequence for `steps` steps of `trains` trains. Each rail condition has streams
+    /// of its own, and every controller of one comparison uses the same `(seed, condition)` and
+    /// so the same sequence.
     pub fn draw(
         s: &Scenario,
         eta: f64,
         rho: f64,
         seed: u64,
-        stream: u64,
+        condition: RailCondition,
         steps: usize,
         trains: usize,
     ) -> Result<Self, InputErrors> {
@@ -51,7 +40,7 @@ impl DisturbanceSequence {
         match &s.disturbance.kind {
             DisturbanceKind::None => {}
             DisturbanceKind::Uniform => {
-                let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, 16 * stream + 1));
+                let mut rng = RandomStream::UniformDisturbance { condition }.rng(seed);
                 for row in w.iter_mut() {
                     for (j, x) in row.iter_mut().enumerate() {
                         let xi: f64 = rng.random_range(-1.0..=1.0);
@@ -62,7 +51,7 @@ impl DisturbanceSequence {
                 }
             }
             DisturbanceKind::Adhesion { correlation_s } => {
-                let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, 16 * stream + 2));
+                let mut rng = RandomStream::AdhesionWander { condition }.rng(seed);
                 let phi = (-s.control.sampling_time_s / correlation_s).exp();
                 let spread = (rho * (1.0 - s.adhesion.actual_min_factor)).min(1.0);
                 let mut z = vec![0.0f64; trains];

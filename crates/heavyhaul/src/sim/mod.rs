@@ -15,6 +15,7 @@ mod pool;
 pub mod record;
 pub(crate) mod safety;
 pub(crate) mod safety_filter;
+pub(crate) mod streams;
 
 pub use closed_loop::{ClosedLoop, StepRecord};
 pub use events::{EdgeTrigger, Event, EventKind};

@@ -210,7 +210,7 @@ pub(super) fn air_brakes(sc: &Scenario, trains: usize, seed: u64) -> Vec<AirBrak
     if !sc.air_brake.enabled {
         return Vec::new();
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, 5));
+    let mut rng = RandomStream::AirBrakeSpread.rng(seed);
     let spread = sc.air_brake.pressure_spread_fraction;
     (0..trains)
         .map(|_| {

@@ -3,11 +3,12 @@
 //! each its own method: leader, broadcast, followers, apply, plant, monitor, nominal update.
 
 use super::comms::{Link, Network};
-use super::disturbance::{stream_seed, DisturbanceSequence};
+use super::disturbance::DisturbanceSequence;
 use super::events::{EdgeTrigger, Event, EventKind};
 use super::pool::{FollowerPool, Followers, Prepared, World};
 use super::record::Row;
 use super::safety_filter::{self, Situation};
+use super::streams::RandomStream;
 use super::{safety, status_name, RunCounters, RunResult, RunSpec};
 use crate::adhesion::mu0_at;
 use crate::brake::{AirBrake, CommandOutcome};
@@ -32,7 +33,7 @@ use crate::plant::{Plant, TrainState};
 use crate::scenario::{FaultSettings, Scenario};
 use crate::solver::{Mat2, Vec2};
 use crate::train::grade_map::GradeForceMap;
-use rand::{RngExt, SeedableRng};
+use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 use std::time::Instant;
@@ -270,7 +271,7 @@ impl ClosedLoop {
             world.design.eta_mps2,
             spec.rho,
             spec.seed,
-            spec.condition as u64,
+            spec.condition,
             spec.steps,
             trains,
         )
@@ -305,11 +306,11 @@ impl ClosedLoop {
             network: Network::new(
                 &sc.faults,
                 sc.control.sampling_time_s,
-                stream_seed(spec.seed, 3),
+                RandomStream::MessageLoss.seed(spec.seed),
             ),
             leader_links: (0..trains).map(|_| Link::default()).collect(),
             traj_links: (0..trains).map(|_| Link::default()).collect(),
-            fault_rng: ChaCha8Rng::seed_from_u64(stream_seed(spec.seed, 4)),
+            fault_rng: RandomStream::SolverFailure.rng(spec.seed),
             disturbance,
             next_states: states.clone(),
             states,
