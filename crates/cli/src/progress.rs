@@ -1,6 +1,6 @@
 //! The progress bar of batch commands: drawn on stderr, and only when stderr is a terminal.
 
-use heavyhaul::experiments::parallel::{Progress, ProgressHandle};
+use heavyhaul::parallel::{Progress, ProgressHandle};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 

@@ -5,7 +5,7 @@
 //! of yours). The crate root holds what a study needs; the modules mirror the domain:
 //! [`scenario`] (the configuration), [`track`], [`train`], [`adhesion`], [`control`],
 //! [`sim`] (the closed loop), [`line`] (what a line asks of the platoon), [`metrics`],
-//! [`experiments`]. The cone-program solvers live in
+//! [`experiments`], [`parallel`] (where more than one core is used). The cone-program solvers live in
 //! their own crate, re-exported as [`solver`]. See ARCHITECTURE.md for the map.
 //!
 //! # Run a scenario and read its metrics
@@ -88,6 +88,7 @@ pub mod experiments;
 pub mod line;
 pub mod metrics;
 pub mod output;
+pub mod parallel;
 pub(crate) mod plant;
 pub mod scenario;
 pub mod sim;

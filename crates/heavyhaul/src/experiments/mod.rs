@@ -3,7 +3,6 @@
 
 pub mod adhesion_study;
 pub mod montecarlo;
-pub mod parallel;
 pub mod shard;
 pub mod study;
 pub mod tables;

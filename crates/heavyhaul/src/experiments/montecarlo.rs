@@ -1,12 +1,12 @@
 //! Monte Carlo campaigns: N seeded runs in parallel, and the distribution of each metric
 //! (min, median, p95, max) with the counts of safety and tube violations.
 
-use super::parallel::{map_jobs, ProgressHandle};
 use super::shard::{Shard, ShardRange};
 use crate::adhesion::RailCondition;
 use crate::control::ControllerKind;
 use crate::error::{Error, Result};
 use crate::metrics::{compute, FollowerMetrics, Metrics};
+use crate::parallel::{map_jobs, ProgressHandle};
 use crate::scenario::Scenario;
 use crate::sim::streams::RandomStream;
 use crate::sim::{run, Overrides, RunSpec};

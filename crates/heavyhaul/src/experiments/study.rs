@@ -3,12 +3,12 @@
 //! the same disturbance draws. Runs go in parallel over a rayon pool; a front end may watch them
 //! through a [`ProgressHandle`].
 
-use super::parallel::{map_jobs, ProgressHandle};
 use crate::adhesion::summary::{summarise, ConditionSummary, SummaryInputs};
 use crate::adhesion::RailCondition;
 use crate::control::ControllerKind;
 use crate::error::Result;
 use crate::metrics::{compute, Metrics};
+use crate::parallel::{map_jobs, ProgressHandle};
 use crate::scenario::Scenario;
 use crate::sim::{run, Overrides, RunResult};
 use std::time::Instant;

@@ -9,13 +9,12 @@ mod closed_loop;
 pub(crate) mod comms;
 pub(crate) mod disturbance;
 pub mod events;
-mod lockstep;
 mod overrides;
-mod pool;
 pub mod record;
 pub(crate) mod safety;
 pub(crate) mod safety_filter;
 pub(crate) mod streams;
+pub(crate) mod world;
 
 pub use closed_loop::{ClosedLoop, StepRecord};
 pub use events::{EdgeTrigger, Event, EventKind};
