@@ -146,7 +146,7 @@ impl ClosedLoop {
         let ctx = world.ctx();
         let (k, time_s) = (self.step, self.time_s(self.step));
         for j in 0..self.trains {
-            let st = self.states[j];
+            let st = self.slots[j].state;
             let target = self.adaptation.target(ctx.scenario, j, st.position_m);
             let dt = ctx.delta_s();
             if let Some(c) = target.and_then(|c| self.adaptation.decide(j, k, c, dt)) {
@@ -195,7 +195,7 @@ impl ClosedLoop {
         let n_p = ctx.horizon();
         let (k, time_s) = (self.step, self.time_s(self.step));
         for j in 0..self.trains {
-            let (st, next) = (self.states[j], self.next_states[j]);
+            let (st, next) = (self.slots[j].state, self.slots[j].next_state);
             let t = &self.scratch.trains[j];
             let obs = observation(&ctx, st, next, t, dt)?;
             let est = &mut self.adaptation.estimators[j];

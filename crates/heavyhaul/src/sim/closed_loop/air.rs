@@ -67,23 +67,28 @@ impl ClosedLoop {
                 r
             }
         };
-        for j in 0..self.air_brakes.len() {
+        for j in 0..self.trains {
+            let Some(air) = &self.slots[j].air else {
+                continue;
+            };
             // A valve set by hand (`set_air_brake_command`) keeps its command.
-            let manual = self.manual_air_brake[j];
-            let st = self.states[j];
-            let held = self.air_brakes[j].reduction_pa();
-            if held > 0.0 && self.release_needs_air(j)? {
-                self.air_hold_until_s[j] = self.air_hold_until_s[j].max(t0 + RELEASE_RECHECK_S);
+            let manual = air.manual;
+            let st = self.slots[j].state;
+            let held = air.brake.reduction_pa();
+            let needs_air = held > 0.0 && self.release_needs_air(j)?;
+            let air = self.slots[j].air.as_mut().expect("looked up above");
+            if needs_air {
+                air.hold_until_s = air.hold_until_s.max(t0 + RELEASE_RECHECK_S);
             }
-            let hold_until = self.air_hold_until_s[j];
+            let hold_until = air.hold_until_s;
             let hold = |t: f64, r: f64, held: f64| if t < hold_until { r.max(held) } else { r };
             if !manual {
-                let recharged = self.air_brakes[j].is_recharged(t0);
+                let recharged = air.brake.is_recharged(t0);
                 let r = reduction(st.position_m, st.speed_mps, held, recharged);
-                self.air_brake_commands_pa[j] = hold(t0, r, held);
+                air.command_pa = hold(t0, r, held);
             }
-            let by_hand = self.air_brake_commands_pa[j];
-            let mut brake = self.air_brakes[j].clone();
+            let by_hand = air.command_pa;
+            let mut brake = air.brake.clone();
             let accel = &mut self.scratch.air_accel[j];
             accel.clear();
             for m in 0..=n {
@@ -120,12 +125,13 @@ impl ClosedLoop {
     /// reaches from now, at the lower end of the shoe-force spread, and its build-up time (both
     /// zero without an air brake).
     pub(super) fn counted_air_brake(&self, j: usize) -> (f64, f64) {
-        let Some(brake) = self.air_brakes.get(j) else {
+        let Some(air) = &self.slots[j].air else {
             return (0.0, 0.0);
         };
+        let brake = &air.brake;
         let sc = &self.world.scenario;
         let counted = 1.0 - sc.air_brake.pressure_spread_fraction;
-        let v = self.states[j].speed_mps;
+        let v = self.slots[j].state.speed_mps;
         let decel = brake.available_decel_mps2(v, sc.train.mass_kg(), counted);
         (decel, brake.build_up_s())
     }
@@ -146,14 +152,17 @@ impl ClosedLoop {
                 self.trains, s.min_reduction_pa, s.full_service_reduction_pa
             )));
         }
-        self.air_brake_commands_pa[train - 1] = reduction_pa;
-        self.manual_air_brake[train - 1] = true;
+        if let Some(air) = self.slots[train - 1].air.as_mut() {
+            air.command_pa = reduction_pa;
+            air.manual = true;
+        }
         Ok(())
     }
 
     /// The trains' air brakes (empty without `[air_brake]`), leader first.
-    pub fn air_brakes(&self) -> &[AirBrake] {
-        &self.air_brakes
+    pub fn air_brakes(&self) -> Vec<&AirBrake> {
+        let air = self.slots.iter().filter_map(|t| t.air.as_ref());
+        air.map(|a| &a.brake).collect()
     }
 
     /// Air brakes: each train's command goes to its brake valve (the outcome, e.g. an
@@ -161,20 +170,22 @@ impl ClosedLoop {
     /// start is recorded.
     pub(super) fn command_air_brakes(&mut self) -> Result<()> {
         let time_s = self.time_s(self.step);
-        for j in 0..self.air_brakes.len() {
-            let reduction_pa = self.air_brake_commands_pa[j];
-            let brake = &mut self.air_brakes[j];
-            let outcome = brake.command(time_s, reduction_pa)?;
+        for j in 0..self.trains {
+            let slot = &mut self.slots[j];
+            let Some(air) = slot.air.as_mut() else {
+                continue;
+            };
+            let reduction_pa = air.command_pa;
+            let outcome = air.brake.command(time_s, reduction_pa)?;
+            let t = &mut self.scratch.trains[j];
+            t.brake_pipe_reduction_pa = air.brake.reduction_pa();
+            t.air_brake_n = air.brake.retarding_force_n(slot.state.speed_mps);
             let event = air_brake_event(outcome, reduction_pa);
             self.counters.air_brake_applications +=
                 u64::from(matches!(outcome, CommandOutcome::Applied { .. }));
             if let Some((kind, detail)) = event {
                 self.log(j + 1, kind, detail);
             }
-            let brake = &self.air_brakes[j];
-            let t = &mut self.scratch.trains[j];
-            t.brake_pipe_reduction_pa = brake.reduction_pa();
-            t.air_brake_n = brake.retarding_force_n(self.states[j].speed_mps);
         }
         Ok(())
     }
@@ -188,19 +199,19 @@ impl ClosedLoop {
         speed_mps: f64,
         shortfall_mps2: f64,
     ) -> bool {
-        if shortfall_mps2 <= 0.0 || j >= self.air_brakes.len() {
+        if shortfall_mps2 <= 0.0 {
             return false;
         }
+        let Some(air) = self.slots[j].air.as_mut() else {
+            return false;
+        };
         let ab = &self.world.scenario.air_brake;
-        let (wagons, mass) = (
-            self.air_brakes[j].wagon_count(),
-            self.world.scenario.train.mass_kg(),
-        );
-        let from = ab.min_reduction_pa.max(self.air_brake_commands_pa[j]);
+        let (wagons, mass) = (air.brake.wagon_count(), self.world.scenario.train.mass_kg());
+        let from = ab.min_reduction_pa.max(air.command_pa);
         let r = ab.reduction_covering(shortfall_mps2, from, speed_mps, wagons, mass);
-        let deeper = r > self.air_brake_commands_pa[j];
-        self.air_brake_commands_pa[j] = r;
-        deeper || self.air_brakes[j].reduction_pa() > 0.0
+        let deeper = r > air.command_pa;
+        air.command_pa = r;
+        deeper || air.brake.reduction_pa() > 0.0
     }
 }
 

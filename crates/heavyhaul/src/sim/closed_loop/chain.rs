@@ -47,20 +47,18 @@ impl Chains {
         self.states[j].length_m(&self.plants[j].chain) - rigid_length_m
     }
 
-    /// Advances every train by `period_s` under its (force, disturbance), in parallel (the
-    /// chains are independent, so the result does not depend on the threads): each train's
-    /// train-level state and coupler extremes into `out`.
+    /// Advances every train by `period_s` under its (force, disturbance) and air brake (if any),
+    /// in parallel (the chains are independent, so the result does not depend on the threads):
+    /// each train's train-level state and coupler extremes into `out`.
     pub(super) fn advance_all(
         &mut self,
         track: &crate::track::TrackProfile,
         loads: &[(f64, f64)],
         period_s: f64,
-        brakes: &mut [AirBrake],
+        brakes: &mut [Option<&mut AirBrake>],
         out: &mut [Result<(TrainState, CouplerExtremes)>],
     ) {
         use rayon::prelude::*;
-        let mut brakes: Vec<Option<&mut AirBrake>> = brakes.iter_mut().map(Some).collect();
-        brakes.resize_with(self.plants.len(), || None);
         self.plants
             .par_iter_mut()
             .zip(self.states.par_iter_mut())

@@ -13,7 +13,7 @@ impl ClosedLoop {
         let world = Arc::clone(&self.world);
         let ctx = world.ctx();
         for j in 0..self.trains {
-            let st = self.states[j];
+            let st = self.slots[j].state;
             let t = self.scratch.trains[j];
             let air_now = self.scratch.air_accel.get(j).map_or(0.0, |a| a[0]);
             let at = self.situation(&ctx, j, self.counted_air_brake(j), air_now)?;
@@ -33,7 +33,7 @@ impl ClosedLoop {
             };
             self.scratch.trains[j].u_commanded = u;
             self.counters.safety_override_steps += u64::from(overridden);
-            if let Some(kind) = self.edges.safety_override[j].update(overridden) {
+            if let Some(kind) = self.slots[j].edges.safety_override.update(overridden) {
                 let why = if f.spacing_braked {
                     "the safety spacing"
                 } else if f.speed_capped {
@@ -59,8 +59,8 @@ impl ClosedLoop {
         air_accel_mps2: f64,
     ) -> Result<Situation> {
         let world = &self.world;
-        let st = self.states[j];
-        let (predecessor_speed_mps, gap_m) = match j.checked_sub(1).map(|i| self.states[i]) {
+        let st = self.slots[j].state;
+        let (predecessor_speed_mps, gap_m) = match j.checked_sub(1).map(|i| self.slots[i].state) {
             Some(p) => (p.speed_mps, safety::gap_m(ctx, p.position_m, st.position_m)),
             None => (0.0, f64::INFINITY),
         };
@@ -94,7 +94,7 @@ impl ClosedLoop {
     /// in), for the safety spacing the monitor checks; the design's without zones.
     pub(super) fn rail_u_min(&self, ctx: &ControlContext, j: usize) -> f64 {
         let sc = &self.world.scenario;
-        let st = self.states[j];
+        let st = self.slots[j].state;
         if sc.adhesion.zones.is_empty() {
             return ctx.nominal_limits(st.speed_mps).u_min;
         }
@@ -113,10 +113,10 @@ impl ClosedLoop {
         let world = Arc::clone(&self.world);
         let ctx = world.ctx();
         for j in 0..self.trains {
-            let st = self.states[j];
+            let st = self.slots[j].state;
             let stalled = st.speed_mps < STALL_SPEED_MPS && self.scratch.trains[j].u_applied > 0.0;
             self.counters.stalled_steps += u64::from(stalled);
-            if let Some(kind) = self.edges.stall[j].update(stalled) {
+            if let Some(kind) = self.slots[j].edges.stall.update(stalled) {
                 let detail = if stalled {
                     stall_reason(&ctx, st, self.scratch.trains[j].mu_actual)?
                 } else {

@@ -50,10 +50,12 @@ mod chain;
 mod guard;
 mod row;
 mod setup;
+mod slot;
 
 use air::air_brakes;
 use row::{row, Checks};
 use setup::*;
+use slot::TrainSlot;
 
 /// Deceleration a follower applies in safe-distance mode (no fresh messages), as a fraction of
 /// its braking authority.
@@ -112,28 +114,20 @@ struct TrainStep {
     coupler: Option<crate::plant::multi_mass::CouplerExtremes>,
 }
 
-/// The conditions logged on their edges.
+/// The platoon's conditions logged on their edges (each train's are in its [`TrainSlot`]).
 struct Edges {
     string_infeasible: EdgeTrigger,
     limit_priority: EdgeTrigger,
     low_adhesion: EdgeTrigger,
-    /// Per train (index 0 unused).
-    safe_mode: Vec<EdgeTrigger>,
-    /// Per train, leader first.
-    safety_override: Vec<EdgeTrigger>,
-    stall: Vec<EdgeTrigger>,
 }
 
 impl Edges {
-    fn new(trains: usize) -> Self {
+    fn new() -> Self {
         use EventKind::*;
         Edges {
             string_infeasible: EdgeTrigger::new(StringInfeasibleStart, StringInfeasibleEnd),
             limit_priority: EdgeTrigger::new(LimitPriorityStart, LimitPriorityEnd),
             low_adhesion: EdgeTrigger::new(AdhesionBelowDesignStart, AdhesionBelowDesignEnd),
-            safe_mode: vec![EdgeTrigger::new(SafeModeStart, SafeModeEnd); trains],
-            safety_override: vec![EdgeTrigger::new(SafetyOverrideStart, SafetyOverrideEnd); trains],
-            stall: vec![EdgeTrigger::new(StallStart, StallEnd); trains],
         }
     }
 }
@@ -189,21 +183,10 @@ pub struct ClosedLoop {
     /// A + B·K_f, to extend a predecessor's trajectory (eq. 37).
     a_f: Mat2,
     network: Network,
-    leader_links: Vec<Link<LeaderPlan>>,
-    traj_links: Vec<Link<NominalTrajectory>>,
     fault_rng: ChaCha8Rng,
     disturbance: DisturbanceSequence,
-    states: Vec<TrainState>,
-    next_states: Vec<TrainState>,
-    /// One per train when `[air_brake]` is enabled, else none.
-    air_brakes: Vec<AirBrake>,
-    /// The reduction each train's brake valve is set to, Pa (0: release), held until changed.
-    air_brake_commands_pa: Vec<f64>,
-    /// Valves set by hand: the schedule leaves them alone.
-    manual_air_brake: Vec<bool>,
-    /// Until when each train puts off a release that the safety filter would answer with a new
-    /// application, s.
-    air_hold_until_s: Vec<f64>,
+    /// One per train, leader first.
+    slots: Vec<TrainSlot>,
     edges: Edges,
     rows: Vec<Row>,
     events: Vec<Event>,
@@ -213,8 +196,6 @@ pub struct ClosedLoop {
     adaptation: adapt::Adaptation,
     /// The multi-mass plant's chains (empty: the rigid plant).
     chains: chain::Chains,
-    /// Each train's last command after the safety filter (for the input rate limit).
-    previous_command: Vec<Option<f64>>,
 }
 
 impl ClosedLoop {
@@ -309,17 +290,10 @@ impl ClosedLoop {
                 sc.control.sampling_time_s,
                 RandomStream::MessageLoss.seed(spec.seed),
             ),
-            leader_links: (0..trains).map(|_| Link::default()).collect(),
-            traj_links: (0..trains).map(|_| Link::default()).collect(),
             fault_rng: RandomStream::SolverFailure.rng(spec.seed),
             disturbance,
-            next_states: states.clone(),
-            states,
-            air_brake_commands_pa: vec![0.0; air_brakes.len()],
-            manual_air_brake: vec![false; air_brakes.len()],
-            air_hold_until_s: vec![f64::NEG_INFINITY; air_brakes.len()],
-            air_brakes,
-            edges: Edges::new(trains),
+            slots: TrainSlot::all(&states, air_brakes),
+            edges: Edges::new(),
             rows: Vec::with_capacity(spec.steps * trains),
             events: Vec::new(),
             counters: RunCounters::default(),
@@ -334,7 +308,6 @@ impl ClosedLoop {
             world,
             adaptation,
             chains,
-            previous_command: vec![None; trains],
         })
     }
 
@@ -351,9 +324,10 @@ impl ClosedLoop {
         self.step >= self.spec.steps
     }
 
-    /// The trains' positions and speeds now, leader first.
-    pub fn states(&self) -> &[TrainState] {
-        &self.states
+    /// The trains' positions and speeds now, leader first (a copy: each train's state is kept
+    /// with the rest of that train's).
+    pub fn states(&self) -> Vec<TrainState> {
+        self.slots.iter().map(|t| t.state).collect()
     }
 
     /// Train `j`'s (0 = leader) coupler forces at the end of the last step, N (tension +), front
@@ -392,7 +366,9 @@ impl ClosedLoop {
         self.monitor();
         self.update_nominal()?;
         self.scratch.plan = Some(plan);
-        std::mem::swap(&mut self.states, &mut self.next_states);
+        for t in &mut self.slots {
+            std::mem::swap(&mut t.state, &mut t.next_state);
+        }
         if self.spec.record_timing {
             self.step_times_s.push(started.elapsed().as_secs_f64());
         }
@@ -434,13 +410,14 @@ impl ClosedLoop {
         // With planned gaps every follower repeats the leader's motion at the same places: the
         // leader's own (tightened) set is the string-feasibility rule then.
         if self.world.gap_plan.is_none() {
-            others.extend(self.states[1..].iter().map(|s| (s.position_m, s.speed_mps)));
+            let states = self.slots[1..].iter().map(|t| t.state);
+            others.extend(states.map(|s| (s.position_m, s.speed_mps)));
         }
         let leader = LeaderController {
             envelope: self.world.envelope.as_ref(),
         };
         let air = self.scratch.air_accel.first().map_or(&[][..], |a| &a[..]);
-        let (plan, info) = leader.plan(&ctx, self.step, self.states[0], others, air)?;
+        let (plan, info) = leader.plan(&ctx, self.step, self.slots[0].state, others, air)?;
         self.counters.string_infeasible_steps += usize::from(info.string_infeasible);
         self.counters.limit_priority_steps += u64::from(info.limit_priority);
         self.scratch.string_infeasible = info.string_infeasible;
@@ -469,8 +446,9 @@ impl ClosedLoop {
 
     /// Broadcast: the leader's plan goes to every follower.
     fn broadcast_leader(&mut self, plan: &LeaderPlan) {
-        for link in self.leader_links.iter_mut().skip(1) {
-            self.network.send(link, self.step, 0, plan.clone());
+        for t in self.slots.iter_mut().skip(1) {
+            self.network
+                .send(&mut t.leader_link, self.step, 0, plan.clone());
         }
     }
 
@@ -510,7 +488,7 @@ impl ClosedLoop {
     fn measure_spacing(&mut self) {
         let ctx = self.world.ctx();
         for j in 1..self.trains {
-            let (prev, own) = (self.states[j - 1], self.states[j]);
+            let (prev, own) = (self.slots[j - 1].state, self.slots[j].state);
             let mut gap = safety::gap_m(&ctx, prev.position_m, own.position_m);
             if !self.chains.is_empty() {
                 // The predecessor's real tail: its chain is longer or shorter than rigid.
@@ -522,7 +500,10 @@ impl ClosedLoop {
             let safe =
                 ctx.safety_spacing_braked(prev.speed_mps, own.speed_mps, u_min, air, build_up);
             self.counters.electric_spacing_violation_steps += u64::from(gap < electric);
-            let (s1, v1) = (self.states[0].position_m, self.states[0].speed_mps);
+            let (s1, v1) = (
+                self.slots[0].state.position_m,
+                self.slots[0].state.speed_mps,
+            );
             let pl = &ctx.scenario.platoon;
             let opened = ctx.gap_plan.map_or(0.0, |p| p.pair_opening_m(j + 1, s1));
             let t = &mut self.scratch.trains[j];
@@ -539,12 +520,15 @@ impl ClosedLoop {
     fn observe_followers(&mut self, plan: &LeaderPlan) {
         let ctx = self.world.ctx();
         let (k, dt) = (self.step, ctx.delta_s());
-        let (s1, v1) = (self.states[0].position_m, self.states[0].speed_mps);
+        let (s1, v1) = (
+            self.slots[0].state.position_m,
+            self.slots[0].state.speed_mps,
+        );
         self.scratch.prepared.clear();
         let a1 = plan.accel_mps2[0];
         for i in 2..=self.trains {
             let j = i - 1;
-            let st = self.states[j];
+            let st = self.slots[j].state;
             let d_i = (i - 1) as f64 * ctx.desired_gap(v1);
             let e = ctx.offset_terms(i, s1, v1, a1);
             let x = [
@@ -559,14 +543,14 @@ impl ClosedLoop {
             ];
             self.counters.recovery_steps += u64::from(clipped != x);
             let x = clipped;
-            let (leader_known, leader_age) = match self.leader_links[j].receive(k) {
+            let (leader_known, leader_age) = match self.slots[j].leader_link.receive(k) {
                 Some(m) => (m.payload.shifted(k - m.sent_step, dt), k - m.sent_step),
                 None => (plan.shifted(0, dt), k),
             };
             let (pred, pred_age) = if i == 2 {
                 (None, leader_age)
             } else {
-                match self.traj_links[j].receive(k) {
+                match self.slots[j].traj_link.receive(k) {
                     Some(m) => (
                         Some(
                             m.payload
@@ -622,7 +606,7 @@ impl ClosedLoop {
         if !safe_mode {
             self.limit_rate(j, &mut cmd);
         }
-        if let Some(kind) = self.edges.safe_mode[j].update(safe_mode) {
+        if let Some(kind) = self.slots[j].edges.safe_mode.update(safe_mode) {
             let detail = format!("last message {age} steps old (limit {safe_after})");
             self.log(i, kind, detail);
         }
@@ -664,7 +648,7 @@ impl ClosedLoop {
         let Some(rate) = self.world.scenario.control.input_rate_limit_mps3 else {
             return;
         };
-        let Some(previous) = self.previous_command[j] else {
+        let Some(previous) = self.slots[j].previous_command else {
             return;
         };
         let reach = rate * self.world.scenario.control.sampling_time_s;
@@ -685,7 +669,8 @@ impl ClosedLoop {
         for (j, t) in self.scratch.trains.iter_mut().enumerate() {
             let factor = self.disturbance.mu_factor[k][j];
             self.counters.adhesion_below_design_steps += u64::from(factor < min_factor - 1e-12);
-            let (position, speed) = (self.states[j].position_m, self.states[j].speed_mps);
+            let slot = &mut self.slots[j];
+            let (position, speed) = (slot.state.position_m, slot.state.speed_mps);
             t.mu_actual = mu0_at(&ad.zones, position, time_s, base_mu0) * factor;
             let actual = ctx.limits(t.mu_actual, speed);
             let nominal = ctx.nominal_limits(speed);
@@ -693,7 +678,7 @@ impl ClosedLoop {
             t.w_mps2 = self.disturbance.w_mps2[k][j];
             t.w_mu_mps2 = t.u_applied - nominal.saturate(t.u_commanded);
             t.force_n = t.u_applied * mass;
-            self.previous_command[j] = Some(t.u_commanded);
+            slot.previous_command = Some(t.u_commanded);
         }
     }
 
@@ -711,12 +696,15 @@ impl ClosedLoop {
         if !self.chains.is_empty() {
             return self.move_chains(dt);
         }
-        for (j, t) in self.scratch.trains.iter().enumerate() {
-            let moved = match self.air_brakes.get_mut(j) {
-                Some(b) => plant.advance_with_air_brake(self.states[j], t.force_n, t.w_mps2, dt, b),
-                None => plant.advance(self.states[j], t.force_n, t.w_mps2, dt),
+        let trains = self.scratch.trains.iter().zip(self.slots.iter_mut());
+        for (j, (t, slot)) in trains.enumerate() {
+            let moved = match slot.air.as_mut() {
+                Some(a) => {
+                    plant.advance_with_air_brake(slot.state, t.force_n, t.w_mps2, dt, &mut a.brake)
+                }
+                None => plant.advance(slot.state, t.force_n, t.w_mps2, dt),
             };
-            self.next_states[j] = moved
+            slot.next_state = moved
                 .map_err(|e| Error::Other(format!("train {} at step {}: {e}", j + 1, self.step)))?;
         }
         Ok(())
@@ -735,12 +723,17 @@ impl ClosedLoop {
         let mut moved: Vec<Result<_>> = (0..self.trains)
             .map(|_| Err(Error::Other(String::new())))
             .collect();
+        let brakes = self
+            .slots
+            .iter_mut()
+            .map(|t| t.air.as_mut().map(|a| &mut a.brake));
+        let mut brakes: Vec<Option<&mut AirBrake>> = brakes.collect();
         self.chains
-            .advance_all(track, &loads, dt, &mut self.air_brakes, &mut moved);
+            .advance_all(track, &loads, dt, &mut brakes, &mut moved);
         for (j, m) in moved.into_iter().enumerate() {
             let (state, extremes) =
                 m.map_err(|e| Error::Other(format!("train {} at step {}: {e}", j + 1, self.step)))?;
-            self.next_states[j] = state;
+            self.slots[j].next_state = state;
             self.scratch.trains[j].coupler = Some(extremes);
         }
         Ok(())
@@ -751,7 +744,7 @@ impl ClosedLoop {
         let ctx = self.world.ctx();
         for j in 0..self.trains {
             let t = self.scratch.trains[j];
-            let st = self.states[j];
+            let st = self.slots[j].state;
             let (speed_violation, actuator_violation) = safety::check_train(
                 &ctx,
                 st.position_m,
@@ -790,12 +783,20 @@ impl ClosedLoop {
     fn update_nominal(&mut self) -> Result<()> {
         let ctx = self.world.ctx();
         let dt = ctx.delta_s();
-        let leader_accel = (self.next_states[0].speed_mps - self.states[0].speed_mps) / dt;
-        let (s1, v1) = (self.states[0].position_m, self.states[0].speed_mps);
+        let leader = &self.slots[0];
+        let leader_accel = (leader.next_state.speed_mps - leader.state.speed_mps) / dt;
+        let leader_next_m = leader.next_state.position_m;
+        let (s1, v1) = (
+            self.slots[0].state.position_m,
+            self.slots[0].state.speed_mps,
+        );
         for j in 1..self.trains {
             let offset = ctx.offset_terms(j + 1, s1, v1, leader_accel);
             let air = self.scratch.trains[j].air_brake_n / ctx.scenario.train.mass_kg();
-            let path_m = (self.states[j].position_m, self.next_states[j].position_m);
+            let path_m = (
+                self.slots[j].state.position_m,
+                self.slots[j].next_state.position_m,
+            );
             let realized = Realized {
                 leader_accel_mps2: leader_accel,
                 leader_speed_mps: v1,
@@ -803,14 +804,14 @@ impl ClosedLoop {
                 path_m,
                 air_brake_accel_mps2: air,
                 offset_affine_mps2: ctx.design.model.offset_affine(&offset),
-                leader_travel_m: self.next_states[0].position_m - s1,
+                leader_travel_m: leader_next_m - s1,
                 u_commanded_mps2: self.scratch.trains[j].u_commanded,
             };
             self.followers[j - 1].observe(&ctx, j + 1, &realized);
             if let Some(b) = self.scratch.broadcasts[j].take() {
                 if j + 1 < self.trains {
                     self.network
-                        .send(&mut self.traj_links[j + 1], self.step, 1, b);
+                        .send(&mut self.slots[j + 1].traj_link, self.step, 1, b);
                 }
             }
         }
@@ -825,8 +826,7 @@ impl ClosedLoop {
             trains,
             mut followers,
             pool,
-            leader_links,
-            traj_links,
+            slots,
             disturbance,
             rows,
             events,
@@ -844,8 +844,11 @@ impl ClosedLoop {
             .iter_mut()
             .flat_map(|f| f.take_captured())
             .collect();
-        let link_counts = leader_links.iter().map(|l| (l.sent, l.lost));
-        for (sent, lost) in link_counts.chain(traj_links.iter().map(|l| (l.sent, l.lost))) {
+        let leader_links = slots
+            .iter()
+            .map(|t| (t.leader_link.sent, t.leader_link.lost));
+        let traj_links = slots.iter().map(|t| (t.traj_link.sent, t.traj_link.lost));
+        for (sent, lost) in leader_links.chain(traj_links) {
             counters.messages_sent += sent;
             counters.messages_lost += lost;
         }
