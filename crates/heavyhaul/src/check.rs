@@ -15,20 +15,27 @@ use std::path::{Path, PathBuf};
 /// The offline design of one rail condition (Algorithm 1, "Controller Setup").
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct DesignSummary {
+    /// The rail condition this design is for.
     pub condition: RailCondition,
+    /// Nominal (peak) adhesion coefficient μ0 of the condition, dimensionless.
     pub mu0: f64,
+    /// Design disturbance bound η (eq. 18), m/s².
     pub eta_mps2: f64,
     /// Tube bounds: |ṽ| ≤ speed bound, |s̃| ≤ spacing bound over n_p steps.
     pub tube_speed_bound_mps: f64,
+    /// Bound on |s̃| over n_p steps started from s̃ = 0, m.
     pub tube_spacing_bound_m: f64,
     /// Speed-error pole of the tube, α = 1 − δ·k_tube.
     pub alpha: f64,
     /// The tightened input set at the cruise speed.
     pub tightened_u_min_mps2: f64,
+    /// Upper end of that tightened input set (33), m/s²; `tightened_u_min_mps2` is the lower.
     pub tightened_u_max_mps2: f64,
     /// Terminal gain K_f and the moduli of the eigenvalues of A + B·K_f.
     pub k_f: [f64; 2],
+    /// Moduli of the two eigenvalues of A + B·K_f.
     pub terminal_eigen_moduli: [f64; 2],
+    /// Whether both moduli are below 1 (A + B·K_f is Schur-stable); with the paper's P it is not.
     pub terminal_schur_stable: bool,
     /// Whether each matrix of the stability condition (35) is negative (semi-)definite.
     pub stability_35_holds: [bool; 2],
@@ -37,6 +44,7 @@ pub struct DesignSummary {
 }
 
 impl DesignSummary {
+    /// The summary of a full design: its numbers, without the model and matrices.
     pub fn of(d: &ControlDesign) -> Self {
         DesignSummary {
             condition: d.condition,
@@ -59,7 +67,9 @@ impl DesignSummary {
 /// What `heavyhaul check` finds for a scenario that is fine.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct CheckReport {
+    /// The scenario file checked, as given.
     pub file: PathBuf,
+    /// The offline design of each rail condition, in the order dry, wet, snow.
     pub designs: Vec<DesignSummary>,
     /// Stretches the consist cannot climb or hold (the line check): warnings, never a refusal.
     pub line_warnings: Vec<LineWarning>,

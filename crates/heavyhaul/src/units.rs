@@ -4,27 +4,35 @@
 /// Gravitational acceleration used throughout (the paper's value), m/s².
 pub const G: f64 = 9.81;
 
+/// km/h to m/s.
 pub fn kmh_to_mps(v_kmh: f64) -> f64 {
     v_kmh / 3.6
 }
+/// m/s to km/h.
 pub fn mps_to_kmh(v_mps: f64) -> f64 {
     v_mps * 3.6
 }
+/// Tonnes to kg.
 pub fn tonnes_to_kg(m_t: f64) -> f64 {
     m_t * 1000.0
 }
+/// kN to N.
 pub fn kn_to_n(f_kn: f64) -> f64 {
     f_kn * 1000.0
 }
+/// N to kN.
 pub fn n_to_kn(f_n: f64) -> f64 {
     f_n / 1000.0
 }
+/// kW to W.
 pub fn kw_to_w(p_kw: f64) -> f64 {
     p_kw * 1000.0
 }
+/// kPa to Pa.
 pub fn kpa_to_pa(p_kpa: f64) -> f64 {
     p_kpa * 1000.0
 }
+/// Pa to kPa.
 pub fn pa_to_kpa(p_pa: f64) -> f64 {
     p_pa / 1000.0
 }

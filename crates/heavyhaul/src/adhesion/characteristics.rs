@@ -4,6 +4,8 @@
 use crate::units::{kmh_to_mps, kn_to_n, kw_to_w};
 use serde::Serialize;
 
+/// A traction or electric-braking characteristic of the locomotive: the largest force it can
+/// exert at a speed, before adhesion is taken into account (docs/method.md §4.1, Fig. 4).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Characteristic {
     /// Table speeds, m/s, strictly increasing.

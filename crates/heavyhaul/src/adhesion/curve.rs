@@ -2,11 +2,16 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The parameters (a, b, c, d) of the adhesion curve (11) for one rail condition (Table 3).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AdhesionCurve {
+    /// Decay rate a of the positive term, s/m (per m/s of creep speed).
     pub a: f64,
+    /// Decay rate b of the negative term, s/m; b > a for a peaked curve.
     pub b: f64,
+    /// Amplitude c of the positive term, dimensionless.
     pub c: f64,
+    /// Amplitude d of the negative term, dimensionless.
     pub d: f64,
 }
 

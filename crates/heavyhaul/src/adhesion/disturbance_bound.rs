@@ -10,12 +10,21 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum EtaSpeedRange {
     /// [0, v_lim]: reproduces the paper's values (adhesion binds at low speed).
-    Full { v_lim_mps: f64 },
+    Full {
+        /// Line speed limit v_lim, the top of the range, m/s.
+        v_lim_mps: f64,
+    },
     /// Only the operating band [lo, hi]: far smaller η when adhesion never binds there.
-    Band { lo_mps: f64, hi_mps: f64 },
+    Band {
+        /// Lowest speed of the band, m/s.
+        lo_mps: f64,
+        /// Highest speed of the band, m/s.
+        hi_mps: f64,
+    },
 }
 
 impl EtaSpeedRange {
+    /// The speed interval (lo, hi) that η is maximised over, m/s: (0, v_lim) or the band.
     pub fn bounds(&self) -> (f64, f64) {
         match *self {
             EtaSpeedRange::Full { v_lim_mps } => (0.0, v_lim_mps),
@@ -23,6 +32,7 @@ impl EtaSpeedRange {
         }
     }
 
+    /// The range in words and km/h, as `heavyhaul adhesion` and `heavyhaul check` print it.
     pub fn describe(&self) -> String {
         let (a, b) = self.bounds();
         match self {

@@ -25,7 +25,9 @@ pub struct EstimatorSettings {
     pub force_error_fraction: f64,
     /// Acceleration residual the model's own error can explain, m/s².
     pub accel_tolerance_mps2: f64,
+    /// Time without evidence of less adhesion before the estimate may rise, s (the hysteresis).
     pub rise_hold_s: f64,
+    /// Rate at which the estimate rises after the hold, μ per s.
     pub rise_rate_per_s: f64,
     /// The estimate never rises above this (the best rail's μ0).
     pub ceiling_mu: f64,
@@ -38,7 +40,9 @@ pub struct EstimatorSettings {
 /// What the locomotive observed over one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Observation {
+    /// Force the controller commanded, N; signed: positive traction, negative braking.
     pub commanded_n: f64,
+    /// Force the locomotive actually applied at the rail, N; signed as `commanded_n`.
     pub applied_n: f64,
     /// The least of the characteristic and the input bound in the command's direction, N:
     /// a force held there says nothing of the adhesion.
@@ -47,6 +51,7 @@ pub struct Observation {
     pub slip: bool,
     /// Measured acceleration minus the model's with the commanded force, m/s².
     pub accel_residual_mps2: f64,
+    /// Length of the step observed, s (the control period δ).
     pub dt_s: f64,
 }
 
@@ -94,6 +99,7 @@ impl AdhesionEstimator {
         e / (1.0 - e) * self.mu
     }
 
+    /// What backs the present estimate: a reading at the limit, a proven floor, or only the prior.
     pub fn evidence(&self) -> Evidence {
         self.evidence
     }

@@ -8,13 +8,17 @@ use serde::Serialize;
 /// The locomotive's capability: characteristics and adhesive mass.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Locomotive {
+    /// Traction characteristic F_t,char(v).
     pub traction: Characteristic,
+    /// Electric-braking characteristic F_b,char(v), as a non-negative force magnitude.
     pub braking: Characteristic,
     /// M_μ, kg.
     pub adhesive_mass_kg: f64,
 }
 
 impl Locomotive {
+    /// The SS4B with the SS4-family default characteristics (docs/method.md §4.1) and the given
+    /// adhesive mass M_μ, kg (184 t for the paper's locomotive).
     pub fn ss4b(adhesive_mass_kg: f64) -> Self {
         Locomotive {
             traction: Characteristic::ss4b_traction(),
@@ -70,6 +74,7 @@ impl InputLimits {
         }
     }
 
+    /// Whether no input is admissible (U_min > U_max), as after a tightening by too large a margin.
     pub fn is_empty(&self) -> bool {
         self.u_min > self.u_max
     }

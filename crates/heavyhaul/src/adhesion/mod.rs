@@ -30,17 +30,23 @@ use std::str::FromStr;
 )]
 #[serde(rename_all = "snake_case")]
 pub enum RailCondition {
+    /// Dry rail: the highest adhesion, μ0 ≈ 0.291 with Table 3's curve.
     #[default]
     Dry,
+    /// Wet rail: μ0 ≈ 0.163 with Table 3's curve.
     Wet,
     /// Rain or snow.
     Snow,
 }
 
 impl RailCondition {
+    /// The three conditions in the order dry, wet, snow (richest first with Table 3's curves);
+    /// this order also indexes per-condition arrays such as the scenario's adhesion curves.
     pub const ALL: [RailCondition; 3] =
         [RailCondition::Dry, RailCondition::Wet, RailCondition::Snow];
 
+    /// The lower-case name used in scenario files, CSV columns and on the command line:
+    /// `dry`, `wet` or `snow`.
     pub fn name(self) -> &'static str {
         match self {
             RailCondition::Dry => "dry",

@@ -14,11 +14,15 @@ pub const CELL_M: f64 = 50.0;
 /// One report: μ̂ at a position, and what backs it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Report {
+    /// Position of the reporting locomotive (its train's head) when it reported, m.
     pub position_m: f64,
+    /// The reported estimate μ̂ of the available adhesion, dimensionless.
     pub mu: f64,
+    /// What backs the estimate; only a report with evidence may raise a cell's value.
     pub evidence: Evidence,
     /// The reporting train (1 = leader).
     pub train: usize,
+    /// Simulation time of the report, s.
     pub time_s: f64,
 }
 

@@ -8,29 +8,45 @@ use super::{
 use crate::units::n_to_kn;
 use serde::Serialize;
 
+/// One rail condition's adhesion figures (Table 3, Fig. 4 and eq. 18), as `heavyhaul adhesion`
+/// and `heavyhaul check` print them.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ConditionSummary {
+    /// The condition's name (`dry`, `wet`, `snow`).
     pub name: &'static str,
     /// Creep speed at the adhesion peak, m/s.
     pub creep_speed_at_peak: f64,
+    /// Peak adhesion coefficient μ0 of the curve, dimensionless.
     pub mu0: f64,
+    /// Adhesion force limit F_μ,max = μ0·M_μ·g (eq. 12), kN.
     pub adhesion_force_kn: f64,
+    /// Traction limit U_max(μ0, v) at the cruise speed, global input bound included, m/s².
     pub u_max_mps2: f64,
+    /// Braking limit U_min(μ0, v) < 0 at the cruise speed, global input bound included, m/s².
     pub u_min_mps2: f64,
+    /// Design disturbance bound η (eq. 18) over the configured speed range, m/s².
     pub eta_mps2: f64,
 }
 
 /// What the summary is computed from.
 pub struct SummaryInputs<'a> {
+    /// The locomotive: characteristics and adhesive mass.
     pub loco: &'a Locomotive,
+    /// Train mass M, kg.
     pub mass_kg: f64,
+    /// Adhesion curves in the order of [`RailCondition::ALL`] (dry, wet, snow).
     pub curves: [AdhesionCurve; 3],
+    /// Lower end of the actual adhesion as a fraction of μ0: μ' ∈ [factor·μ0, μ0] (0.8 by default).
     pub actual_min_factor: f64,
+    /// Speeds over which η is maximised.
     pub eta_speed_range: EtaSpeedRange,
+    /// Speed at which the input limits are evaluated (the leader's cruise speed), m/s.
     pub cruise_speed_mps: f64,
+    /// Global input bound |u| ≤ bound (Table 2: 0.1 m/s²), m/s².
     pub global_bound: f64,
 }
 
+/// The summary of every rail condition, in the order of [`RailCondition::ALL`].
 pub fn summarise(inp: &SummaryInputs) -> Vec<ConditionSummary> {
     RailCondition::ALL
         .into_iter()

@@ -8,7 +8,9 @@ use serde::Serialize;
 /// One zone in SI: positions and times are half-open, [from, to).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct AdhesionZone {
+    /// Start of the zone along the line, m (included).
     pub from_m: f64,
+    /// End of the zone along the line, m (excluded).
     pub to_m: f64,
     /// Start of the zone's time window, s (`None`: from the run's start).
     pub from_s: Option<f64>,
@@ -16,6 +18,7 @@ pub struct AdhesionZone {
     pub to_s: Option<f64>,
     /// The condition named in the file (`None`: a curve of its own).
     pub condition: Option<RailCondition>,
+    /// The zone's adhesion curve, which gives its μ0.
     pub curve: AdhesionCurve,
 }
 

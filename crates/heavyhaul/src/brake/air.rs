@@ -21,7 +21,10 @@ pub enum CommandOutcome {
     Unchanged,
     /// A new application from release; `recharge_fraction` < 1 when the reservoirs had not
     /// recharged and the pressure was reduced to that share.
-    Applied { recharge_fraction: f64 },
+    Applied {
+        /// Share of the full cylinder pressure the application gets, in [0, 1].
+        recharge_fraction: f64,
+    },
     /// A deeper reduction while applied (graduated application).
     Deepened,
     /// Release, commanded by a reduction of 0.
@@ -30,7 +33,10 @@ pub enum CommandOutcome {
     /// commanding that reduction again is a new application, under the recharge rule.
     ReleasedByLighterReduction,
     /// An application before the reservoirs recharged, refused: the brake stays released.
-    Refused { recharged_in_s: f64 },
+    Refused {
+        /// Time until the reservoirs have recharged, s.
+        recharged_in_s: f64,
+    },
 }
 
 /// One train's pneumatic brake. Cheap to clone (a few numbers per wagon), e.g. to predict it.
@@ -81,6 +87,7 @@ impl AirBrake {
         self
     }
 
+    /// The settings the brake was built with (SI).
     pub fn settings(&self) -> &AirBrakeSettings {
         &self.settings
     }
@@ -95,6 +102,7 @@ impl AirBrake {
         self.reduction_pa
     }
 
+    /// Number of braked wagons (the consist's vehicles behind the locomotive).
     pub fn wagon_count(&self) -> usize {
         self.wagons.len()
     }
@@ -117,6 +125,7 @@ impl AirBrake {
         }
     }
 
+    /// Whether an application at `time_s` would get full effect (the reservoirs have recharged).
     pub fn is_recharged(&self, time_s: f64) -> bool {
         self.recharge_remaining_s(time_s) == 0.0
     }

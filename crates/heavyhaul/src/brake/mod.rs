@@ -4,10 +4,10 @@
 //! its propagation delay, first-order; the shoe force is proportional to the cylinder pressure
 //! and the retarding force is the shoe force times the composite shoe's friction φ(v).
 //!
-//! - [`settings`]: [`AirBrakeSettings`] (SI) and the steady force for planning;
-//! - [`shoe`]: the friction coefficient φ(v);
+//! - `settings`: [`AirBrakeSettings`] (SI) and the steady force for planning;
+//! - `shoe`: the friction coefficient φ(v);
 //! - `wagon`: one cylinder, integrated exactly;
-//! - [`air`]: [`AirBrake`], one train's brake state, with the release and recharge rules.
+//! - `air`: [`AirBrake`], one train's brake state, with the release and recharge rules.
 //!
 //! The plant adds the force (`plant::Plant::advance_with_air_brake`); what to command and when
 //! is the controllers' business.

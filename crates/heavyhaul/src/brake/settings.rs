@@ -41,9 +41,11 @@ pub struct AirBrakeSettings {
     pub release_time_constant_s: f64,
     /// After a release, time before an application reaches full effect, s.
     pub recharge_time_s: f64,
+    /// What an application before the reservoirs have recharged does: refused or reduced.
     pub early_application: EarlyApplication,
     /// Shoe normal force of one wagon at full-service cylinder pressure, N.
     pub shoe_force_full_service_n: f64,
+    /// Composite-shoe friction φ(v) that turns the shoe normal force into a retarding force.
     pub friction: ShoeFriction,
     /// Documented bound on a train's brake efficiency, ±fraction of the nominal force: the
     /// controllers add it to their design. The plant keeps every train nominal.
