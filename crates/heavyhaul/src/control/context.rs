@@ -12,9 +12,14 @@ use crate::train::grade_map::GradeForceMap;
 /// one vehicle length, so 32 points resolve the staircase to 1/32 of it.
 pub const GRADE_SAMPLE_POINTS: usize = 32;
 
+/// What every controller (leader and followers) may read during a run and what stays fixed in
+/// it: the scenario, the run's design, the precomputed gradient force and the gap plan. Cheap
+/// to copy (references only).
 #[derive(Clone, Copy)]
 pub struct ControlContext<'a> {
+    /// The run's scenario (SI).
     pub scenario: &'a Scenario,
+    /// The offline design the controllers plan with (its μ0, η, tube, weights, K_f).
     pub design: &'a ControlDesign,
     /// The precomputed gradient force (exact, faster); the per-vehicle sum when absent.
     pub grade_map: Option<&'a GradeForceMap>,
@@ -23,6 +28,7 @@ pub struct ControlContext<'a> {
 }
 
 impl<'a> ControlContext<'a> {
+    /// A context without a gradient-force map (the per-vehicle sum is used) and without a gap plan.
     pub fn new(scenario: &'a Scenario, design: &'a ControlDesign) -> Self {
         ControlContext {
             scenario,
@@ -32,6 +38,7 @@ impl<'a> ControlContext<'a> {
         }
     }
 
+    /// The same context with the leader's gap plan (`None`: a rigid formation).
     pub fn with_gap_plan(mut self, plan: Option<&'a GapPlan>) -> Self {
         self.gap_plan = plan;
         self
@@ -44,15 +51,18 @@ impl<'a> ControlContext<'a> {
             .map_or_else(OffsetTerms::default, |p| p.terms(train, s1, v1, a1))
     }
 
+    /// The same context with the precomputed gradient force of the whole train (exact, faster).
     pub fn with_grade_map(mut self, map: &'a GradeForceMap) -> Self {
         self.grade_map = Some(map);
         self
     }
 
+    /// Control period δ, s (`[control] sampling_time_s`).
     pub fn delta_s(&self) -> f64 {
         self.scenario.control.sampling_time_s
     }
 
+    /// Prediction horizon n_p, steps (T_p/δ rounded: 40 by default).
     pub fn horizon(&self) -> usize {
         self.scenario.control.horizon_steps
     }
@@ -93,7 +103,7 @@ impl<'a> ControlContext<'a> {
     /// The gradient's exact zero-order-hold term over one step of δ = `delta_s` on the path
     /// `path` (head positions, travelled at a steady pace): ∫₀^δ col₂(e^{A^c(δ−τ)})·p(s(τ)) dτ,
     /// col₂(e^{A^c t}) = [(e^{ht} − 1)/h, e^{ht}]. With the track map the staircase is
-    /// integrated piece by piece; without it p is sampled at [`GRADE_SAMPLE_POINTS`] points.
+    /// integrated piece by piece; without it p is sampled at `GRADE_SAMPLE_POINTS` (32) points.
     /// The spacing channel weighs where in the step the gradient changes, which a mean does not.
     pub fn grade_zoh(&self, path: (f64, f64), h: f64, delta_s: f64) -> Result<[f64; 2]> {
         let (a, b) = (path.0.min(path.1), path.0.max(path.1));

@@ -1,7 +1,7 @@
 //! Controllers, by role:
 //! - [`design`]: the offline design of a run (prediction model, DARE, the paper's tube, the
 //!   RPI set, one design per rail condition);
-//! - [`leader`]: the leader's speed loop and what it plans and broadcasts (its nominal run, the
+//! - `leader`: the leader's speed loop and what it plans and broadcasts (its nominal run, the
 //!   air-brake schedule and policy, the gap plan, the look-ahead profile);
 //! - [`follower`]: the follower interface, the predictive engine and its cone programs, and the
 //!   PID, MPC, Tube-MPC, RPI Tube-MPC and adaptive followers behind it.

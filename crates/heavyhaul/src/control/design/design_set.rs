@@ -21,6 +21,7 @@ impl DesignSet {
         Ok(DesignSet { designs })
     }
 
+    /// The design of rail condition `c`.
     pub fn get(&self, c: RailCondition) -> &ControlDesign {
         &self.designs[c as usize]
     }

@@ -27,6 +27,7 @@ use std::fmt::Write;
 /// Eigenvalue verdicts of one matrix of eq. (35).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct DefinitenessCheck {
+    /// Eigenvalues of the (symmetrised) matrix, in ascending order.
     pub eigenvalues: Vec2,
     /// Strictly negative definite, as (35) asks.
     pub negative_definite: bool,
@@ -62,26 +63,38 @@ impl DefinitenessCheck {
 /// Everything the controllers of one run need that does not change during it.
 #[derive(Debug, Clone, Serialize)]
 pub struct ControlDesign {
+    /// Rail condition the design is for.
     pub condition: RailCondition,
+    /// Nominal (peak) adhesion coefficient μ0 the controllers plan with, dimensionless.
     pub mu0: f64,
+    /// Disturbance bound η (eq. 18), plus any further bounded disturbance such as the air brake's
+    /// force spread, m/s².
     pub eta_mps2: f64,
+    /// Prediction model: Φ, Γ (Euler or exact ZOH) and the linearised resistance (eqs. 5–10).
     pub model: PredictionModel,
+    /// Error tube of the Tube-MPC follower (eq. 32) and its input margin (eq. 33).
     pub tube: Tube,
+    /// State weight Q of the cost (38) (`[control] q`, diag(0.5, 0.5) by default).
     pub q: Mat2,
+    /// Weight F of the cost (38) on the deviation from the predecessor's estimated trajectory.
     pub f: Mat2,
+    /// Input weight R of the cost (38), a scalar (50 by default).
     pub r: f64,
     /// Terminal weight P (Riccati or the paper's).
     pub p: Mat2,
+    /// Where P comes from: the Riccati equation (default) or the paper's diagonal.
     pub terminal_weight: TerminalWeight,
     /// K_f = −(R + BᵀPB)⁻¹BᵀPA.
     pub k_f: Vec2,
     /// Moduli of the eigenvalues of A + B·K_f.
     pub terminal_eigen_moduli: Vec2,
+    /// Whether both moduli are below 1 (A + B·K_f Schur-stable); false with the paper's P (§11).
     pub terminal_schur_stable: bool,
     /// Eq. (35), first and second matrix.
     pub stability_35: [DefinitenessCheck; 2],
     /// Nominal and tightened input limits at the cruise speed.
     pub limits_at_cruise: InputLimits,
+    /// The input limits at the cruise speed tightened by the tube's margin, Ū of eq. (33).
     pub tightened_at_cruise: InputLimits,
     /// The full-state tube of the `rpi-tube-mpc` follower (docs/method.md §13), or why it cannot be built
     /// for this scenario (only an error when that controller is asked for).
@@ -93,6 +106,9 @@ pub struct ControlDesign {
 }
 
 impl ControlDesign {
+    /// The design of `condition` for a scenario (Algorithm 1, "Controller Setup"). Errors with
+    /// [`Error::Inconsistent`] when k_tube breaks Theorem 1, the Riccati equation fails, or the
+    /// tightened input set at the cruise speed is empty or excludes zero.
     pub fn new(s: &Scenario, condition: RailCondition) -> Result<Self, Error> {
         let c = &s.control;
         let model = PredictionModel::new(

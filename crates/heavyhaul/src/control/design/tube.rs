@@ -10,9 +10,13 @@ use crate::control::design::model::PredictionModel;
 use crate::error::Error;
 use serde::Serialize;
 
+/// The error tube of the Tube-MPC follower for one η (Theorem 1, eq. 32) and the input margin
+/// it costs (eq. 33); zero, but for the horizon, for controllers without one ([`Tube::none`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Tube {
+    /// Disturbance bound η the tube holds, m/s².
     pub eta_mps2: f64,
+    /// Ancillary gain k_tube on the speed error, K_tube = [0, k_tube], 1/s.
     pub k_tube: f64,
     /// Speed-error pole α.
     pub alpha: f64,
@@ -22,6 +26,7 @@ pub struct Tube {
     pub spacing_bound_m: f64,
     /// Input margin k_tube·speed bound of eq. (33), m/s².
     pub input_margin_mps2: f64,
+    /// Prediction horizon n_p, steps: the window the spacing bound holds over.
     pub horizon_steps: usize,
 }
 

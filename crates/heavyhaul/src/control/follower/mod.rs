@@ -28,8 +28,11 @@ use std::str::FromStr;
 )]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerKind {
+    /// PID on the leader-referenced errors (docs/method.md §7.3), a baseline.
     Pid,
+    /// Standard MPC, without a tube or tightening (docs/method.md §7.2), a baseline.
     Mpc,
+    /// The paper's adhesion-dependent Tube-MPC (docs/method.md §7.1, Algorithm 1).
     #[default]
     TubeMpc,
     /// The full-state RPI tube of docs/method.md §13 (not in the paper).
@@ -43,6 +46,7 @@ impl ControllerKind {
         ControllerKind::Mpc,
         ControllerKind::TubeMpc,
     ];
+    /// Every controller: the paper's three and the RPI Tube-MPC.
     pub const ALL: [ControllerKind; 4] = [
         ControllerKind::Pid,
         ControllerKind::Mpc,
@@ -53,6 +57,7 @@ impl ControllerKind {
     pub fn has_tube(self) -> bool {
         matches!(self, ControllerKind::TubeMpc | ControllerKind::RpiTubeMpc)
     }
+    /// The name on the command line and in files: `pid`, `mpc`, `tube-mpc`, `rpi-tube-mpc`.
     pub fn name(self) -> &'static str {
         match self {
             ControllerKind::Pid => "pid",
@@ -61,6 +66,7 @@ impl ControllerKind {
             ControllerKind::RpiTubeMpc => "rpi-tube-mpc",
         }
     }
+    /// Human label for tables and plots: `PID`, `MPC`, `Tube-MPC`, `RPI Tube-MPC`.
     pub fn label(self) -> &'static str {
         match self {
             ControllerKind::Pid => "PID",
@@ -94,12 +100,15 @@ impl FromStr for ControllerKind {
 
 /// What follower i sees at step k.
 pub struct FollowerObservation<'a> {
+    /// Control step k (0-based; time t_k = k·δ).
     pub step: usize,
     /// Train index i (1-based; followers are 2 ..= N).
     pub index: usize,
     /// Measured x_i = [Δs_i, Δv_i].
     pub state: Vec2,
+    /// The follower's measured head position s_i, m.
     pub position_m: f64,
+    /// The follower's measured speed v_i, m/s.
     pub speed_mps: f64,
     /// The leader's plan as this follower knows it, shifted to this step.
     pub leader: &'a LeaderPlan,
@@ -110,6 +119,7 @@ pub struct FollowerObservation<'a> {
     pub predecessor_tube: (f64, f64),
     /// Actual gap to the predecessor (tail to head) and the safety spacing (25), m.
     pub gap_m: f64,
+    /// The safety spacing S_safe of eq. (25) for the current speeds, m.
     pub safety_spacing_m: f64,
     /// Fault injection: this step's solve fails.
     pub inject_solver_failure: bool,
@@ -131,6 +141,7 @@ pub enum Fallback {
 }
 
 impl Fallback {
+    /// The name written in the rows' `fallback` column and in events.
     pub fn name(self) -> &'static str {
         match self {
             Fallback::ShiftedPlan => "shifted_plan",
@@ -147,8 +158,11 @@ pub const SOFTENED_SLACK: f64 = 1e-6;
 /// One solve, as recorded.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolveRecord {
+    /// How the solver ended.
     pub status: SolveStatus,
+    /// Wall-clock solve time, s (0 when timing is not recorded).
     pub time_s: f64,
+    /// Solver iterations (0 when the solve was skipped, as under an injected failure).
     pub iterations: u32,
     /// Largest slack of a softened state/terminal constraint (0 when all hold).
     pub max_slack: f64,
@@ -168,7 +182,9 @@ pub struct FollowerCommand {
     pub nominal_state: Vec2,
     /// The trajectory sent to the successor.
     pub broadcast: Option<NominalTrajectory>,
+    /// The solve of this step (`None` for controllers without a solver).
     pub solve: Option<SolveRecord>,
+    /// The fallback used because the solve failed (`None`: the solve's plan was applied).
     pub fallback: Option<Fallback>,
     /// The tube error's gauge in a polygonal tube (the RPI controller; `None` otherwise).
     pub tube_gauge: Option<f64>,
@@ -221,6 +237,8 @@ pub struct Realized {
 pub trait FollowerController: Send {
     /// The error tube this controller guarantees (zero for controllers without one).
     fn tube(&self) -> Tube;
+    /// Decides follower i's command at step k from the observation. An error aborts the run;
+    /// a failed solve is not an error but a fallback.
     fn command(
         &mut self,
         ctx: &ControlContext,

@@ -9,10 +9,16 @@ use serde::Serialize;
 /// inputs for m = 0 .. n.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LeaderPlan {
+    /// Control step k at which the plan was made.
     pub step: usize,
+    /// Planned head positions, m, for m = 0 ..= n.
     pub position_m: Vec<f64>,
+    /// Planned speeds, m/s, for m = 0 ..= n.
     pub speed_mps: Vec<f64>,
+    /// Planned accelerations dv/dt (input plus resistance, gradient and air brake), m/s², for
+    /// m = 0 .. n.
     pub accel_mps2: Vec<f64>,
+    /// Planned control inputs u_1 (force per unit mass), m/s², for m = 0 .. n.
     pub input_mps2: Vec<f64>,
 }
 
@@ -56,8 +62,11 @@ impl LeaderPlan {
 /// A follower's optimal nominal trajectory x̄(0 ..= n | step), sent to its successor.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct NominalTrajectory {
+    /// Control step k at which the trajectory was computed.
     pub step: usize,
+    /// Nominal states x̄(m) = [Δs, Δv] (m, m/s), for m = 0 ..= n.
     pub states: Vec<Vec2>,
+    /// Nominal inputs ū(m), m/s², for m = 0 .. n.
     pub inputs: Vec<f64>,
 }
 

@@ -1,5 +1,5 @@
 //! W_m: the part of the plant–model mismatch the tube must hold besides W_η, a box derived from
-//! the design. What the measurement x̄(1|k) ([`super::successor`]) does not hold is
+//! the design. What the measurement x̄(1|k) (the follower's `successor`) does not hold is
 //! (1) the follower's resistance along its *actual* speed instead of the nominal's and (2) the
 //! plant's quadrature of the gradient staircase.
 //!

@@ -2,7 +2,7 @@
 //! ([`gain`]), the tube Z as an outer ε-approximation of the mRPI set ([`rpi_set`], exact in 2-D
 //! as a [`zonotope`]), the tightening of the follower's constraints by Z and KZ ([`tightening`])
 //! and the terminal set ([`terminal`]), and its centre when the formation is out of reach
-//! ([`artificial`]). [`RpiDesign`] bundles them for one rail condition.
+//! (the follower's `artificial`). [`RpiDesign`] bundles them for one rail condition.
 
 pub mod gain;
 pub mod mismatch;
@@ -30,19 +30,25 @@ const MAX_TERMINAL_STEPS: usize = 100;
 pub struct RpiDesign {
     /// Ancillary gain K and |eig(A + BK)|.
     pub gain: Vec2,
+    /// Moduli of the eigenvalues of A + BK.
     pub gain_moduli: Vec2,
     /// W_η = [−w, w], w = Γ·[0, η].
     pub w_generator: Vec2,
     /// W_m: the mismatch box's generators and the rate bound ε_max (m/s²) they come from.
     pub w_mismatch: [Vec2; 2],
+    /// Bound ε_max on the resistance-curvature mismatch rate that W_m is built from, m/s².
     pub mismatch_rate_mps2: f64,
+    /// The plant–model mismatch (Lipschitz constant, gradient variation, sub-step) of the design.
     pub mismatch: PlantMismatch,
+    /// The tube Z and the numbers of its construction (terms, ε, box excess).
     pub set: RpiSet,
     /// h_{KZ}, m/s².
     pub input_margin_mps2: f64,
     /// Terminal law K_f and weight P from the Riccati equation of (A, B, Q, R).
     pub k_f: Vec2,
+    /// Terminal weight P, the Riccati solution of (A, B, Q, R).
     pub p: Mat2,
+    /// Moduli of the eigenvalues of A + B·K_f.
     pub terminal_moduli: Vec2,
     /// c_j = K_f A_f^j, the candidate constraints of the terminal set (Gilbert–Tan).
     pub terminal_directions: Vec<Vec2>,
@@ -57,6 +63,11 @@ pub struct RpiDesign {
 }
 
 impl RpiDesign {
+    /// The design for the prediction model, the disturbance bound `eta_mps2` (m/s²), the plant
+    /// mismatch and the `[rpi_tube]` settings, with the cost weights Q, R and the horizon n_p.
+    /// An [`Error::Inconsistent`] when it cannot be built: a gain that does not stabilise
+    /// A + BK, η = 0, a tube that does not settle, a terminal set that needs too many
+    /// constraints, or (A, B) not controllable.
     pub fn new(
         model: &PredictionModel,
         eta_mps2: f64,

@@ -10,28 +10,36 @@ use serde::Serialize;
 pub struct RpiSummary {
     /// K = [k_s, k_v] and |eig(A + BK)|.
     pub gain: [f64; 2],
+    /// Moduli of the eigenvalues of A + BK.
     pub gain_moduli: [f64; 2],
     /// W_m: the bound ε_max of the resistance-curvature mismatch (derived, see
     /// `control::rpi::mismatch`), m/s², and its box half-widths, m and m/s.
     pub mismatch_rate_mps2: f64,
+    /// Half-widths of the mismatch box W_m: spacing, m, and speed, m/s.
     pub mismatch_box: [f64; 2],
     /// V: the gradient staircase's largest variation over a step, m/s² (the RK4 part of W_m).
     pub grade_variation_mps2: f64,
     /// Terms s of F_s and ε per axis (spacing m, speed m/s) of Z ⊆ F_∞ ⊕ ε-box.
     pub terms: usize,
+    /// ε per axis: spacing, m, and speed, m/s.
     pub epsilon: [f64; 2],
     /// How far Z's box hull exceeds the mRPI set's at most, per axis, as a fraction.
     pub box_excess_fraction: [f64; 2],
     /// Z's box hull half-widths, m and m/s, and its vertex count.
     pub tube_spacing_m: f64,
+    /// Half-width of Z's box hull in speed, m/s.
     pub tube_speed_mps: f64,
+    /// Number of vertices of the polygon Z.
     pub vertices: usize,
     /// h_{KZ} and the input set at cruise tightened by it, m/s².
     pub input_margin_mps2: f64,
+    /// Lower end of the input set at cruise tightened by h_{KZ}, m/s².
     pub tightened_u_min_mps2: f64,
+    /// Upper end of the input set at cruise tightened by h_{KZ}, m/s².
     pub tightened_u_max_mps2: f64,
     /// Constraints of the Gilbert–Tan terminal set (symmetric bounds) and |eig(A + BK_f)|.
     pub terminal_constraints: usize,
+    /// Moduli of the eigenvalues of A + B·K_f.
     pub terminal_eigen_moduli: [f64; 2],
     /// Recursive feasibility: Z is RPI (by construction) and the tightened input set at cruise
     /// is non-empty and holds 0, so the shifted solution stays admissible for an admissible
@@ -44,6 +52,7 @@ pub struct RpiSummary {
 }
 
 impl RpiSummary {
+    /// The summary of a design's RPI part; `None` when that part could not be built.
     pub fn of(d: &ControlDesign) -> Option<Self> {
         let r = d.rpi.as_ref().ok()?;
         let tight = d.limits_at_cruise.tightened(r.input_margin_mps2);

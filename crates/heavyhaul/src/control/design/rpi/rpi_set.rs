@@ -29,6 +29,7 @@ use crate::solver::algebra::{mat_vec, Mat2, Vec2};
 /// The tube and the numbers of its construction.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RpiSet {
+    /// The tube Z = F_s ⊕ P, a centred zonotope in (spacing m, speed m/s).
     pub z: Zonotope,
     /// Terms s of the partial sum F_s.
     pub terms: usize,

@@ -5,6 +5,7 @@
 
 use crate::solver::algebra::{dot, mat_vec, Mat2, Vec2};
 
+/// A centred zonotope ⊕_i [−g_i, g_i] in the plane of the error state (spacing m, speed m/s).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Zonotope {
     /// Generators g_i (zero generators are dropped).
@@ -12,6 +13,7 @@ pub struct Zonotope {
 }
 
 impl Zonotope {
+    /// The zonotope of these generators; zero generators are dropped.
     pub fn new(generators: Vec<Vec2>) -> Self {
         let generators = generators
             .into_iter()
