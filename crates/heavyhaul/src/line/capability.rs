@@ -76,9 +76,13 @@ impl fmt::Debug for ExtraBraking {
 /// a margin taken off both sides of the electric set (the tube's, for Tube-MPC; 0 nominal).
 #[derive(Clone, Copy)]
 pub struct Capability<'a> {
+    /// The train, the track map and the scenario's limits.
     pub ctx: &'a ControlContext<'a>,
+    /// Adhesion coefficient the electric limits are taken at (μ0 of the condition, usually).
     pub mu: f64,
+    /// Braking beyond the electric brake (the air brake at full service), on the low side only.
     pub extra: &'a ExtraBraking,
+    /// Margin taken off both sides of U(μ, v), m/s² (the tube's input margin; 0 for nominal).
     pub margin_mps2: f64,
 }
 

@@ -62,6 +62,7 @@ impl FeasibilityOptions {
 /// One train at one sample of the map.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrainSample {
+    /// The train's head position, m: the leader's minus (i − 1) head-to-head gaps.
     pub head_m: f64,
     /// Holdable accelerations within U(μ0, v) (and the extra brake), m/s².
     pub nominal: AccelInterval,
@@ -72,17 +73,20 @@ pub struct TrainSample {
 /// The formation with its leader at `position_m`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MapSample {
+    /// The leader's head position, m.
     pub position_m: f64,
     /// Train 1 (the leader) first.
     pub trains: Vec<TrainSample>,
     /// The intersections over all trains; empty when `lo > hi`.
     pub nominal: AccelInterval,
+    /// Intersection of the trains' tightened intervals (Tube-MPC), m/s²; empty when `lo > hi`.
     pub tightened: AccelInterval,
 }
 
 /// A stretch of leader positions where the formation has no common acceleration.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct InfeasibleStretch {
+    /// Leader positions from the first to the last infeasible sample, m.
     #[serde(flatten)]
     pub stretch: Stretch,
     /// The trains (1-based) whose intervals bound the empty intersection somewhere on it: the
@@ -95,17 +99,25 @@ pub struct InfeasibleStretch {
 /// The map of one rail condition.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FeasibilityMap {
+    /// The rail condition mapped.
     pub condition: RailCondition,
+    /// Nominal adhesion μ0 the intervals are taken at, dimensionless.
     pub mu0: f64,
+    /// The formation's speed, m/s (the leader's cruise speed unless given).
     pub speed_mps: f64,
     /// Head-to-head distance between adjacent trains, m.
     pub gap_m: f64,
+    /// Distance between the leader positions sampled, m.
     pub step_m: f64,
+    /// Tube-MPC's input margin taken off U(μ0, v) for the tightened intervals, m/s².
     pub tube_margin_mps2: f64,
     /// Whether an extra (air) brake was counted on the braking side.
     pub extra_braking: bool,
+    /// One sample per leader position, in increasing position.
     pub samples: Vec<MapSample>,
+    /// Stretches where the nominal intervals have no common acceleration.
     pub nominal_stretches: Vec<InfeasibleStretch>,
+    /// Stretches where the tightened intervals have no common acceleration.
     pub tightened_stretches: Vec<InfeasibleStretch>,
 }
 

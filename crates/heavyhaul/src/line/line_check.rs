@@ -54,8 +54,11 @@ impl LineWarningKind {
 /// One stretch a train cannot run as asked.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LineWarning {
+    /// The rail condition under which the train cannot run the stretch.
     pub condition: RailCondition,
+    /// What the train cannot do there: climb, or hold the limit on a descent.
     pub kind: LineWarningKind,
+    /// Head positions from the first to the last flagged sample, m.
     #[serde(flatten)]
     pub stretch: Stretch,
     /// The worst acceleration on it at full effort, m/s²: the most negative for a climb, the

@@ -1,7 +1,7 @@
 //! What a line asks of the platoon (docs/method.md §12): the acceleration each train can hold at its own
-//! position ([`capability`]), whether the formation can share one acceleration along the line
-//! ([`feasibility`], the formation feasibility map) and the stretches where a single train
-//! cannot climb or hold the line limit ([`line_check`], the warnings of `heavyhaul check`).
+//! position (`capability`), whether the formation can share one acceleration along the line
+//! (`feasibility`, the formation feasibility map) and the stretches where a single train
+//! cannot climb or hold the line limit (`line_check`, the warnings of `heavyhaul check`).
 //!
 //! The pneumatic brake is not an electric input: it enters as [`ExtraBraking`], a deceleration
 //! added to the braking side only, never to the input set U that the 0.1 m/s² bound applies to.

@@ -6,7 +6,9 @@ use serde::Serialize;
 /// A stretch of the line from the first to the last flagged sample, m (head positions).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Stretch {
+    /// Position of the first flagged sample, m.
     pub start_m: f64,
+    /// Position of the last flagged sample, m (included).
     pub end_m: f64,
 }
 

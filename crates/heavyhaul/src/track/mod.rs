@@ -1,6 +1,6 @@
 //! The line: gradient, curvature and speed limit as piecewise-constant functions of position
-//! (docs/method.md §3.4), loaded from CSV ([`load`]), generated ([`synthetic`]) or converted from other
-//! formats ([`import`]).
+//! (docs/method.md §3.4), loaded from CSV ([`load_track_csv`]), generated ([`synthetic`]) or
+//! converted from other formats ([`import`]).
 
 pub mod import;
 pub(crate) mod load;
@@ -37,9 +37,13 @@ pub struct TrackProfile {
 /// One segment's data, as given to [`TrackProfile::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
+    /// Where the segment starts, m; it runs to the next segment's start (or the profile's end).
     pub start_m: f64,
+    /// Gradient i, ‰, positive uphill in the running direction.
     pub gradient_permille: f64,
+    /// Curve radius R, m; `None` on straight track.
     pub curve_radius_m: Option<f64>,
+    /// Line speed limit over the segment, km/h.
     pub speed_limit_kmh: f64,
 }
 
@@ -72,15 +76,19 @@ impl TrackProfile {
         })
     }
 
+    /// Position where the profile starts, m.
     pub fn start_m(&self) -> f64 {
         self.boundaries_m[0]
     }
+    /// Position where the profile ends, m (the last row of the source).
     pub fn end_m(&self) -> f64 {
         *self.boundaries_m.last().expect("non-empty")
     }
+    /// Length of the profile, end minus start, m.
     pub fn length_m(&self) -> f64 {
         self.end_m() - self.start_m()
     }
+    /// Number of piecewise-constant segments.
     pub fn segment_count(&self) -> usize {
         self.gradient_permille.len()
     }
@@ -99,14 +107,17 @@ impl TrackProfile {
         Ok(k.saturating_sub(1).min(self.segment_count() - 1))
     }
 
+    /// Gradient i at `position_m`, ‰ (positive uphill); an [`Error::OffTrack`] off the profile.
     pub fn gradient_permille_at(&self, position_m: f64) -> Result<f64> {
         Ok(self.gradient_permille[self.segment_index(position_m)?])
     }
 
+    /// Curve radius at `position_m`, m (`None` on straight track); an error off the profile.
     pub fn curve_radius_m_at(&self, position_m: f64) -> Result<Option<f64>> {
         Ok(self.curve_radius_m[self.segment_index(position_m)?])
     }
 
+    /// Line speed limit at `position_m`, m/s; an error off the profile.
     pub fn speed_limit_mps_at(&self, position_m: f64) -> Result<f64> {
         Ok(self.speed_limit_mps[self.segment_index(position_m)?])
     }

@@ -18,12 +18,19 @@ use std::f64::consts::PI;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Preset {
+    /// The default profile (`data/tracks/default.csv`): waves and short humps within ±4 ‰,
+    /// string-feasible on all three rail conditions most of the time.
     Gentle,
+    /// One ±4 ‰ wave of 6 km period (`data/tracks/harsh.csv`): adjacent trains stand a quarter
+    /// period apart, so under snow the formation has no common acceleration on parts of it.
     Harsh,
+    /// A 64 km line of the heavy-haul kind (`data/tracks/heavy-haul-line.csv`): −10 ‰ descents,
+    /// a +6 ‰ climb, a 60 km/h stretch and curves.
     HeavyHaul,
 }
 
 impl Preset {
+    /// Every preset, in the order gentle, harsh, heavy-haul.
     pub const ALL: [Preset; 3] = [Preset::Gentle, Preset::Harsh, Preset::HeavyHaul];
 
     /// The name `make-track --preset` takes.
@@ -39,55 +46,75 @@ impl Preset {
 /// One sinusoidal component of the gradient, i(s) = amplitude · sin(2π s / wavelength + phase).
 #[derive(Debug, Clone, Copy)]
 pub struct Wave {
+    /// Amplitude of the component, ‰.
     pub amplitude_permille: f64,
+    /// Wavelength, m.
     pub wavelength_m: f64,
+    /// Phase at s = 0, rad.
     pub phase_rad: f64,
 }
 
 /// A short hump (positive) or dip (negative): amplitude · exp(−((s − centre)/width)²/2).
 #[derive(Debug, Clone, Copy)]
 pub struct Hump {
+    /// Peak gradient, ‰ (positive: hump, negative: dip).
     pub amplitude_permille: f64,
+    /// Position of the peak, m.
     pub centre_m: f64,
+    /// Standard deviation of the Gaussian, m.
     pub width_m: f64,
 }
 
 /// A curve: a stretch of constant radius, with its own speed limit.
 #[derive(Debug, Clone, Copy)]
 pub struct Curve {
+    /// Where the curve starts, m.
     pub start_m: f64,
+    /// Length of the curve, m.
     pub length_m: f64,
+    /// Curve radius, m.
     pub radius_m: f64,
+    /// Speed limit in the curve, km/h (the line's applies where it is lower).
     pub speed_limit_kmh: f64,
 }
 
 /// A stretch with a lower speed limit than the line's.
 #[derive(Debug, Clone, Copy)]
 pub struct LimitStretch {
+    /// Where the stretch starts, m.
     pub start_m: f64,
+    /// Length of the stretch, m.
     pub length_m: f64,
+    /// Speed limit over the stretch, km/h.
     pub speed_limit_kmh: f64,
 }
 
 /// Everything that defines a synthetic profile.
 #[derive(Debug, Clone)]
 pub struct SyntheticSpec {
+    /// Length of the profile, m.
     pub length_m: f64,
+    /// Length of each constant-gradient step the profile is sampled in, m.
     pub step_m: f64,
+    /// Sinusoidal components of the gradient.
     pub waves: Vec<Wave>,
+    /// Gaussian humps and dips added to the waves.
     pub humps: Vec<Hump>,
     /// A piecewise-linear base gradient through (position m, gradient ‰) knots, added to the
     /// waves and humps (0 without knots, held at the end values beyond them).
     pub knots: Vec<(f64, f64)>,
     /// The gradient is clipped to ±this, ‰.
     pub clip_permille: f64,
+    /// Curves of constant radius (where they overlap, the first listed applies).
     pub curves: Vec<Curve>,
     /// Lower limits over stretches; a curve's own limit applies where it is lower.
     pub limits: Vec<LimitStretch>,
+    /// Line speed limit outside the curves and limit stretches, km/h.
     pub speed_limit_kmh: f64,
 }
 
 impl SyntheticSpec {
+    /// The generator settings of a named preset.
     pub fn preset(preset: Preset) -> Self {
         let w = |a, l, p| Wave {
             amplitude_permille: a,

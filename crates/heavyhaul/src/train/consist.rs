@@ -3,15 +3,19 @@
 use crate::units::tonnes_to_kg;
 use serde::Serialize;
 
+/// One vehicle of a consist: a mass point of its own mass and length.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Vehicle {
+    /// Vehicle mass, kg.
     pub mass_kg: f64,
+    /// Vehicle length, m; the train length is their sum.
     pub length_m: f64,
 }
 
 /// Vehicles front to back; the first is the (only) tractive locomotive.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Consist {
+    /// The vehicles from the front; the first is the locomotive.
     pub vehicles: Vec<Vehicle>,
     /// Adhesive mass M_μ of the locomotive, kg (eq. 12).
     pub adhesive_mass_kg: f64,
@@ -52,6 +56,7 @@ impl Consist {
         }
     }
 
+    /// Sum of the vehicles' masses, kg.
     pub fn total_mass_kg(&self) -> f64 {
         self.vehicles.iter().map(|v| v.mass_kg).sum()
     }
@@ -61,6 +66,7 @@ impl Consist {
         self.vehicles.len().saturating_sub(1)
     }
 
+    /// Sum of the vehicles' lengths, m.
     pub fn total_length_m(&self) -> f64 {
         self.vehicles.iter().map(|v| v.length_m).sum()
     }

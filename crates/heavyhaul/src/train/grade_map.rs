@@ -9,6 +9,8 @@ use super::Train;
 use crate::error::{Error, Result};
 use crate::track::TrackProfile;
 
+/// The train's gradient-and-curve force F_g (eq. 3 summed over the vehicles) against its head
+/// position, exact and precomputed for a run (docs/method.md §3.3).
 #[derive(Debug, Clone)]
 pub struct GradeForceMap {
     /// Valid head positions: the whole train on the profile.
@@ -21,6 +23,7 @@ pub struct GradeForceMap {
 }
 
 impl GradeForceMap {
+    /// The map of `train` on `track`; an error when the track is shorter than the train.
     #[allow(clippy::needless_range_loop)]
     pub fn new(train: &Train, track: &TrackProfile) -> Result<Self> {
         let offsets = train.consist.vehicle_centre_offsets_m();

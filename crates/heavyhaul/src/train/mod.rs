@@ -16,7 +16,9 @@ use crate::units::G;
 /// The physical train: consist plus resistance law. Immutable during a run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Train {
+    /// The vehicles, locomotive first, and the adhesive mass.
     pub consist: Consist,
+    /// The Davis running-resistance coefficients (eq. 2), N/kN.
     pub resistance: Davis,
     /// (offset of vehicle centre behind the head in m, vehicle weight m·g/1000 in kN) pairs,
     /// precomputed for the per-vehicle gradient sum.
@@ -25,6 +27,7 @@ pub struct Train {
 }
 
 impl Train {
+    /// A train of this consist and resistance law, with the per-vehicle gradient sum prepared.
     pub fn new(consist: Consist, resistance: Davis) -> Self {
         let grade_points = consist
             .vehicle_centre_offsets_m()
@@ -39,9 +42,11 @@ impl Train {
         }
     }
 
+    /// Train mass M, the sum of the vehicles' masses, kg (5584 t by default).
     pub fn mass_kg(&self) -> f64 {
         self.consist.total_mass_kg()
     }
+    /// Train length from the vehicles, m (686.2 m by default; Table 2's S_l is 686.4 m).
     pub fn length_m(&self) -> f64 {
         self.consist.total_length_m()
     }

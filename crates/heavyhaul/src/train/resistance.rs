@@ -4,6 +4,8 @@
 use crate::units::{specific_to_force, G};
 use serde::Serialize;
 
+/// Davis running-resistance coefficients, r(v) = (c0 + c1·v + c2·v²)·M·g/1000 with v in m/s
+/// (eq. 2), in N/kN of train weight.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Davis {
     /// N/kN.

@@ -12,7 +12,9 @@ use crate::track::{Segment, TrackProfile};
 /// The part of the source that is converted, in the source's positions (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Window {
+    /// Start of the window in the source's positions, m (included).
     pub from_m: f64,
+    /// End of the window in the source's positions, m.
     pub to_m: f64,
     /// Whether the user asked for a cut (otherwise the whole line).
     pub cut: bool,

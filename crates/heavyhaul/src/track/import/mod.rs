@@ -37,6 +37,7 @@ pub enum TrackFormat {
 }
 
 impl TrackFormat {
+    /// The format's name as `--from` takes it: `elevation`, `ttobench` or `railml`.
     pub fn name(self) -> &'static str {
         match self {
             TrackFormat::Elevation => "elevation",
@@ -64,10 +65,15 @@ pub type Steps<T> = Vec<(f64, T)>;
 /// A line as one format gives it, in the source's positions (m) and our units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RawLine {
+    /// Start of the line in the source's positions, m.
     pub start_m: f64,
+    /// End of the line in the source's positions, m.
     pub end_m: f64,
+    /// Gradient, ‰ (positive uphill), as a step function of position.
     pub gradient_permille: Steps<f64>,
+    /// Curve radius, m (`None`: straight), as a step function of position.
     pub curve_radius_m: Steps<Option<f64>>,
+    /// Line speed limit, km/h, as a step function of position.
     pub speed_limit_kmh: Steps<f64>,
     /// What the importer assumed, ignored or derived, one sentence each.
     pub notes: Vec<String>,
@@ -78,7 +84,9 @@ pub struct RawLine {
 /// A converted line: the profile (what the track CSV holds) and what was done to get it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImportedTrack {
+    /// The track profile, re-based so that the window starts at 0 m.
     pub profile: TrackProfile,
+    /// What the import did: window, ranges, rounding, notes and warnings.
     pub report: ImportReport,
 }
 

@@ -1,7 +1,7 @@
 //! railML 2.x track elements. Sources: railML 2 wiki (wiki2.railml.org, IS:speedChange: "the
 //! maximum allowed speed is given in km/h", `"end"` and 999.9; IS:radiusChange) and the 2.3
 //! schema documentation (`pos` rail:tLengthM, `dir` rail:tStrictDirection up/down on
-//! speedChange, `radius` rail:tRadiusM "in [m]"). The pages we could read did not show the unit
+//! speedChange, `radius` rail:tRadiusM "in \[m\]"). The pages we could read did not show the unit
 //! of `slope`; ‰ is the railML 2 convention (as in railML 3's `gradient` "in per mille") and is
 //! an assumption here, guarded by the ±60 ‰ check.
 //! - `<trackBegin pos>` and `<trackEnd pos>` (m) bound the track; positions are `pos`, metres

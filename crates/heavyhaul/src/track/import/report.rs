@@ -16,21 +16,31 @@ pub const WARN_GRADIENT_PERMILLE: f64 = 40.0;
 /// The summary printed by `heavyhaul import-track`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ImportReport {
+    /// The format read.
     pub format: TrackFormat,
+    /// The file read, as given.
     pub source: PathBuf,
+    /// Length of the converted profile, m.
     pub length_m: f64,
+    /// Segments of the converted profile (after merging equal neighbours).
     pub segment_count: usize,
     /// The window in the source's positions, m, when one was cut.
     pub window_m: Option<(f64, f64)>,
+    /// Steepest descent (lowest gradient) of the profile, ‰.
     pub gradient_min_permille: f64,
+    /// Steepest climb (highest gradient) of the profile, ‰.
     pub gradient_max_permille: f64,
     /// Curves: maximal runs of curved segments.
     pub curve_count: usize,
+    /// Smallest curve radius, m (`None`: no curves).
     pub min_curve_radius_m: Option<f64>,
     /// Sections of constant speed limit, and the lowest and highest limit, km/h.
     pub speed_limit_sections: usize,
+    /// Lowest line speed limit, km/h.
     pub speed_limit_min_kmh: f64,
+    /// Highest line speed limit, km/h.
     pub speed_limit_max_kmh: f64,
+    /// Length over which grades were computed from elevations, m (elevation imports only).
     pub smoothing_m: Option<f64>,
     /// What was assumed, derived, ignored or rounded.
     pub notes: Vec<String>,
@@ -39,6 +49,8 @@ pub struct ImportReport {
 }
 
 impl ImportReport {
+    /// The report of an import: the profile's figures, the source's notes and the window; the
+    /// warnings (e.g. grades steeper than [`WARN_GRADIENT_PERMILLE`]) are added here.
     pub fn new(
         format: TrackFormat,
         source: &Path,
