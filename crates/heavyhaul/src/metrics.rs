@@ -12,14 +12,19 @@ use crate::sim::{RunCounters, RunResult};
 use crate::solver::SolveStatus;
 use serde::Serialize;
 
+/// Minimum, maximum and mean of a set of samples (all zero when there are none).
 #[derive(Debug, Clone, Copy, Serialize, PartialEq, Default)]
 pub struct MinMaxMean {
+    /// Smallest sample.
     pub min: f64,
+    /// Largest sample.
     pub max: f64,
+    /// Arithmetic mean of the samples.
     pub mean: f64,
 }
 
 impl MinMaxMean {
+    /// The statistics of `xs`; all zero for an empty slice.
     pub fn of(xs: &[f64]) -> Self {
         if xs.is_empty() {
             return MinMaxMean::default();
@@ -38,65 +43,117 @@ impl MinMaxMean {
     }
 }
 
+/// Maximum and mean absolute tracking errors over the statistics window (Table 5): of one
+/// follower, or pooled over every follower sample of the platoon.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq, Default)]
 pub struct TrackingErrors {
+    /// Largest |speed error| over the window, m/s.
     pub max_speed_error_mps: f64,
+    /// Mean |speed error| over the window, m/s.
     pub mean_speed_error_mps: f64,
+    /// Largest |spacing error| over the window, m.
     pub max_spacing_error_m: f64,
+    /// Mean |spacing error| over the window, m.
     pub mean_spacing_error_m: f64,
 }
 
+/// One follower's metrics. Tube statistics and tracking errors are over the statistics window;
+/// spacing, forces, solve times and counts over the whole run.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct FollowerMetrics {
+    /// The follower, 2 ..= N (train 1 is the leader).
     pub train: usize,
+    /// Share of window samples with |s̃| above the spacing bound, in [0, 1] (0 without a tube).
     pub spacing_tube_violation_rate: f64,
+    /// Share of window samples with |ṽ| above the speed bound, in [0, 1] (0 without a tube).
     pub speed_tube_violation_rate: f64,
+    /// Largest |s̃|/spacing bound over the window (the gauge in Z for the RPI controller); above 1
+    /// is a violation.
     pub max_spacing_tube_ratio: f64,
+    /// Largest |ṽ|/speed bound over the window (the gauge in Z for the RPI controller); above 1
+    /// is a violation.
     pub max_speed_tube_ratio: f64,
     /// Largest |s̃| over any window of n_p steps started with s̃ reset to zero, over the bound.
     pub max_windowed_spacing_tube_ratio: f64,
+    /// Smallest gap from the predecessor's tail to this train's head over the whole run, m.
     pub min_spacing_m: f64,
+    /// Largest applied traction force over the whole run, kN.
     pub max_traction_kn: f64,
+    /// Largest applied braking-force magnitude over the whole run, kN.
     pub max_braking_kn: f64,
+    /// Errors Δs_i, Δv_i against the leader over the window.
     pub leader_referenced: TrackingErrors,
+    /// Wall-clock time of this follower's solves over the whole run, s.
     pub solve_time_s: MinMaxMean,
+    /// Steps of the whole run with the gap below the safety spacing (25).
     pub safety_violations: usize,
+    /// Steps of the whole run at which a fallback replaced a failed solve.
     pub solver_fallbacks: usize,
 }
 
+/// The statistics window: from the end of the initial transient to the end of the run.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Window {
+    /// Start of the window, s (`[metrics] steady_state_start_s`, 60 s by default).
     pub start_s: f64,
+    /// Time of the run's last step, s.
     pub end_s: f64,
+    /// Steps of one train inside the window.
     pub samples_per_train: usize,
 }
 
+/// The metrics of one run (docs/method.md §9). Tube statistics and tracking errors are over
+/// [`Metrics::window`]; spacing, forces, solve times and counts over the whole run.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Metrics {
+    /// The followers' controller.
     pub controller: ControllerKind,
+    /// The run's rail condition.
     pub condition: RailCondition,
+    /// Ratio ρ of the actual disturbance bound to the design's η.
     pub rho: f64,
+    /// Seed of the run's random streams.
     pub seed: u64,
+    /// The design's disturbance bound η, m/s².
     pub eta_mps2: f64,
+    /// The tube's spacing bound the ratios are taken against, m (the RPI tube's box for
+    /// `rpi-tube-mpc`).
     pub tube_bound_spacing_m: f64,
+    /// The tube's speed bound the ratios are taken against, m/s.
     pub tube_bound_speed_mps: f64,
+    /// Adhesion force limit μ0·M_μ·g of the rail condition, kN.
     pub adhesion_force_limit_kn: f64,
+    /// The statistics window used.
     pub window: Window,
+    /// One entry per follower, train 2 first.
     pub followers: Vec<FollowerMetrics>,
     /// Per train, leader first, when the run met a rail-condition zone or switched a design:
     /// its estimates, designs and zone entries.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub adaptation: Vec<TrainAdaptation>,
+    /// Leader-referenced errors Δs_i, Δv_i, pooled over the followers and the window.
     pub leader_referenced: TrackingErrors,
+    /// Adjacent-train errors Δs_i − Δs_{i−1}, Δv_i − Δv_{i−1}, pooled over the followers and the
+    /// window.
     pub adjacent: TrackingErrors,
+    /// Solve-time statistics over the whole run (Table 6).
     pub solve_time_s: SolveTimes,
+    /// Smallest tail-to-head gap of any follower over the whole run, m.
     pub min_spacing_m: f64,
+    /// Largest traction force of any follower over the whole run, kN.
     pub max_traction_kn: f64,
+    /// Largest braking-force magnitude of any follower over the whole run, kN.
     pub max_braking_kn: f64,
+    /// Rows (every train, whole run) with the gap below the safety spacing (25).
     pub safety_violations: usize,
+    /// Rows (every train, whole run) with the speed above the line limit.
     pub speed_limit_violations: usize,
+    /// Rows (every train, whole run) whose command left U(μ0, v) or whose applied force exceeded
+    /// the traction or braking limit under the actual adhesion.
     pub actuator_violations: usize,
+    /// Rows (whole run) at which a fallback replaced a failed solve.
     pub solver_fallbacks: usize,
+    /// Solves (whole run) that ended neither solved nor almost solved.
     pub solver_failures: usize,
     /// Solves with a non-zero slack on a softened state or terminal constraint.
     pub softened_constraint_steps: usize,
@@ -106,10 +163,12 @@ pub struct Metrics {
     /// RPI solves whose terminal set was centred on an artificial reference (the formation's
     /// out of reach), over the run and inside the window.
     pub artificial_reference_steps: usize,
+    /// The same inside the window.
     pub artificial_reference_steps_in_window: usize,
     /// The largest tube gauge over every follower step of the run, the transient included
     /// (the RPI controller's polygon; 0 for the others, which report none).
     pub max_tube_gauge: f64,
+    /// The run's event counters (string infeasibility, messages, safety filter, air brake, ...).
     pub counters: RunCounters,
     /// Per train, leader first, on the multi-mass plant (empty on the rigid one): the coupler
     /// force extremes over the whole run and the steps over the limit.
@@ -120,15 +179,21 @@ pub struct Metrics {
 /// One train's coupler forces over a run.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct CouplerMetrics {
+    /// The train, 1 = the leader.
     pub train: usize,
+    /// Largest coupler tension over the run, kN.
     pub max_tension_kn: f64,
     /// The consist vehicle (1 = the locomotive) ahead of that coupler, and when.
     pub max_tension_index: usize,
+    /// When that tension occurred, s.
     pub max_tension_time_s: f64,
     /// As a positive magnitude.
     pub max_compression_kn: f64,
+    /// The consist vehicle (1 = the locomotive) ahead of the most compressed coupler.
     pub max_compression_index: usize,
+    /// When that compression occurred, s.
     pub max_compression_time_s: f64,
+    /// The coupler force limit of the multi-mass plant, kN.
     pub coupler_force_limit_kn: f64,
     /// Steps in which some coupler's tension or compression exceeded the limit.
     pub coupler_over_limit_steps: usize,
@@ -173,12 +238,14 @@ fn coupler_metrics(s: &Samples, limit_kn: Option<f64>) -> Vec<CouplerMetrics> {
         .collect()
 }
 
+/// Solve-time statistics of the followers' solvers over the whole run (Table 6), s.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct SolveTimes {
     /// Over every follower solve.
     pub per_train: MinMaxMean,
     /// Sum over followers at each step.
     pub per_group_step: MinMaxMean,
+    /// Mean solver iterations per solve.
     pub mean_iterations: f64,
 }
 

@@ -16,18 +16,26 @@ use serde::Serialize;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Way {
+    /// The fixed design of the run's own rail condition, whatever the zones (dry in the shipped
+    /// scenarios).
     FixedRunCondition,
+    /// The fixed design of the poorest condition on the line ([`worst_condition`]).
     FixedWorstCase,
+    /// The adaptive design: each train's design follows its adhesion estimate, and a follower's
+    /// also the poorest report of the trains ahead (the preview board).
     AdaptivePreview,
 }
 
 impl Way {
+    /// The three ways, in the order of the table's rows.
     pub const ALL: [Way; 3] = [
         Way::FixedRunCondition,
         Way::FixedWorstCase,
         Way::AdaptivePreview,
     ];
 
+    /// The way's name in the table and the figure: `fixed_run_condition`, `fixed_worst_case`,
+    /// `adaptive_preview`.
     pub fn name(self) -> &'static str {
         match self {
             Way::FixedRunCondition => "fixed_run_condition",
@@ -83,20 +91,29 @@ pub fn worst_condition(s: &Scenario) -> RailCondition {
 /// One way's run and its row.
 #[derive(Debug, Clone, Serialize)]
 pub struct WayRow {
+    /// The way this row was run.
     pub way: Way,
     /// The fixed design's condition (none: adaptive).
     pub design_condition: Option<RailCondition>,
+    /// Safety-spacing violations (eq. 25), rows over every train and the whole run.
     pub safety_violations: usize,
     /// Follower samples in the window with |ṽ| above the speed tube.
     pub speed_tube_violations: usize,
+    /// Largest |ṽ|/speed bound over the followers and the window (above 1: outside the tube).
     pub max_speed_tube_ratio: f64,
+    /// Mean |Δs_i| (leader-referenced) over the followers and the window, m.
     pub mean_spacing_error_m: f64,
+    /// Largest |Δs_i| (leader-referenced) over the followers and the window, m.
     pub max_spacing_error_m: f64,
+    /// Mean |Δv_i| (leader-referenced) over the followers and the window, m/s.
     pub mean_speed_error_mps: f64,
     /// This way's mean spacing error over the worst-case design's.
     pub spacing_error_vs_worst_case: f64,
+    /// Design switches of the followers over the run (0 with a fixed design).
     pub design_switches: usize,
+    /// Follower steps within a horizon after a switch that needed a softened constraint.
     pub softened_after_switch_steps: u64,
+    /// Mean |μ̂ − μ′| of the adhesion estimate, averaged over every train (leader included).
     pub estimate_mean_abs_error: f64,
     /// Over the followers' entries into a zone the trains ahead had reported: the least lead
     /// (s before the entry the follower was on a fit design; negative: after; −∞: never while
@@ -106,6 +123,7 @@ pub struct WayRow {
     pub unreported_entries: usize,
     /// Follower steps on a design richer than the rail under them needs.
     pub steps_richer_than_rail: u64,
+    /// Followers' safety and speed-tube violations within 60 s of a zone entry or exit.
     pub violations_near_zone_changes: usize,
     /// How far the leader got in the run, m (a design that slows the platoon costs travel).
     pub leader_distance_m: f64,
@@ -115,7 +133,9 @@ pub struct WayRow {
 
 /// The three ways, in [`Way::ALL`]'s order.
 pub struct AdhesionStudy {
+    /// One row per way, in [`Way::ALL`]'s order.
     pub rows: Vec<WayRow>,
+    /// Each way's run and its metrics, for figures and further reading.
     pub runs: Vec<(Way, RunResult, Metrics)>,
 }
 

@@ -20,7 +20,9 @@ const FORMAT: &str = "heavyhaul-montecarlo-shard/1";
 /// Shard `index` of `count`; `index` is 1-based (1..=count), as Slurm numbers `--array=1-N`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Shard {
+    /// Which shard, 1-based (1 ..= `count`).
     pub index: usize,
+    /// How many shards the campaign is split into (N ≥ 1).
     pub count: usize,
 }
 
@@ -52,9 +54,13 @@ impl fmt::Display for Shard {
 /// The runs `first_run..end_run` (0-based indices) of a campaign of `campaign_runs` runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ShardRange {
+    /// The shard this range belongs to.
     pub shard: Shard,
+    /// First run of the range (0-based, included).
     pub first_run: usize,
+    /// End of the range (0-based, excluded).
     pub end_run: usize,
+    /// Runs of the whole campaign.
     pub campaign_runs: usize,
 }
 
@@ -80,6 +86,7 @@ impl Shard {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShardFile {
+    /// Layout name of the file (`heavyhaul-montecarlo-shard/1`); a merge refuses any other.
     pub format: String,
     /// The scenario file as given to the shard's command (for messages only).
     pub scenario: String,
@@ -87,8 +94,11 @@ pub struct ShardFile {
     pub scenario_fingerprint: String,
     /// The metric names of each record's `values`, in order.
     pub metrics: Vec<String>,
+    /// The campaign's settings (runs, base seed, ...); shards merge only when these agree.
     pub settings: CampaignSettings,
+    /// Which runs of the campaign this shard ran.
     pub range: ShardRange,
+    /// One record per run of the range, in run order.
     pub run: Vec<RunRecord>,
 }
 

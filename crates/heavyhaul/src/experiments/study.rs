@@ -16,14 +16,18 @@ use std::time::Instant;
 /// What to run.
 #[derive(Debug, Clone)]
 pub struct StudyConfig {
+    /// Rail conditions to run (default: dry, wet, snow).
     pub conditions: Vec<RailCondition>,
+    /// Ratios ρ of the actual to the design disturbance bound (default: 1 and 1.5).
     pub rhos: Vec<f64>,
+    /// Follower controllers to compare (default: all four).
     pub controllers: Vec<ControllerKind>,
     /// What every run changes of the scenario: seed, solver, steps (shorter runs for tests and
     /// quick looks). Its controller, condition and ρ are replaced by each run's.
     pub overrides: Overrides,
     /// Worker threads (default: rayon's, i.e. one per core).
     pub jobs: Option<usize>,
+    /// Record wall-clock solve times (needed for Table 6; off for byte-identical runs).
     pub record_timing: bool,
     /// Told about each finished run (the binary draws a bar with it).
     pub progress: ProgressHandle,
@@ -45,23 +49,34 @@ impl Default for StudyConfig {
 
 /// One run of the study.
 pub struct StudyRun {
+    /// The followers' controller of this run.
     pub controller: ControllerKind,
+    /// The rail condition of this run (the design's and the rail's).
     pub condition: RailCondition,
+    /// Ratio ρ of the actual disturbance bound to the design's η.
     pub rho: f64,
+    /// The run's metrics over the scenario's statistics window.
     pub metrics: Metrics,
+    /// The full run: rows, events, counters.
     pub result: RunResult,
 }
 
 /// The finished study.
 pub struct Study {
+    /// What was run.
     pub config: StudyConfig,
+    /// Every run, in the order condition × ρ × controller of the configuration.
     pub runs: Vec<StudyRun>,
+    /// The adhesion figures of every rail condition (peak, force limit, η), dry, wet, snow.
     pub adhesion: Vec<ConditionSummary>,
+    /// Wall-clock time of the whole study, s.
     pub wall_time_s: f64,
+    /// Control steps of each run.
     pub steps: usize,
 }
 
 impl Study {
+    /// The run of (`controller`, `condition`, `rho`), if the study has it (ρ matched to 1e-12).
     pub fn get(
         &self,
         controller: ControllerKind,

@@ -9,80 +9,124 @@ use serde::{Deserialize, Serialize};
 /// Table 4 entry: tube statistics of one follower (rates in %).
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct TubeStats {
+    /// Share of window samples with |s̃| above its bound, %.
     pub spacing_violation_rate_pct: f64,
+    /// Share of window samples with |ṽ| above its bound, %.
     pub speed_violation_rate_pct: f64,
+    /// Largest |s̃|/bound over the window (above 1: a violation; the gauge in Z for RPI).
     pub max_spacing_ratio: f64,
+    /// Largest |ṽ|/bound over the window (above 1: a violation; the gauge in Z for RPI).
     pub max_speed_ratio: f64,
 }
 
+/// One follower's row of Table 4: its tube statistics at one (rail condition, ρ).
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table4Row {
     /// Tube-MPC (the paper's rows) or the RPI Tube-MPC (no paper column).
     pub controller: ControllerKind,
+    /// The rail condition of the run.
     pub condition: RailCondition,
+    /// The follower, 2 ..= N (train 1 is the leader).
     pub train: usize,
+    /// Ratio ρ of the actual disturbance bound to the design's η.
     pub rho: f64,
+    /// Our tube statistics.
     pub ours: TubeStats,
+    /// The paper's values (Tube-MPC at ρ = 1.5 only; `None` elsewhere).
     pub paper: Option<TubeStats>,
 }
 
+/// One row of Table 5: a controller's tracking errors on one rail condition at ρ = 1, over the
+/// followers and the statistics window.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table5Row {
+    /// The rail condition of the run.
     pub condition: RailCondition,
+    /// The followers' controller.
     pub controller: ControllerKind,
     /// `leader-referenced` or `adjacent`.
     pub error_type: String,
+    /// Our maximum and mean absolute errors.
     pub ours: TrackingErrors,
+    /// The paper's values (zero where the reference has none).
     pub paper: TrackingErrors,
 }
 
 /// Reduction of Tube-MPC's maximum errors against a baseline, %.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Reduction {
+    /// The rail condition of the runs.
     pub condition: RailCondition,
+    /// `leader-referenced` or `adjacent`.
     pub error_type: String,
+    /// The controller Tube-MPC is compared with: PID or MPC.
     pub baseline: ControllerKind,
+    /// Our reduction of the maximum speed error, 100·(baseline − Tube-MPC)/baseline, %.
     pub ours_max_speed_pct: f64,
+    /// Our reduction of the maximum spacing error, %.
     pub ours_max_spacing_pct: f64,
+    /// The paper's reduction of the maximum speed error, %.
     pub paper_max_speed_pct: f64,
+    /// The paper's reduction of the maximum spacing error, %.
     pub paper_max_spacing_pct: f64,
 }
 
+/// One row of Table 6: solve-time statistics of a controller at one level, ρ = 1.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table6Row {
+    /// The controller timed (MPC, Tube-MPC, or RPI Tube-MPC without a paper column).
     pub controller: ControllerKind,
     /// `single train` or `train group`.
     pub level: String,
+    /// Our minimum, maximum and mean solve time, s.
     pub ours: MinMaxMean,
+    /// The paper's values, s (zero where it has none).
     pub paper: MinMaxMean,
 }
 
+/// The numbers of Table 7, ours or the paper's.
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct ForceRow {
+    /// Largest traction force over the followers and the whole run, kN.
     pub max_traction_kn: f64,
+    /// Largest braking-force magnitude over the followers and the whole run, kN.
     pub max_braking_kn: f64,
+    /// Adhesion force limit μ0·M_μ·g of the rail condition, kN.
     pub adhesion_force_kn: f64,
+    /// Smallest actual spacing s_{i−1} − s_i − S_l (tail to head) over the run, m.
     pub min_spacing_m: f64,
+    /// Actuator-limit violations: rows (every train, whole run) whose command left U(μ0, v) or
+    /// whose applied force exceeded the traction or braking limit under the actual adhesion.
     pub actuator_violations: usize,
 }
 
+/// One row of Table 7: a tube controller's forces and spacing on one rail condition at ρ = 1.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Table7Row {
     /// Tube-MPC (the paper's row) or the RPI Tube-MPC (no paper column).
     pub controller: ControllerKind,
+    /// The rail condition of the run.
     pub condition: RailCondition,
+    /// Our values.
     pub ours: ForceRow,
+    /// The paper's values (zero for the RPI Tube-MPC and where the reference has none).
     pub paper: ForceRow,
 }
 
+/// Tables 4–7 of a study, ours beside the paper's, as [`build`] makes them.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Tables {
+    /// Table 4: tube statistics per follower.
     pub table4: Vec<Table4Row>,
+    /// Table 5: tracking errors per rail condition, controller and error type.
     pub table5: Vec<Table5Row>,
+    /// Tube-MPC's reductions of the maximum errors against PID and MPC.
     pub table5_reductions: Vec<Reduction>,
+    /// Table 6: solve times, single train and train group.
     pub table6: Vec<Table6Row>,
     /// The rail condition Table 6 was measured on.
     pub table6_condition: RailCondition,
+    /// Table 7: forces, the adhesion limit and the smallest spacing.
     pub table7: Vec<Table7Row>,
 }
 
@@ -100,10 +144,15 @@ fn tube(s: f64, v: f64, rs: f64, rv: f64) -> TubeStats {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PaperReference {
+    /// The adhesion force and η of each rail condition.
     pub adhesion: Vec<PaperAdhesion>,
+    /// Table 4's rows (ρ = 1.5).
     pub table4: Vec<PaperTubeStats>,
+    /// Table 5's rows.
     pub table5: Vec<PaperTrackingErrors>,
+    /// Table 6's rows.
     pub table6: Vec<PaperSolveTimes>,
+    /// Table 7's rows.
     pub table7: Vec<PaperForces>,
 }
 
@@ -111,8 +160,11 @@ pub struct PaperReference {
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PaperAdhesion {
+    /// The rail condition.
     pub condition: RailCondition,
+    /// The paper's adhesion force limit, kN.
     pub adhesion_force_kn: f64,
+    /// The paper's disturbance bound η, m/s².
     pub eta_mps2: f64,
 }
 
@@ -120,12 +172,19 @@ pub struct PaperAdhesion {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PaperTubeStats {
+    /// The rail condition.
     pub condition: RailCondition,
+    /// The follower, 2 ..= 4.
     pub train: usize,
+    /// The ρ of the row (1.5 in the paper).
     pub rho: f64,
+    /// Spacing-tube violation rate, %.
     pub spacing_violation_rate_pct: f64,
+    /// Speed-tube violation rate, %.
     pub speed_violation_rate_pct: f64,
+    /// Largest |s̃|/bound.
     pub max_spacing_ratio: f64,
+    /// Largest |ṽ|/bound.
     pub max_speed_ratio: f64,
 }
 
@@ -133,12 +192,19 @@ pub struct PaperTubeStats {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PaperTrackingErrors {
+    /// The rail condition.
     pub condition: RailCondition,
+    /// The controller.
     pub controller: ControllerKind,
+    /// `leader-referenced` or `adjacent` ([`ERROR_TYPES`]).
     pub error_type: String,
+    /// Maximum absolute speed error, m/s.
     pub max_speed_error_mps: f64,
+    /// Mean absolute speed error, m/s.
     pub mean_speed_error_mps: f64,
+    /// Maximum absolute spacing error, m.
     pub max_spacing_error_m: f64,
+    /// Mean absolute spacing error, m.
     pub mean_spacing_error_m: f64,
 }
 
@@ -146,10 +212,15 @@ pub struct PaperTrackingErrors {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PaperSolveTimes {
+    /// The controller (MPC or Tube-MPC).
     pub controller: ControllerKind,
+    /// `single train` or `train group` ([`SOLVE_LEVELS`]).
     pub level: String,
+    /// Minimum solve time, s.
     pub min_s: f64,
+    /// Maximum solve time, s.
     pub max_s: f64,
+    /// Mean solve time, s.
     pub mean_s: f64,
 }
 
@@ -157,11 +228,17 @@ pub struct PaperSolveTimes {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PaperForces {
+    /// The rail condition.
     pub condition: RailCondition,
+    /// Largest traction force, kN.
     pub max_traction_kn: f64,
+    /// Largest braking force, kN.
     pub max_braking_kn: f64,
+    /// Adhesion force limit, kN.
     pub adhesion_force_kn: f64,
+    /// Smallest actual spacing, m.
     pub min_spacing_m: f64,
+    /// Actuator-limit violations.
     pub actuator_violations: usize,
 }
 
@@ -173,6 +250,7 @@ pub const SOLVE_LEVELS: [&str; 2] = ["single train", "train group"];
 pub const PAPER_TABLE4_RHO: f64 = 1.5;
 
 impl PaperReference {
+    /// The paper's adhesion row of condition `c`, if the reference has it.
     pub fn adhesion(&self, c: RailCondition) -> Option<PaperAdhesion> {
         self.adhesion.iter().find(|r| r.condition == c).copied()
     }
@@ -192,6 +270,7 @@ impl PaperReference {
             })
     }
 
+    /// The paper's Table 5 errors of (`c`, `k`, `error`), if the reference has them.
     pub fn table5(
         &self,
         c: RailCondition,
@@ -209,6 +288,7 @@ impl PaperReference {
             })
     }
 
+    /// The paper's Table 6 solve times of `k` at `level`, s, if the reference has them.
     pub fn table6(&self, k: ControllerKind, level: &str) -> Option<MinMaxMean> {
         self.table6
             .iter()
@@ -220,6 +300,7 @@ impl PaperReference {
             })
     }
 
+    /// The paper's Table 7 row of condition `c`, if the reference has it.
     pub fn table7(&self, c: RailCondition) -> Option<ForceRow> {
         self.table7
             .iter()
