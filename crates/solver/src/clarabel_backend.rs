@@ -281,6 +281,8 @@ pub struct ClarabelSolver {
 }
 
 impl ClarabelSolver {
+    /// A solver with these settings; the Clarabel object is built on the first solve and reused
+    /// through its data-update API while the problem's structure stays the same.
     pub fn new(settings: SolverSettings) -> Self {
         ClarabelSolver {
             settings,

@@ -91,6 +91,8 @@ impl FromStr for Backend {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SolverSettings {
+    /// Most interior-point iterations per solve; beyond it the solve ends with
+    /// [`SolveStatus::MaxIterations`] (or [`SolveStatus::AlmostSolved`] at the reduced tolerances).
     pub max_iterations: u32,
     /// Absolute duality-gap tolerance (objective units).
     pub tol_gap_abs: f64,
@@ -100,6 +102,7 @@ pub struct SolverSettings {
     pub tol_feas: f64,
     /// Infeasibility-certificate tolerances.
     pub tol_infeas_abs: f64,
+    /// Relative tolerance of the infeasibility certificate.
     pub tol_infeas_rel: f64,
     /// Fast backend: besides the gap and residual tests, convergence requires that the last
     /// iteration moved the first input (the one a receding-horizon controller applies) by no more
@@ -109,6 +112,7 @@ pub struct SolverSettings {
     /// Reduced tolerances for [`SolveStatus::AlmostSolved`] when the iteration limit or a
     /// numerical problem stops the solver early.
     pub reduced_tol_gap: f64,
+    /// Reduced relative residual tolerance for [`SolveStatus::AlmostSolved`].
     pub reduced_tol_feas: f64,
     /// Use the warm start handed to [`HorizonSolver::solve`] (fast backend only; Clarabel has no
     /// warm start). The guess is used only if its plan is at least as good as the solver's own
@@ -163,6 +167,7 @@ pub trait HorizonSolver {
         warm_start: Option<&HorizonSolution>,
     ) -> HorizonSolution;
 
+    /// Which implementation this solver is.
     fn backend(&self) -> Backend;
 }
 

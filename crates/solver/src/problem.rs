@@ -15,7 +15,9 @@ use serde::{Deserialize, Serialize};
 pub struct StateConstraint {
     /// Stage index m of the state x_m it constrains, 1 ..= horizon (x_0 is fixed data).
     pub stage: usize,
+    /// Coefficient vector g of the constrained state (for the followers: spacing and speed error).
     pub g: Vec2,
+    /// Right-hand side h of g · x ≥ h.
     pub h: f64,
 }
 
@@ -35,8 +37,11 @@ pub struct StateConstraint {
 pub struct HorizonProblem {
     /// Number of stages n ≥ 1.
     pub horizon: usize,
+    /// State matrix A of x_{m+1} = A x_m + B u_m + d_m.
     pub a: Mat2,
+    /// Input vector B.
     pub b: Vec2,
+    /// Initial state x_0 (fixed data, not a decision variable).
     pub x0: Vec2,
     /// Known affine term d_m of each stage, length n.
     pub affine: Vec<Vec2>,
@@ -52,6 +57,7 @@ pub struct HorizonProblem {
     pub reference: Vec<Vec2>,
     /// Hard input bounds, length n each.
     pub u_lo: Vec<f64>,
+    /// Upper input bounds, length n; `u_lo > u_hi` makes the problem infeasible.
     pub u_hi: Vec<f64>,
     /// Hard state constraints (may make the problem infeasible).
     pub hard: Vec<StateConstraint>,
@@ -65,7 +71,9 @@ pub struct HorizonProblem {
 /// previous solution), so that benchmarks can replay solves exactly as in the closed loop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CapturedSolve {
+    /// The program as posed.
     pub problem: HorizonProblem,
+    /// The warm start handed to the solver with it (`None`: none was given).
     pub warm_start: Option<HorizonSolution>,
 }
 
@@ -95,6 +103,7 @@ impl SolveStatus {
 /// The solution of a [`HorizonProblem`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct HorizonSolution {
+    /// How the solve ended; only [`SolveStatus::is_usable`] solutions should be applied.
     pub status: SolveStatus,
     /// u_0 .. u_{n-1}.
     pub u: Vec<f64>,

@@ -214,6 +214,8 @@ pub struct FastSolver {
 }
 
 impl FastSolver {
+    /// A solver with these settings, presolve and active-set polish on; workspace is sized on the
+    /// first solve and reused.
     pub fn new(settings: SolverSettings) -> Self {
         FastSolver {
             settings,
@@ -224,6 +226,7 @@ impl FastSolver {
         }
     }
 
+    /// The settings the solver was built with.
     pub fn settings(&self) -> &SolverSettings {
         &self.settings
     }
