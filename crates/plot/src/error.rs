@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+/// Why a figure could not be rendered or written.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The figure as a whole cannot be drawn (no panels, too small, too large).
@@ -11,8 +12,11 @@ pub enum Error {
     /// One panel's data cannot be drawn; `panel` counts from 1.
     #[error("panel {panel} ({title:?}): {message}")]
     Panel {
+        /// The panel's position in the figure, counting from 1.
         panel: usize,
+        /// The panel's title.
         title: String,
+        /// What is wrong with its data.
         message: String,
     },
     /// The embedded font could not be parsed.
@@ -23,9 +27,15 @@ pub enum Error {
     Draw(String),
     /// An output file could not be written.
     #[error("writing {}: {message}", path.display())]
-    Write { path: PathBuf, message: String },
+    Write {
+        /// The file that could not be written.
+        path: PathBuf,
+        /// Why, as the operating system or the backend said.
+        message: String,
+    },
 }
 
+/// The plot crate's result type, with [`Error`] as the default error.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// plotters' drawing errors, whatever the backend.

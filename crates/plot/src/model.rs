@@ -26,9 +26,12 @@ pub const DEFAULT_PANEL_SIZE: (u32, u32) = (640, 400);
 /// How a [`Series`] is stroked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LineStyle {
+    /// A continuous line (the default).
     #[default]
     Solid,
+    /// A dashed line.
     Dashed,
+    /// A dotted line.
     Dotted,
 }
 
@@ -37,9 +40,11 @@ pub enum LineStyle {
 pub struct Series {
     /// Legend text; an empty name keeps the series out of the legend.
     pub name: String,
+    /// The (x, y) points in data units, in drawing order.
     pub points: Vec<(f64, f64)>,
     /// Index into [`PALETTE`] (taken modulo its length); `None` picks the next unused one.
     pub color: Option<usize>,
+    /// How the line is stroked.
     pub style: LineStyle,
     /// Stroke width in pixels (0 is drawn as 1).
     pub width: u32,
@@ -62,11 +67,13 @@ impl Series {
         Self::line(name, xs.iter().copied().zip(ys.iter().copied()).collect())
     }
 
+    /// The same series drawn dashed.
     pub fn dashed(mut self) -> Self {
         self.style = LineStyle::Dashed;
         self
     }
 
+    /// The same series drawn dotted.
     pub fn dotted(mut self) -> Self {
         self.style = LineStyle::Dotted;
         self
@@ -78,6 +85,7 @@ impl Series {
         self
     }
 
+    /// The same series with a stroke `width` in pixels (0 is drawn as 1).
     pub fn width(mut self, width: u32) -> Self {
         self.width = width;
         self
@@ -90,13 +98,16 @@ impl Series {
 pub struct Band {
     /// Legend text; an empty name keeps the band out of the legend.
     pub name: String,
+    /// Lower curve (x, y) in data units.
     pub lower: Vec<(f64, f64)>,
+    /// Upper curve (x, y) at the same x values as `lower`.
     pub upper: Vec<(f64, f64)>,
     /// Index into [`PALETTE`]; `None` picks the next unused one.
     pub color: Option<usize>,
 }
 
 impl Band {
+    /// A band with an automatic colour between the curves `lower` and `upper`.
     pub fn new(name: impl Into<String>, lower: Vec<(f64, f64)>, upper: Vec<(f64, f64)>) -> Self {
         Self {
             name: name.into(),
@@ -126,10 +137,15 @@ impl Band {
 /// One set of axes. Labels are printed as given, so put units in them (`"speed [m/s]"`).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Panel {
+    /// Panel title, printed above the axes (may be empty).
     pub title: String,
+    /// x-axis label, units included.
     pub x_label: String,
+    /// y-axis label, units included.
     pub y_label: String,
+    /// The lines, drawn over the bands in order.
     pub series: Vec<Series>,
+    /// The shaded areas, drawn under the lines.
     pub bands: Vec<Band>,
     /// Fixed x range; `None` = all finite data plus 5 % padding.
     pub x_range: Option<(f64, f64)>,
@@ -138,6 +154,7 @@ pub struct Panel {
 }
 
 impl Panel {
+    /// An empty panel with this title and axis labels and automatic ranges.
     pub fn new(
         title: impl Into<String>,
         x_label: impl Into<String>,
@@ -151,21 +168,25 @@ impl Panel {
         }
     }
 
+    /// The panel with `series` added.
     pub fn with_series(mut self, series: Series) -> Self {
         self.series.push(series);
         self
     }
 
+    /// The panel with `band` added.
     pub fn with_band(mut self, band: Band) -> Self {
         self.bands.push(band);
         self
     }
 
+    /// The panel with a fixed x range [lo, hi] (finite, lo < hi, or rendering fails).
     pub fn with_x_range(mut self, lo: f64, hi: f64) -> Self {
         self.x_range = Some((lo, hi));
         self
     }
 
+    /// The panel with a fixed y range [lo, hi] (finite, lo < hi, or rendering fails).
     pub fn with_y_range(mut self, lo: f64, hi: f64) -> Self {
         self.y_range = Some((lo, hi));
         self
@@ -175,8 +196,11 @@ impl Panel {
 /// Panels laid out row by row in a grid of `columns` columns, under a title strip.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
+    /// Figure title, printed in a strip above the panels (empty: no strip).
     pub title: String,
+    /// The panels, laid out row by row; at least one is needed to render.
     pub panels: Vec<Panel>,
+    /// Panels per row (at least 1 to render; more columns than panels are not left empty).
     pub columns: usize,
     /// Size of one panel in pixels (width, height).
     pub panel_size: (u32, u32),
@@ -199,11 +223,13 @@ impl Figure {
         }
     }
 
+    /// The figure with `panel` added after the others.
     pub fn with_panel(mut self, panel: Panel) -> Self {
         self.panels.push(panel);
         self
     }
 
+    /// The figure with each panel `width` × `height` pixels (at least [`MIN_PANEL_SIZE`]).
     pub fn with_panel_size(mut self, width: u32, height: u32) -> Self {
         self.panel_size = (width, height);
         self
