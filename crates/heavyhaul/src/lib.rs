@@ -4,7 +4,7 @@
 //! is under its own controller (the adhesion-dependent Tube-MPC, standard MPC or PID, or one
 //! of yours). The crate root holds what a study needs; the modules mirror the domain:
 //! [`scenario`] (the configuration), [`track`], [`train`], [`adhesion`], [`control`],
-//! [`sim`] (the closed loop), [`line`] (what a line asks of the platoon), [`metrics`],
+//! [`sim`] (the closed loop), [`line`](mod@line) (what a line asks of the platoon), [`metrics`],
 //! [`experiments`]. The cone-program solvers live in
 //! their own crate, re-exported as [`solver`]. See ARCHITECTURE.md for the map.
 //!
