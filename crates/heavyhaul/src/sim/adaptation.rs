@@ -1,4 +1,4 @@
-//! What a run records of its adhesion estimates and designs (issue 18), per train: steps in
+//! What a run records of its adhesion estimates and designs, per train: steps in
 //! each design, the switches, softened steps after a switch, the estimate's error against the
 //! true μ′, violations near zone changes and, per zone entered, how early the train was on a
 //! design fit for it.

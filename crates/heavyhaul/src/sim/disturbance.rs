@@ -1,4 +1,4 @@
-//! Disturbance sequences (SPEC §8), drawn once per run from the seed and independent of the
+//! Disturbance sequences (docs/method.md §8), drawn once per run from the seed and independent of the
 //! controller, so that every controller of a comparison sees the same sequence.
 //! - uniform: w_i(k) = ρ·η·ξ_i(k), ξ i.i.d. uniform in [−1, 1], held over δ;
 //! - adhesion: μ'_i(k)/μ0 wanders in [1 − ρ(1 − f), 1] (an AR(1) process through a logistic map,

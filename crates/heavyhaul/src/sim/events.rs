@@ -11,7 +11,7 @@ use std::fmt;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EventKind {
-    /// No acceleration fits every train of the platoon (SPEC §5), from this step on.
+    /// No acceleration fits every train of the platoon (docs/method.md §5), from this step on.
     StringInfeasibleStart,
     StringInfeasibleEnd,
     /// The line limit overrides the string-feasibility rule: the formation gives way.
@@ -38,7 +38,7 @@ pub enum EventKind {
     SolverFallback,
     /// The gap was below the safety spacing (25).
     SafetyViolation,
-    /// A train changed the design it plans on (the adaptive design, issue 18).
+    /// A train changed the design it plans on (the adaptive design of the adhesion zones).
     DesignSwitch,
 }
 

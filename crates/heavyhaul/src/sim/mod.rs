@@ -1,4 +1,4 @@
-//! The closed loop of N trains (SPEC §5–§8, Algorithm 1): each step the leader plans and
+//! The closed loop of N trains (docs/method.md §5–§8, Algorithm 1): each step the leader plans and
 //! broadcasts, every follower observes its errors and the messages it has, commands an input,
 //! the actual adhesion limits what is applied (15), disturbances act, the nonlinear plants move,
 //! the safety monitor checks and records, and nominal models are propagated. [`ClosedLoop`] is
@@ -66,7 +66,7 @@ impl RunSpec {
 /// Counters of a run kept outside the rows.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct RunCounters {
-    /// Steps at which no acceleration fitted every train (SPEC §5 string feasibility).
+    /// Steps at which no acceleration fitted every train (docs/method.md §5 string feasibility).
     pub string_infeasible_steps: usize,
     pub messages_sent: u64,
     pub messages_lost: u64,
@@ -74,17 +74,17 @@ pub struct RunCounters {
     pub safe_mode_steps: u64,
     /// Train-steps with the actual adhesion below the design range [factor·μ0, μ0].
     pub adhesion_below_design_steps: u64,
-    /// Steps at which the line limit overrode the string-feasibility rule (SPEC §12).
+    /// Steps at which the line limit overrode the string-feasibility rule (docs/method.md §12).
     pub limit_priority_steps: u64,
-    /// Steps at which the gap plan held some gap opened (SPEC §12).
+    /// Steps at which the gap plan held some gap opened (docs/method.md §12).
     pub opened_gap_steps: u64,
     /// Train-steps with the gap below eq. (25) with the electric brake alone (the safety spacing
     /// counts the air brake where the trains have one; this shows what it would be without).
     pub electric_spacing_violation_steps: u64,
-    /// Train-steps at which the safety filter overrode a command (SPEC §12).
+    /// Train-steps at which the safety filter overrode a command (docs/method.md §12).
     pub safety_override_steps: u64,
     /// Train-steps at which the safety filter raised a command to keep the momentum a climb
-    /// ahead needs (SPEC §12).
+    /// ahead needs (docs/method.md §12).
     pub momentum_floor_steps: u64,
     /// Train-steps at which a follower's errors went beyond what its controller is given
     /// (500 m, 5 m/s) and were saturated there: recovery, e.g. behind a stalled train.
@@ -118,7 +118,7 @@ pub struct RunResult {
     /// The cone programs kept with [`RunSpec::capture_problems_every`] (with their warm starts),
     /// grouped by follower in step order.
     pub captured_problems: Vec<crate::solver::CapturedSolve>,
-    /// Per train, leader first: its estimates and designs (issue 18).
+    /// Per train, leader first: its estimates and designs.
     pub adaptation: Vec<adaptation::TrainAdaptation>,
     /// The coupler force limit of a multi-mass run, kN (`None`: the rigid plant).
     pub coupler_force_limit_kn: Option<f64>,

@@ -91,7 +91,7 @@ pub struct Row {
     pub air_brake_kn: f64,
     /// The brake-pipe reduction held after the step's command (0: released or no air brake).
     pub brake_pipe_reduction_kpa: f64,
-    /// The train's adhesion estimate μ̂ after the step (issue 18).
+    /// The train's adhesion estimate μ̂ after the step.
     pub mu_estimate: f64,
     /// The rail condition of the design the train planned on.
     #[serde(serialize_with = "label_or_empty")]

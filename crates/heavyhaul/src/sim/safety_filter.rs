@@ -1,4 +1,4 @@
-//! Safety before formation (SPEC §12): the last word on a follower's commanded input, whatever
+//! Safety before formation (docs/method.md §12): the last word on a follower's commanded input, whatever
 //! its controller. No formation objective may push a train past the line limit or close its gap
 //! below the safety spacing (25): the filter caps the input where either is near, and the run
 //! counts and logs every step it does.

@@ -1,4 +1,4 @@
-//! The adaptive design's phases of a step (issue 18): every train's adhesion estimate from what
+//! The adaptive design's phases of a step: every train's adhesion estimate from what
 //! its locomotive observed, the estimates on the preview board, each follower's design from its
 //! own estimate and the reports ahead, the leader planning on the poorest design in use; and
 //! what is counted of it (steps per design, switches, softening after a switch, estimate error,

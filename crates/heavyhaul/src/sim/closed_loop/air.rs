@@ -1,6 +1,6 @@
 //! The closed loop's air-brake phases: the schedule applied at every train's head, each train's
 //! air brake predicted along the horizon, the valves commanded and their outcomes logged, and the
-//! air brake asked for where safety needs more than the electric brake (SPEC §12).
+//! air brake asked for where safety needs more than the electric brake (docs/method.md §12).
 
 use super::*;
 
@@ -191,7 +191,7 @@ impl ClosedLoop {
     }
 
     /// Where the electric brake falls short of what safety asks, the train's air brake adds the
-    /// rest: at least the reduction whose steady force covers the shortfall (SPEC §12). Whether
+    /// rest: at least the reduction whose steady force covers the shortfall (docs/method.md §12). Whether
     /// the air brake was asked for.
     pub(super) fn escalate_to_air_brake(
         &mut self,

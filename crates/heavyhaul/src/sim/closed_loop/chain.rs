@@ -1,4 +1,4 @@
-//! The multi-mass plant of every train when `[plant] model = "multi_mass"` (issue 16): each
+//! The multi-mass plant of every train when `[plant] model = "multi_mass"`: each
 //! train's chain, its state, and what the train-level loop sees of it.
 
 use super::*;

@@ -1,4 +1,4 @@
-//! Safety before formation in the closed loop (SPEC §12): the safety filter on every command, and
+//! Safety before formation in the closed loop (docs/method.md §12): the safety filter on every command, and
 //! stalls logged where and why they happen.
 
 use super::*;
@@ -111,7 +111,7 @@ impl ClosedLoop {
         ctx.limits(mu0, st.speed_mps).u_min
     }
 
-    /// Stalls: a train standing on the line is logged where it stopped and why (SPEC §12).
+    /// Stalls: a train standing on the line is logged where it stopped and why (docs/method.md §12).
     pub(super) fn watch_stalls(&mut self) -> Result<()> {
         let world = Arc::clone(&self.world);
         let ctx = world.ctx();

@@ -72,7 +72,7 @@ pub struct StepRecord<'a> {
     pub events: &'a [Event],
     /// The leader's plan of the step, as broadcast.
     pub leader_plan: &'a LeaderPlan,
-    /// No acceleration fitted every train this step (SPEC §5).
+    /// No acceleration fitted every train this step (docs/method.md §5).
     pub string_infeasible: bool,
 }
 
@@ -398,7 +398,7 @@ impl ClosedLoop {
         });
     }
 
-    /// Leader: plans its speed with the string-feasibility rule (SPEC §5).
+    /// Leader: plans its speed with the string-feasibility rule (docs/method.md §5).
     fn plan_leader(&mut self) -> Result<LeaderPlan> {
         let world = self.world.clone();
         let ctx = ControlContext {

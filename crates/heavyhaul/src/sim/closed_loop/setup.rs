@@ -4,7 +4,7 @@
 
 use super::*;
 
-/// The gap openings of the run, when the scenario plans gaps (SPEC §12).
+/// The gap openings of the run, when the scenario plans gaps (docs/method.md §12).
 pub(super) fn plan_gaps(
     scenario: &Scenario,
     design: &ControlDesign,
@@ -59,7 +59,7 @@ pub(super) fn check_start_speeds(ctx: &ControlContext, states: &[TrainState]) ->
     Ok(())
 }
 
-/// The leader's nominal run, when gap planning or the air brake needs it (SPEC §12).
+/// The leader's nominal run, when gap planning or the air brake needs it (docs/method.md §12).
 pub(super) fn nominal_leader_run(
     scenario: &Scenario,
     design: &ControlDesign,
@@ -75,7 +75,7 @@ pub(super) fn nominal_leader_run(
     nominal_run(&ctx, envelope.as_ref(), leader, steps).map(Some)
 }
 
-/// The design with the air brake's force spread added to η (SPEC §12): ± the spread of the
+/// The design with the air brake's force spread added to η (docs/method.md §12): ± the spread of the
 /// deepest application the schedule makes, at standstill (where the shoe friction is highest).
 pub(super) fn with_air_brake_spread(
     scenario: &Scenario,
@@ -92,7 +92,7 @@ pub(super) fn with_air_brake_spread(
     design.with_extra_disturbance(scenario, ab.pressure_spread_fraction * decel)
 }
 
-/// The formation's look-ahead profile, when the scenario's leader looks ahead (SPEC §12).
+/// The formation's look-ahead profile, when the scenario's leader looks ahead (docs/method.md §12).
 /// With `offsets` (heads behind the leader's), the profile of those trains only: `[0.0]` gives
 /// one train's own braking curve.
 pub(super) fn look_ahead_envelope(
