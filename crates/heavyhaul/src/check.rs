@@ -25,7 +25,8 @@ pub struct DesignSummary {
     pub tube_speed_bound_mps: f64,
     /// Bound on |s̃| over n_p steps started from s̃ = 0, m.
     pub tube_spacing_bound_m: f64,
-    /// Speed-error pole of the tube, α = 1 − δ·k_tube.
+    /// Speed-error pole of the tube, α = Φ22 − k_tube·Γ22 (1 − δ·k_tube for Euler on a flat
+    /// resistance slope).
     pub alpha: f64,
     /// The tightened input set at the cruise speed.
     pub tightened_u_min_mps2: f64,

@@ -158,7 +158,7 @@ pub enum PlantError {
         "{plant} step with non-finite input: force {force_n} N, extra {extra_mps2} m/s², period {period_s} s"
     )]
     NonFiniteInput {
-        /// Which plant: `rigid` or `multi-mass`.
+        /// Which plant: `plant` (the rigid one) or `multi-mass plant`.
         plant: &'static str,
         /// The locomotive force of the step, N.
         force_n: f64,
