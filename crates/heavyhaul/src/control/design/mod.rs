@@ -387,8 +387,11 @@ fn check_initial_spacing(s: &Scenario) -> Result<(), Error> {
         } else {
             pl.initial_spacing_error_m
         };
-        let gap = pl.time_headway_s * v1 + pl.standstill_spacing_m
-            - (pl.initial_spacing_error_m - ds_prev);
+        // Train i starts Δs_i(0) further back than its place (see the closed loop's initial
+        // states), so its gap to train i − 1 grows by Δs_i(0) − Δs_{i−1}(0).
+        let gap = pl.time_headway_s * v1
+            + pl.standstill_spacing_m
+            + (pl.initial_spacing_error_m - ds_prev);
         let (v_prev, v_i) = (v1 - dv_prev, v1 - pl.initial_speed_error_mps);
         for cond in RailCondition::ALL {
             let mu0 = s.adhesion.mu0(cond);
@@ -405,7 +408,7 @@ fn check_initial_spacing(s: &Scenario) -> Result<(), Error> {
             if gap < safe {
                 return Err(Error::Inconsistent(format!(
                     "initial spacing of train {i} ({gap:.1} m) is below the safety spacing of eq. (25) on {cond} rail ({safe:.1} m): \
-                     raise platoon.standstill_spacing_m or reduce |platoon.initial_speed_error_mps| / platoon.initial_spacing_error_m"
+                     raise platoon.standstill_spacing_m or platoon.initial_spacing_error_m, or reduce |platoon.initial_speed_error_mps|"
                 )));
             }
         }
