@@ -13,13 +13,17 @@ use crate::sim::{run, Overrides, RunSpec};
 use crate::solver::Backend;
 use serde::{Deserialize, Serialize};
 
+/// How to run a Monte Carlo campaign: its size, what every run shares, the parallelism.
 #[derive(Debug, Clone)]
 pub struct CampaignConfig {
+    /// Runs of the whole campaign (a shard runs its share of them).
     pub runs: usize,
     /// Controller, condition, ρ, solver and steps of every run; the seed is the base from which
     /// each run's seed is derived.
     pub overrides: Overrides,
+    /// Runs at once, worker threads; `None`: rayon's pool, one per core.
     pub jobs: Option<usize>,
+    /// Told of each finished run, labelled `seed S`.
     pub progress: ProgressHandle,
     /// Only this shard of the runs (for job arrays; [`super::shard::merge`] puts them together).
     pub shard: Option<Shard>,
@@ -30,13 +34,20 @@ pub struct CampaignConfig {
 /// What every run of a campaign shares: the resolved overrides and the campaign's size.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CampaignSettings {
+    /// Controller of every follower.
     pub controller: ControllerKind,
+    /// Rail condition of every run.
     pub condition: RailCondition,
+    /// Actual-to-design disturbance ratio ρ of every run.
     pub rho: f64,
+    /// The seed each run's seed derives from, with the run's index ([`run_seed`]).
     #[serde(with = "super::shard::u64_as_text")]
     pub base_seed: u64,
+    /// Solver backend of the followers' programs.
     pub solver: Backend,
+    /// Control steps of each run.
     pub steps: usize,
+    /// Wall-clock solve times were recorded (off: the campaign's numbers repeat exactly).
     pub record_timing: bool,
     /// Runs of the whole campaign (all shards).
     pub runs: usize,
@@ -50,14 +61,19 @@ pub fn run_seed(base_seed: u64, index: usize) -> u64 {
 /// Quantiles of one metric over the runs.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct Distribution {
+    /// Smallest value.
     pub min: f64,
+    /// Nearest-rank median: the ⌈n/2⌉-th smallest of the n values.
     pub median: f64,
+    /// Nearest-rank 95th percentile: the ⌈0.95·n⌉-th smallest.
     pub p95: f64,
+    /// Largest value.
     pub max: f64,
 }
 
 impl Distribution {
-    /// Nearest-rank quantiles of finite values.
+    /// Nearest-rank quantiles of the finite values (NaN, infinities left out); all NaN when
+    /// none is finite.
     pub fn of(values: &[f64]) -> Self {
         let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
         if v.is_empty() {
@@ -79,37 +95,54 @@ impl Distribution {
     }
 }
 
+/// One metric's distribution over a campaign's runs. A per-follower metric is taken, in each
+/// run, at its worst follower.
 #[derive(Debug, Clone, Serialize)]
 pub struct MetricDistribution {
+    /// The metric, one of [`metric_names`] (its path in `metrics.json`).
     pub metric: String,
+    /// Its quantiles over the runs.
     pub distribution: Distribution,
 }
 
+/// A campaign's (or a shard's) outcome, written as `montecarlo.json`: every metric's
+/// distribution over the runs and the totals of violations, fallbacks and softened steps.
 #[derive(Debug, Clone, Serialize)]
 pub struct Campaign {
+    /// Controller of every follower.
     pub controller: ControllerKind,
+    /// Rail condition of every run.
     pub condition: RailCondition,
+    /// Actual-to-design disturbance ratio ρ of every run.
     pub rho: f64,
     /// Runs in this campaign (in a shard: the shard's).
     pub runs: usize,
+    /// The seed the runs' seeds derive from ([`run_seed`]).
     pub base_seed: u64,
+    /// Each run's seed, in run order.
     pub seeds: Vec<u64>,
     /// Which shard of a larger campaign this is; absent for a whole campaign.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shard: Option<ShardRange>,
+    /// One per metric of [`metric_names`], in that order.
     pub distributions: Vec<MetricDistribution>,
-    /// Runs with at least one safety-spacing violation, and the total count of violating samples.
+    /// Runs with at least one safety-spacing violation.
     pub runs_with_safety_violations: usize,
+    /// Rows below the safety spacing (25), every train and the whole run, over all runs.
     pub safety_violations: usize,
-    /// Steady-state samples (over all runs and followers) outside the speed / spacing tube.
+    /// Steady-state samples (over all runs and followers) with |ṽ| outside the speed tube.
     pub speed_tube_violations: usize,
+    /// Steady-state samples (over all runs and followers) with |s̃| outside the spacing tube.
     pub spacing_tube_violations: usize,
+    /// Rows with an actuator violation, every train and the whole run, over all runs.
     pub actuator_violations: usize,
+    /// Steps at which a fallback replaced a failed solve, whole runs, over all runs.
     pub solver_fallbacks: usize,
     /// Softened-constraint steps inside the statistics window, over all runs.
     pub softened_constraint_steps_in_window: usize,
     /// RPI steps inside the window whose terminal set was centred on an artificial reference.
     pub artificial_reference_steps_in_window: usize,
+    /// What every run shared (written to `shard.toml`, checked by a merge).
     #[serde(skip)]
     pub settings: CampaignSettings,
     /// One record per run, in seed order.
@@ -118,17 +151,23 @@ pub struct Campaign {
 }
 
 /// What a campaign keeps of one run: its place, its seed, the counts, and the value of every
-/// metric of [`METRIC_NAMES`] (in that order). Enough to rebuild the campaign from shards.
+/// metric of [`metric_names`] (in that order). Enough to rebuild the campaign from shards.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
     /// The run's place in the whole campaign (0-based); its seed derives from it.
     pub index: usize,
+    /// The run's seed: [`run_seed`] of the base seed and `index`.
     #[serde(with = "super::shard::u64_as_text")]
     pub seed: u64,
+    /// Rows below the safety spacing (25), every train, whole run.
     pub safety_violations: usize,
+    /// Window samples, over the followers, with |ṽ| outside the speed tube.
     pub speed_tube_violations: usize,
+    /// Window samples, over the followers, with |s̃| outside the spacing tube.
     pub spacing_tube_violations: usize,
+    /// Rows with an actuator violation, every train, whole run.
     pub actuator_violations: usize,
+    /// Steps at which a fallback replaced a failed solve, whole run.
     pub solver_fallbacks: usize,
     /// Absent from shards written before it was kept.
     #[serde(default)]
@@ -136,10 +175,13 @@ pub struct RunRecord {
     /// RPI steps in the window on an artificial reference; absent from older shards.
     #[serde(default)]
     pub artificial_reference_steps_in_window: usize,
+    /// The run's value of every metric of [`metric_names`], in that order (an older shard may
+    /// lack the last ones).
     pub values: Vec<f64>,
 }
 
 impl RunRecord {
+    /// The record of run `index`, seeded `seed`, from its metrics.
     pub fn of(index: usize, seed: u64, m: &Metrics) -> Self {
         let count = |f: fn(&FollowerMetrics) -> f64| -> usize {
             m.followers
@@ -161,7 +203,7 @@ impl RunRecord {
         }
     }
 
-    /// The value of one of [`METRIC_NAMES`].
+    /// The value of one of [`metric_names`]; `None` for another name or one the record lacks.
     pub fn value(&self, metric: &str) -> Option<f64> {
         let at = METRICS.iter().position(|(name, _)| *name == metric)?;
         self.values.get(at).copied()
@@ -223,7 +265,8 @@ pub fn metric_names() -> impl Iterator<Item = &'static str> {
     METRICS.iter().map(|(name, _)| *name)
 }
 
-/// Runs the campaign (or its shard) in parallel.
+/// Runs the campaign (or its shard) in parallel. Fails on overrides the scenario refuses, more
+/// shards than runs, worker threads that cannot start, or the first failed run in run order.
 pub fn run_campaign(scenario: &Scenario, cfg: &CampaignConfig) -> Result<Campaign> {
     let mut base = cfg.overrides.run_spec(scenario)?;
     base.record_timing = cfg.record_timing;

@@ -9,8 +9,12 @@ use std::sync::Arc;
 
 /// Told when a batch of jobs starts, when each job ends and when the batch is done.
 pub trait Progress: Send + Sync {
+    /// A batch of `total` jobs starts.
     fn start(&self, _total: usize) {}
+    /// The job named `label` ended, with or without an error; called from the worker threads,
+    /// in the order the jobs end.
     fn job_done(&self, _label: &str) {}
+    /// Every job of the batch has ended.
     fn finish(&self) {}
 }
 
@@ -19,6 +23,7 @@ pub trait Progress: Send + Sync {
 pub struct ProgressHandle(pub Option<Arc<dyn Progress>>);
 
 impl ProgressHandle {
+    /// A handle that reports to `p`.
     pub fn new(p: impl Progress + 'static) -> Self {
         ProgressHandle(Some(Arc::new(p)))
     }
@@ -34,8 +39,10 @@ impl fmt::Debug for ProgressHandle {
     }
 }
 
-/// Maps `work` over `jobs` in parallel; the first error (in job order) is returned.
-/// `label` names a finished job for the progress reporter.
+/// Maps `work` over `jobs` in parallel and returns the results in job order. `threads` asks
+/// for a pool of that many worker threads (at least 1); `None` uses the current rayon pool.
+/// `label` names a finished job for the progress reporter. Fails when the pool cannot be
+/// started, or with the first error in job order (every job still runs).
 pub fn map_jobs<J, T, F, L>(
     jobs: &[J],
     threads: Option<usize>,

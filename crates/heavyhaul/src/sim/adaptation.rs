@@ -13,8 +13,11 @@ pub const ZONE_CHANGE_WINDOW_S: f64 = 60.0;
 /// One switch of a train's design.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DesignSwitch {
+    /// Time of the step it switched at, s.
     pub time_s: f64,
+    /// The train's head position then, m.
     pub position_m: f64,
+    /// The rail condition of the design it switched to.
     pub to: RailCondition,
 }
 
@@ -23,16 +26,19 @@ pub struct DesignSwitch {
 pub struct ZoneEntry {
     /// 1-based, as `heavyhaul check` lists the zones.
     pub zone: usize,
+    /// Time of the step at whose start the locomotive was first in the zone, s.
     pub time_s: f64,
+    /// The train's head (its locomotive's) position then, m.
     pub position_m: f64,
     /// The design the zone's rail needs (none with a fixed design).
     pub needed: Option<RailCondition>,
     /// The trains ahead had already reported the zone's poorer adhesion at the entry.
     pub reported_ahead: bool,
-    /// How long before the entry the train was on a fit design, s (negative: after it; none:
-    /// never while in the zone, or a fixed design).
+    /// How long before the entry the train was on a fit design, s (negative: after it; the
+    /// time since the start when it never switched; none: never while in the zone, or a fixed
+    /// design).
     pub lead_s: Option<f64>,
-    /// The same in metres of its locomotive's travel.
+    /// The same in metres of its locomotive's travel (none also when it never switched).
     pub lead_m: Option<f64>,
 }
 
@@ -54,22 +60,31 @@ impl ZoneEntry {
 /// One train's record.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrainAdaptation {
+    /// The train, 1 = leader.
     pub train: usize,
     /// Steps planned on the dry, wet and snow design.
     pub steps_in_design: [u64; 3],
+    /// Its design switches, in order.
     pub switches: Vec<DesignSwitch>,
     /// Steps planned on a design richer than the rail under the locomotive needs (exposure).
     pub steps_richer_than_rail: u64,
     /// Steps within the horizon after a switch with a non-zero slack (the softening that
     /// carries the program over the switch).
     pub softened_after_switch_steps: u64,
+    /// Mean |μ̂ − μ′| of its adhesion estimate over the run's steps.
     pub estimate_mean_abs_error: f64,
     /// The largest μ̂ − μ′ (> 0: an overestimate).
     pub estimate_max_overestimate: f64,
+    /// Its locomotive's zone entries, in order.
     pub entries: Vec<ZoneEntry>,
-    /// Safety and speed-tube violations within [`ZONE_CHANGE_WINDOW_S`] of a zone change.
+    /// Its steps below the safety spacing (25) within [`ZONE_CHANGE_WINDOW_S`] of a zone
+    /// change.
     pub safety_violations_near_zone_changes: usize,
+    /// Its steps with |ṽ| beyond the speed tube within [`ZONE_CHANGE_WINDOW_S`] of a zone
+    /// change.
     pub speed_tube_violations_near_zone_changes: usize,
+    /// When its locomotive entered or left a zone, s (what "near a zone change" is measured
+    /// from).
     #[serde(skip)]
     pub zone_change_times_s: Vec<f64>,
     #[serde(skip)]
@@ -82,6 +97,7 @@ pub struct TrainAdaptation {
 }
 
 impl TrainAdaptation {
+    /// An empty record of `train` (1 = leader).
     pub fn new(train: usize) -> Self {
         TrainAdaptation {
             train,
@@ -101,6 +117,7 @@ impl TrainAdaptation {
         }
     }
 
+    /// Adds one step's estimate μ̂ against the true μ′ to the error statistics.
     pub fn estimate(&mut self, mu_hat: f64, mu_true: f64) {
         self.error_sum += (mu_hat - mu_true).abs();
         self.samples += 1;
@@ -108,6 +125,7 @@ impl TrainAdaptation {
         self.estimate_max_overestimate = self.estimate_max_overestimate.max(mu_hat - mu_true);
     }
 
+    /// Records a switch to the design of `to` at `time_s` and head position `position_m`.
     pub fn switched(&mut self, to: RailCondition, time_s: f64, position_m: f64) {
         self.switches.push(DesignSwitch {
             time_s,

@@ -13,26 +13,34 @@ use std::fmt;
 pub enum EventKind {
     /// No acceleration fits every train of the platoon (docs/method.md §5), from this step on.
     StringInfeasibleStart,
+    /// Some acceleration fits every train again: the formation can be held.
     StringInfeasibleEnd,
     /// The line limit overrides the string-feasibility rule: the formation gives way.
     LimitPriorityStart,
+    /// The leader's acceleration fits every train within the line limit again.
     LimitPriorityEnd,
     /// The safety filter overrides a train's controller (line limit or safety spacing).
     SafetyOverrideStart,
+    /// The safety filter leaves the train's command to its controller again.
     SafetyOverrideEnd,
-    /// A train stopped on the line although it applied traction (a climb beyond its means).
+    /// A train is below 0.5 m/s while it applies traction: stalled (a climb beyond its means).
     StallStart,
+    /// The stall is over: the train runs at 0.5 m/s or more, or no longer applies traction.
     StallEnd,
-    /// An air-brake application (or deepening), a release, an application refused before the
-    /// reservoirs recharged.
+    /// An air-brake application from release, or a deeper reduction while applied.
     AirBrakeApply,
+    /// An air-brake release (a reduction of 0, or a lighter one, which releases fully).
     AirBrakeRelease,
+    /// An application refused because the reservoirs had not recharged since the last
+    /// release (`[air_brake] early_application = "refuse"`); the brake stays released.
     AirBrakeRefused,
     /// The actual adhesion of some train left the design range [factor·μ0, μ0].
     AdhesionBelowDesignStart,
+    /// Every train's actual adhesion is back within the design range.
     AdhesionBelowDesignEnd,
     /// A follower without fresh messages brakes moderately to open the gap.
     SafeModeStart,
+    /// The follower's messages are fresh again: its controller takes over.
     SafeModeEnd,
     /// A solve failed (or a failure was injected) and the controller fell back.
     SolverFallback,
@@ -43,6 +51,7 @@ pub enum EventKind {
 }
 
 impl EventKind {
+    /// Every kind, in the order declared.
     pub const ALL: [EventKind; 18] = [
         EventKind::StringInfeasibleStart,
         EventKind::StringInfeasibleEnd,
@@ -98,9 +107,13 @@ impl fmt::Display for EventKind {
 /// A logged event: what happened, when, to which train (1 = leader; 0 = the whole platoon).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Event {
+    /// Time of the step the event was logged in, k·δ, s.
     pub time_s: f64,
+    /// The step k, 0-based.
     pub step: usize,
+    /// The train it concerns: 1 = leader; 0 = the whole platoon.
     pub train: usize,
+    /// What happened; [`EventKind::name`] is the `kind` column of `events.csv`.
     pub kind: EventKind,
     /// What the event carries; `events.csv` writes its sentence.
     pub detail: EventDetail,
@@ -115,11 +128,15 @@ pub enum EventDetail {
     LimitPriority,
     /// Some train's actual adhesion is below `min_factor`·μ0.
     LowAdhesion {
+        /// The design range's lower edge as a fraction of μ0 (`[adhesion] actual_min_factor`).
         min_factor: f64,
     },
     /// The safety filter overrides the controller, for `cause`, with or without the air brake.
     SafetyOverride {
+        /// What made the filter act (set on the start event; the end event's is not meaningful).
         cause: OverrideCause,
+        /// The filter also called on the train's air brake for braking the electric brake
+        /// cannot give.
         with_air_brake: bool,
     },
     /// A train stopped on the line, and why.
@@ -129,35 +146,53 @@ pub enum EventDetail {
     /// An air-brake application of `reduction_kpa`, reduced to `recharge_fraction` of it when
     /// the reservoirs had not recharged (1: not reduced).
     AirBrakeApplied {
+        /// The brake-pipe reduction commanded, kPa.
         reduction_kpa: f64,
+        /// Share of the full cylinder pressure the application got, in [0, 1].
         recharge_fraction: f64,
     },
+    /// A deeper reduction while applied (graduated application).
     AirBrakeDeepened {
+        /// The new brake-pipe reduction, kPa.
         reduction_kpa: f64,
     },
+    /// The air brake released.
     AirBrakeReleased,
+    /// An application of `reduction_kpa` refused: the reservoirs recharge in `recharged_in_s`.
     AirBrakeRefused {
+        /// The brake-pipe reduction asked for, kPa.
         reduction_kpa: f64,
+        /// Time until the reservoirs have recharged, s.
         recharged_in_s: f64,
     },
-    /// The last message from the predecessor is `age_steps` old (safe mode after `limit_steps`).
+    /// The follower's messages are `age_steps` old (safe mode after `limit_steps`): logged
+    /// when safe mode starts and when it ends.
     MessageAge {
+        /// Age of the older of its latest leader plan and predecessor trajectory, steps since
+        /// sent.
         age_steps: usize,
+        /// The age beyond which safe mode holds: `[faults] safe_mode_after_s` / δ, rounded up.
         limit_steps: usize,
     },
     /// A solve ended with `status` (none: skipped) and the follower used `fallback`.
     SolverFallback {
+        /// How the solve ended (an injected failure reads `numerical_error`); `None`: no solve.
         status: Option<SolveStatus>,
+        /// The failure was injected by `[faults]`, not the solver's own.
         injected: bool,
+        /// The replacement input the follower used (docs/method.md §7.4).
         fallback: Fallback,
     },
     /// The gap fell below the safety spacing.
     SafetyViolation {
+        /// Gap from the predecessor's tail to this train's head, m.
         gap_m: f64,
+        /// The safety spacing of eq. (25) it fell below, m.
         safety_spacing_m: f64,
     },
     /// The follower now plans on the design of `condition`.
     DesignSwitch {
+        /// The rail condition of the design now planned on.
         condition: RailCondition,
     },
 }
@@ -165,23 +200,34 @@ pub enum EventDetail {
 /// What made the safety filter override a controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OverrideCause {
+    /// The gap to the predecessor nears the safety spacing (25), within the filter's 100 m
+    /// margin: the filter brakes.
     SafetySpacing,
+    /// The line limit within the next 10 s, or the train's braking curve to a lower limit
+    /// ahead, caps the command.
     LineLimit,
+    /// Neither cap bound the command, but the air brake was called on in advance: for the
+    /// spacing the closing speed would leave after the air brake's build-up time, or for a
+    /// limit ahead.
     SafetySpacingAhead,
 }
 
 /// Where a train stopped and the forces that stopped it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stall {
+    /// Head position where the train stalled, m.
     pub position_m: f64,
+    /// Gradient under its head there, ‰ (positive uphill).
     pub gradient_permille: f64,
-    /// The most traction the train had, N, and whether adhesion (not the characteristic) bound
-    /// it at the adhesion coefficient `mu`.
+    /// The most traction the locomotive had, min(characteristic, μ'·M_μ·g) (eq. (20)), N.
     pub traction_n: f64,
+    /// Adhesion, not the traction characteristic, set that most.
     pub adhesion_bound: bool,
+    /// The actual adhesion coefficient μ' under the locomotive.
     pub mu: f64,
-    /// The gradient force against the train and its running resistance, N.
+    /// The gradient and curve force against the train, summed over its length (eq. (3)), N.
     pub grade_n: f64,
+    /// Its running resistance r(v) at the stall speed (eq. (2)), N.
     pub resistance_n: f64,
 }
 
@@ -334,6 +380,7 @@ impl EdgeTrigger {
         Some(if now { self.start } else { self.end })
     }
 
+    /// The condition held at the last update: a start was logged and its end not yet.
     pub fn is_active(&self) -> bool {
         self.active
     }

@@ -32,7 +32,10 @@ use record::Row;
 /// What to run, every value resolved (see [`Overrides`] for what may change of a scenario).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunSpec {
+    /// Controller of every follower (the leader's is always its own, docs/method.md §5).
     pub controller: ControllerKind,
+    /// Rail condition the trains actually run on: actual adhesion, disturbance streams, design
+    /// (unless `[adaptation]` fixes another design condition).
     pub condition: RailCondition,
     /// Actual-to-design disturbance ratio ρ.
     pub rho: f64,
@@ -68,9 +71,13 @@ impl RunSpec {
 pub struct RunCounters {
     /// Steps at which no acceleration fitted every train (docs/method.md §5 string feasibility).
     pub string_infeasible_steps: usize,
+    /// Messages sent on every link: the leader's plans and the followers' trajectories.
     pub messages_sent: u64,
+    /// Messages of those lost at random or in a blackout (`[faults]`).
     pub messages_lost: u64,
+    /// Follower steps whose solve was made to fail (`[faults]`; not counted for PID).
     pub injected_solver_failures: u64,
+    /// Follower steps in safe-distance mode (messages older than `safe_mode_after_s`).
     pub safe_mode_steps: u64,
     /// Train-steps with the actual adhesion below the design range [factor·μ0, μ0].
     pub adhesion_below_design_steps: u64,
@@ -99,17 +106,24 @@ pub struct RunCounters {
 
 /// A finished run.
 pub struct RunResult {
+    /// What was run.
     pub spec: RunSpec,
-    /// The spec's ρ and seed.
+    /// The spec's ρ.
     pub rho: f64,
+    /// The spec's seed.
     pub seed: u64,
+    /// The followers' design (η, tube, terminal set): the fixed one, or the run condition's
+    /// with the adaptive design.
     pub design: ControlDesign,
     /// One row per train per step, in step order, leader first.
     pub rows: Vec<Row>,
+    /// What the run counted outside the rows.
     pub counters: RunCounters,
     /// Faults, fallbacks and mode changes, in order.
     pub events: Vec<Event>,
+    /// Trains in the platoon, N (leader included).
     pub trains: usize,
+    /// The disturbances drawn for the run, per step and train (docs/method.md §8).
     pub disturbance: DisturbanceSequence,
     /// μ0·M_μ·g of the rail condition, kN.
     pub nominal_adhesion_force_kn: f64,

@@ -64,7 +64,9 @@ const SAFE_MODE_BRAKE_FRACTION: f64 = 0.5;
 /// What one step did, for all trains.
 #[derive(Debug, Clone, Copy)]
 pub struct StepRecord<'a> {
+    /// The step k just run, 0-based.
     pub step: usize,
+    /// Its start time k·δ, s.
     pub time_s: f64,
     /// One row per train, leader first (the rows [`RunResult::rows`] gets).
     pub rows: &'a [Row],
@@ -311,6 +313,7 @@ impl ClosedLoop {
         })
     }
 
+    /// What this run runs.
     pub fn spec(&self) -> &RunSpec {
         &self.spec
     }
@@ -320,6 +323,7 @@ impl ClosedLoop {
         self.step
     }
 
+    /// All of the spec's steps have run: [`ClosedLoop::step`] would fail.
     pub fn is_done(&self) -> bool {
         self.step >= self.spec.steps
     }
