@@ -3,36 +3,17 @@
 //! changed in SI (e.g. `scenario.platoon.trains = 6`) is converted back to file units (rounded
 //! to the nearest double, so a km/h value set in m/s may read back one ulp away).
 
-use super::build::{horizon_steps, placement};
-use super::check::resolve;
+use super::build::horizon_steps;
 use super::config::*;
+use super::geometry::placement;
+use super::load::resolve;
+use super::spelling::{keep, kmh, kpa, tonnes};
 use super::*;
 use crate::adhesion::Characteristic;
 use crate::brake::AirBrakeSettings;
 use crate::train::Consist;
-use crate::units::{kmh_to_mps, kn_to_n, kpa_to_pa, mps_to_kmh, n_to_kn, pa_to_kpa, tonnes_to_kg};
+use crate::units::{kn_to_n, mps_to_kmh, n_to_kn, tonnes_to_kg};
 use std::path::Path;
-
-/// `hint` when it converts to `si`, else `si` converted back.
-fn keep(hint: f64, si: f64, to_si: fn(f64) -> f64, from_si: fn(f64) -> f64) -> f64 {
-    if to_si(hint) == si {
-        hint
-    } else {
-        from_si(si)
-    }
-}
-
-fn kmh(hint: f64, si_mps: f64) -> f64 {
-    keep(hint, si_mps, kmh_to_mps, mps_to_kmh)
-}
-
-fn tonnes(hint: f64, si_kg: f64) -> f64 {
-    keep(hint, si_kg, tonnes_to_kg, |kg| kg / 1000.0)
-}
-
-fn kpa(hint: f64, si_pa: f64) -> f64 {
-    keep(hint, si_pa, kpa_to_pa, pa_to_kpa)
-}
 
 /// The configuration that builds `s` (see the module doc for what "builds" means after changes).
 pub(super) fn file_form(s: &Scenario) -> ScenarioConfig {

@@ -8,7 +8,6 @@ use super::config::*;
 use super::{MetricsSettings, PidGains, PlantSettings};
 use crate::adhesion::{AdhesionCurve, Characteristic, RailCondition};
 use crate::solver::Backend;
-use std::path::{Path, PathBuf};
 
 /// Checks everything but the track; returns the configuration with bad values at their defaults.
 /// `track_given`: the track comes as a profile, so `track_file` may be empty.
@@ -536,7 +535,7 @@ fn disturbance<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut DisturbanceConfig
     if s.kind == DisturbanceModel::Replay {
         match &s.replay_file {
             Some(f) => {
-                let file = resolve(c.file, f);
+                let file = super::load::resolve(c.file, f);
                 if !file.is_file() {
                     let message = format!("no such file ({})", file.display());
                     c.error(sec, "replay_file", format!("\"{f}\""), message);
@@ -801,15 +800,5 @@ fn metrics<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut MetricsSettings, dura
     if s.steady_state_start_s >= duration_s {
         let message = format!("must be below scenario.duration_s ({duration_s} s): the statistics window would be empty");
         c.error(sec, "steady_state_start_s", s.steady_state_start_s, message);
-    }
-}
-
-/// A path relative to the scenario file's folder.
-pub(super) fn resolve(scenario: &Path, name: &str) -> PathBuf {
-    let p = Path::new(name);
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        scenario.parent().unwrap_or(Path::new(".")).join(p)
     }
 }

@@ -5,6 +5,7 @@
 //! "did you mean". Errors come out in check order, whatever pass found them.
 
 use super::shape::Shape;
+use crate::adhesion::RailCondition;
 use crate::error::InputError;
 use crate::text::did_you_mean;
 use std::path::Path;
@@ -29,6 +30,15 @@ pub(super) fn describe(v: &Value) -> String {
         Value::String(s) => format!("\"{s}\""),
         other => other.to_string(),
     }
+}
+
+/// A word of the file that selects a variant; `NAMES` in the order messages list them.
+pub(super) trait Choice: Copy {
+    const NAMES: &'static [&'static str];
+}
+
+impl Choice for RailCondition {
+    const NAMES: &'static [&'static str] = &["dry", "wet", "snow"];
 }
 
 fn as_f64(v: &Value) -> Option<f64> {
@@ -253,7 +263,7 @@ impl<'a> Checker<'a> {
     }
 
     /// One of a fixed set of words (serde refuses the others).
-    pub fn choice<T: super::config::Choice>(&mut self, sec: &Sec<'a>, key: &str) {
+    pub fn choice<T: Choice>(&mut self, sec: &Sec<'a>, key: &str) {
         let Some(v) = self.refused(sec, key) else {
             return;
         };

@@ -22,6 +22,7 @@
 //! # Ok::<(), heavyhaul::error::InputErrors>(())
 //! ```
 
+use super::checker::Choice;
 use super::{
     Discretisation, MetricsSettings, PidGains, PlantSettings, RpiTubeSettings, TerminalWeight,
 };
@@ -743,14 +744,6 @@ impl ScenarioConfig {
     }
 }
 
-/// A word of the file that selects a variant; `NAMES` in the order messages list them.
-pub(crate) trait Choice: Copy + Serialize {
-    const NAMES: &'static [&'static str];
-}
-
-impl Choice for RailCondition {
-    const NAMES: &'static [&'static str] = &["dry", "wet", "snow"];
-}
 impl Choice for TerminalWeight {
     const NAMES: &'static [&'static str] = &["riccati", "paper"];
 }

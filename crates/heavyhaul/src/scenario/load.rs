@@ -1,16 +1,17 @@
 //! Reading a scenario: TOML text → table → first pass (unknown keys, refused values) → serde →
 //! the checks → the track → the SI [`Scenario`]. Every problem of a file is reported at once.
 
-use super::build::{build, check_geometry};
-use super::check::{check_config, resolve};
+use super::build::build;
+use super::check::check_config;
 use super::checker::{describe, Checker};
 use super::config::ScenarioConfig;
+use super::geometry::check_geometry;
 use super::shape::{sift, Shape};
 use super::Scenario;
 use crate::error::{InputError, InputErrors, Location};
 use crate::track::load::load_track_csv;
 use crate::track::TrackProfile;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Reads, parses and checks a scenario file (and the track file it names).
 pub fn load(path: &Path) -> Result<Scenario, InputErrors> {
@@ -137,4 +138,14 @@ pub fn line_of(text: &str, offset: usize) -> usize {
         .filter(|&&b| b == b'\n')
         .count()
         + 1
+}
+
+/// A path relative to the scenario file's folder.
+pub(super) fn resolve(scenario: &Path, name: &str) -> PathBuf {
+    let p = Path::new(name);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        scenario.parent().unwrap_or(Path::new(".")).join(p)
+    }
 }

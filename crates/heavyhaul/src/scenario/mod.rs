@@ -24,8 +24,10 @@ mod check_rpi;
 mod check_zones;
 mod checker;
 pub mod config;
+mod geometry;
 mod load;
 mod shape;
+mod spelling;
 
 pub use config::{
     AdaptationConfig, AdhesionConfig, AirBrakeConfig, BrakingConfig, ConsistConfig, ControlConfig,
@@ -41,6 +43,7 @@ use crate::solver::Backend;
 use crate::track::TrackProfile;
 use crate::train::Train;
 use serde::{Deserialize, Serialize};
+use spelling::Spelling;
 use std::path::{Path, PathBuf};
 
 /// A fully checked scenario, SI units. Serializes as (and deserializes from) its file form,
@@ -76,24 +79,6 @@ pub struct Scenario {
     pub metrics: MetricsSettings,
     /// The configuration it was built from: how to spell its values when written back.
     config: Spelling,
-}
-
-/// The configuration a Scenario was built from. Not part of its value: two scenarios with the
-/// same SI values are equal however their files spelled them.
-#[derive(Debug, Clone)]
-struct Spelling(ScenarioConfig);
-
-impl PartialEq for Spelling {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-impl std::ops::Deref for Spelling {
-    type Target = ScenarioConfig;
-    fn deref(&self) -> &ScenarioConfig {
-        &self.0
-    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
