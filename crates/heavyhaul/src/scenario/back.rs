@@ -3,7 +3,6 @@
 //! changed in SI (e.g. `scenario.platoon.trains = 6`) is converted back to file units (rounded
 //! to the nearest double, so a km/h value set in m/s may read back one ulp away).
 
-use super::build::horizon_steps;
 use super::config::*;
 use super::geometry::placement;
 use super::load::resolve;
@@ -53,8 +52,8 @@ pub(super) fn file_form(s: &Scenario) -> ScenarioConfig {
         adhesion: adhesion(&hint.adhesion, &s.adhesion),
         adaptation: adaptation(&s.adaptation),
         platoon: platoon(&hint.platoon, &s.platoon, s.train.length_m()),
-        leader: leader(&hint.leader, &s.leader),
-        control: control(&hint.control, &s.control),
+        leader: section::leader::file_form(&hint.leader, &s.leader),
+        control: section::control::file_form(&hint.control, &s.control),
         pid: s.pid,
         rpi_tube: s.rpi_tube,
         disturbance: disturbance(&hint.disturbance, &s.disturbance, &s.source),
@@ -221,46 +220,6 @@ fn platoon(hint: &PlatoonConfig, si: &PlatoonSettings, consist_length_m: f64) ->
         },
         leader_start_m: hint.leader_start_m,
     }
-}
-
-fn leader(hint: &LeaderConfig, si: &LeaderSettings) -> LeaderConfig {
-    LeaderConfig {
-        cruise_speed_kmh: kmh(hint.cruise_speed_kmh, si.cruise_speed_mps),
-        speed_gain_per_s: si.speed_gain_per_s,
-        speed_limit_margin_kmh: kmh(hint.speed_limit_margin_kmh, si.speed_limit_margin_mps),
-        string_feasibility: si.string_feasibility,
-        follower_reserve_mps2: si.follower_reserve_mps2,
-        look_ahead: si.look_ahead,
-        electric_brake_share: si.electric_brake_share,
-        air_brake_share: si.air_brake_share,
-        reaction_time_s: si.reaction_time_s,
-        gap_planning: si.gap_planning,
-        gap_margin_m: si.gap_margin_m,
-        gap_opening_accel_mps2: si.gap_opening_accel_mps2,
-    }
-}
-
-fn control(hint: &ControlConfig, si: &ControlSettings) -> ControlConfig {
-    let mut c = ControlConfig {
-        sampling_time_s: si.sampling_time_s,
-        horizon_s: hint.horizon_s,
-        q: si.q_diag,
-        f: si.f_diag,
-        p: si.p_diag,
-        r: si.r,
-        terminal_weight: si.terminal_weight,
-        k_tube: si.k_tube,
-        input_bound_mps2: si.input_bound_mps2,
-        slack_weight: si.slack_weight,
-        solver: si.solver,
-        discretisation: si.discretisation,
-        linearisation_speed_kmh: kmh(hint.linearisation_speed_kmh, si.linearisation_speed_mps),
-        input_rate_limit_mps3: si.input_rate_limit_mps3,
-    };
-    if horizon_steps(&c) != si.horizon_steps {
-        c.horizon_s = si.horizon_steps as f64 * si.sampling_time_s;
-    }
-    c
 }
 
 fn disturbance(

@@ -73,10 +73,6 @@ impl AirBrakeConfig {
     }
 }
 
-pub(super) fn horizon_steps(c: &ControlConfig) -> usize {
-    (c.horizon_s / c.sampling_time_s).round() as usize
-}
-
 /// The SI scenario of a checked configuration.
 pub(super) fn build(c: ScenarioConfig, track: TrackProfile, source: &Path) -> Scenario {
     let train = Train::new(c.consist.consist(), c.resistance.davis());
@@ -128,8 +124,8 @@ pub(super) fn build(c: ScenarioConfig, track: TrackProfile, source: &Path) -> Sc
         },
         adaptation: adaptation(&c.adaptation),
         platoon,
-        leader: leader(&c.leader),
-        control: control(&c.control),
+        leader: section::leader::to_si(&c.leader),
+        control: section::control::to_si(&c.control),
         pid: c.pid,
         rpi_tube: c.rpi_tube,
         disturbance: disturbance(&c.disturbance, source),
@@ -137,42 +133,6 @@ pub(super) fn build(c: ScenarioConfig, track: TrackProfile, source: &Path) -> Sc
         plant: c.plant.clone(),
         metrics: c.metrics.clone(),
         config: Spelling(c),
-    }
-}
-
-fn leader(l: &LeaderConfig) -> LeaderSettings {
-    LeaderSettings {
-        cruise_speed_mps: kmh_to_mps(l.cruise_speed_kmh),
-        speed_gain_per_s: l.speed_gain_per_s,
-        speed_limit_margin_mps: kmh_to_mps(l.speed_limit_margin_kmh),
-        string_feasibility: l.string_feasibility,
-        follower_reserve_mps2: l.follower_reserve_mps2,
-        look_ahead: l.look_ahead,
-        electric_brake_share: l.electric_brake_share,
-        air_brake_share: l.air_brake_share,
-        reaction_time_s: l.reaction_time_s,
-        gap_planning: l.gap_planning,
-        gap_margin_m: l.gap_margin_m,
-        gap_opening_accel_mps2: l.gap_opening_accel_mps2,
-    }
-}
-
-fn control(c: &ControlConfig) -> ControlSettings {
-    ControlSettings {
-        sampling_time_s: c.sampling_time_s,
-        horizon_steps: horizon_steps(c),
-        q_diag: c.q,
-        f_diag: c.f,
-        p_diag: c.p,
-        r: c.r,
-        terminal_weight: c.terminal_weight,
-        k_tube: c.k_tube,
-        input_bound_mps2: c.input_bound_mps2,
-        slack_weight: c.slack_weight,
-        solver: c.solver,
-        discretisation: c.discretisation,
-        linearisation_speed_mps: kmh_to_mps(c.linearisation_speed_kmh),
-        input_rate_limit_mps3: c.input_rate_limit_mps3,
     }
 }
 

@@ -5,9 +5,9 @@
 
 use super::checker::{Checker, Sec};
 use super::config::*;
-use super::{MetricsSettings, PidGains, PlantSettings};
+use super::section;
+use super::{MetricsSettings, PlantSettings};
 use crate::adhesion::{AdhesionCurve, Characteristic, RailCondition};
-use crate::solver::Backend;
 
 /// Checks everything but the track; returns the configuration with bad values at their defaults.
 /// `track_given`: the track comes as a profile, so `track_file` may be empty.
@@ -51,13 +51,13 @@ pub(super) fn check_config(
     let pl = c.section(&root, "platoon");
     platoon(c, &pl, &mut s.platoon);
     let ld = c.section(&root, "leader");
-    leader(c, &ld, &mut s.leader);
+    section::leader::check(c, &ld, &mut s.leader);
     let ct = c.section(&root, "control");
-    control(c, &ct, &mut s.control);
+    section::control::check(c, &ct, &mut s.control);
     let pd = c.section(&root, "pid");
-    pid(c, &pd, &mut s.pid);
+    section::pid::check(c, &pd, &mut s.pid);
     let rt = c.section(&root, "rpi_tube");
-    super::check_rpi::rpi_tube(c, &rt, &mut s.rpi_tube);
+    section::rpi_tube::check(c, &rt, &mut s.rpi_tube);
     let ds = c.section(&root, "disturbance");
     disturbance(c, &ds, &mut s.disturbance);
     let fl = c.section(&root, "faults");
@@ -344,167 +344,6 @@ fn platoon<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PlatoonConfig) {
         let message = format!("must not exceed standstill_spacing_m ({} m): the desired gap would violate the safety spacing", s.standstill_spacing_m);
         c.error(sec, "safety_margin_m", s.safety_margin_m, message);
     }
-}
-
-fn leader<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut LeaderConfig) {
-    let d = LeaderConfig::default();
-    let v = &mut s.cruise_speed_kmh;
-    c.number(
-        sec,
-        "cruise_speed_kmh",
-        v,
-        d.cruise_speed_kmh,
-        (1.0, 300.0),
-        "km/h",
-    );
-    let k = &mut s.speed_gain_per_s;
-    c.number(
-        sec,
-        "speed_gain_per_s",
-        k,
-        d.speed_gain_per_s,
-        (0.0, 2.0),
-        "1/s",
-    );
-    let m = &mut s.speed_limit_margin_kmh;
-    c.number(
-        sec,
-        "speed_limit_margin_kmh",
-        m,
-        d.speed_limit_margin_kmh,
-        (0.0, 50.0),
-        "km/h",
-    );
-    c.flag(sec, "string_feasibility");
-    let r = &mut s.follower_reserve_mps2;
-    c.number(
-        sec,
-        "follower_reserve_mps2",
-        r,
-        d.follower_reserve_mps2,
-        (0.0, 1.0),
-        "m/s²",
-    );
-    c.flag(sec, "look_ahead");
-    let e = &mut s.electric_brake_share;
-    c.number(
-        sec,
-        "electric_brake_share",
-        e,
-        d.electric_brake_share,
-        (0.05, 1.0),
-        "",
-    );
-    let a = &mut s.air_brake_share;
-    c.number(
-        sec,
-        "air_brake_share",
-        a,
-        d.air_brake_share,
-        (0.05, 1.0),
-        "",
-    );
-    let t = &mut s.reaction_time_s;
-    c.number(
-        sec,
-        "reaction_time_s",
-        t,
-        d.reaction_time_s,
-        (0.0, 120.0),
-        "s",
-    );
-    c.flag(sec, "gap_planning");
-    let g = &mut s.gap_margin_m;
-    c.number(sec, "gap_margin_m", g, d.gap_margin_m, (0.0, 5000.0), "m");
-    let o = &mut s.gap_opening_accel_mps2;
-    c.number(
-        sec,
-        "gap_opening_accel_mps2",
-        o,
-        d.gap_opening_accel_mps2,
-        (1e-4, 0.1),
-        "m/s²",
-    );
-    c.finish(sec);
-}
-
-fn control<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ControlConfig) {
-    let d = ControlConfig::default();
-    let dt = &mut s.sampling_time_s;
-    c.number(
-        sec,
-        "sampling_time_s",
-        dt,
-        d.sampling_time_s,
-        (0.01, 10.0),
-        "s",
-    );
-    c.number(
-        sec,
-        "horizon_s",
-        &mut s.horizon_s,
-        d.horizon_s,
-        (0.0, 600.0),
-        "s",
-    );
-    let steps = (s.horizon_s / s.sampling_time_s).round() as usize;
-    if steps == 0 || steps > 400 {
-        let message = format!(
-            "must give 1 to 400 steps of sampling_time_s ({} s); it gives {steps}",
-            s.sampling_time_s
-        );
-        c.error(sec, "horizon_s", s.horizon_s, message);
-    }
-    c.pair(sec, "q", &mut s.q, d.q, (0.0, 1e6), "(diagonal of Q)");
-    c.pair(sec, "f", &mut s.f, d.f, (0.0, 1e6), "(diagonal of F)");
-    c.pair(
-        sec,
-        "p",
-        &mut s.p,
-        d.p,
-        (0.0, 1e6),
-        "(diagonal of the paper's P)",
-    );
-    c.number(sec, "r", &mut s.r, d.r, (0.0, 1e6), "");
-    c.choice::<super::TerminalWeight>(sec, "terminal_weight");
-    c.number(sec, "k_tube", &mut s.k_tube, d.k_tube, (-1e3, 1e3), "1/s");
-    let u = &mut s.input_bound_mps2;
-    c.number(
-        sec,
-        "input_bound_mps2",
-        u,
-        d.input_bound_mps2,
-        (1e-4, 10.0),
-        "m/s²",
-    );
-    let w = &mut s.slack_weight;
-    c.number(sec, "slack_weight", w, d.slack_weight, (1.0, 1.0e9), "");
-    c.choice::<Backend>(sec, "solver");
-    c.choice::<super::Discretisation>(sec, "discretisation");
-    let vr = &mut s.linearisation_speed_kmh;
-    c.number(
-        sec,
-        "linearisation_speed_kmh",
-        vr,
-        d.linearisation_speed_kmh,
-        (0.0, 400.0),
-        "km/h",
-    );
-    let rate = &mut s.input_rate_limit_mps3;
-    c.number_opt(sec, "input_rate_limit_mps3", rate, (1e-4, 100.0), "m/s³");
-    c.finish(sec);
-    if s.q.iter().chain(&s.p).all(|&x| x == 0.0) {
-        let message = "Q and P cannot both be zero: nothing would be regulated";
-        c.error(sec, "q", format!("{:?}", s.q.to_vec()), message);
-    }
-}
-
-fn pid<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PidGains) {
-    let d = PidGains::default();
-    c.number(sec, "kp", &mut s.kp, d.kp, (0.0, 100.0), "1/s²");
-    c.number(sec, "ki", &mut s.ki, d.ki, (0.0, 100.0), "1/s³");
-    c.number(sec, "kd", &mut s.kd, d.kd, (0.0, 100.0), "1/s");
-    c.finish(sec);
 }
 
 fn disturbance<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut DisturbanceConfig) {

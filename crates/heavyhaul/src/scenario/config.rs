@@ -23,9 +23,8 @@
 //! ```
 
 use super::checker::Choice;
-use super::{
-    Discretisation, MetricsSettings, PidGains, PlantSettings, RpiTubeSettings, TerminalWeight,
-};
+pub use super::section::{ControlConfig, LeaderConfig};
+use super::{MetricsSettings, PidGains, PlantSettings, RpiTubeSettings};
 use crate::adhesion::{AdhesionCurve, RailCondition};
 use crate::brake::EarlyApplication;
 use crate::solver::Backend;
@@ -449,130 +448,6 @@ impl Default for PlatoonConfig {
     }
 }
 
-/// `[leader]`: the leader's speed loop (SPEC §5).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct LeaderConfig {
-    pub cruise_speed_kmh: f64,
-    pub speed_gain_per_s: f64,
-    /// The desired speed stays this far below the line limit.
-    pub speed_limit_margin_kmh: f64,
-    pub string_feasibility: bool,
-    /// Authority left to the followers beyond the tube margin.
-    pub follower_reserve_mps2: f64,
-    /// Plan the speed along the line with braking curves (SPEC §12) instead of looking at the
-    /// limit over the next kilometre only.
-    pub look_ahead: bool,
-    /// Share of the weakest train's electric brake (at the worst-case adhesion) the braking
-    /// curves count on; the rest is left for control.
-    pub electric_brake_share: f64,
-    /// Share of the air brake's full-service force the braking curves count on.
-    pub air_brake_share: f64,
-    /// The curves start this long before they are needed: the brakes' build-up, s.
-    pub reaction_time_s: f64,
-    /// Open the gaps before stretches where the formation cannot be held (SPEC §12).
-    pub gap_planning: bool,
-    /// The planned gaps stay this far above the safety spacing in the nominal rollout.
-    pub gap_margin_m: f64,
-    /// The largest acceleration an opening or closing asks of a follower.
-    pub gap_opening_accel_mps2: f64,
-}
-
-impl Default for LeaderConfig {
-    fn default() -> Self {
-        LeaderConfig {
-            cruise_speed_kmh: 68.0,
-            speed_gain_per_s: 0.05,
-            speed_limit_margin_kmh: 2.0,
-            string_feasibility: true,
-            follower_reserve_mps2: 0.004,
-            look_ahead: false,
-            electric_brake_share: 0.5,
-            air_brake_share: 0.6,
-            reaction_time_s: 10.0,
-            gap_planning: false,
-            gap_margin_m: 150.0,
-            gap_opening_accel_mps2: 0.006,
-        }
-    }
-}
-
-/// `[control]`: the followers' controllers (Table 2).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ControlConfig {
-    /// δ.
-    pub sampling_time_s: f64,
-    /// T_p; n_p = T_p/δ rounded.
-    pub horizon_s: f64,
-    /// Diagonal of Q.
-    pub q: [f64; 2],
-    /// Diagonal of F.
-    pub f: [f64; 2],
-    /// Diagonal of the paper's P (used with `terminal_weight = "paper"`).
-    pub p: [f64; 2],
-    pub r: f64,
-    pub terminal_weight: TerminalWeight,
-    /// K_tube, 1/s.
-    pub k_tube: f64,
-    pub input_bound_mps2: f64,
-    pub slack_weight: f64,
-    pub solver: Backend,
-    pub discretisation: Discretisation,
-    /// v_r of the linearisation (eq. 5).
-    pub linearisation_speed_kmh: f64,
-    /// Largest change of a follower's commanded input per second, m/s³ (absent: no limit).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub input_rate_limit_mps3: Option<f64>,
-}
-
-impl Default for ControlConfig {
-    fn default() -> Self {
-        ControlConfig {
-            sampling_time_s: 0.5,
-            horizon_s: 20.0,
-            q: [0.5, 0.5],
-            f: [0.5, 0.5],
-            p: [4.0, 4.0],
-            r: 50.0,
-            terminal_weight: TerminalWeight::Riccati,
-            k_tube: 1.0,
-            input_bound_mps2: 0.1,
-            slack_weight: 1.0e4,
-            solver: Backend::Fast,
-            discretisation: Discretisation::Zoh,
-            linearisation_speed_kmh: 68.0,
-            input_rate_limit_mps3: None,
-        }
-    }
-}
-
-/// Assumption (no source; tuned on scenarios/paper.toml): a heavy speed weight, so that Z stays
-/// within centimetres, K·Z leaves most of the snow input set (see `heavyhaul check`) and the
-/// adjacent spacing error on dry rail comes close to standard MPC's.
-impl Default for RpiTubeSettings {
-    fn default() -> Self {
-        RpiTubeSettings {
-            q_spacing: 1.0,
-            q_speed: 100.0,
-            r_input: 10.0,
-            gain: None,
-            epsilon_fraction: 0.01,
-            max_terms: 16,
-        }
-    }
-}
-
-impl Default for PidGains {
-    fn default() -> Self {
-        PidGains {
-            kp: 0.02,
-            ki: 0.0003,
-            kd: 0.35,
-        }
-    }
-}
-
 /// `disturbance.kind`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -690,7 +565,7 @@ impl ScenarioConfig {
         c.disturbance.replay_file = Some(String::new());
         c.faults.adhesion_drop_start_s = Some(0.0);
         c.adaptation.design_condition = Some(RailCondition::Dry);
-        c.control.input_rate_limit_mps3 = Some(1.0);
+        c.control = ControlConfig::every_key();
         toml::Table::try_from(&c).expect("the default configuration serializes")
     }
 
@@ -744,15 +619,6 @@ impl ScenarioConfig {
     }
 }
 
-impl Choice for TerminalWeight {
-    const NAMES: &'static [&'static str] = &["riccati", "paper"];
-}
-impl Choice for Discretisation {
-    const NAMES: &'static [&'static str] = &["euler", "zoh"];
-}
-impl Choice for Backend {
-    const NAMES: &'static [&'static str] = &["fast", "clarabel"];
-}
 impl Choice for DisturbanceModel {
     const NAMES: &'static [&'static str] = &["none", "uniform", "adhesion", "replay"];
 }

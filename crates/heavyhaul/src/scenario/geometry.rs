@@ -2,9 +2,9 @@
 //! the consist and the track's start) and whether the run, with the controllers' preview, stays
 //! on the line (`[scenario]`, `[control]` and the track's speed limits).
 
-use super::build::horizon_steps;
 use super::checker::Checker;
 use super::config::ScenarioConfig;
+use super::section::control::horizon_steps;
 use crate::track::TrackProfile;
 use crate::train::Train;
 use crate::units::kmh_to_mps;

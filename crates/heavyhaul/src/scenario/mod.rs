@@ -20,12 +20,12 @@ mod back;
 mod build;
 mod check;
 mod check_brake;
-mod check_rpi;
 mod check_zones;
 mod checker;
 pub mod config;
 mod geometry;
 mod load;
+mod section;
 mod shape;
 mod spelling;
 
@@ -35,11 +35,13 @@ pub use config::{
     PlatoonConfig, ResistanceConfig, ScenarioConfig, ScenarioSection, TractionConfig, ZoneConfig,
 };
 pub use load::{line_of, load, parse};
+pub use section::{
+    ControlSettings, Discretisation, LeaderSettings, PidGains, RpiTubeSettings, TerminalWeight,
+};
 
 use crate::adhesion::{AdhesionCurve, AdhesionZone, EtaSpeedRange, Locomotive, RailCondition};
 use crate::brake::AirBrakeSettings;
 use crate::error::InputErrors;
-use crate::solver::Backend;
 use crate::track::TrackProfile;
 use crate::train::Train;
 use serde::{Deserialize, Serialize};
@@ -145,101 +147,6 @@ pub struct PlatoonSettings {
     pub train_length_m: f64,
     /// Head position of the leader at t = 0, m.
     pub leader_start_m: f64,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct LeaderSettings {
-    pub cruise_speed_mps: f64,
-    /// Proportional gain of the leader's speed loop, 1/s.
-    pub speed_gain_per_s: f64,
-    /// The leader's desired speed stays this far below the line limit, m/s.
-    pub speed_limit_margin_mps: f64,
-    /// Limit the leader's acceleration to what every train can follow (SPEC §5).
-    pub string_feasibility: bool,
-    /// Input authority kept free for the followers' own corrections when the leader limits its
-    /// acceleration (on top of the tube margin), m/s².
-    pub follower_reserve_mps2: f64,
-    /// Look-ahead braking curves (SPEC §12), and what they count on.
-    pub look_ahead: bool,
-    pub electric_brake_share: f64,
-    pub air_brake_share: f64,
-    pub reaction_time_s: f64,
-    /// Gap planning (SPEC §12) and what it aims for.
-    pub gap_planning: bool,
-    pub gap_margin_m: f64,
-    pub gap_opening_accel_mps2: f64,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TerminalWeight {
-    /// P from the discrete algebraic Riccati equation (default).
-    Riccati,
-    /// The paper's P = diag(p).
-    Paper,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Discretisation {
-    /// Forward Euler, the paper's model (9).
-    Euler,
-    /// Exact zero-order hold of the linear model: matches the continuous plant's spacing channel.
-    Zoh,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ControlSettings {
-    /// δ, s.
-    pub sampling_time_s: f64,
-    /// n_p = T_p/δ.
-    pub horizon_steps: usize,
-    pub q_diag: [f64; 2],
-    pub f_diag: [f64; 2],
-    pub p_diag: [f64; 2],
-    pub r: f64,
-    pub terminal_weight: TerminalWeight,
-    pub k_tube: f64,
-    /// Global |u| bound, m/s² (Table 2: 0.1).
-    pub input_bound_mps2: f64,
-    /// Exact-penalty weight on the soft state and terminal constraints.
-    pub slack_weight: f64,
-    pub solver: Backend,
-    pub discretisation: Discretisation,
-    /// v_r of the linearisation (eq. 5), m/s.
-    pub linearisation_speed_mps: f64,
-    /// Largest change of a follower's commanded input per second, m/s³ (`None`: no limit).
-    pub input_rate_limit_mps3: Option<f64>,
-}
-
-/// `[pid]` in the file, as is.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PidGains {
-    pub kp: f64,
-    pub ki: f64,
-    pub kd: f64,
-}
-
-/// `[rpi_tube]` in the file, as is: the full-state tube of the `rpi-tube-mpc` follower
-/// (SPEC §13). The LQR weights give K = [k_s, k_v] unless `gain` overrides it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RpiTubeSettings {
-    /// Weight on the spacing error, 1/m².
-    pub q_spacing: f64,
-    /// Weight on the speed error, s²/m².
-    pub q_speed: f64,
-    /// Weight on the ancillary input, s⁴/m².
-    pub r_input: f64,
-    /// Explicit K = [k_s (1/s²), k_v (1/s)] instead of the LQR gain.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub gain: Option<[f64; 2]>,
-    /// The tube's ε per axis as a fraction of the partial sum's extent.
-    pub epsilon_fraction: f64,
-    /// Most terms s of the partial sum F_s (Z then has at most 2(s + 2) vertices, each a
-    /// constraint pair of every program).
-    pub max_terms: usize,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]

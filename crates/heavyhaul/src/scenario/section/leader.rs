@@ -1,0 +1,138 @@
+//! `[leader]`: the leader's speed loop (SPEC §5), its braking curves and gap planning
+//! (SPEC §12). The file gives speeds in km/h, [`LeaderSettings`] in m/s.
+
+use crate::scenario::checker::{Checker, Sec};
+use crate::scenario::spelling::kmh;
+use crate::units::kmh_to_mps;
+use serde::{Deserialize, Serialize};
+
+/// `[leader]`: the leader's speed loop (SPEC §5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LeaderConfig {
+    pub cruise_speed_kmh: f64,
+    pub speed_gain_per_s: f64,
+    /// The desired speed stays this far below the line limit.
+    pub speed_limit_margin_kmh: f64,
+    pub string_feasibility: bool,
+    /// Authority left to the followers beyond the tube margin.
+    pub follower_reserve_mps2: f64,
+    /// Plan the speed along the line with braking curves (SPEC §12) instead of looking at the
+    /// limit over the next kilometre only.
+    pub look_ahead: bool,
+    /// Share of the weakest train's electric brake (at the worst-case adhesion) the braking
+    /// curves count on; the rest is left for control.
+    pub electric_brake_share: f64,
+    /// Share of the air brake's full-service force the braking curves count on.
+    pub air_brake_share: f64,
+    /// The curves start this long before they are needed: the brakes' build-up, s.
+    pub reaction_time_s: f64,
+    /// Open the gaps before stretches where the formation cannot be held (SPEC §12).
+    pub gap_planning: bool,
+    /// The planned gaps stay this far above the safety spacing in the nominal rollout.
+    pub gap_margin_m: f64,
+    /// The largest acceleration an opening or closing asks of a follower.
+    pub gap_opening_accel_mps2: f64,
+}
+
+impl Default for LeaderConfig {
+    fn default() -> Self {
+        LeaderConfig {
+            cruise_speed_kmh: 68.0,
+            speed_gain_per_s: 0.05,
+            speed_limit_margin_kmh: 2.0,
+            string_feasibility: true,
+            follower_reserve_mps2: 0.004,
+            look_ahead: false,
+            electric_brake_share: 0.5,
+            air_brake_share: 0.6,
+            reaction_time_s: 10.0,
+            gap_planning: false,
+            gap_margin_m: 150.0,
+            gap_opening_accel_mps2: 0.006,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LeaderSettings {
+    pub cruise_speed_mps: f64,
+    /// Proportional gain of the leader's speed loop, 1/s.
+    pub speed_gain_per_s: f64,
+    /// The leader's desired speed stays this far below the line limit, m/s.
+    pub speed_limit_margin_mps: f64,
+    /// Limit the leader's acceleration to what every train can follow (SPEC §5).
+    pub string_feasibility: bool,
+    /// Input authority kept free for the followers' own corrections when the leader limits its
+    /// acceleration (on top of the tube margin), m/s².
+    pub follower_reserve_mps2: f64,
+    /// Look-ahead braking curves (SPEC §12), and what they count on.
+    pub look_ahead: bool,
+    pub electric_brake_share: f64,
+    pub air_brake_share: f64,
+    pub reaction_time_s: f64,
+    /// Gap planning (SPEC §12) and what it aims for.
+    pub gap_planning: bool,
+    pub gap_margin_m: f64,
+    pub gap_opening_accel_mps2: f64,
+}
+
+pub(in crate::scenario) fn check<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut LeaderConfig) {
+    let d = LeaderConfig::default();
+    let (x, dx) = (&mut s.cruise_speed_kmh, d.cruise_speed_kmh);
+    c.number(sec, "cruise_speed_kmh", x, dx, (1.0, 300.0), "km/h");
+    let (x, dx) = (&mut s.speed_gain_per_s, d.speed_gain_per_s);
+    c.number(sec, "speed_gain_per_s", x, dx, (0.0, 2.0), "1/s");
+    let (x, dx) = (&mut s.speed_limit_margin_kmh, d.speed_limit_margin_kmh);
+    c.number(sec, "speed_limit_margin_kmh", x, dx, (0.0, 50.0), "km/h");
+    c.flag(sec, "string_feasibility");
+    let (x, dx) = (&mut s.follower_reserve_mps2, d.follower_reserve_mps2);
+    c.number(sec, "follower_reserve_mps2", x, dx, (0.0, 1.0), "m/s²");
+    c.flag(sec, "look_ahead");
+    let (x, dx) = (&mut s.electric_brake_share, d.electric_brake_share);
+    c.number(sec, "electric_brake_share", x, dx, (0.05, 1.0), "");
+    let (x, dx) = (&mut s.air_brake_share, d.air_brake_share);
+    c.number(sec, "air_brake_share", x, dx, (0.05, 1.0), "");
+    let (x, dx) = (&mut s.reaction_time_s, d.reaction_time_s);
+    c.number(sec, "reaction_time_s", x, dx, (0.0, 120.0), "s");
+    c.flag(sec, "gap_planning");
+    let (x, dx) = (&mut s.gap_margin_m, d.gap_margin_m);
+    c.number(sec, "gap_margin_m", x, dx, (0.0, 5000.0), "m");
+    let (x, dx) = (&mut s.gap_opening_accel_mps2, d.gap_opening_accel_mps2);
+    c.number(sec, "gap_opening_accel_mps2", x, dx, (1e-4, 0.1), "m/s²");
+    c.finish(sec);
+}
+
+pub(in crate::scenario) fn to_si(l: &LeaderConfig) -> LeaderSettings {
+    LeaderSettings {
+        cruise_speed_mps: kmh_to_mps(l.cruise_speed_kmh),
+        speed_gain_per_s: l.speed_gain_per_s,
+        speed_limit_margin_mps: kmh_to_mps(l.speed_limit_margin_kmh),
+        string_feasibility: l.string_feasibility,
+        follower_reserve_mps2: l.follower_reserve_mps2,
+        look_ahead: l.look_ahead,
+        electric_brake_share: l.electric_brake_share,
+        air_brake_share: l.air_brake_share,
+        reaction_time_s: l.reaction_time_s,
+        gap_planning: l.gap_planning,
+        gap_margin_m: l.gap_margin_m,
+        gap_opening_accel_mps2: l.gap_opening_accel_mps2,
+    }
+}
+
+pub(in crate::scenario) fn file_form(hint: &LeaderConfig, si: &LeaderSettings) -> LeaderConfig {
+    LeaderConfig {
+        cruise_speed_kmh: kmh(hint.cruise_speed_kmh, si.cruise_speed_mps),
+        speed_gain_per_s: si.speed_gain_per_s,
+        speed_limit_margin_kmh: kmh(hint.speed_limit_margin_kmh, si.speed_limit_margin_mps),
+        string_feasibility: si.string_feasibility,
+        follower_reserve_mps2: si.follower_reserve_mps2,
+        look_ahead: si.look_ahead,
+        electric_brake_share: si.electric_brake_share,
+        air_brake_share: si.air_brake_share,
+        reaction_time_s: si.reaction_time_s,
+        gap_planning: si.gap_planning,
+        gap_margin_m: si.gap_margin_m,
+        gap_opening_accel_mps2: si.gap_opening_accel_mps2,
+    }
+}
