@@ -50,8 +50,8 @@ pub(super) fn file_form(s: &Scenario) -> ScenarioConfig {
         ),
         air_brake: air_brake(&hint.air_brake, &s.air_brake),
         adhesion: adhesion(&hint.adhesion, &s.adhesion),
-        adaptation: adaptation(&s.adaptation),
-        platoon: platoon(&hint.platoon, &s.platoon, s.train.length_m()),
+        adaptation: section::adaptation::file_form(&s.adaptation),
+        platoon: section::platoon::file_form(&hint.platoon, &s.platoon, s.train.length_m()),
         leader: section::leader::file_form(&hint.leader, &s.leader),
         control: section::control::file_form(&hint.control, &s.control),
         pid: s.pid,
@@ -184,41 +184,6 @@ fn zone(z: &crate::adhesion::AdhesionZone, curves: &[AdhesionCurve; 3]) -> ZoneC
         b: param(z.curve.b),
         c: param(z.curve.c),
         d: param(z.curve.d),
-    }
-}
-
-fn adaptation(si: &AdaptationSettings) -> AdaptationConfig {
-    AdaptationConfig {
-        design: si.design,
-        design_condition: si.design_condition,
-        preview: si.preview,
-        preview_distance_m: si.preview_distance_m,
-        force_error_fraction: si.force_error_fraction,
-        accel_tolerance_mps2: si.accel_tolerance_mps2,
-        rise_hold_s: si.rise_hold_s,
-        rise_rate_per_s: si.rise_rate_per_s,
-    }
-}
-
-fn platoon(hint: &PlatoonConfig, si: &PlatoonSettings, consist_length_m: f64) -> PlatoonConfig {
-    let own_length = match hint.train_length_m {
-        Some(x) => x == si.train_length_m,
-        None => si.train_length_m == consist_length_m,
-    };
-    PlatoonConfig {
-        trains: si.trains,
-        initial_speed_kmh: kmh(hint.initial_speed_kmh, si.initial_speed_mps),
-        initial_speed_error_mps: si.initial_speed_error_mps,
-        initial_spacing_error_m: si.initial_spacing_error_m,
-        standstill_spacing_m: si.standstill_spacing_m,
-        safety_margin_m: si.safety_margin_m,
-        time_headway_s: si.time_headway_s,
-        train_length_m: if own_length {
-            hint.train_length_m
-        } else {
-            Some(si.train_length_m)
-        },
-        leader_start_m: hint.leader_start_m,
     }
 }
 

@@ -77,6 +77,7 @@ impl AirBrakeConfig {
 pub(super) fn build(c: ScenarioConfig, track: TrackProfile, source: &Path) -> Scenario {
     let train = Train::new(c.consist.consist(), c.resistance.davis());
     let (_, leader_start_m) = placement(&c, &train, &track);
+    let platoon = section::platoon::to_si(&c.platoon, train.length_m(), leader_start_m);
     let locomotive = Locomotive {
         traction: c.traction.characteristic(),
         braking: c.braking.characteristic(),
@@ -91,18 +92,6 @@ pub(super) fn build(c: ScenarioConfig, track: TrackProfile, source: &Path) -> Sc
             lo_mps: kmh_to_mps(band[0]),
             hi_mps: kmh_to_mps(band[1]),
         },
-    };
-    let p = &c.platoon;
-    let platoon = PlatoonSettings {
-        trains: p.trains,
-        initial_speed_mps: kmh_to_mps(p.initial_speed_kmh),
-        initial_speed_error_mps: p.initial_speed_error_mps,
-        initial_spacing_error_m: p.initial_spacing_error_m,
-        standstill_spacing_m: p.standstill_spacing_m,
-        safety_margin_m: p.safety_margin_m,
-        time_headway_s: p.time_headway_s,
-        train_length_m: p.train_length_m.unwrap_or(train.length_m()),
-        leader_start_m,
     };
     Scenario {
         name: c.scenario.name.clone(),
@@ -122,7 +111,7 @@ pub(super) fn build(c: ScenarioConfig, track: TrackProfile, source: &Path) -> Sc
             eta_speed_range,
             zones: zones(&c.adhesion),
         },
-        adaptation: adaptation(&c.adaptation),
+        adaptation: section::adaptation::to_si(&c.adaptation),
         platoon,
         leader: section::leader::to_si(&c.leader),
         control: section::control::to_si(&c.control),
@@ -195,17 +184,4 @@ fn zones(a: &AdhesionConfig) -> Vec<crate::adhesion::AdhesionZone> {
             })
         })
         .collect()
-}
-
-fn adaptation(a: &AdaptationConfig) -> AdaptationSettings {
-    AdaptationSettings {
-        design: a.design,
-        design_condition: a.design_condition,
-        preview: a.preview,
-        preview_distance_m: a.preview_distance_m,
-        force_error_fraction: a.force_error_fraction,
-        accel_tolerance_mps2: a.accel_tolerance_mps2,
-        rise_hold_s: a.rise_hold_s,
-        rise_rate_per_s: a.rise_rate_per_s,
-    }
 }

@@ -47,9 +47,9 @@ pub(super) fn check_config(
     let ad = c.section(&root, "adhesion");
     adhesion(c, &ad, &mut s.adhesion);
     let aa = c.section(&root, "adaptation");
-    super::check_zones::adaptation(c, &aa, &mut s.adaptation);
+    section::adaptation::check(c, &aa, &mut s.adaptation);
     let pl = c.section(&root, "platoon");
-    platoon(c, &pl, &mut s.platoon);
+    section::platoon::check(c, &pl, &mut s.platoon);
     let ld = c.section(&root, "leader");
     section::leader::check(c, &ld, &mut s.leader);
     let ct = c.section(&root, "control");
@@ -266,83 +266,6 @@ fn curve<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, k: &mut AdhesionCurve, cond: Ra
     if let Err(msg) = k.check() {
         let message = format!("adhesion curve for {cond} has no positive peak: {msg}");
         c.error(sec, "a", format!("{k:?}"), message);
-    }
-}
-
-fn platoon<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut PlatoonConfig) {
-    let d = PlatoonConfig::default();
-    c.whole(sec, "trains", &mut s.trains, d.trains, 1, 1024);
-    let v0 = &mut s.initial_speed_kmh;
-    c.number(
-        sec,
-        "initial_speed_kmh",
-        v0,
-        d.initial_speed_kmh,
-        (1.0, 300.0),
-        "km/h",
-    );
-    let dv = &mut s.initial_speed_error_mps;
-    c.number(
-        sec,
-        "initial_speed_error_mps",
-        dv,
-        d.initial_speed_error_mps,
-        (-10.0, 10.0),
-        "m/s",
-    );
-    let ds = &mut s.initial_spacing_error_m;
-    c.number(
-        sec,
-        "initial_spacing_error_m",
-        ds,
-        d.initial_spacing_error_m,
-        (-500.0, 500.0),
-        "m",
-    );
-    let sd = &mut s.standstill_spacing_m;
-    c.number(
-        sec,
-        "standstill_spacing_m",
-        sd,
-        d.standstill_spacing_m,
-        (0.0, 1.0e5),
-        "m",
-    );
-    let sm = &mut s.safety_margin_m;
-    c.number(
-        sec,
-        "safety_margin_m",
-        sm,
-        d.safety_margin_m,
-        (0.0, 1.0e4),
-        "m",
-    );
-    let td = &mut s.time_headway_s;
-    c.number(
-        sec,
-        "time_headway_s",
-        td,
-        d.time_headway_s,
-        (0.0, 600.0),
-        "s",
-    );
-    if s.train_length_m.is_some() || c.raw(sec, "train_length_m").is_some() {
-        // Wrong: the consist's own length, as when absent.
-        let mut sl = s.train_length_m.unwrap_or(f64::NAN);
-        c.number(sec, "train_length_m", &mut sl, f64::NAN, (1.0, 1.0e4), "m");
-        s.train_length_m = Some(sl).filter(|x| !x.is_nan());
-    }
-    c.number_opt(
-        sec,
-        "leader_start_m",
-        &mut s.leader_start_m,
-        (-1.0e9, 1.0e9),
-        "m",
-    );
-    c.finish(sec);
-    if s.safety_margin_m > s.standstill_spacing_m {
-        let message = format!("must not exceed standstill_spacing_m ({} m): the desired gap would violate the safety spacing", s.standstill_spacing_m);
-        c.error(sec, "safety_margin_m", s.safety_margin_m, message);
     }
 }
 

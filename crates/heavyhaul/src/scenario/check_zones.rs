@@ -2,7 +2,7 @@
 //! 1-based place in the list: `adhesion.zones[2].to_m`.
 
 use super::checker::{describe, Checker, Sec};
-use super::config::{AdaptationConfig, AdhesionConfig, DesignMode, ZoneConfig};
+use super::config::{AdhesionConfig, ZoneConfig};
 use serde::Deserialize;
 
 const ZONE_KEYS: &str = "from_m, to_m, from_s, to_s, condition, a, b, c, d";
@@ -83,29 +83,4 @@ fn zone<'a>(
         }
     }
     c.errors.len() == before
-}
-
-/// `[adaptation]`: ranges of the estimator's constants.
-pub(super) fn adaptation<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut AdaptationConfig) {
-    let d = AdaptationConfig::default();
-    c.choice::<DesignMode>(sec, "design");
-    c.choice::<crate::adhesion::RailCondition>(sec, "design_condition");
-    c.flag(sec, "preview");
-    let (x, dx) = (&mut s.preview_distance_m, d.preview_distance_m);
-    c.number(sec, "preview_distance_m", x, dx, (0.0, 1e5), "m");
-    let (x, dx) = (&mut s.force_error_fraction, d.force_error_fraction);
-    c.number(sec, "force_error_fraction", x, dx, (0.0, 0.5), "(fraction)");
-    let (x, dx) = (&mut s.accel_tolerance_mps2, d.accel_tolerance_mps2);
-    c.number(sec, "accel_tolerance_mps2", x, dx, (0.0, 1.0), "m/s²");
-    let (x, dx) = (&mut s.rise_hold_s, d.rise_hold_s);
-    c.number(sec, "rise_hold_s", x, dx, (0.0, 1e5), "s");
-    let (x, dx) = (&mut s.rise_rate_per_s, d.rise_rate_per_s);
-    c.number(sec, "rise_rate_per_s", x, dx, (1e-6, 1.0), "(μ per s)");
-    c.finish(sec);
-    if s.design == DesignMode::Adaptive && s.design_condition.is_some() {
-        let message = "applies to design = \"fixed\" only; remove it or set design = \"fixed\"";
-        let shown = format!("\"{}\"", s.design_condition.expect("checked").name());
-        c.error(sec, "design_condition", shown, message);
-        s.design_condition = None;
-    }
 }

@@ -23,7 +23,9 @@
 //! ```
 
 use super::checker::Choice;
-pub use super::section::{ControlConfig, LeaderConfig};
+pub use super::section::{
+    AdaptationConfig, ControlConfig, DesignMode, LeaderConfig, PlatoonConfig,
+};
 use super::{MetricsSettings, PidGains, PlantSettings, RpiTubeSettings};
 use crate::adhesion::{AdhesionCurve, RailCondition};
 use crate::brake::EarlyApplication;
@@ -358,96 +360,6 @@ fn snow_curve<'de, D: Deserializer<'de>>(d: D) -> Result<AdhesionCurve, D::Error
     curve_over(d, RailCondition::Snow)
 }
 
-/// `adaptation.design`: one design for the run, or one switched per follower.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DesignMode {
-    /// One design: of `design_condition`, else of the run's rail condition (as the paper).
-    #[default]
-    Fixed,
-    /// Each follower switches between the dry, wet and snow designs from its estimate.
-    Adaptive,
-}
-
-/// `[adaptation]`: the design's adhesion and the online estimator (issue 18). The estimator's
-/// constants are assumptions (no source gives them for the SS4B): see `adhesion::estimator`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct AdaptationConfig {
-    pub design: DesignMode,
-    /// Fixed only: the condition whose design every follower uses (absent: the run's).
-    pub design_condition: Option<RailCondition>,
-    /// Adaptive only: followers use the estimates the trains ahead broadcast for the stretch
-    /// they are about to enter.
-    pub preview: bool,
-    /// How far ahead of its locomotive a follower takes the reports into account, m.
-    pub preview_distance_m: f64,
-    /// Relative error of the applied-force reading that gives μ at a wheel slip.
-    pub force_error_fraction: f64,
-    /// Acceleration residual below which the model is not contradicted, m/s².
-    pub accel_tolerance_mps2: f64,
-    /// Hysteresis: time without evidence of less adhesion before the estimate may rise, s.
-    pub rise_hold_s: f64,
-    /// How fast the estimate rises after the hold, μ per s.
-    pub rise_rate_per_s: f64,
-}
-
-impl Default for AdaptationConfig {
-    fn default() -> Self {
-        AdaptationConfig {
-            design: DesignMode::Fixed,
-            design_condition: None,
-            preview: true,
-            preview_distance_m: 1500.0,
-            force_error_fraction: 0.02,
-            accel_tolerance_mps2: 0.01,
-            rise_hold_s: 30.0,
-            rise_rate_per_s: 0.002,
-        }
-    }
-}
-
-/// `[platoon]`: formation and initial state.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PlatoonConfig {
-    /// N, leader included.
-    pub trains: usize,
-    pub initial_speed_kmh: f64,
-    /// Δv_i(0) = v_1 − v_i of every follower.
-    pub initial_speed_error_mps: f64,
-    /// Δs_i(0) of every follower.
-    pub initial_spacing_error_m: f64,
-    /// S_d.
-    pub standstill_spacing_m: f64,
-    /// S_m.
-    pub safety_margin_m: f64,
-    /// t_d.
-    pub time_headway_s: f64,
-    /// S_l of the geometry (eq. 7); `None`: the consist's length.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub train_length_m: Option<f64>,
-    /// The leader's head at t = 0; `None`: far enough into the track for the whole platoon.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub leader_start_m: Option<f64>,
-}
-
-impl Default for PlatoonConfig {
-    fn default() -> Self {
-        PlatoonConfig {
-            trains: 4,
-            initial_speed_kmh: 68.0,
-            initial_speed_error_mps: -0.5,
-            initial_spacing_error_m: 5.0,
-            standstill_spacing_m: 800.0,
-            safety_margin_m: 110.0,
-            time_headway_s: 1.0,
-            train_length_m: None,
-            leader_start_m: None,
-        }
-    }
-}
-
 /// `disturbance.kind`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -560,11 +472,10 @@ impl ScenarioConfig {
     pub(crate) fn schema() -> toml::Table {
         let mut c = ScenarioConfig::default();
         c.consist.adhesive_mass_t = Some(c.consist.locomotive_mass_t);
-        c.platoon.train_length_m = Some(1.0);
-        c.platoon.leader_start_m = Some(0.0);
+        c.platoon = PlatoonConfig::every_key();
         c.disturbance.replay_file = Some(String::new());
         c.faults.adhesion_drop_start_s = Some(0.0);
-        c.adaptation.design_condition = Some(RailCondition::Dry);
+        c.adaptation = AdaptationConfig::every_key();
         c.control = ControlConfig::every_key();
         toml::Table::try_from(&c).expect("the default configuration serializes")
     }
@@ -621,9 +532,6 @@ impl ScenarioConfig {
 
 impl Choice for DisturbanceModel {
     const NAMES: &'static [&'static str] = &["none", "uniform", "adhesion", "replay"];
-}
-impl Choice for DesignMode {
-    const NAMES: &'static [&'static str] = &["fixed", "adaptive"];
 }
 impl Choice for EtaRange {
     const NAMES: &'static [&'static str] = &["full", "band"];

@@ -36,7 +36,8 @@ pub use config::{
 };
 pub use load::{line_of, load, parse};
 pub use section::{
-    ControlSettings, Discretisation, LeaderSettings, PidGains, RpiTubeSettings, TerminalWeight,
+    AdaptationSettings, ControlSettings, Discretisation, LeaderSettings, PidGains, PlatoonSettings,
+    RpiTubeSettings, TerminalWeight,
 };
 
 use crate::adhesion::{AdhesionCurve, AdhesionZone, EtaSpeedRange, Locomotive, RailCondition};
@@ -95,29 +96,6 @@ pub struct AdhesionSettings {
     pub zones: Vec<AdhesionZone>,
 }
 
-/// `[adaptation]` in SI (the file's units are SI already).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct AdaptationSettings {
-    pub design: DesignMode,
-    pub design_condition: Option<RailCondition>,
-    pub preview: bool,
-    pub preview_distance_m: f64,
-    pub force_error_fraction: f64,
-    pub accel_tolerance_mps2: f64,
-    pub rise_hold_s: f64,
-    pub rise_rate_per_s: f64,
-}
-
-impl AdaptationSettings {
-    /// The condition of the one design of a fixed run on `run_condition`; `None` when adaptive.
-    pub fn fixed_condition(&self, run_condition: RailCondition) -> Option<RailCondition> {
-        match self.design {
-            DesignMode::Fixed => Some(self.design_condition.unwrap_or(run_condition)),
-            DesignMode::Adaptive => None,
-        }
-    }
-}
-
 impl AdhesionSettings {
     pub fn curve(&self, c: RailCondition) -> AdhesionCurve {
         self.curves[c as usize]
@@ -126,27 +104,6 @@ impl AdhesionSettings {
     pub fn mu0(&self, c: RailCondition) -> f64 {
         self.curve(c).peak().1
     }
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PlatoonSettings {
-    /// N, leader included.
-    pub trains: usize,
-    pub initial_speed_mps: f64,
-    /// Δv_i(0) of every follower, m/s (−0.5 in the paper: followers slower).
-    pub initial_speed_error_mps: f64,
-    /// Δs_i(0) of every follower, m.
-    pub initial_spacing_error_m: f64,
-    /// S_d, m.
-    pub standstill_spacing_m: f64,
-    /// S_m, m.
-    pub safety_margin_m: f64,
-    /// t_d, s.
-    pub time_headway_s: f64,
-    /// S_l used in the geometry (eq. 7), m: the consist length unless overridden.
-    pub train_length_m: f64,
-    /// Head position of the leader at t = 0, m.
-    pub leader_start_m: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]

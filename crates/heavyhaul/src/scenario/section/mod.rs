@@ -1,12 +1,16 @@
 //! One file per TOML section: its file form and defaults, its checks, and its conversions to
 //! and from the SI form (with the SI struct, where the section has one of its own).
 
+pub(super) mod adaptation;
 pub(super) mod control;
 pub(super) mod leader;
 pub(super) mod pid;
+pub(super) mod platoon;
 pub(super) mod rpi_tube;
 
+pub use adaptation::{AdaptationConfig, AdaptationSettings, DesignMode};
 pub use control::{ControlConfig, ControlSettings, Discretisation, TerminalWeight};
 pub use leader::{LeaderConfig, LeaderSettings};
 pub use pid::PidGains;
+pub use platoon::{PlatoonConfig, PlatoonSettings};
 pub use rpi_tube::RpiTubeSettings;
