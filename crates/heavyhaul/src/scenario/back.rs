@@ -6,12 +6,9 @@
 use super::config::*;
 use super::geometry::placement;
 use super::load::resolve;
-use super::spelling::{keep, kmh, kpa, tonnes};
+use super::section::characteristic;
+use super::spelling::kmh;
 use super::*;
-use crate::adhesion::Characteristic;
-use crate::brake::AirBrakeSettings;
-use crate::train::Consist;
-use crate::units::{kn_to_n, mps_to_kmh, n_to_kn, tonnes_to_kg};
 use std::path::Path;
 
 /// The configuration that builds `s` (see the module doc for what "builds" means after changes).
@@ -26,29 +23,11 @@ pub(super) fn file_form(s: &Scenario) -> ScenarioConfig {
             duration_s: s.duration_s,
             condition: s.condition,
         },
-        consist: consist(&hint.consist, &s.train.consist),
-        resistance: ResistanceConfig {
-            c0_n_per_kn: s.train.resistance.c0,
-            c1_n_per_kn_per_mps: s.train.resistance.c1,
-            c2_n_per_kn_per_mps2: s.train.resistance.c2,
-        },
-        traction: table(&hint.traction.characteristic(), &s.locomotive.traction).map_or(
-            hint.traction.clone(),
-            |(speed_kmh, force_kn, power_kw)| TractionConfig {
-                speed_kmh,
-                force_kn,
-                power_kw,
-            },
-        ),
-        braking: table(&hint.braking.characteristic(), &s.locomotive.braking).map_or(
-            hint.braking.clone(),
-            |(speed_kmh, force_kn, power_kw)| BrakingConfig {
-                speed_kmh,
-                force_kn,
-                power_kw,
-            },
-        ),
-        air_brake: air_brake(&hint.air_brake, &s.air_brake),
+        consist: section::consist::file_form(&hint.consist, &s.train.consist),
+        resistance: section::resistance::file_form(&s.train.resistance),
+        traction: characteristic::traction_file_form(&hint.traction, &s.locomotive.traction),
+        braking: characteristic::braking_file_form(&hint.braking, &s.locomotive.braking),
+        air_brake: section::air_brake::file_form(&hint.air_brake, &s.air_brake),
         adhesion: adhesion(&hint.adhesion, &s.adhesion),
         adaptation: section::adaptation::file_form(&s.adaptation),
         platoon: section::platoon::file_form(&hint.platoon, &s.platoon, s.train.length_m()),
@@ -78,74 +57,6 @@ fn track_name(s: &Scenario) -> String {
         hint.clone()
     } else {
         s.track_file.display().to_string()
-    }
-}
-
-/// The file describes a locomotive and identical wagons: a consist changed in SI is written as
-/// its first vehicle and its first wagon repeated (an empty one as configured).
-fn consist(hint: &ConsistConfig, si: &Consist) -> ConsistConfig {
-    let Some(&loco) = si.vehicles.first() else {
-        return hint.clone();
-    };
-    if hint.consist() == *si {
-        return hint.clone();
-    }
-    let wagon = si
-        .vehicles
-        .get(1)
-        .copied()
-        .unwrap_or(crate::train::Vehicle {
-            mass_kg: tonnes_to_kg(hint.wagon_mass_t),
-            length_m: hint.wagon_length_m,
-        });
-    let locomotive_mass_t = tonnes(hint.locomotive_mass_t, loco.mass_kg);
-    let adhesive_mass_t = tonnes(hint.adhesive_mass_t(), si.adhesive_mass_kg);
-    ConsistConfig {
-        locomotive_mass_t,
-        locomotive_length_m: loco.length_m,
-        adhesive_mass_t: (adhesive_mass_t != locomotive_mass_t).then_some(adhesive_mass_t),
-        wagon_count: si.wagon_count(),
-        wagon_mass_t: tonnes(hint.wagon_mass_t, wagon.mass_kg),
-        wagon_length_m: wagon.length_m,
-    }
-}
-
-/// A characteristic's table in file units, `None` when `hint` (the configured one) is it.
-fn table(hint: &Characteristic, si: &Characteristic) -> Option<(Vec<f64>, Vec<f64>, f64)> {
-    if hint == si {
-        return None;
-    }
-    Some((
-        si.speed_mps.iter().map(|&v| mps_to_kmh(v)).collect(),
-        si.force_n.iter().map(|&f| n_to_kn(f)).collect(),
-        si.power_w.map_or(0.0, |w| w / 1000.0),
-    ))
-}
-
-fn air_brake(hint: &AirBrakeConfig, si: &AirBrakeSettings) -> AirBrakeConfig {
-    AirBrakeConfig {
-        enabled: si.enabled,
-        propagation_speed_mps: si.propagation_speed_mps,
-        brake_pipe_pressure_kpa: kpa(hint.brake_pipe_pressure_kpa, si.brake_pipe_pressure_pa),
-        min_reduction_kpa: kpa(hint.min_reduction_kpa, si.min_reduction_pa),
-        full_service_reduction_kpa: kpa(
-            hint.full_service_reduction_kpa,
-            si.full_service_reduction_pa,
-        ),
-        cylinder_kpa_per_reduction_kpa: si.cylinder_pressure_per_reduction,
-        application_time_constant_s: si.application_time_constant_s,
-        release_time_constant_s: si.release_time_constant_s,
-        recharge_time_s: si.recharge_time_s,
-        early_application: si.early_application,
-        shoe_force_full_service_kn: keep(
-            hint.shoe_force_full_service_kn,
-            si.shoe_force_full_service_n,
-            kn_to_n,
-            n_to_kn,
-        ),
-        shoe_friction_coefficient: si.friction.coefficient,
-        shoe_friction_speed_kmh: kmh(hint.shoe_friction_speed_kmh, si.friction.speed_mps),
-        pressure_spread_fraction: si.pressure_spread_fraction,
     }
 }
 

@@ -3,75 +3,12 @@
 //! the configuration it was built from spelled it when that still gives the SI value (so an
 //! unchanged scenario writes back exactly), else converting the SI value back to file units.
 
-use super::check::characteristic_of;
 use super::config::*;
 use super::geometry::{placement, top_speed_mps};
 use super::load::resolve;
 use super::*;
-use crate::adhesion::Characteristic;
-use crate::brake::{AirBrakeSettings, ShoeFriction};
-use crate::train::{Consist, Davis};
-use crate::units::{kmh_to_mps, kn_to_n, kpa_to_pa, tonnes_to_kg};
+use crate::units::{kmh_to_mps, tonnes_to_kg};
 use std::path::Path;
-
-impl ConsistConfig {
-    pub fn consist(&self) -> Consist {
-        Consist::uniform(
-            self.locomotive_mass_t,
-            self.locomotive_length_m,
-            self.adhesive_mass_t(),
-            self.wagon_count,
-            self.wagon_mass_t,
-            self.wagon_length_m,
-        )
-    }
-}
-
-impl ResistanceConfig {
-    pub fn davis(&self) -> Davis {
-        Davis {
-            c0: self.c0_n_per_kn,
-            c1: self.c1_n_per_kn_per_mps,
-            c2: self.c2_n_per_kn_per_mps2,
-        }
-    }
-}
-
-impl TractionConfig {
-    pub fn characteristic(&self) -> Characteristic {
-        characteristic_of(&self.speed_kmh, &self.force_kn, self.power_kw)
-    }
-}
-
-impl BrakingConfig {
-    pub fn characteristic(&self) -> Characteristic {
-        characteristic_of(&self.speed_kmh, &self.force_kn, self.power_kw)
-    }
-}
-
-impl AirBrakeConfig {
-    /// The section in SI.
-    pub fn settings(&self) -> AirBrakeSettings {
-        AirBrakeSettings {
-            enabled: self.enabled,
-            propagation_speed_mps: self.propagation_speed_mps,
-            brake_pipe_pressure_pa: kpa_to_pa(self.brake_pipe_pressure_kpa),
-            min_reduction_pa: kpa_to_pa(self.min_reduction_kpa),
-            full_service_reduction_pa: kpa_to_pa(self.full_service_reduction_kpa),
-            cylinder_pressure_per_reduction: self.cylinder_kpa_per_reduction_kpa,
-            application_time_constant_s: self.application_time_constant_s,
-            release_time_constant_s: self.release_time_constant_s,
-            recharge_time_s: self.recharge_time_s,
-            early_application: self.early_application,
-            shoe_force_full_service_n: kn_to_n(self.shoe_force_full_service_kn),
-            friction: ShoeFriction {
-                coefficient: self.shoe_friction_coefficient,
-                speed_mps: kmh_to_mps(self.shoe_friction_speed_kmh),
-            },
-            pressure_spread_fraction: self.pressure_spread_fraction,
-        }
-    }
-}
 
 /// The SI scenario of a checked configuration.
 pub(super) fn build(c: ScenarioConfig, track: TrackProfile, source: &Path) -> Scenario {

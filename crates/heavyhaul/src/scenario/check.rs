@@ -7,7 +7,7 @@ use super::checker::{Checker, Sec};
 use super::config::*;
 use super::section;
 use super::{MetricsSettings, PlantSettings};
-use crate::adhesion::{AdhesionCurve, Characteristic, RailCondition};
+use crate::adhesion::{AdhesionCurve, RailCondition};
 
 /// Checks everything but the track; returns the configuration with bad values at their defaults.
 /// `track_given`: the track comes as a profile, so `track_file` may be empty.
@@ -21,29 +21,15 @@ pub(super) fn check_config(
     let sc = c.section(&root, "scenario");
     let has_track = scenario(c, &sc, &mut s.scenario, track_given);
     let cs = c.section(&root, "consist");
-    consist(c, &cs, &mut s.consist);
+    section::consist::check(c, &cs, &mut s.consist);
     let rs = c.section(&root, "resistance");
-    resistance(c, &rs, &mut s.resistance);
+    section::resistance::check(c, &rs, &mut s.resistance);
     let tr = c.section(&root, "traction");
-    let (t, d) = (&mut s.traction, TractionConfig::default());
-    let default = (d.speed_kmh, d.force_kn, d.power_kw);
-    characteristic(
-        c,
-        &tr,
-        (&mut t.speed_kmh, &mut t.force_kn, &mut t.power_kw),
-        default,
-    );
+    section::characteristic::check_traction(c, &tr, &mut s.traction);
     let br = c.section(&root, "braking");
-    let (b, d) = (&mut s.braking, BrakingConfig::default());
-    let default = (d.speed_kmh, d.force_kn, d.power_kw);
-    characteristic(
-        c,
-        &br,
-        (&mut b.speed_kmh, &mut b.force_kn, &mut b.power_kw),
-        default,
-    );
+    section::characteristic::check_braking(c, &br, &mut s.braking);
     let ab = c.section(&root, "air_brake");
-    super::check_brake::air_brake(c, &ab, &mut s.air_brake);
+    section::air_brake::check(c, &ab, &mut s.air_brake);
     let ad = c.section(&root, "adhesion");
     adhesion(c, &ad, &mut s.adhesion);
     let aa = c.section(&root, "adaptation");
@@ -91,134 +77,6 @@ fn scenario<'a>(
         || c.text_required(sec, "track_file", &s.track_file, what);
     c.finish(sec);
     ok
-}
-
-fn consist<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ConsistConfig) {
-    let d = ConsistConfig::default();
-    let loco = &mut s.locomotive_mass_t;
-    c.number(
-        sec,
-        "locomotive_mass_t",
-        loco,
-        d.locomotive_mass_t,
-        (1.0, 1000.0),
-        "t",
-    );
-    let length = &mut s.locomotive_length_m;
-    c.number(
-        sec,
-        "locomotive_length_m",
-        length,
-        d.locomotive_length_m,
-        (1.0, 100.0),
-        "m",
-    );
-    let loco = s.locomotive_mass_t;
-    let mut adhesive = s.adhesive_mass_t.unwrap_or(loco);
-    c.number(
-        sec,
-        "adhesive_mass_t",
-        &mut adhesive,
-        loco,
-        (1.0, 1000.0),
-        "t",
-    );
-    s.adhesive_mass_t = s.adhesive_mass_t.map(|_| adhesive);
-    c.whole(
-        sec,
-        "wagon_count",
-        &mut s.wagon_count,
-        d.wagon_count,
-        0,
-        500,
-    );
-    c.number(
-        sec,
-        "wagon_mass_t",
-        &mut s.wagon_mass_t,
-        d.wagon_mass_t,
-        (1.0, 200.0),
-        "t",
-    );
-    let length = &mut s.wagon_length_m;
-    c.number(
-        sec,
-        "wagon_length_m",
-        length,
-        d.wagon_length_m,
-        (1.0, 50.0),
-        "m",
-    );
-    c.finish(sec);
-    if adhesive > loco {
-        let message = format!("cannot exceed the locomotive mass ({loco} t)");
-        c.error(sec, "adhesive_mass_t", adhesive, message);
-    }
-}
-
-fn resistance<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut ResistanceConfig) {
-    let d = ResistanceConfig::default();
-    c.number(
-        sec,
-        "c0_n_per_kn",
-        &mut s.c0_n_per_kn,
-        d.c0_n_per_kn,
-        (0.0, 20.0),
-        "N/kN",
-    );
-    let (c1, c1_default) = (&mut s.c1_n_per_kn_per_mps, d.c1_n_per_kn_per_mps);
-    c.number(
-        sec,
-        "c1_n_per_kn_per_mps",
-        c1,
-        c1_default,
-        (0.0, 1.0),
-        "N/kN per m/s",
-    );
-    let (c2, c2_default) = (&mut s.c2_n_per_kn_per_mps2, d.c2_n_per_kn_per_mps2);
-    let unit = "N/kN per (m/s)²";
-    c.number(
-        sec,
-        "c2_n_per_kn_per_mps2",
-        c2,
-        c2_default,
-        (0.0, 0.1),
-        unit,
-    );
-    c.finish(sec);
-}
-
-/// A `[traction]` or `[braking]` table: (speeds km/h, forces kN, power kW); all three back at
-/// `default` when the table is not a valid characteristic.
-type Table<'t> = (&'t mut Vec<f64>, &'t mut Vec<f64>, &'t mut f64);
-
-fn characteristic<'a>(
-    c: &mut Checker<'a>,
-    sec: &Sec<'a>,
-    t: Table,
-    default: (Vec<f64>, Vec<f64>, f64),
-) {
-    let (speeds, forces, power) = t;
-    let v = c.numbers(sec, "speed_kmh", speeds, ((1, 1000), (0.0, 1000.0)), "km/h");
-    *speeds = v.unwrap_or_else(|| default.0.clone());
-    let f = c.numbers(sec, "force_kn", forces, ((1, 1000), (0.0, 1.0e5)), "kN");
-    *forces = f.unwrap_or_else(|| default.1.clone());
-    c.number(sec, "power_kw", power, default.2, (0.0, 1.0e6), "kW");
-    c.finish(sec);
-    if let Err(msg) = characteristic_of(speeds, forces, *power).check() {
-        c.error(sec, "speed_kmh", format!("{speeds:?}"), msg);
-        (*speeds, *forces, *power) = default;
-    }
-}
-
-/// The characteristic of a table (power 0: no power limit).
-pub(super) fn characteristic_of(
-    speed_kmh: &[f64],
-    force_kn: &[f64],
-    power_kw: f64,
-) -> Characteristic {
-    let power = (power_kw > 0.0).then_some(power_kw);
-    Characteristic::from_table(speed_kmh, force_kn, power)
 }
 
 fn adhesion<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut AdhesionConfig) {

@@ -32,6 +32,9 @@ pub(super) fn describe(v: &Value) -> String {
     }
 }
 
+/// A number key: name, the value, its default, the allowed range and the unit.
+pub(super) type Rule<'v> = (&'static str, &'v mut f64, f64, (f64, f64), &'static str);
+
 /// A word of the file that selects a variant; `NAMES` in the order messages list them.
 pub(super) trait Choice: Copy {
     const NAMES: &'static [&'static str];
@@ -166,6 +169,13 @@ impl<'a> Checker<'a> {
             return;
         }
         *value = default;
+    }
+
+    /// [`Checker::number`] for each rule, in order.
+    pub fn number_rules<'v>(&mut self, sec: &Sec<'a>, rules: impl IntoIterator<Item = Rule<'v>>) {
+        for (key, value, default, range, unit) in rules {
+            self.number(sec, key, value, default, range, unit);
+        }
     }
 
     /// An optional number in `[lo, hi]`; `None` when wrong.

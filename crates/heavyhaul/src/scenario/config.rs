@@ -24,11 +24,11 @@
 
 use super::checker::Choice;
 pub use super::section::{
-    AdaptationConfig, ControlConfig, DesignMode, LeaderConfig, PlatoonConfig,
+    AdaptationConfig, AirBrakeConfig, BrakingConfig, ConsistConfig, ControlConfig, DesignMode,
+    LeaderConfig, PlatoonConfig, ResistanceConfig, TractionConfig,
 };
 use super::{MetricsSettings, PidGains, PlantSettings, RpiTubeSettings};
 use crate::adhesion::{AdhesionCurve, RailCondition};
-use crate::brake::EarlyApplication;
 use crate::solver::Backend;
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -82,150 +82,6 @@ impl Default for ScenarioSection {
             seed: 1,
             duration_s: 1000.0,
             condition: RailCondition::Dry,
-        }
-    }
-}
-
-/// `[consist]`: a locomotive and identical wagons (SPEC §3.1).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ConsistConfig {
-    pub locomotive_mass_t: f64,
-    pub locomotive_length_m: f64,
-    /// M_μ; `None`: the locomotive's whole mass.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub adhesive_mass_t: Option<f64>,
-    pub wagon_count: usize,
-    pub wagon_mass_t: f64,
-    pub wagon_length_m: f64,
-}
-
-impl Default for ConsistConfig {
-    /// SS4B (184 t, 32.8 m) + 54 C80 (100 t, 12.1 m): 5584 t, 686.2 m (Table 2 says 686.4 m;
-    /// the vehicles decide).
-    fn default() -> Self {
-        ConsistConfig {
-            locomotive_mass_t: 184.0,
-            locomotive_length_m: 32.8,
-            adhesive_mass_t: None,
-            wagon_count: 54,
-            wagon_mass_t: 100.0,
-            wagon_length_m: 12.1,
-        }
-    }
-}
-
-impl ConsistConfig {
-    /// M_μ in t: the given one or the locomotive's mass.
-    pub fn adhesive_mass_t(&self) -> f64 {
-        self.adhesive_mass_t.unwrap_or(self.locomotive_mass_t)
-    }
-}
-
-/// `[resistance]`: Davis coefficients in N/kN of train weight, v in m/s (SPEC §3.2).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ResistanceConfig {
-    pub c0_n_per_kn: f64,
-    pub c1_n_per_kn_per_mps: f64,
-    pub c2_n_per_kn_per_mps2: f64,
-}
-
-impl Default for ResistanceConfig {
-    /// Table 2: 0.92 + 0.0048 V + 0.000125 V² N/kN (V in km/h), in m/s.
-    fn default() -> Self {
-        ResistanceConfig {
-            c0_n_per_kn: 0.9163,
-            c1_n_per_kn_per_mps: 0.01721,
-            c2_n_per_kn_per_mps2: 0.001614,
-        }
-    }
-}
-
-/// `[traction]`: force table (km/h, kN) capped by constant power (0 kW: no cap).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct TractionConfig {
-    pub speed_kmh: Vec<f64>,
-    pub force_kn: Vec<f64>,
-    pub power_kw: f64,
-}
-
-impl Default for TractionConfig {
-    /// SS4-family: 627.8 kN at 0 to 447 kN at 51.5 km/h, and 6400 kW.
-    fn default() -> Self {
-        TractionConfig {
-            speed_kmh: vec![0.0, 51.5],
-            force_kn: vec![627.8, 447.0],
-            power_kw: 6400.0,
-        }
-    }
-}
-
-/// `[braking]`: like `[traction]`, its own defaults.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct BrakingConfig {
-    pub speed_kmh: Vec<f64>,
-    pub force_kn: Vec<f64>,
-    pub power_kw: f64,
-}
-
-impl Default for BrakingConfig {
-    /// SS4-family electric braking: 400 kN and 5570 kW above 10 km/h, faded to zero below.
-    fn default() -> Self {
-        BrakingConfig {
-            speed_kmh: vec![0.0, 10.0],
-            force_kn: vec![0.0, 400.0],
-            power_kw: 5570.0,
-        }
-    }
-}
-
-/// `[air_brake]`: the wagons' pneumatic brake (SPEC §12), defaults for a loaded 100 t C80
-/// wagon on a 600 kPa brake pipe; every value's source is in `data/README.md` ("Air brake").
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct AirBrakeConfig {
-    pub enabled: bool,
-    pub propagation_speed_mps: f64,
-    pub brake_pipe_pressure_kpa: f64,
-    pub min_reduction_kpa: f64,
-    pub full_service_reduction_kpa: f64,
-    /// Cylinder pressure per unit of brake-pipe reduction.
-    pub cylinder_kpa_per_reduction_kpa: f64,
-    pub application_time_constant_s: f64,
-    pub release_time_constant_s: f64,
-    /// After a release, time before an application reaches full effect.
-    pub recharge_time_s: f64,
-    /// An application before the recharge time: refused, or reduced to the recharged share.
-    pub early_application: EarlyApplication,
-    /// Converted shoe force of one wagon at full-service cylinder pressure.
-    pub shoe_force_full_service_kn: f64,
-    /// φ(V) = coefficient·(V + speed)/(2V + speed), V in km/h (composite shoe).
-    pub shoe_friction_coefficient: f64,
-    pub shoe_friction_speed_kmh: f64,
-    /// Bound on a train's brake efficiency, ±fraction, for the controllers' design.
-    pub pressure_spread_fraction: f64,
-}
-
-impl Default for AirBrakeConfig {
-    fn default() -> Self {
-        AirBrakeConfig {
-            enabled: false,
-            propagation_speed_mps: 250.0,
-            brake_pipe_pressure_kpa: 600.0,
-            min_reduction_kpa: 50.0,
-            full_service_reduction_kpa: 170.0,
-            cylinder_kpa_per_reduction_kpa: 2.5,
-            application_time_constant_s: 6.0,
-            release_time_constant_s: 15.0,
-            recharge_time_s: 60.0,
-            early_application: EarlyApplication::Reduce,
-            shoe_force_full_service_kn: 160.0,
-            shoe_friction_coefficient: 0.322,
-            shoe_friction_speed_kmh: 150.0,
-            pressure_spread_fraction: 0.02,
         }
     }
 }
@@ -471,7 +327,7 @@ impl ScenarioConfig {
     /// unknown-key check and the type check of a file are made against it.
     pub(crate) fn schema() -> toml::Table {
         let mut c = ScenarioConfig::default();
-        c.consist.adhesive_mass_t = Some(c.consist.locomotive_mass_t);
+        c.consist = ConsistConfig::every_key();
         c.platoon = PlatoonConfig::every_key();
         c.disturbance.replay_file = Some(String::new());
         c.faults.adhesion_drop_start_s = Some(0.0);
@@ -538,7 +394,4 @@ impl Choice for EtaRange {
 }
 impl Choice for super::PlantModel {
     const NAMES: &'static [&'static str] = &["rigid", "multi_mass"];
-}
-impl Choice for EarlyApplication {
-    const NAMES: &'static [&'static str] = &["refuse", "reduce"];
 }

@@ -19,7 +19,6 @@
 mod back;
 mod build;
 mod check;
-mod check_brake;
 mod check_zones;
 mod checker;
 pub mod config;

@@ -2,15 +2,23 @@
 //! and from the SI form (with the SI struct, where the section has one of its own).
 
 pub(super) mod adaptation;
+pub(super) mod air_brake;
+pub(super) mod characteristic;
+pub(super) mod consist;
 pub(super) mod control;
 pub(super) mod leader;
 pub(super) mod pid;
 pub(super) mod platoon;
+pub(super) mod resistance;
 pub(super) mod rpi_tube;
 
 pub use adaptation::{AdaptationConfig, AdaptationSettings, DesignMode};
+pub use air_brake::AirBrakeConfig;
+pub use characteristic::{BrakingConfig, TractionConfig};
+pub use consist::ConsistConfig;
 pub use control::{ControlConfig, ControlSettings, Discretisation, TerminalWeight};
 pub use leader::{LeaderConfig, LeaderSettings};
 pub use pid::PidGains;
 pub use platoon::{PlatoonConfig, PlatoonSettings};
+pub use resistance::ResistanceConfig;
 pub use rpi_tube::RpiTubeSettings;
