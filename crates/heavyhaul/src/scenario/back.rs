@@ -7,7 +7,6 @@ use super::config::*;
 use super::geometry::placement;
 use super::load::resolve;
 use super::section::characteristic;
-use super::spelling::kmh;
 use super::*;
 use std::path::Path;
 
@@ -28,7 +27,7 @@ pub(super) fn file_form(s: &Scenario) -> ScenarioConfig {
         traction: characteristic::traction_file_form(&hint.traction, &s.locomotive.traction),
         braking: characteristic::braking_file_form(&hint.braking, &s.locomotive.braking),
         air_brake: section::air_brake::file_form(&hint.air_brake, &s.air_brake),
-        adhesion: adhesion(&hint.adhesion, &s.adhesion),
+        adhesion: section::adhesion::file_form(&hint.adhesion, &s.adhesion),
         adaptation: section::adaptation::file_form(&s.adaptation),
         platoon: section::platoon::file_form(&hint.platoon, &s.platoon, s.train.length_m()),
         leader: section::leader::file_form(&hint.leader, &s.leader),
@@ -57,44 +56,6 @@ fn track_name(s: &Scenario) -> String {
         hint.clone()
     } else {
         s.track_file.display().to_string()
-    }
-}
-
-fn adhesion(hint: &AdhesionConfig, si: &AdhesionSettings) -> AdhesionConfig {
-    let [dry, wet, snow] = si.curves;
-    let (eta_speed_range, operating_band_kmh) = match si.eta_speed_range {
-        EtaSpeedRange::Full { .. } => (EtaRange::Full, hint.operating_band_kmh),
-        EtaSpeedRange::Band { lo_mps, hi_mps } => {
-            let [lo, hi] = hint.operating_band_kmh;
-            (EtaRange::Band, [kmh(lo, lo_mps), kmh(hi, hi_mps)])
-        }
-    };
-    AdhesionConfig {
-        actual_min_factor: si.actual_min_factor,
-        eta_speed_range,
-        operating_band_kmh,
-        dry,
-        wet,
-        snow,
-        zones: si.zones.iter().map(|z| zone(z, &si.curves)).collect(),
-    }
-}
-
-/// A zone as the file writes it: its condition, and the four parameters when its curve is not
-/// that condition's (or it has none).
-fn zone(z: &crate::adhesion::AdhesionZone, curves: &[AdhesionCurve; 3]) -> ZoneConfig {
-    let own = z.condition.is_none_or(|c| curves[c as usize] != z.curve);
-    let param = |x: f64| own.then_some(x);
-    ZoneConfig {
-        from_m: z.from_m,
-        to_m: z.to_m,
-        from_s: z.from_s,
-        to_s: z.to_s,
-        condition: z.condition,
-        a: param(z.curve.a),
-        b: param(z.curve.b),
-        c: param(z.curve.c),
-        d: param(z.curve.d),
     }
 }
 

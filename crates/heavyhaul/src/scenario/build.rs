@@ -7,7 +7,7 @@ use super::config::*;
 use super::geometry::{placement, top_speed_mps};
 use super::load::resolve;
 use super::*;
-use crate::units::{kmh_to_mps, tonnes_to_kg};
+use crate::units::tonnes_to_kg;
 use std::path::Path;
 
 /// The SI scenario of a checked configuration.
@@ -15,20 +15,11 @@ pub(super) fn build(c: ScenarioConfig, track: TrackProfile, source: &Path) -> Sc
     let train = Train::new(c.consist.consist(), c.resistance.davis());
     let (_, leader_start_m) = placement(&c, &train, &track);
     let platoon = section::platoon::to_si(&c.platoon, train.length_m(), leader_start_m);
+    let adhesion = section::adhesion::to_si(&c.adhesion, top_speed_mps(&track));
     let locomotive = Locomotive {
         traction: c.traction.characteristic(),
         braking: c.braking.characteristic(),
         adhesive_mass_kg: tonnes_to_kg(c.consist.adhesive_mass_t()),
-    };
-    let band = c.adhesion.operating_band_kmh;
-    let eta_speed_range = match c.adhesion.eta_speed_range {
-        EtaRange::Full => EtaSpeedRange::Full {
-            v_lim_mps: top_speed_mps(&track),
-        },
-        EtaRange::Band => EtaSpeedRange::Band {
-            lo_mps: kmh_to_mps(band[0]),
-            hi_mps: kmh_to_mps(band[1]),
-        },
     };
     Scenario {
         name: c.scenario.name.clone(),
@@ -42,12 +33,7 @@ pub(super) fn build(c: ScenarioConfig, track: TrackProfile, source: &Path) -> Sc
         train,
         locomotive,
         air_brake: c.air_brake.settings(),
-        adhesion: AdhesionSettings {
-            curves: c.adhesion.curves(),
-            actual_min_factor: c.adhesion.actual_min_factor,
-            eta_speed_range,
-            zones: zones(&c.adhesion),
-        },
+        adhesion,
         adaptation: section::adaptation::to_si(&c.adaptation),
         platoon,
         leader: section::leader::to_si(&c.leader),
@@ -103,22 +89,4 @@ fn faults(f: &FaultsConfig) -> FaultSettings {
             .adhesion_drop_start_s
             .map(|s| (s, f.adhesion_drop_duration_s, f.adhesion_drop_factor)),
     }
-}
-
-/// The zones in SI (checked: every zone has a curve).
-fn zones(a: &AdhesionConfig) -> Vec<crate::adhesion::AdhesionZone> {
-    let curves = a.curves();
-    a.zones
-        .iter()
-        .filter_map(|z| {
-            Some(crate::adhesion::AdhesionZone {
-                from_m: z.from_m,
-                to_m: z.to_m,
-                from_s: z.from_s,
-                to_s: z.to_s,
-                condition: z.condition,
-                curve: z.curve(&curves)?,
-            })
-        })
-        .collect()
 }

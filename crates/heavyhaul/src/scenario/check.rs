@@ -7,7 +7,7 @@ use super::checker::{Checker, Sec};
 use super::config::*;
 use super::section;
 use super::{MetricsSettings, PlantSettings};
-use crate::adhesion::{AdhesionCurve, RailCondition};
+use crate::adhesion::RailCondition;
 
 /// Checks everything but the track; returns the configuration with bad values at their defaults.
 /// `track_given`: the track comes as a profile, so `track_file` may be empty.
@@ -31,7 +31,7 @@ pub(super) fn check_config(
     let ab = c.section(&root, "air_brake");
     section::air_brake::check(c, &ab, &mut s.air_brake);
     let ad = c.section(&root, "adhesion");
-    adhesion(c, &ad, &mut s.adhesion);
+    section::adhesion::check(c, &ad, &mut s.adhesion);
     let aa = c.section(&root, "adaptation");
     section::adaptation::check(c, &aa, &mut s.adaptation);
     let pl = c.section(&root, "platoon");
@@ -77,54 +77,6 @@ fn scenario<'a>(
         || c.text_required(sec, "track_file", &s.track_file, what);
     c.finish(sec);
     ok
-}
-
-fn adhesion<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut AdhesionConfig) {
-    let d = AdhesionConfig::default();
-    let (factor, unit) = (&mut s.actual_min_factor, "(fraction of μ0)");
-    c.number(
-        sec,
-        "actual_min_factor",
-        factor,
-        d.actual_min_factor,
-        (0.05, 1.0),
-        unit,
-    );
-    c.choice::<EtaRange>(sec, "eta_speed_range");
-    let band = &mut s.operating_band_kmh;
-    c.pair(
-        sec,
-        "operating_band_kmh",
-        band,
-        d.operating_band_kmh,
-        (0.0, 400.0),
-        "km/h",
-    );
-    for cond in RailCondition::ALL {
-        let cs = c.section(sec, cond.name());
-        curve(c, &cs, s.curve_mut(cond), cond);
-    }
-    super::check_zones::zones(c, sec, s);
-    c.finish(sec);
-    let band = s.operating_band_kmh;
-    if band[0] >= band[1] {
-        let message = "must be [low, high] with low < high";
-        c.error(sec, "operating_band_kmh", format!("{band:?}"), message);
-    }
-}
-
-/// `[adhesion.<condition>]`: a peaked curve.
-fn curve<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, k: &mut AdhesionCurve, cond: RailCondition) {
-    let d = cond.default_curve();
-    c.number(sec, "a", &mut k.a, d.a, (-1e3, 1e3), "");
-    c.number(sec, "b", &mut k.b, d.b, (-1e3, 1e3), "");
-    c.number(sec, "c", &mut k.c, d.c, (-1e3, 1e3), "");
-    c.number(sec, "d", &mut k.d, d.d, (-1e3, 1e3), "");
-    c.finish(sec);
-    if let Err(msg) = k.check() {
-        let message = format!("adhesion curve for {cond} has no positive peak: {msg}");
-        c.error(sec, "a", format!("{k:?}"), message);
-    }
 }
 
 fn disturbance<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut DisturbanceConfig) {

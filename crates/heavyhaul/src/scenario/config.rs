@@ -24,13 +24,14 @@
 
 use super::checker::Choice;
 pub use super::section::{
-    AdaptationConfig, AirBrakeConfig, BrakingConfig, ConsistConfig, ControlConfig, DesignMode,
-    LeaderConfig, PlatoonConfig, ResistanceConfig, TractionConfig,
+    AdaptationConfig, AdhesionConfig, AirBrakeConfig, BrakingConfig, ConsistConfig, ControlConfig,
+    DesignMode, EtaRange, LeaderConfig, PlatoonConfig, ResistanceConfig, TractionConfig,
+    ZoneConfig,
 };
 use super::{MetricsSettings, PidGains, PlantSettings, RpiTubeSettings};
-use crate::adhesion::{AdhesionCurve, RailCondition};
+use crate::adhesion::RailCondition;
 use crate::solver::Backend;
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::{Deserialize, Serialize};
 
 /// The whole file. `ScenarioConfig::default()` is the paper's setup (Table 2) without a track file.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -84,136 +85,6 @@ impl Default for ScenarioSection {
             condition: RailCondition::Dry,
         }
     }
-}
-
-/// `adhesion.eta_speed_range`: which speeds η is maximised over.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EtaRange {
-    /// [0, the track's highest speed limit]: the paper's η.
-    Full,
-    /// `operating_band_kmh` only.
-    Band,
-}
-
-/// `[adhesion]` with `[adhesion.dry|wet|snow]` (Table 3 curves; a partial curve section takes
-/// the rest from its own condition's curve).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct AdhesionConfig {
-    /// μ' ∈ [factor·μ0, μ0].
-    pub actual_min_factor: f64,
-    pub eta_speed_range: EtaRange,
-    pub operating_band_kmh: [f64; 2],
-    #[serde(deserialize_with = "dry_curve")]
-    pub dry: AdhesionCurve,
-    #[serde(deserialize_with = "wet_curve")]
-    pub wet: AdhesionCurve,
-    #[serde(deserialize_with = "snow_curve")]
-    pub snow: AdhesionCurve,
-    /// `[[adhesion.zones]]`: stretches where the rail differs from the run's condition.
-    pub zones: Vec<ZoneConfig>,
-}
-
-/// One `[[adhesion.zones]]` entry: a stretch `[from_m, to_m)`, optionally only for the time
-/// window `[from_s, to_s)`, with a `condition` (its curve from `[adhesion.<condition>]`, any of
-/// `a`, `b`, `c`, `d` given here replacing that curve's) or, without one, all four parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ZoneConfig {
-    pub from_m: f64,
-    pub to_m: f64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub from_s: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub to_s: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub condition: Option<RailCondition>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub a: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub b: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub c: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub d: Option<f64>,
-}
-
-impl ZoneConfig {
-    /// The zone's curve given the scenario's curves; `None` without a condition and with a
-    /// parameter missing.
-    pub fn curve(&self, curves: &[AdhesionCurve; 3]) -> Option<AdhesionCurve> {
-        let base = self.condition.map(|c| curves[c as usize]);
-        Some(AdhesionCurve {
-            a: self.a.or(base.map(|k| k.a))?,
-            b: self.b.or(base.map(|k| k.b))?,
-            c: self.c.or(base.map(|k| k.c))?,
-            d: self.d.or(base.map(|k| k.d))?,
-        })
-    }
-}
-
-impl Default for AdhesionConfig {
-    fn default() -> Self {
-        AdhesionConfig {
-            actual_min_factor: 0.8,
-            eta_speed_range: EtaRange::Full,
-            operating_band_kmh: [60.0, 80.0],
-            dry: RailCondition::Dry.default_curve(),
-            wet: RailCondition::Wet.default_curve(),
-            snow: RailCondition::Snow.default_curve(),
-            zones: Vec::new(),
-        }
-    }
-}
-
-impl AdhesionConfig {
-    /// The curves indexed like [`RailCondition::ALL`].
-    pub fn curves(&self) -> [AdhesionCurve; 3] {
-        [self.dry, self.wet, self.snow]
-    }
-
-    pub fn curve_mut(&mut self, c: RailCondition) -> &mut AdhesionCurve {
-        match c {
-            RailCondition::Dry => &mut self.dry,
-            RailCondition::Wet => &mut self.wet,
-            RailCondition::Snow => &mut self.snow,
-        }
-    }
-}
-
-/// A curve section where each missing parameter keeps the condition's own value.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PartialCurve {
-    a: Option<f64>,
-    b: Option<f64>,
-    c: Option<f64>,
-    d: Option<f64>,
-}
-
-fn curve_over<'de, D: Deserializer<'de>>(
-    d: D,
-    cond: RailCondition,
-) -> Result<AdhesionCurve, D::Error> {
-    let p = PartialCurve::deserialize(d)?;
-    let base = cond.default_curve();
-    Ok(AdhesionCurve {
-        a: p.a.unwrap_or(base.a),
-        b: p.b.unwrap_or(base.b),
-        c: p.c.unwrap_or(base.c),
-        d: p.d.unwrap_or(base.d),
-    })
-}
-
-fn dry_curve<'de, D: Deserializer<'de>>(d: D) -> Result<AdhesionCurve, D::Error> {
-    curve_over(d, RailCondition::Dry)
-}
-fn wet_curve<'de, D: Deserializer<'de>>(d: D) -> Result<AdhesionCurve, D::Error> {
-    curve_over(d, RailCondition::Wet)
-}
-fn snow_curve<'de, D: Deserializer<'de>>(d: D) -> Result<AdhesionCurve, D::Error> {
-    curve_over(d, RailCondition::Snow)
 }
 
 /// `disturbance.kind`.
@@ -388,9 +259,6 @@ impl ScenarioConfig {
 
 impl Choice for DisturbanceModel {
     const NAMES: &'static [&'static str] = &["none", "uniform", "adhesion", "replay"];
-}
-impl Choice for EtaRange {
-    const NAMES: &'static [&'static str] = &["full", "band"];
 }
 impl Choice for super::PlantModel {
     const NAMES: &'static [&'static str] = &["rigid", "multi_mass"];

@@ -19,7 +19,6 @@
 mod back;
 mod build;
 mod check;
-mod check_zones;
 mod checker;
 pub mod config;
 mod geometry;
@@ -35,11 +34,11 @@ pub use config::{
 };
 pub use load::{line_of, load, parse};
 pub use section::{
-    AdaptationSettings, ControlSettings, Discretisation, LeaderSettings, PidGains, PlatoonSettings,
-    RpiTubeSettings, TerminalWeight,
+    AdaptationSettings, AdhesionSettings, ControlSettings, Discretisation, LeaderSettings,
+    PidGains, PlatoonSettings, RpiTubeSettings, TerminalWeight,
 };
 
-use crate::adhesion::{AdhesionCurve, AdhesionZone, EtaSpeedRange, Locomotive, RailCondition};
+use crate::adhesion::{Locomotive, RailCondition};
 use crate::brake::AirBrakeSettings;
 use crate::error::InputErrors;
 use crate::track::TrackProfile;
@@ -81,28 +80,6 @@ pub struct Scenario {
     pub metrics: MetricsSettings,
     /// The configuration it was built from: how to spell its values when written back.
     config: Spelling,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct AdhesionSettings {
-    /// Curves per condition, indexed like [`RailCondition::ALL`].
-    pub curves: [AdhesionCurve; 3],
-    /// μ' ∈ [factor·μ0, μ0] (0.8 in the paper).
-    pub actual_min_factor: f64,
-    /// Speeds over which η is maximised.
-    pub eta_speed_range: EtaSpeedRange,
-    /// Rail-condition zones along the line (empty: the run's condition everywhere).
-    pub zones: Vec<AdhesionZone>,
-}
-
-impl AdhesionSettings {
-    pub fn curve(&self, c: RailCondition) -> AdhesionCurve {
-        self.curves[c as usize]
-    }
-    /// Nominal μ0 (the curve's peak) for a condition.
-    pub fn mu0(&self, c: RailCondition) -> f64 {
-        self.curve(c).peak().1
-    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]

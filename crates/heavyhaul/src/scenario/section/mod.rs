@@ -2,6 +2,7 @@
 //! and from the SI form (with the SI struct, where the section has one of its own).
 
 pub(super) mod adaptation;
+pub(super) mod adhesion;
 pub(super) mod air_brake;
 pub(super) mod characteristic;
 pub(super) mod consist;
@@ -11,8 +12,10 @@ pub(super) mod pid;
 pub(super) mod platoon;
 pub(super) mod resistance;
 pub(super) mod rpi_tube;
+pub(super) mod zones;
 
 pub use adaptation::{AdaptationConfig, AdaptationSettings, DesignMode};
+pub use adhesion::{AdhesionConfig, AdhesionSettings, EtaRange};
 pub use air_brake::AirBrakeConfig;
 pub use characteristic::{BrakingConfig, TractionConfig};
 pub use consist::ConsistConfig;
@@ -22,3 +25,4 @@ pub use pid::PidGains;
 pub use platoon::{PlatoonConfig, PlatoonSettings};
 pub use resistance::ResistanceConfig;
 pub use rpi_tube::RpiTubeSettings;
+pub use zones::ZoneConfig;
