@@ -1,7 +1,7 @@
 //! Reading a scenario: TOML text → table → first pass (unknown keys, refused values) → serde →
 //! the checks → the track → the SI [`Scenario`]. Every problem of a file is reported at once.
 
-use super::build::build;
+use super::assemble::build;
 use super::check::check_config;
 use super::checker::{describe, Checker};
 use super::config::ScenarioConfig;
@@ -45,8 +45,8 @@ impl ScenarioConfig {
     }
 
     /// Every rule at once (ranges, cross-field, the platoon and the run on `track`); `source`
-    /// names the scenario in messages and anchors `replay_file`. `track_file` may be empty, as
-    /// the track is given.
+    /// names the scenario in messages and anchors a replay file's path. `track_file` may be
+    /// empty, as the track is given.
     pub fn validate(
         &self,
         track: &TrackProfile,

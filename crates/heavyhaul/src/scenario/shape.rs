@@ -3,7 +3,7 @@
 //! against [`ScenarioConfig::schema`], not a hand-kept list: a key is known when the serialized
 //! configuration has it, a value is accepted when the configuration deserializes with it. What
 //! remains deserializes in one go, so serde's stop at the first error never hides a problem; the
-//! messages are written by the checks (`check.rs`), which know each key's rule.
+//! messages are written by the sections' checks, which know each key's rule.
 
 use super::config::ScenarioConfig;
 use serde::Deserialize;

@@ -1,6 +1,6 @@
 //! `[adhesion]` with `[adhesion.dry|wet|snow]`: the adhesion curves, the actual adhesion's range
-//! and the speeds η is maximised over; its zones are in [`zones`](super::zones). The file gives
-//! the band in km/h, [`AdhesionSettings`] the speed range in m/s.
+//! and the speeds η is maximised over; its zones are in `zones.rs`. The file gives the band in
+//! km/h, [`AdhesionSettings`] the speed range in m/s.
 
 use super::zones::{self, ZoneConfig};
 use crate::adhesion::{AdhesionCurve, AdhesionZone, EtaSpeedRange, RailCondition};
