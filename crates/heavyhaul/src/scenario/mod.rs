@@ -11,21 +11,33 @@
 //! back equal once that file holds the profile (`track::load::write_track_csv`). A Scenario read
 //! through serde alone (not [`load`]) resolves `track_file` against the working directory.
 //!
-//! Checks (module `check`) run on the configuration, whether read or built: ranges, cross-field
-//! rules, then the rules that need the track; all problems are reported at once, with the file,
-//! the key, the value and what is allowed. For a file, a first pass over its table (`shape`)
-//! finds unknown keys ("did you mean") and values of the wrong type before serde reads the rest.
+//! Checks run on the configuration, whether read or built: ranges, cross-field rules, then the
+//! rules that need the track; all problems are reported at once, with the file, the key, the
+//! value and what is allowed. For a file, a first pass over its table finds unknown keys ("did
+//! you mean") and values of the wrong type before serde reads the rest.
+//!
+//! Layout: everything about a section's keys is in its one file under `section/` (`leader.rs`
+//! for `[leader]`, ...): the file-form struct and its `Default`, its checks, its SI struct where
+//! it has one, and the conversions both ways; a key is added there (and in the docs and a
+//! test). Around the sections, files named for what they do:
+//! - `config`: the whole file, [`ScenarioConfig`], and the schema the first pass judges against;
+//! - `shape`: that first pass over a file's table (unknown keys, values serde refuses);
+//! - `checker`: the checks' tool, one key at a time, problems collected in check order;
+//! - `check`: the validation pass, each section's checks in file order;
+//! - `geometry`: the rules across sections that need the track (placement, the run's reach);
+//! - `assemble`: the whole [`Scenario`] from the sections' conversions, and back;
+//! - `spelling`: how a value written back keeps the spelling it was configured with;
+//! - `load`: text → table → first pass → serde → checks → track → [`Scenario`].
 
-mod back;
-mod build;
+mod assemble;
 mod check;
-mod check_brake;
-mod check_rpi;
-mod check_zones;
 mod checker;
 pub mod config;
+mod geometry;
 mod load;
+mod section;
 mod shape;
+mod spelling;
 
 pub use config::{
     AdaptationConfig, AdhesionConfig, AirBrakeConfig, BrakingConfig, ConsistConfig, ControlConfig,
@@ -33,14 +45,19 @@ pub use config::{
     PlatoonConfig, ResistanceConfig, ScenarioConfig, ScenarioSection, TractionConfig, ZoneConfig,
 };
 pub use load::{line_of, load, parse};
+pub use section::{
+    AdaptationSettings, AdhesionSettings, ControlSettings, Discretisation, DisturbanceKind,
+    DisturbanceSettings, FaultSettings, LeaderSettings, MetricsSettings, PidGains, PlantModel,
+    PlantSettings, PlatoonSettings, RpiTubeSettings, TerminalWeight,
+};
 
-use crate::adhesion::{AdhesionCurve, AdhesionZone, EtaSpeedRange, Locomotive, RailCondition};
+use crate::adhesion::{Locomotive, RailCondition};
 use crate::brake::AirBrakeSettings;
 use crate::error::InputErrors;
-use crate::solver::Backend;
 use crate::track::TrackProfile;
 use crate::train::Train;
 use serde::{Deserialize, Serialize};
+use spelling::Spelling;
 use std::path::{Path, PathBuf};
 
 /// A fully checked scenario, SI units. Serializes as (and deserializes from) its file form,
@@ -78,305 +95,9 @@ pub struct Scenario {
     config: Spelling,
 }
 
-/// The configuration a Scenario was built from. Not part of its value: two scenarios with the
-/// same SI values are equal however their files spelled them.
-#[derive(Debug, Clone)]
-struct Spelling(ScenarioConfig);
-
-impl PartialEq for Spelling {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-impl std::ops::Deref for Spelling {
-    type Target = ScenarioConfig;
-    fn deref(&self) -> &ScenarioConfig {
-        &self.0
-    }
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct AdhesionSettings {
-    /// Curves per condition, indexed like [`RailCondition::ALL`].
-    pub curves: [AdhesionCurve; 3],
-    /// μ' ∈ [factor·μ0, μ0] (0.8 in the paper).
-    pub actual_min_factor: f64,
-    /// Speeds over which η is maximised.
-    pub eta_speed_range: EtaSpeedRange,
-    /// Rail-condition zones along the line (empty: the run's condition everywhere).
-    pub zones: Vec<AdhesionZone>,
-}
-
-/// `[adaptation]` in SI (the file's units are SI already).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct AdaptationSettings {
-    pub design: DesignMode,
-    pub design_condition: Option<RailCondition>,
-    pub preview: bool,
-    pub preview_distance_m: f64,
-    pub force_error_fraction: f64,
-    pub accel_tolerance_mps2: f64,
-    pub rise_hold_s: f64,
-    pub rise_rate_per_s: f64,
-}
-
-impl AdaptationSettings {
-    /// The condition of the one design of a fixed run on `run_condition`; `None` when adaptive.
-    pub fn fixed_condition(&self, run_condition: RailCondition) -> Option<RailCondition> {
-        match self.design {
-            DesignMode::Fixed => Some(self.design_condition.unwrap_or(run_condition)),
-            DesignMode::Adaptive => None,
-        }
-    }
-}
-
-impl AdhesionSettings {
-    pub fn curve(&self, c: RailCondition) -> AdhesionCurve {
-        self.curves[c as usize]
-    }
-    /// Nominal μ0 (the curve's peak) for a condition.
-    pub fn mu0(&self, c: RailCondition) -> f64 {
-        self.curve(c).peak().1
-    }
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PlatoonSettings {
-    /// N, leader included.
-    pub trains: usize,
-    pub initial_speed_mps: f64,
-    /// Δv_i(0) of every follower, m/s (−0.5 in the paper: followers slower).
-    pub initial_speed_error_mps: f64,
-    /// Δs_i(0) of every follower, m.
-    pub initial_spacing_error_m: f64,
-    /// S_d, m.
-    pub standstill_spacing_m: f64,
-    /// S_m, m.
-    pub safety_margin_m: f64,
-    /// t_d, s.
-    pub time_headway_s: f64,
-    /// S_l used in the geometry (eq. 7), m: the consist length unless overridden.
-    pub train_length_m: f64,
-    /// Head position of the leader at t = 0, m.
-    pub leader_start_m: f64,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct LeaderSettings {
-    pub cruise_speed_mps: f64,
-    /// Proportional gain of the leader's speed loop, 1/s.
-    pub speed_gain_per_s: f64,
-    /// The leader's desired speed stays this far below the line limit, m/s.
-    pub speed_limit_margin_mps: f64,
-    /// Limit the leader's acceleration to what every train can follow (SPEC §5).
-    pub string_feasibility: bool,
-    /// Input authority kept free for the followers' own corrections when the leader limits its
-    /// acceleration (on top of the tube margin), m/s².
-    pub follower_reserve_mps2: f64,
-    /// Look-ahead braking curves (SPEC §12), and what they count on.
-    pub look_ahead: bool,
-    pub electric_brake_share: f64,
-    pub air_brake_share: f64,
-    pub reaction_time_s: f64,
-    /// Gap planning (SPEC §12) and what it aims for.
-    pub gap_planning: bool,
-    pub gap_margin_m: f64,
-    pub gap_opening_accel_mps2: f64,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TerminalWeight {
-    /// P from the discrete algebraic Riccati equation (default).
-    Riccati,
-    /// The paper's P = diag(p).
-    Paper,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Discretisation {
-    /// Forward Euler, the paper's model (9).
-    Euler,
-    /// Exact zero-order hold of the linear model: matches the continuous plant's spacing channel.
-    Zoh,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ControlSettings {
-    /// δ, s.
-    pub sampling_time_s: f64,
-    /// n_p = T_p/δ.
-    pub horizon_steps: usize,
-    pub q_diag: [f64; 2],
-    pub f_diag: [f64; 2],
-    pub p_diag: [f64; 2],
-    pub r: f64,
-    pub terminal_weight: TerminalWeight,
-    pub k_tube: f64,
-    /// Global |u| bound, m/s² (Table 2: 0.1).
-    pub input_bound_mps2: f64,
-    /// Exact-penalty weight on the soft state and terminal constraints.
-    pub slack_weight: f64,
-    pub solver: Backend,
-    pub discretisation: Discretisation,
-    /// v_r of the linearisation (eq. 5), m/s.
-    pub linearisation_speed_mps: f64,
-    /// Largest change of a follower's commanded input per second, m/s³ (`None`: no limit).
-    pub input_rate_limit_mps3: Option<f64>,
-}
-
-/// `[pid]` in the file, as is.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PidGains {
-    pub kp: f64,
-    pub ki: f64,
-    pub kd: f64,
-}
-
-/// `[rpi_tube]` in the file, as is: the full-state tube of the `rpi-tube-mpc` follower
-/// (SPEC §13). The LQR weights give K = [k_s, k_v] unless `gain` overrides it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RpiTubeSettings {
-    /// Weight on the spacing error, 1/m².
-    pub q_spacing: f64,
-    /// Weight on the speed error, s²/m².
-    pub q_speed: f64,
-    /// Weight on the ancillary input, s⁴/m².
-    pub r_input: f64,
-    /// Explicit K = [k_s (1/s²), k_v (1/s)] instead of the LQR gain.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub gain: Option<[f64; 2]>,
-    /// The tube's ε per axis as a fraction of the partial sum's extent.
-    pub epsilon_fraction: f64,
-    /// Most terms s of the partial sum F_s (Z then has at most 2(s + 2) vertices, each a
-    /// constraint pair of every program).
-    pub max_terms: usize,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
-pub enum DisturbanceKind {
-    None,
-    /// w i.i.d. uniform in [−ρη, ρη], held over δ.
-    Uniform,
-    /// The actual μ' wanders in [factor·μ0, μ0] (an Ornstein–Uhlenbeck process with this
-    /// correlation time) and w arises through saturation (15)–(17).
-    Adhesion {
-        correlation_s: f64,
-    },
-    /// w per train and step from a CSV file (`step, train, w_mps2`).
-    Replay {
-        file: PathBuf,
-    },
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct DisturbanceSettings {
-    pub kind: DisturbanceKind,
-    /// Actual-to-design bound ratio ρ.
-    pub rho: f64,
-    pub disturb_leader: bool,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FaultSettings {
-    /// Steps at which every follower's solver fails.
-    pub solver_failure_steps: Vec<u64>,
-    /// Probability that any one solve fails.
-    pub solver_failure_rate: f64,
-    /// Probability that a trajectory message is lost.
-    pub message_loss_rate: f64,
-    /// Every message arrives this many steps late.
-    pub message_delay_steps: u64,
-    /// Communication blackouts: (start, duration) in s.
-    pub blackouts_s: Vec<(f64, f64)>,
-    /// Time without a fresh message after which a follower falls back to safe-distance mode, s.
-    pub safe_mode_after_s: f64,
-    /// A sudden drop of the actual adhesion: (start s, duration s, μ'/μ0).
-    pub adhesion_drop: Option<(f64, f64, f64)>,
-}
-
-/// `[plant]` in the file, as is.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PlantSettings {
-    /// RK4 sub-step of the rigid plant, s.
-    pub substep_s: f64,
-    /// `rigid` (one mass per train, eq. 4) or `multi_mass` (SPEC §14).
-    pub model: PlantModel,
-    /// Wagons lumped into one mass of the multi-mass plant (the locomotive is always its own).
-    pub vehicles_per_mass: usize,
-    /// Implicit sub-step of the multi-mass plant, s.
-    pub multi_mass_substep_s: f64,
-    /// Free slack of a coupler pair, m.
-    pub coupler_slack_m: f64,
-    /// Draft-gear preload, kN.
-    pub draft_gear_preload_kn: f64,
-    /// Loading stiffness of a coupling (two gears in series), MN/m.
-    pub draft_gear_stiffness_mn_per_m: f64,
-    /// Travel of a coupling (two gears) before it locks solid, m.
-    pub draft_gear_stroke_m: f64,
-    /// Unloading curve as a share of the loading curve (1 − absorptivity).
-    pub draft_gear_unloading_ratio: f64,
-    /// Stiffness of the locked stage, MN/m.
-    pub locked_stiffness_mn_per_m: f64,
-    /// Viscous damping of an engaged coupling, kN·s/m.
-    pub draft_gear_damping_kn_s_per_m: f64,
-    /// Deflection rate over which the force passes from unloading to loading, m/s.
-    pub draft_gear_transition_speed_mps: f64,
-    /// Coupler force beyond which a step is counted (`coupler_over_limit_steps`), kN.
-    pub coupler_force_limit_kn: f64,
-}
-
-/// `plant.model`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PlantModel {
-    /// One rigid mass per train, as the paper.
-    #[default]
-    Rigid,
-    /// A lumped mass per vehicle (or group) with draft-gear couplings.
-    MultiMass,
-}
-
-impl PlantSettings {
-    /// The coupling characteristic in SI.
-    pub fn draft_gear(&self) -> crate::plant::multi_mass::DraftGear {
-        crate::plant::multi_mass::DraftGear {
-            slack_m: self.coupler_slack_m,
-            preload_n: self.draft_gear_preload_kn * 1e3,
-            stiffness_n_per_m: self.draft_gear_stiffness_mn_per_m * 1e6,
-            stroke_m: self.draft_gear_stroke_m,
-            unloading_ratio: self.draft_gear_unloading_ratio,
-            locked_stiffness_n_per_m: self.locked_stiffness_mn_per_m * 1e6,
-            damping_n_s_per_m: self.draft_gear_damping_kn_s_per_m * 1e3,
-            transition_speed_mps: self.draft_gear_transition_speed_mps,
-        }
-    }
-}
-
-/// `[metrics]` in the file, as is.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct MetricsSettings {
-    /// Statistics use t ≥ this (the initial transient is excluded), s.
-    pub steady_state_start_s: f64,
-}
-
-impl Default for FaultSettings {
-    /// No faults: the `[faults]` defaults.
-    fn default() -> Self {
-        (&FaultsConfig::default()).into()
-    }
-}
-
 impl Scenario {
     /// Checks a configuration and builds its scenario on a track given in memory; `source`
-    /// names the scenario in messages and anchors relative file names (`replay_file`).
+    /// names the scenario in messages and anchors relative file names (a replay file's).
     pub fn new(
         config: ScenarioConfig,
         track: TrackProfile,
@@ -401,7 +122,7 @@ impl Scenario {
 
     /// The file form of this scenario (its values as they are now, in file units).
     pub fn to_config(&self) -> ScenarioConfig {
-        back::file_form(self)
+        assemble::file_form(self)
     }
 
     /// The scenario as TOML text; read back (same path) it gives an equal scenario.
