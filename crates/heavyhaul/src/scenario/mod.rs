@@ -1,4 +1,4 @@
-//! The scenario: every parameter of the paper's Table 2 and SPEC's defaults.
+//! The scenario: every parameter of the paper's Table 2 and the defaults of docs/method.md.
 //!
 //! Two forms. [`ScenarioConfig`] (module [`config`]) is the TOML file as data: one struct per
 //! section, units in the keys, defaults beside the fields. [`Scenario`] is what the rest of the

@@ -1,4 +1,4 @@
-//! `[air_brake]`: the wagons' pneumatic brake (SPEC §12). The file gives pressures in kPa,
+//! `[air_brake]`: the wagons' pneumatic brake (docs/method.md §12). The file gives pressures in kPa,
 //! forces in kN and the shoes' speed in km/h; [`AirBrakeSettings`] holds Pa, N and m/s.
 
 use crate::brake::{AirBrakeSettings, EarlyApplication, ShoeFriction};
@@ -7,7 +7,7 @@ use crate::scenario::spelling::{keep, kmh, kpa};
 use crate::units::{kmh_to_mps, kn_to_n, kpa_to_pa, n_to_kn};
 use serde::{Deserialize, Serialize};
 
-/// `[air_brake]`: the wagons' pneumatic brake (SPEC §12), defaults for a loaded 100 t C80
+/// `[air_brake]`: the wagons' pneumatic brake (docs/method.md §12), defaults for a loaded 100 t C80
 /// wagon on a 600 kPa brake pipe; every value's source is in `data/README.md` ("Air brake").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

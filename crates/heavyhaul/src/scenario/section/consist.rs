@@ -1,4 +1,4 @@
-//! `[consist]`: a locomotive and identical wagons (SPEC §3.1). The file gives masses in t; the
+//! `[consist]`: a locomotive and identical wagons (docs/method.md §3.1). The file gives masses in t; the
 //! SI form is a [`Consist`], each vehicle in kg.
 
 use crate::scenario::checker::{Checker, Sec};
@@ -7,7 +7,7 @@ use crate::train::{Consist, Vehicle};
 use crate::units::tonnes_to_kg;
 use serde::{Deserialize, Serialize};
 
-/// `[consist]`: a locomotive and identical wagons (SPEC §3.1).
+/// `[consist]`: a locomotive and identical wagons (docs/method.md §3.1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ConsistConfig {

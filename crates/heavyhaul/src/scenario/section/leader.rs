@@ -1,12 +1,12 @@
-//! `[leader]`: the leader's speed loop (SPEC §5), its braking curves and gap planning
-//! (SPEC §12). The file gives speeds in km/h, [`LeaderSettings`] in m/s.
+//! `[leader]`: the leader's speed loop (docs/method.md §5), its braking curves and gap planning
+//! (docs/method.md §12). The file gives speeds in km/h, [`LeaderSettings`] in m/s.
 
 use crate::scenario::checker::{Checker, Sec};
 use crate::scenario::spelling::kmh;
 use crate::units::kmh_to_mps;
 use serde::{Deserialize, Serialize};
 
-/// `[leader]`: the leader's speed loop (SPEC §5).
+/// `[leader]`: the leader's speed loop (docs/method.md §5).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LeaderConfig {
@@ -17,7 +17,7 @@ pub struct LeaderConfig {
     pub string_feasibility: bool,
     /// Authority left to the followers beyond the tube margin.
     pub follower_reserve_mps2: f64,
-    /// Plan the speed along the line with braking curves (SPEC §12) instead of looking at the
+    /// Plan the speed along the line with braking curves (docs/method.md §12) instead of looking at the
     /// limit over the next kilometre only.
     pub look_ahead: bool,
     /// Share of the weakest train's electric brake (at the worst-case adhesion) the braking
@@ -27,7 +27,7 @@ pub struct LeaderConfig {
     pub air_brake_share: f64,
     /// The curves start this long before they are needed: the brakes' build-up, s.
     pub reaction_time_s: f64,
-    /// Open the gaps before stretches where the formation cannot be held (SPEC §12).
+    /// Open the gaps before stretches where the formation cannot be held (docs/method.md §12).
     pub gap_planning: bool,
     /// The planned gaps stay this far above the safety spacing in the nominal rollout.
     pub gap_margin_m: f64,
@@ -61,17 +61,17 @@ pub struct LeaderSettings {
     pub speed_gain_per_s: f64,
     /// The leader's desired speed stays this far below the line limit, m/s.
     pub speed_limit_margin_mps: f64,
-    /// Limit the leader's acceleration to what every train can follow (SPEC §5).
+    /// Limit the leader's acceleration to what every train can follow (docs/method.md §5).
     pub string_feasibility: bool,
     /// Input authority kept free for the followers' own corrections when the leader limits its
     /// acceleration (on top of the tube margin), m/s².
     pub follower_reserve_mps2: f64,
-    /// Look-ahead braking curves (SPEC §12), and what they count on.
+    /// Look-ahead braking curves (docs/method.md §12), and what they count on.
     pub look_ahead: bool,
     pub electric_brake_share: f64,
     pub air_brake_share: f64,
     pub reaction_time_s: f64,
-    /// Gap planning (SPEC §12) and what it aims for.
+    /// Gap planning (docs/method.md §12) and what it aims for.
     pub gap_planning: bool,
     pub gap_margin_m: f64,
     pub gap_opening_accel_mps2: f64,

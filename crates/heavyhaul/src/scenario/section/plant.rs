@@ -1,4 +1,4 @@
-//! `[plant]`: the simulated trains, rigid or multi-mass with draft-gear couplings (SPEC §14).
+//! `[plant]`: the simulated trains, rigid or multi-mass with draft-gear couplings (docs/method.md §14).
 //! One struct for both forms; [`PlantSettings::draft_gear`] gives the coupling in SI.
 
 use crate::plant::multi_mass::DraftGear;
@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 pub struct PlantSettings {
     /// RK4 sub-step of the rigid plant, s.
     pub substep_s: f64,
-    /// `rigid` (one mass per train, eq. 4) or `multi_mass` (SPEC §14).
+    /// `rigid` (one mass per train, eq. 4) or `multi_mass` (docs/method.md §14).
     pub model: PlantModel,
     /// Wagons lumped into one mass of the multi-mass plant (the locomotive is always its own).
     pub vehicles_per_mass: usize,

@@ -5,7 +5,7 @@ use crate::scenario::checker::{Checker, Sec};
 use crate::train::Davis;
 use serde::{Deserialize, Serialize};
 
-/// `[resistance]`: Davis coefficients in N/kN of train weight, v in m/s (SPEC §3.2).
+/// `[resistance]`: Davis coefficients in N/kN of train weight, v in m/s (docs/method.md §3.2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ResistanceConfig {

@@ -1,11 +1,11 @@
-//! `[rpi_tube]`: the full-state tube of the `rpi-tube-mpc` follower (SPEC §13): its weights,
+//! `[rpi_tube]`: the full-state tube of the `rpi-tube-mpc` follower (docs/method.md §13): its weights,
 //! optional gain and ε-approximation. One struct for both forms.
 
 use crate::scenario::checker::{Checker, Sec};
 use serde::{Deserialize, Serialize};
 
 /// `[rpi_tube]` in the file, as is: the full-state tube of the `rpi-tube-mpc` follower
-/// (SPEC §13). The LQR weights give K = [k_s, k_v] unless `gain` overrides it.
+/// (docs/method.md §13). The LQR weights give K = [k_s, k_v] unless `gain` overrides it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RpiTubeSettings {
