@@ -70,6 +70,7 @@ impl ScenarioConfig {
             control: ControlConfig::every_key(),
             disturbance: DisturbanceConfig::every_key(),
             faults: FaultsConfig::every_key(),
+            rpi_tube: RpiTubeSettings::every_key(),
             ..ScenarioConfig::default()
         };
         toml::Table::try_from(&c).expect("the default configuration serializes")

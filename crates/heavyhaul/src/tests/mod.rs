@@ -2,4 +2,5 @@
 //! platoon states). They live inside the crate because those pieces are not public API.
 
 mod initial_spacing;
+mod rpi_gain_key;
 mod socp;

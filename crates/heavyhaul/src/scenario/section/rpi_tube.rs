@@ -41,6 +41,16 @@ impl Default for RpiTubeSettings {
     }
 }
 
+impl RpiTubeSettings {
+    /// The defaults with every optional key given: the schema's `[rpi_tube]`.
+    pub(in crate::scenario) fn every_key() -> Self {
+        RpiTubeSettings {
+            gain: Some([0.0, 0.0]),
+            ..RpiTubeSettings::default()
+        }
+    }
+}
+
 pub(in crate::scenario) fn check<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut RpiTubeSettings) {
     let d = RpiTubeSettings::default();
     let (x, dx) = (&mut s.q_spacing, d.q_spacing);
