@@ -37,25 +37,39 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ScenarioConfig {
+    /// `[scenario]`: name, track file, seed, duration, rail condition.
     pub scenario: ScenarioSection,
+    /// `[consist]`: the locomotive and its wagons (docs/method.md §3.1).
     pub consist: ConsistConfig,
+    /// `[resistance]`: the Davis running resistance (docs/method.md §3.2).
     pub resistance: ResistanceConfig,
+    /// `[traction]`: the locomotive's traction characteristic (docs/method.md §4.1).
     pub traction: TractionConfig,
+    /// `[braking]`: the locomotive's electric-braking characteristic (docs/method.md §4.1).
     pub braking: BrakingConfig,
     /// Optional in files: absent, the trains have no air brake.
     pub air_brake: AirBrakeConfig,
+    /// `[adhesion]`, its curves and zones (docs/method.md §4.2).
     pub adhesion: AdhesionConfig,
     /// Which design the followers use: one fixed, or switched from their adhesion estimates.
     pub adaptation: AdaptationConfig,
+    /// `[platoon]`: the formation and its initial state (docs/method.md §5).
     pub platoon: PlatoonConfig,
+    /// `[leader]`: the leader's speed loop, look-ahead and gap planning (docs/method.md §5, §12).
     pub leader: LeaderConfig,
+    /// `[control]`: the followers' predictive controllers (docs/method.md §7.1).
     pub control: ControlConfig,
+    /// `[pid]`: the PID follower's gains (docs/method.md §7.3).
     pub pid: PidGains,
     /// Optional: the `rpi-tube-mpc` follower's tube (defaults of [`RpiTubeSettings`]).
     pub rpi_tube: RpiTubeSettings,
+    /// `[disturbance]`: what disturbs the trains and how hard (docs/method.md §8).
     pub disturbance: DisturbanceConfig,
+    /// `[faults]`: injected failures (none by default).
     pub faults: FaultsConfig,
+    /// `[plant]`: the simulated trains, rigid or multi-mass (docs/method.md §14).
     pub plant: PlantSettings,
+    /// `[metrics]`: the statistics window (docs/method.md §9).
     pub metrics: MetricsSettings,
 }
 
@@ -86,21 +100,25 @@ impl ScenarioConfig {
         self
     }
 
+    /// The scenario's name (`scenario.name`).
     pub fn with_name(mut self, name: impl Into<String>) -> Self {
         self.scenario.name = name.into();
         self
     }
 
+    /// The seed of a run's random streams (`scenario.seed`).
     pub fn with_seed(mut self, seed: u64) -> Self {
         self.scenario.seed = seed;
         self
     }
 
+    /// The length of a run, s (`scenario.duration_s`).
     pub fn with_duration_s(mut self, duration_s: f64) -> Self {
         self.scenario.duration_s = duration_s;
         self
     }
 
+    /// The rail condition a run uses when none is given (`scenario.condition`).
     pub fn with_condition(mut self, condition: RailCondition) -> Self {
         self.scenario.condition = condition;
         self
@@ -112,6 +130,7 @@ impl ScenarioConfig {
         self
     }
 
+    /// The followers' solver backend (`control.solver`).
     pub fn with_solver(mut self, solver: Backend) -> Self {
         self.control.solver = solver;
         self

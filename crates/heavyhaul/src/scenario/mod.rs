@@ -65,31 +65,51 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(into = "ScenarioConfig", try_from = "ScenarioConfig")]
 pub struct Scenario {
+    /// `scenario.name`: shown in the report.
     pub name: String,
+    /// `scenario.description`: free text, kept and written back; the model does not read it.
     pub description: String,
     /// The scenario file it came from.
     pub source: PathBuf,
     /// The track file, resolved relative to the scenario file.
     pub track_file: PathBuf,
+    /// The track: gradients, curves and speed limits along the line (docs/method.md §3.4).
     pub track: TrackProfile,
+    /// Seed of every random stream of a run (disturbances, message loss, solver failures,
+    /// air-brake spread); `--seed` overrides it.
     pub seed: u64,
+    /// Length of a run, s: [`Scenario::steps`] control steps.
     pub duration_s: f64,
     /// The rail condition used when none is given on the command line.
     pub condition: RailCondition,
+    /// Each train of the platoon: the `[consist]` vehicles and the `[resistance]` Davis law.
     pub train: Train,
+    /// The locomotive's traction and electric-braking characteristics (`[traction]`,
+    /// `[braking]`) and its adhesive mass M_μ (`consist.adhesive_mass_t`), SI.
     pub locomotive: Locomotive,
     /// The wagons' pneumatic brake (disabled unless the file enables it).
     pub air_brake: AirBrakeSettings,
+    /// `[adhesion]`: the curves, the actual adhesion's range, η's speed range, the zones.
     pub adhesion: AdhesionSettings,
+    /// `[adaptation]`: fixed or adaptive design, and the adhesion estimator's constants.
     pub adaptation: AdaptationSettings,
+    /// `[platoon]`: the formation and its initial state, the derived values filled in.
     pub platoon: PlatoonSettings,
+    /// `[leader]`: the leader's speed loop, look-ahead and gap planning, m/s.
     pub leader: LeaderSettings,
+    /// `[control]`: the followers' predictive controllers, the horizon in steps.
     pub control: ControlSettings,
+    /// `[pid]`: the PID follower's gains.
     pub pid: PidGains,
+    /// `[rpi_tube]`: the full-state tube of the `rpi-tube-mpc` follower.
     pub rpi_tube: RpiTubeSettings,
+    /// `[disturbance]`: the disturbance model, ρ, and whether the leader is disturbed.
     pub disturbance: DisturbanceSettings,
+    /// `[faults]`: injected failures (none by default).
     pub faults: FaultSettings,
+    /// `[plant]`: the simulated trains, rigid or multi-mass.
     pub plant: PlantSettings,
+    /// `[metrics]`: the statistics window.
     pub metrics: MetricsSettings,
     /// The configuration it was built from: how to spell its values when written back.
     config: Spelling,

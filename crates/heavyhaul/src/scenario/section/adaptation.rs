@@ -25,21 +25,27 @@ impl Choice for DesignMode {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AdaptationConfig {
+    /// One design for the run, or one switched per follower from its estimate (default
+    /// `fixed`, as the paper).
     pub design: DesignMode,
     /// Fixed only: the condition whose design every follower uses (absent: the run's).
     pub design_condition: Option<RailCondition>,
     /// Adaptive only: followers use the estimates the trains ahead broadcast for the stretch
-    /// they are about to enter.
+    /// they are about to enter (default true).
     pub preview: bool,
-    /// How far ahead of its locomotive a follower takes the reports into account, m.
+    /// How far ahead of its locomotive a follower takes the reports into account, m (default
+    /// 1500).
     pub preview_distance_m: f64,
-    /// Relative error of the applied-force reading that gives μ at a wheel slip.
+    /// Relative error ε of the applied-force reading that gives μ at a wheel slip (default
+    /// 0.02); the estimate's stated uncertainty is ε/(1 − ε)·μ̂.
     pub force_error_fraction: f64,
-    /// Acceleration residual below which the model is not contradicted, m/s².
+    /// Acceleration residual below which the model is not contradicted, m/s² (default 0.01;
+    /// the additive disturbance's bound is added to it).
     pub accel_tolerance_mps2: f64,
-    /// Hysteresis: time without evidence of less adhesion before the estimate may rise, s.
+    /// Hysteresis: time without evidence of less adhesion before the estimate may rise, s
+    /// (default 30).
     pub rise_hold_s: f64,
-    /// How fast the estimate rises after the hold, μ per s.
+    /// How fast the estimate rises after the hold, μ per s (default 0.002).
     pub rise_rate_per_s: f64,
 }
 
@@ -71,13 +77,21 @@ impl AdaptationConfig {
 /// `[adaptation]` in SI (the file's units are SI already).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AdaptationSettings {
+    /// Fixed design, or switched per follower from its adhesion estimate.
     pub design: DesignMode,
+    /// Fixed only: the condition of the one design (`None`: the run's condition).
     pub design_condition: Option<RailCondition>,
+    /// Adaptive only: followers also take the poorest estimate reported ahead of them.
     pub preview: bool,
+    /// How far ahead of its locomotive a follower reads those reports, m.
     pub preview_distance_m: f64,
+    /// Relative error ε of the applied-force reading (dimensionless).
     pub force_error_fraction: f64,
+    /// Acceleration residual the model's own error can explain, m/s².
     pub accel_tolerance_mps2: f64,
+    /// Time without evidence of less adhesion before the estimate may rise, s.
     pub rise_hold_s: f64,
+    /// Rate at which the estimate rises after the hold, μ per s.
     pub rise_rate_per_s: f64,
 }
 

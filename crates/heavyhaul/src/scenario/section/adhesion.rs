@@ -28,14 +28,23 @@ impl Choice for EtaRange {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AdhesionConfig {
-    /// μ' ∈ [factor·μ0, μ0].
+    /// μ' ∈ [factor·μ0, μ0] (default 0.8, eq. 13): the range η bounds (18), the worst case the
+    /// look-ahead's braking curves count on, and how deep the `adhesion` disturbance wanders at
+    /// ρ = 1.
     pub actual_min_factor: f64,
+    /// Speeds η is maximised over (default `full`: [0, the track's highest limit], the paper's
+    /// η; `band`: `operating_band_kmh` only, a far smaller η).
     pub eta_speed_range: EtaRange,
+    /// The operating band [low, high], km/h, low < high (default [60, 80]); read only with
+    /// `eta_speed_range = "band"`.
     pub operating_band_kmh: [f64; 2],
+    /// `[adhesion.dry]`: the dry curve (11) (default Table 3: a, b, c, d = 0.5, 3, 0.5, 0.5).
     #[serde(deserialize_with = "dry_curve")]
     pub dry: AdhesionCurve,
+    /// `[adhesion.wet]`: the wet curve (default Table 3: 2, 5, 0.5, 0.5).
     #[serde(deserialize_with = "wet_curve")]
     pub wet: AdhesionCurve,
+    /// `[adhesion.snow]`: the rain/snow curve (default Table 3: 1, 3, 0.25, 0.25).
     #[serde(deserialize_with = "snow_curve")]
     pub snow: AdhesionCurve,
     /// `[[adhesion.zones]]`: stretches where the rail differs from the run's condition.
@@ -62,6 +71,7 @@ impl AdhesionConfig {
         [self.dry, self.wet, self.snow]
     }
 
+    /// The curve of condition `c`, to change.
     pub fn curve_mut(&mut self, c: RailCondition) -> &mut AdhesionCurve {
         match c {
             RailCondition::Dry => &mut self.dry,
@@ -105,6 +115,8 @@ fn snow_curve<'de, D: Deserializer<'de>>(d: D) -> Result<AdhesionCurve, D::Error
     curve_over(d, RailCondition::Snow)
 }
 
+/// `[adhesion]` in SI: the curves, the actual adhesion's range, the speeds η is maximised over
+/// (the full range up to the track's highest speed limit) and the zones.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AdhesionSettings {
     /// Curves per condition, indexed like [`RailCondition::ALL`].
@@ -118,6 +130,7 @@ pub struct AdhesionSettings {
 }
 
 impl AdhesionSettings {
+    /// The adhesion curve (11) of condition `c`.
     pub fn curve(&self, c: RailCondition) -> AdhesionCurve {
         self.curves[c as usize]
     }

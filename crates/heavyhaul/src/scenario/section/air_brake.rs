@@ -12,25 +12,48 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AirBrakeConfig {
+    /// Whether the wagons have the air brake (default false: electric braking only, as in the
+    /// paper; the other keys are then checked but not used).
     pub enabled: bool,
+    /// Speed c_prop at which a brake-pipe change travels along the train, m/s (default 250):
+    /// a wagon acts (length of the vehicles ahead of it)/c_prop after the command.
     pub propagation_speed_mps: f64,
+    /// Charged brake-pipe pressure, kPa (default 600): the full-service reduction must stay
+    /// below it, and the full-service cylinder pressure may not exceed it.
     pub brake_pipe_pressure_kpa: f64,
+    /// Minimum reduction r_min, kPa (default 50): the lightest application; a command is 0 or
+    /// a reduction in [r_min, r_full].
     pub min_reduction_kpa: f64,
+    /// Full-service reduction r_full, kPa (default 170): the deepest application, the one
+    /// `shoe_force_full_service_kn` refers to.
     pub full_service_reduction_kpa: f64,
-    /// Cylinder pressure per unit of brake-pipe reduction.
+    /// Cylinder pressure per unit of brake-pipe reduction, kPa per kPa (default 2.5): the
+    /// cylinder aims at this times the reduction. The force does not depend on it (it is
+    /// `shoe_force_full_service_kn`·r/r_full), but its full-service cylinder pressure must not
+    /// exceed the brake-pipe pressure.
     pub cylinder_kpa_per_reduction_kpa: f64,
+    /// First-order time constant of a rising cylinder pressure, s (default 6).
     pub application_time_constant_s: f64,
+    /// First-order time constant of a falling cylinder pressure (release), s (default 15).
     pub release_time_constant_s: f64,
-    /// After a release, time before an application reaches full effect.
+    /// After a release, time before an application reaches full effect, s (default 60): the
+    /// auxiliary reservoirs' recharge, one clock for the train started by the release command.
     pub recharge_time_s: f64,
-    /// An application before the recharge time: refused, or reduced to the recharged share.
+    /// An application before the recharge time: refused, or reduced to the recharged share
+    /// (default `reduce`: the cylinder pressure scaled by the elapsed part of `recharge_time_s`).
     pub early_application: EarlyApplication,
-    /// Converted shoe force of one wagon at full-service cylinder pressure.
+    /// Converted shoe force of one wagon at full-service cylinder pressure, kN (default 160);
+    /// proportional to the cylinder pressure below it.
     pub shoe_force_full_service_kn: f64,
-    /// φ(V) = coefficient·(V + speed)/(2V + speed), V in km/h (composite shoe).
+    /// φ0 of the composite shoe's friction φ(V) = φ0·(V + V0)/(2V + V0), V in km/h (default
+    /// 0.322): a wagon's retarding force is its shoe force times φ.
     pub shoe_friction_coefficient: f64,
+    /// V0 of φ(V) above, km/h (default 150).
     pub shoe_friction_speed_kmh: f64,
-    /// Bound on a train's brake efficiency, ±fraction, for the controllers' design.
+    /// Bound on a train's brake efficiency, ±fraction, for the controllers' design (default
+    /// 0.02): each train's efficiency is drawn uniformly in 1 ± it from the seed; the design
+    /// adds it times the deepest planned application's deceleration to η, and the safety
+    /// spacing counts on the low end.
     pub pressure_spread_fraction: f64,
 }
 

@@ -10,8 +10,12 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TractionConfig {
+    /// Table speeds, km/h, non-negative and strictly increasing (default [0, 51.5]); the force
+    /// is linear between them and held beyond the ends.
     pub speed_kmh: Vec<f64>,
+    /// Table forces F_t,char, kN, one per speed, non-negative (default [627.8, 447]).
     pub force_kn: Vec<f64>,
+    /// Constant-power cap, kW (default 6400; 0: no cap): the force is min(table, P/v).
     pub power_kw: f64,
 }
 
@@ -30,8 +34,13 @@ impl Default for TractionConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BrakingConfig {
+    /// Table speeds, km/h, non-negative and strictly increasing (default [0, 10]); the force
+    /// is linear between them and held beyond the ends.
     pub speed_kmh: Vec<f64>,
+    /// Table forces F_b,char, kN, one per speed, as magnitudes (default [0, 400]: faded to zero
+    /// below 10 km/h).
     pub force_kn: Vec<f64>,
+    /// Constant-power cap, kW (default 5570; 0: no cap): the force is min(table, P/v).
     pub power_kw: f64,
 }
 
@@ -47,12 +56,14 @@ impl Default for BrakingConfig {
 }
 
 impl TractionConfig {
+    /// The traction characteristic in SI (m/s, N, W).
     pub fn characteristic(&self) -> Characteristic {
         characteristic_of(&self.speed_kmh, &self.force_kn, self.power_kw)
     }
 }
 
 impl BrakingConfig {
+    /// The electric-braking characteristic in SI (m/s, N, W).
     pub fn characteristic(&self) -> Characteristic {
         characteristic_of(&self.speed_kmh, &self.force_kn, self.power_kw)
     }

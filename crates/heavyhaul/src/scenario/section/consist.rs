@@ -11,13 +11,21 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ConsistConfig {
+    /// Locomotive mass, t (default 184, the SS4B): part of the train mass M.
     pub locomotive_mass_t: f64,
+    /// Locomotive length, m (default 32.8): part of the train length; the wagons' positions
+    /// behind the head (per-vehicle gradient force, eq. 3; air-brake delays) start after it.
     pub locomotive_length_m: f64,
-    /// M_μ; `None`: the locomotive's whole mass.
+    /// Adhesive mass M_μ, t, at most the locomotive's (absent: the locomotive's whole mass):
+    /// the rail carries at most μ·M_μ·g (eq. 12).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub adhesive_mass_t: Option<f64>,
+    /// Number of wagons behind the locomotive, 0 to 500 (default 54); each has an air brake
+    /// when `[air_brake]` is enabled.
     pub wagon_count: usize,
+    /// Mass of each wagon, t (default 100, a loaded C80): M = locomotive + count·wagon.
     pub wagon_mass_t: f64,
+    /// Length of each wagon, m (default 12.1): with the defaults the train is 686.2 m long.
     pub wagon_length_m: f64,
 }
 
@@ -42,6 +50,7 @@ impl ConsistConfig {
         self.adhesive_mass_t.unwrap_or(self.locomotive_mass_t)
     }
 
+    /// The consist in SI: the locomotive, then `wagon_count` identical wagons (kg, m), and M_μ.
     pub fn consist(&self) -> Consist {
         Consist::uniform(
             self.locomotive_mass_t,

@@ -7,6 +7,8 @@ use crate::solver::Backend;
 use crate::units::kmh_to_mps;
 use serde::{Deserialize, Serialize};
 
+/// `control.terminal_weight`: where the terminal weight P of the cost (38) comes from
+/// (docs/method.md §7.1, Theorem 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TerminalWeight {
@@ -16,6 +18,8 @@ pub enum TerminalWeight {
     Paper,
 }
 
+/// `control.discretisation`: how the prediction model (5)–(10) is discretised over δ
+/// (docs/method.md §3.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Discretisation {
@@ -39,27 +43,46 @@ impl Choice for Backend {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ControlConfig {
-    /// δ.
+    /// Control period δ, s (default 0.5): inputs are held over it; a run has duration_s/δ steps.
     pub sampling_time_s: f64,
-    /// T_p; n_p = T_p/δ rounded.
+    /// Prediction horizon T_p, s (default 20): n_p = T_p/δ rounded (40 by default), 1 to 400
+    /// steps. The spacing tube (32) holds over n_p steps.
     pub horizon_s: f64,
-    /// Diagonal of Q.
+    /// Diagonal of the state weight Q of the cost (38) (default [0.5, 0.5]); `q` and `p` may
+    /// not both be zero. With `terminal_weight = "riccati"` it also sets P.
     pub q: [f64; 2],
-    /// Diagonal of F.
+    /// Diagonal of F, the weight on the difference to the predecessor's estimated nominal
+    /// trajectory in (38) (default [0.5, 0.5]).
     pub f: [f64; 2],
-    /// Diagonal of the paper's P (used with `terminal_weight = "paper"`).
+    /// Diagonal of the paper's P (used with `terminal_weight = "paper"`; default [4, 4], which
+    /// with `discretisation = "euler"` leaves A + B·K_f not Schur-stable, docs/method.md §7.1).
     pub p: [f64; 2],
+    /// Input weight R of the cost (38) (default 50), on the deviation from the holding input
+    /// d_{i,2}/δ; it also enters K_f and the Riccati P.
     pub r: f64,
+    /// Where the terminal weight P comes from (default `riccati`: the discrete algebraic
+    /// Riccati equation of Q and R; `paper`: diag(`p`)).
     pub terminal_weight: TerminalWeight,
-    /// K_tube, 1/s.
+    /// Tube-MPC's ancillary gain k_tube on the speed error, K_tube = [0, k_tube], 1/s (default
+    /// 1): u = ū + K_tube·x̃ (31). A gain that breaks Theorem 1 is refused.
     pub k_tube: f64,
+    /// Global input bound, m/s² (default 0.1, Table 2): |u| ≤ it, intersected with the
+    /// adhesion and characteristic limits (22).
     pub input_bound_mps2: f64,
+    /// Exact-penalty weight on the slacks of the softened state and terminal constraints
+    /// (default 1e4, docs/method.md §7.1); the input limits stay hard.
     pub slack_weight: f64,
+    /// Solver of the followers' programs (default `fast`; `clarabel` is the reference);
+    /// `--solver` overrides it.
     pub solver: Backend,
+    /// Discretisation of the prediction model (default `zoh`, exact; `euler`: the paper's (9)).
     pub discretisation: Discretisation,
-    /// v_r of the linearisation (eq. 5).
+    /// v_r of the linearisation (eq. 5), km/h (default 68): the resistance slope h is taken
+    /// there (docs/method.md §3.2).
     pub linearisation_speed_kmh: f64,
-    /// Largest change of a follower's commanded input per second, m/s³ (absent: no limit).
+    /// Largest change of a follower's commanded input per second, m/s³ (absent: no limit): the
+    /// command moves at most this·δ from the previous one (not in safe mode); the safety filter
+    /// acts after the clamp.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub input_rate_limit_mps3: Option<f64>,
 }
@@ -95,23 +118,32 @@ impl ControlConfig {
     }
 }
 
+/// `[control]` in SI: the horizon in steps, the linearisation speed in m/s.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ControlSettings {
     /// δ, s.
     pub sampling_time_s: f64,
     /// n_p = T_p/δ.
     pub horizon_steps: usize,
+    /// Diagonal of the state weight Q of (38).
     pub q_diag: [f64; 2],
+    /// Diagonal of F, the weight on the difference to the predecessor's trajectory in (38).
     pub f_diag: [f64; 2],
+    /// Diagonal of the paper's P, used with [`TerminalWeight::Paper`].
     pub p_diag: [f64; 2],
+    /// Input weight R of (38).
     pub r: f64,
+    /// Where the terminal weight P comes from.
     pub terminal_weight: TerminalWeight,
+    /// Ancillary gain k_tube, K_tube = [0, k_tube], 1/s.
     pub k_tube: f64,
     /// Global |u| bound, m/s² (Table 2: 0.1).
     pub input_bound_mps2: f64,
     /// Exact-penalty weight on the soft state and terminal constraints.
     pub slack_weight: f64,
+    /// Solver backend of the followers' programs.
     pub solver: Backend,
+    /// Discretisation of the prediction model.
     pub discretisation: Discretisation,
     /// v_r of the linearisation (eq. 5), m/s.
     pub linearisation_speed_mps: f64,

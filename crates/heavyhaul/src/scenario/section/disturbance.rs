@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DisturbanceModel {
+    /// No disturbance: w = 0, and μ' = μ0 of the rail.
     None,
     /// w i.i.d. uniform in [−ρη, ρη].
     Uniform,
@@ -28,13 +29,18 @@ impl Choice for DisturbanceModel {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DisturbanceConfig {
+    /// The disturbance model (default `uniform`; docs/method.md §8).
     pub kind: DisturbanceModel,
-    /// Actual-to-design bound ratio ρ.
+    /// Actual-to-design bound ratio ρ, in [0, 100] (default 1; 1.5 is the mismatched case):
+    /// `uniform` draws w in [−ρη, ρη], `adhesion` wanders μ'/μ0 down to 1 − ρ·(1 − factor);
+    /// a replay is used as recorded. `--rho` overrides it.
     pub rho: f64,
+    /// Correlation time of the `adhesion` model's wander of μ', s (default 20).
     pub adhesion_correlation_s: f64,
     /// CSV of `step, train, w_mps2`, relative to the scenario file (needed by `kind = "replay"`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub replay_file: Option<String>,
+    /// Whether the leader is disturbed too (default true); false: w = 0 and no wander for it.
     pub disturb_leader: bool,
 }
 
@@ -60,28 +66,35 @@ impl DisturbanceConfig {
     }
 }
 
+/// The disturbance model in SI, with its own parameter.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum DisturbanceKind {
+    /// No disturbance.
     None,
     /// w i.i.d. uniform in [−ρη, ρη], held over δ.
     Uniform,
     /// The actual μ' wanders in [factor·μ0, μ0] (an Ornstein–Uhlenbeck process with this
     /// correlation time) and w arises through saturation (15)–(17).
     Adhesion {
+        /// Correlation time of the wander, s.
         correlation_s: f64,
     },
     /// w per train and step from a CSV file (`step, train, w_mps2`).
     Replay {
+        /// The CSV, resolved against the scenario file.
         file: PathBuf,
     },
 }
 
+/// `[disturbance]` in SI: the model with its parameter, ρ, and whether the leader is disturbed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DisturbanceSettings {
+    /// The disturbance model.
     pub kind: DisturbanceKind,
     /// Actual-to-design bound ratio ρ.
     pub rho: f64,
+    /// Whether the leader (train 1) is disturbed too.
     pub disturb_leader: bool,
 }
 

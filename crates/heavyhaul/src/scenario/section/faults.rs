@@ -8,20 +8,32 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FaultsConfig {
-    /// Steps at which every follower's solver fails.
+    /// Steps at which every follower's solver fails (default none); a failure takes the
+    /// fallbacks of docs/method.md §7.4.
     pub solver_failure_steps: Vec<u64>,
+    /// Probability that any one follower's solve fails (default 0), drawn per follower and step
+    /// from a seeded stream.
     pub solver_failure_rate: f64,
+    /// Probability that a message is lost (default 0): the leader's plan and each follower's
+    /// trajectory to its successor; a receiver keeps the last message it got.
     pub message_loss_rate: f64,
+    /// Extra delay of every message, whole steps (default 0).
     pub message_delay_steps: u64,
-    /// Blackout starts, one duration each.
+    /// Blackout starts, one duration each, s (default none): every message sent in a blackout
+    /// is lost.
     pub blackout_start_s: Vec<f64>,
+    /// Blackout durations, s, one per `blackout_start_s`.
     pub blackout_duration_s: Vec<f64>,
+    /// Message age beyond which a follower drops to safe-distance mode, s (default 5; rounded
+    /// up to whole steps): it then brakes moderately to open its gap.
     pub safe_mode_after_s: f64,
-    /// A sudden drop of the actual adhesion; `None`: no drop.
+    /// A sudden drop of the actual adhesion: its start, s; `None`: no drop.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub adhesion_drop_start_s: Option<f64>,
+    /// Length of the adhesion drop, s (default 10).
     pub adhesion_drop_duration_s: f64,
-    /// μ'/μ0 during the drop.
+    /// μ'/μ0 during the drop (default 0.5): every train's factor is capped at it, whatever
+    /// the disturbance model.
     pub adhesion_drop_factor: f64,
 }
 
@@ -52,6 +64,7 @@ impl FaultsConfig {
     }
 }
 
+/// `[faults]` in SI: the blackouts as (start, duration) pairs, the adhesion drop as one triple.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FaultSettings {
     /// Steps at which every follower's solver fails.

@@ -10,28 +10,39 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LeaderConfig {
+    /// The leader's desired cruise speed, km/h (default 68), capped below the line limit; the
+    /// design checks its tightened input set at this speed.
     pub cruise_speed_kmh: f64,
+    /// Proportional gain of the leader's speed loop, 1/s (default 0.05): it asks for
+    /// gain·(v_ref − v).
     pub speed_gain_per_s: f64,
-    /// The desired speed stays this far below the line limit.
+    /// The desired speed stays this far below the line limit, km/h (default 2).
     pub speed_limit_margin_kmh: f64,
+    /// Cap the leader's acceleration to what every train can follow at its own place within
+    /// its tightened input set (default true; docs/method.md §5).
     pub string_feasibility: bool,
-    /// Authority left to the followers beyond the tube margin.
+    /// Authority left to the followers beyond the tube margin, m/s² (default 0.004): the input
+    /// sets the leader plans in are tightened by the tube margin plus this.
     pub follower_reserve_mps2: f64,
-    /// Plan the speed along the line with braking curves (docs/method.md §12) instead of looking at the
-    /// limit over the next kilometre only.
+    /// Plan the speed along the line with braking curves (docs/method.md §12) instead of
+    /// looking at the limit over the next kilometre only (default false).
     pub look_ahead: bool,
     /// Share of the weakest train's electric brake (at the worst-case adhesion) the braking
-    /// curves count on; the rest is left for control.
+    /// curves count on; the rest is left for control (default 0.5).
     pub electric_brake_share: f64,
-    /// Share of the air brake's full-service force the braking curves count on.
+    /// Share of the air brake's full-service force the braking curves count on (default 0.6;
+    /// nothing without an air brake).
     pub air_brake_share: f64,
-    /// The curves start this long before they are needed: the brakes' build-up, s.
+    /// The curves start this long before they are needed: the brakes' build-up, s (default
+    /// 10). The leader and each train's safety filter read the look-ahead profile v·t_r ahead.
     pub reaction_time_s: f64,
-    /// Open the gaps before stretches where the formation cannot be held (docs/method.md §12).
+    /// Open the gaps before stretches where the formation cannot be held (docs/method.md §12;
+    /// default false).
     pub gap_planning: bool,
-    /// The planned gaps stay this far above the safety spacing in the nominal rollout.
+    /// The planned gaps stay this far above the safety spacing in the nominal rollout, m
+    /// (default 150).
     pub gap_margin_m: f64,
-    /// The largest acceleration an opening or closing asks of a follower.
+    /// The largest acceleration an opening or closing asks of a follower, m/s² (default 0.006).
     pub gap_opening_accel_mps2: f64,
 }
 
@@ -54,8 +65,10 @@ impl Default for LeaderConfig {
     }
 }
 
+/// `[leader]` in SI: speeds in m/s.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LeaderSettings {
+    /// The leader's desired cruise speed, m/s.
     pub cruise_speed_mps: f64,
     /// Proportional gain of the leader's speed loop, 1/s.
     pub speed_gain_per_s: f64,
@@ -68,12 +81,17 @@ pub struct LeaderSettings {
     pub follower_reserve_mps2: f64,
     /// Look-ahead braking curves (docs/method.md §12), and what they count on.
     pub look_ahead: bool,
+    /// Share of the weakest train's electric brake the braking curves count on.
     pub electric_brake_share: f64,
+    /// Share of the air brake's full-service force the braking curves count on.
     pub air_brake_share: f64,
+    /// Reaction time t_r, s: the braking curves are read v·t_r ahead.
     pub reaction_time_s: f64,
     /// Gap planning (docs/method.md §12) and what it aims for.
     pub gap_planning: bool,
+    /// Margin of the planned gaps above the safety spacing in the nominal rollout, m.
     pub gap_margin_m: f64,
+    /// The largest acceleration an opening or closing asks of a follower, m/s².
     pub gap_opening_accel_mps2: f64,
 }
 

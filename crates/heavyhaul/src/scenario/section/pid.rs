@@ -7,8 +7,13 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PidGains {
+    /// Proportional gain on the spacing error Δs_i, 1/s² (default 0.02): u = d_{i,2}/δ +
+    /// kp·Δs_i + ki·∫Δs_i dt + kd·Δv_i, clamped to the input set.
     pub kp: f64,
+    /// Integral gain on ∫Δs_i dt, 1/s³ (default 0.0003); the integral holds while the output
+    /// saturates in the error's direction.
     pub ki: f64,
+    /// Derivative gain on Δv_i, the spacing error's rate, 1/s (default 0.35).
     pub kd: f64,
 }
 

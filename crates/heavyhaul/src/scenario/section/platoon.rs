@@ -10,23 +10,26 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlatoonConfig {
-    /// N, leader included.
+    /// N, leader included, 1 to 1024 (default 4).
     pub trains: usize,
+    /// The leader's speed at t = 0, km/h (default 68); follower i starts at v_1 − Δv_i(0).
     pub initial_speed_kmh: f64,
-    /// Δv_i(0) = v_1 − v_i of every follower.
+    /// Δv_i(0) = v_1 − v_i of every follower, m/s (default −0.5: followers start faster).
     pub initial_speed_error_mps: f64,
-    /// Δs_i(0) of every follower.
+    /// Δs_i(0) of every follower, m (default 5: each starts 5 m behind its place s_1 − d_i).
     pub initial_spacing_error_m: f64,
-    /// S_d.
+    /// Standstill spacing S_d, m (default 800): the desired gap is t_d·v_1 + S_d (eq. 7).
     pub standstill_spacing_m: f64,
-    /// S_m.
+    /// Safety margin S_m, m (default 110): the least gap of the safety spacing (25); at most
+    /// `standstill_spacing_m`.
     pub safety_margin_m: f64,
-    /// t_d.
+    /// Time headway t_d, s (default 1; Table 2 gives none, docs/method.md §5).
     pub time_headway_s: f64,
-    /// S_l of the geometry (eq. 7); `None`: the consist's length.
+    /// S_l of the geometry (eq. 7), m; `None`: the consist's length (686.2 m by default). The
+    /// measured gap always subtracts the consist's length.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub train_length_m: Option<f64>,
-    /// The leader's head at t = 0; `None`: far enough into the track for the whole platoon.
+    /// The leader's head at t = 0, m; `None`: far enough into the track for the whole platoon.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub leader_start_m: Option<f64>,
 }
@@ -58,12 +61,14 @@ impl PlatoonConfig {
     }
 }
 
+/// `[platoon]` in SI, with the train length and the leader's start resolved.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlatoonSettings {
     /// N, leader included.
     pub trains: usize,
+    /// The leader's speed at t = 0, m/s.
     pub initial_speed_mps: f64,
-    /// Δv_i(0) of every follower, m/s (−0.5 in the paper: followers slower).
+    /// Δv_i(0) of every follower, m/s (−0.5 in the paper: followers faster).
     pub initial_speed_error_mps: f64,
     /// Δs_i(0) of every follower, m.
     pub initial_spacing_error_m: f64,

@@ -9,8 +9,14 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ResistanceConfig {
+    /// Davis c0, N/kN (default 0.9163): the speed-independent part of r(v) (eq. 2); with c2
+    /// it gives the prediction model's constant l = −(c0 − c2·v_r²)·g/1000.
     pub c0_n_per_kn: f64,
+    /// Davis c1, N/kN per m/s (default 0.01721): with c2 it gives the prediction model's slope
+    /// h = −(c1 + 2·c2·v_r)·g/1000 at `control.linearisation_speed_kmh` (docs/method.md §3.2).
     pub c1_n_per_kn_per_mps: f64,
+    /// Davis c2, N/kN per (m/s)² (default 0.001614): the quadratic part, in full in the plant,
+    /// through h and l in the prediction model.
     pub c2_n_per_kn_per_mps2: f64,
 }
 
@@ -26,6 +32,7 @@ impl Default for ResistanceConfig {
 }
 
 impl ResistanceConfig {
+    /// The coefficients as a [`Davis`] resistance law (same units).
     pub fn davis(&self) -> Davis {
         Davis {
             c0: self.c0_n_per_kn,

@@ -12,13 +12,20 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ScenarioSection {
+    /// Name of the scenario (default "unnamed"), shown in the report.
     pub name: String,
+    /// Free text (default empty), kept and written back; the model does not read it.
     pub description: String,
-    /// The track CSV, relative to the scenario file.
+    /// The track CSV, relative to the scenario file (required in a file).
     pub track_file: String,
+    /// Seed of every random stream of a run, a whole number in [0, 2⁶³ − 1] (default 1):
+    /// disturbances, message loss, solver failures, air-brake spread. `--seed` overrides it.
     pub seed: u64,
+    /// Length of a run, s, in [1, 1e6] (required in a file; 1000 in code): duration_s/δ steps
+    /// (`--steps` runs fewer). The leader and its preview must stay on the track for that long.
     pub duration_s: f64,
-    /// The rail condition used when none is given on the command line.
+    /// The rail condition used when none is given on the command line (default `dry`): the
+    /// rail outside any zone, and the fixed design's unless `adaptation.design_condition` is set.
     pub condition: RailCondition,
 }
 

@@ -12,20 +12,31 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ZoneConfig {
+    /// Start of the stretch along the line, m (included; required): a train's rail is the
+    /// zone's while its locomotive (the head) is in [from_m, to_m).
     pub from_m: f64,
+    /// End of the stretch, m (excluded; required), greater than `from_m`.
     pub to_m: f64,
+    /// Start of the time window, s (included; absent: from the run's start).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub from_s: Option<f64>,
+    /// End of the time window, s (excluded; absent: to the run's end), later than `from_s`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub to_s: Option<f64>,
+    /// The zone's rail condition: its curve is `[adhesion.<condition>]`'s (absent: a, b, c
+    /// and d must all be given). Where zones overlap, the one with the lowest μ0 counts.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub condition: Option<RailCondition>,
+    /// Curve parameter a of (11), s/m, replacing the condition's (absent: the condition's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub a: Option<f64>,
+    /// Curve parameter b of (11), s/m, replacing the condition's (absent: the condition's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub b: Option<f64>,
+    /// Curve parameter c of (11), replacing the condition's (absent: the condition's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub c: Option<f64>,
+    /// Curve parameter d of (11), replacing the condition's (absent: the condition's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub d: Option<f64>,
 }
