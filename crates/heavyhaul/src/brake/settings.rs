@@ -48,7 +48,8 @@ pub struct AirBrakeSettings {
     /// Composite-shoe friction φ(v) that turns the shoe normal force into a retarding force.
     pub friction: ShoeFriction,
     /// Documented bound on a train's brake efficiency, ±fraction of the nominal force: the
-    /// controllers add it to their design. The plant keeps every train nominal.
+    /// controllers add it to their design, and each train's plant draws its efficiency uniformly
+    /// in 1 ± this fraction from the run's seed.
     pub pressure_spread_fraction: f64,
 }
 
