@@ -1,0 +1,10 @@
+//! The command's integration tests through the real binary, as one test binary: one module per
+//! command.
+
+mod adhesion_study;
+mod bad_input;
+mod feasibility;
+mod import_track;
+mod overrides;
+mod reproduce;
+mod shards;

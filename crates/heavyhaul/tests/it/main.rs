@@ -1,0 +1,17 @@
+//! The library's integration tests, as one test binary: one module per area. One binary links
+//! the library once (not once per file) and lets the harness spread every test over the cores.
+
+mod adaptive_design;
+mod adhesion_zones;
+mod air_brake;
+mod backends;
+mod closed_loop;
+mod faults;
+mod import_track;
+mod loader_fuzz;
+mod montecarlo;
+mod multi_mass;
+mod real_lines;
+mod rpi_tube;
+mod scenario_config;
+mod stall;
