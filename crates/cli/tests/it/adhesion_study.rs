@@ -3,26 +3,21 @@
 
 use heavyhaul::control::ControllerKind;
 use heavyhaul::experiments::adhesion_study::run_study;
-use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
-}
+use crate::common::{heavyhaul, repo, stderr, tempdir};
 
 #[test]
 fn the_study_writes_the_librarys_rows_a_table_and_a_figure() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let out = dir.path().join("study");
     let scenario = repo("scenarios/changing-adhesion.toml");
-    let o = Command::new(env!("CARGO_BIN_EXE_heavyhaul"))
-        .args(["adhesion-study", scenario.to_str().unwrap(), "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = heavyhaul([
+        "adhesion-study",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
     for f in ["csv", "md", "json", "png", "svg"] {
         assert!(out.join(format!("adhesion_study.{f}")).is_file(), "{f}");
     }

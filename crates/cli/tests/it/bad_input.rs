@@ -1,17 +1,9 @@
 //! Table-driven bad-input tests through the real binary: every case must exit non-zero, name the
 //! offending place (file and key or line) in its message, and never panic.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
-const BIN: &str = env!("CARGO_BIN_EXE_heavyhaul");
-
-fn paper() -> String {
-    std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"),
-    )
-    .unwrap()
-}
+use crate::common::{heavyhaul, paper, paper_text, repo, stderr, tempdir};
 
 /// A scratch folder holding a copy of the default track and a scenario variant.
 struct Case {
@@ -20,11 +12,11 @@ struct Case {
 
 impl Case {
     fn new() -> Self {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = tempdir();
         std::fs::create_dir_all(dir.path().join("data/tracks")).unwrap();
         std::fs::create_dir_all(dir.path().join("scenarios")).unwrap();
         std::fs::copy(
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/tracks/default.csv"),
+            repo("data/tracks/default.csv"),
             dir.path().join("data/tracks/default.csv"),
         )
         .unwrap();
@@ -43,15 +35,14 @@ impl Case {
 }
 
 fn replace(old: &str, new: &str) -> String {
-    let t = paper();
+    let t = paper_text();
     assert!(t.contains(old), "paper.toml lacks {old:?}");
     t.replacen(old, new, 1)
 }
 
 fn run(args: &[&str]) -> (i32, String) {
-    let out = Command::new(BIN).args(args).output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-    (out.status.code().unwrap_or(-1), stderr)
+    let out = heavyhaul(args);
+    (out.status.code().unwrap_or(-1), stderr(&out))
 }
 
 /// (name, scenario text or None for paper.toml, optional track CSV, extra args, what the message must contain)
@@ -86,7 +77,7 @@ fn cases() -> Vec<Spec> {
         ("unknown discretisation", Some(replace("discretisation = \"zoh\"", "discretisation = \"rk4\"")), None, &[], &["control.discretisation", "euler"]),
         ("weights of wrong length", Some(replace("q = [0.5, 0.5]", "q = [0.5]")), None, &[], &["control.q", "exactly 2"]),
         ("weights with text", Some(replace("q = [0.5, 0.5]", "q = [0.5, \"a\"]")), None, &[], &["control.q[1]", "\"a\""]),
-        ("section that is a value", Some(format!("plant = 5\n{}", paper().replace("[plant]\nsubstep_s = 0.1\n", ""))), None, &[], &["plant", "must be a table"]),
+        ("section that is a value", Some(format!("plant = 5\n{}", paper_text().replace("[plant]\nsubstep_s = 0.1\n", ""))), None, &[], &["plant", "must be a table"]),
         ("substep too long", Some(replace("substep_s = 0.1", "substep_s = 0.5")), None, &[], &["plant.substep_s", "[0.0001, 0.1]"]),
         ("track file missing", Some(replace("../data/tracks/default.csv", "../data/tracks/nope.csv")), None, &[], &["scenario.track_file", "nope.csv", "cannot read"]),
         ("track empty", None, Some(""), &[], &["default.csv", "empty"]),
@@ -100,7 +91,7 @@ fn cases() -> Vec<Spec> {
         ("replay without file", Some(replace("kind = \"uniform\"", "kind = \"replay\"")), None, &[], &["disturbance.replay_file", "missing"]),
         ("negative rho", Some(replace("rho = 1.0", "rho = -1.0")), None, &[], &["disturbance.rho", "-1"]),
         ("adhesion factor above one", Some(replace("actual_min_factor = 0.8", "actual_min_factor = 1.5")), None, &[], &["adhesion.actual_min_factor", "1.5"]),
-        ("blackout arrays of different length", Some(format!("{}\n[faults]\nblackout_start_s = [10.0, 20.0]\nblackout_duration_s = [2.0]\n", paper())), None, &[], &["faults.blackout_duration_s", "one entry per"]),
+        ("blackout arrays of different length", Some(format!("{}\n[faults]\nblackout_start_s = [10.0, 20.0]\nblackout_duration_s = [2.0]\n", paper_text())), None, &[], &["faults.blackout_duration_s", "one entry per"]),
         ("safety margin above standstill spacing", Some(replace("safety_margin_m = 110.0", "safety_margin_m = 900.0")), None, &[], &["platoon.safety_margin_m", "900"]),
     ]
 }
@@ -111,7 +102,7 @@ fn every_bad_scenario_is_a_clear_error() {
     assert!(all.len() >= 30, "only {} cases", all.len());
     for (name, text, track, _extra, needles) in all {
         let case = Case::new();
-        let path = case.scenario(&text.unwrap_or_else(paper));
+        let path = case.scenario(&text.unwrap_or_else(paper_text));
         if let Some(csv) = track {
             case.track(csv);
         }
@@ -145,9 +136,9 @@ fn every_bad_scenario_is_a_clear_error() {
 
 #[test]
 fn bad_command_line_values_are_clear_errors() {
-    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
+    let scenario = paper();
     let s = scenario.to_str().unwrap();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let out = dir.path().to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (
@@ -185,16 +176,8 @@ fn bad_command_line_values_are_clear_errors() {
 
 #[test]
 fn the_shipped_scenario_checks_clean() {
-    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
-    let out = Command::new(BIN)
-        .args(["check", scenario.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = heavyhaul(["check", paper().to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains("ok") && text.contains("stability condition (35)"),

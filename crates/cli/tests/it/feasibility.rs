@@ -2,20 +2,9 @@
 //! files, their columns and units, the summary against the CSV, bad input, and a 60 ‰ climb
 //! that `check` warns about without refusing the file.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-const BIN: &str = env!("CARGO_BIN_EXE_heavyhaul");
-
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
-}
-
-fn heavyhaul(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().unwrap()
-}
+use crate::common::{heavyhaul, paper, paper_text, repo, tempdir};
 
 fn text(o: &Output) -> String {
     format!(
@@ -27,7 +16,7 @@ fn text(o: &Output) -> String {
 
 #[test]
 fn the_map_of_harsh_under_snow_is_written_and_consistent() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let out = dir.path().join("map");
     // harsh.toml with the electric brake only: the map then shows what that brake cannot do.
     let text_of_harsh = std::fs::read_to_string(repo("scenarios/harsh.toml")).unwrap();
@@ -38,7 +27,7 @@ fn the_map_of_harsh_under_snow_is_written_and_consistent() {
     assert_ne!(electric_only, text_of_harsh);
     let harsh = dir.path().join("harsh-electric.toml");
     std::fs::write(&harsh, electric_only).unwrap();
-    let o = heavyhaul(&[
+    let o = heavyhaul([
         "feasibility",
         harsh.to_str().unwrap(),
         "--condition",
@@ -120,9 +109,9 @@ fn the_map_of_harsh_under_snow_is_written_and_consistent() {
 
 #[test]
 fn the_default_condition_is_the_scenarios() {
-    let dir = tempfile::tempdir().unwrap();
-    let paper = repo("scenarios/paper.toml");
-    let o = heavyhaul(&[
+    let dir = tempdir();
+    let paper = paper();
+    let o = heavyhaul([
         "feasibility",
         paper.to_str().unwrap(),
         "--step-m",
@@ -140,9 +129,9 @@ fn the_default_condition_is_the_scenarios() {
 
 #[test]
 fn bad_input_is_refused_with_a_clear_message() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let d = dir.path().to_str().unwrap();
-    let paper = repo("scenarios/paper.toml");
+    let paper = paper();
     let p = paper.to_str().unwrap();
     let cases: [(&[&str], &str); 4] = [
         (&["feasibility", "no/such.toml", "--out", d], "no/such.toml"),
@@ -164,7 +153,7 @@ fn bad_input_is_refused_with_a_clear_message() {
 
 #[test]
 fn check_warns_about_a_60_permille_climb_and_stays_ok() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let mut csv = String::from("position_m,gradient_permille\n");
     for (x, g) in [
         (0, 0.0),
@@ -178,15 +167,15 @@ fn check_warns_about_a_60_permille_climb_and_stays_ok() {
     csv.push_str("40000,0\n");
     let track = dir.path().join("steep.csv");
     std::fs::write(&track, csv).unwrap();
-    let paper = std::fs::read_to_string(repo("scenarios/paper.toml")).unwrap();
-    let text_toml = paper.replace(
+    let paper_toml = paper_text();
+    let text_toml = paper_toml.replace(
         "track_file = \"../data/tracks/default.csv\"",
         &format!("track_file = {:?}", track.to_str().unwrap()),
     );
-    assert_ne!(text_toml, paper);
+    assert_ne!(text_toml, paper_toml);
     let scenario = dir.path().join("steep.toml");
     std::fs::write(&scenario, text_toml).unwrap();
-    let o = heavyhaul(&["check", scenario.to_str().unwrap()]);
+    let o = heavyhaul(["check", scenario.to_str().unwrap()]);
     let t = text(&o);
     assert!(o.status.success(), "{t}");
     assert!(t.contains(": ok"), "{t}");
@@ -199,7 +188,7 @@ fn check_warns_about_a_60_permille_climb_and_stays_ok() {
         "{t}"
     );
     // The paper's own line gives no warning on dry rail.
-    let o = heavyhaul(&["check", repo("scenarios/paper.toml").to_str().unwrap()]);
+    let o = heavyhaul(["check", paper().to_str().unwrap()]);
     assert!(
         o.status.success() && !text(&o).contains("warning: dry"),
         "{}",

@@ -1,19 +1,11 @@
 //! `heavyhaul import-track` through the real binary: it writes a track CSV that a scenario's
 //! `track_file` runs on, reports what it did, and refuses bad input with exit code 2.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use crate::common::{fixture, paper_text, tempdir};
 
-const BIN: &str = env!("CARGO_BIN_EXE_heavyhaul");
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../heavyhaul/tests/fixtures/tracks")
-        .join(name)
-}
-
+/// (exit code, stdout, stderr) of `heavyhaul` with `args`.
 fn heavyhaul(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(BIN).args(args).output().unwrap();
+    let out = crate::common::heavyhaul(args);
     let text = |b: &[u8]| String::from_utf8_lossy(b).to_string();
     (
         out.status.code().unwrap_or(-1),
@@ -36,7 +28,7 @@ fn long_elevation_csv() -> String {
 
 #[test]
 fn imported_line_runs_in_a_scenario() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let source = dir.path().join("line.csv");
     std::fs::write(&source, long_elevation_csv()).unwrap();
     let track = dir.path().join("imported.csv");
@@ -64,10 +56,7 @@ fn imported_line_runs_in_a_scenario() {
         "{extreme}"
     );
 
-    let paper = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"),
-    )
-    .unwrap();
+    let paper = paper_text();
     let scenario = dir.path().join("imported.toml");
     let text = paper.replace("\"../data/tracks/default.csv\"", "\"imported.csv\"");
     assert_ne!(text, paper);
@@ -90,7 +79,7 @@ fn imported_line_runs_in_a_scenario() {
 
 #[test]
 fn each_format_reports_what_it_found() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let cases: [(&str, &str, &[&str], &[&str]); 3] = [
         (
             "elevation",
@@ -150,7 +139,7 @@ fn each_format_reports_what_it_found() {
 
 #[test]
 fn bad_input_exits_2_and_names_the_place() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let bad = dir.path().join("bad.csv");
     std::fs::write(&bad, "position_m,elevation_m\n0,100\n100,abc\n").unwrap();
     let out_csv = dir.path().join("out.csv");

@@ -1,5 +1,7 @@
 //! The command's integration tests through the real binary, as one test binary: one module per
-//! command.
+//! command, the helpers they share in [`common`].
+
+mod common;
 
 mod adhesion_study;
 mod bad_input;

@@ -5,15 +5,13 @@ use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
 use heavyhaul::sim::{self, Overrides};
 use heavyhaul::solver::Backend;
-use std::path::Path;
-use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_heavyhaul");
+use crate::common::{heavyhaul, paper, stderr, tempdir};
 
 #[test]
 fn run_flags_give_the_library_run_of_the_same_overrides() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
-    let dir = tempfile::tempdir().unwrap();
+    let path = paper();
+    let dir = tempdir();
     let out = dir.path().join("run");
     let args = [
         "run",
@@ -34,8 +32,8 @@ fn run_flags_give_the_library_run_of_the_same_overrides() {
         "--out",
         out.to_str().unwrap(),
     ];
-    let o = Command::new(BIN).args(args).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = heavyhaul(args);
+    assert!(o.status.success(), "{}", stderr(&o));
 
     let s = heavyhaul::scenario::load(&path).unwrap();
     let overrides = Overrides {
@@ -66,9 +64,9 @@ fn run_flags_give_the_library_run_of_the_same_overrides() {
 
 #[test]
 fn bad_override_values_name_their_flag() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
+    let path = paper();
     let p = path.to_str().unwrap();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let out = dir.path().to_str().unwrap();
     for (args, needles) in [
         (
@@ -96,8 +94,8 @@ fn bad_override_values_name_their_flag() {
             &["--conditions", "icy", "dry, wet, snow"][..],
         ),
     ] {
-        let o = Command::new(BIN).args(&args).output().unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
+        let o = heavyhaul(&args);
+        let err = stderr(&o);
         assert!(!o.status.success(), "{args:?}: exit 0");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
         for n in needles {

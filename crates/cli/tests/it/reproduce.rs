@@ -5,9 +5,8 @@
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_heavyhaul");
+use crate::common::{heavyhaul, repo, stderr, tempdir};
 
 fn png_size(bytes: &[u8]) -> (u32, u32) {
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG signature");
@@ -50,34 +49,25 @@ struct Reproduction {
     json: Value,
 }
 
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
-}
-
 /// Runs `heavyhaul reproduce` on `scenarios/<scenario>` on the dry rail for `steps` steps.
 fn reproduce(scenario: &str, steps: usize) -> Reproduction {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let out = dir.path().join("results");
     let scenario = repo("scenarios").join(scenario);
-    let o = Command::new(BIN)
-        .args([
-            "reproduce",
-            "--scenario",
-            scenario.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--conditions",
-            "dry",
-            "--steps",
-            &steps.to_string(),
-            "--jobs",
-            "2",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = heavyhaul([
+        "reproduce",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--conditions",
+        "dry",
+        "--steps",
+        &steps.to_string(),
+        "--jobs",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     let json: Value =
         serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
@@ -378,15 +368,15 @@ fn check_line_counters_match_json(r: &Reproduction) {
 /// both with the air brake counted.
 fn check_line_stretches_match_the_feasibility_command(r: &Reproduction) {
     let map_dir = r.out.join("map");
-    let o = Command::new(BIN)
-        .args([
-            "feasibility",
-            repo("scenarios/heavy-haul-line.toml").to_str().unwrap(),
-        ])
-        .args(["--condition", "dry", "--out", map_dir.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = heavyhaul([
+        "feasibility",
+        repo("scenarios/heavy-haul-line.toml").to_str().unwrap(),
+        "--condition",
+        "dry",
+        "--out",
+        map_dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
     let map: Value =
         serde_json::from_slice(&std::fs::read(map_dir.join("feasibility.json")).unwrap()).unwrap();
     assert_eq!(map["air_brake"], true);

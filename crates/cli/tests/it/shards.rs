@@ -2,19 +2,12 @@
 //! refuses shards that do not make up one campaign.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-const BIN: &str = env!("CARGO_BIN_EXE_heavyhaul");
+use crate::common::{heavyhaul, paper, stderr, tempdir};
+
 const RUNS: &str = "10";
 const STEPS: &str = "240";
-
-fn heavyhaul(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().unwrap()
-}
-
-fn paper() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml")
-}
 
 /// `montecarlo` of the test campaign (wet rail, ρ = 1.3) into `out`, with `extra` flags.
 fn campaign(out: &Path, extra: &[&str]) {
@@ -41,7 +34,7 @@ fn campaign_of(scenario: &Path, out: &Path, extra: &[&str]) {
     ];
     args.extend_from_slice(extra);
     let o = heavyhaul(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 fn merge(dirs: &[&Path], out: &Path) -> Output {
@@ -57,7 +50,7 @@ fn read(path: PathBuf) -> String {
 
 #[test]
 fn four_merged_shards_equal_the_unsharded_campaign() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let whole = dir.path().join("whole");
     campaign(&whole, &[]);
     assert!(!whole.join("shard.toml").exists());
@@ -75,7 +68,7 @@ fn four_merged_shards_equal_the_unsharded_campaign() {
     let merged = dir.path().join("merged");
     let refs: Vec<&Path> = shards.iter().rev().map(PathBuf::as_path).collect();
     let o = merge(&refs, &merged);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
 
     let rows = read(whole.join("runs.csv"));
     let merged_rows = read(merged.join("runs.csv"));
@@ -105,7 +98,7 @@ fn four_merged_shards_equal_the_unsharded_campaign() {
 
 #[test]
 fn merge_refuses_shards_of_other_settings_overlaps_and_gaps() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempdir();
     let d = |name: &str| dir.path().join(name);
     campaign(&d("a1"), &["--shard", "1/3"]);
     campaign(&d("a2"), &["--shard", "2/3"]);
@@ -118,32 +111,32 @@ fn merge_refuses_shards_of_other_settings_overlaps_and_gaps() {
     campaign_of(&d("lighter.toml"), &d("c3"), &["--shard", "3/3"]);
     let out = d("out");
 
-    let stderr = |o: Output| {
+    let refused = |o: Output| {
         assert_eq!(o.status.code(), Some(2));
         assert!(!out.join("runs.csv").exists());
-        String::from_utf8_lossy(&o.stderr).into_owned()
+        stderr(&o)
     };
-    let e = stderr(merge(&[&d("a1"), &d("b2")], &out));
+    let e = refused(merge(&[&d("a1"), &d("b2")], &out));
     assert!(
         e.contains("settings.base_seed") && e.contains("\"9\""),
         "{e}"
     );
     assert!(e.contains("missing shards: 3/3"), "{e}");
 
-    let e = stderr(merge(&[&d("a1"), &d("a2"), &d("b2")], &out));
+    let e = refused(merge(&[&d("a1"), &d("a2"), &d("b2")], &out));
     assert!(e.contains("shard 2/3 is given twice"), "{e}");
 
-    let e = stderr(merge(&[&d("a1"), &d("a2"), &d("c3")], &out));
+    let e = refused(merge(&[&d("a1"), &d("a2"), &d("c3")], &out));
     assert!(
         e.contains("scenario_fingerprint") && e.contains("lighter.toml"),
         "{e}"
     );
     assert!(!e.contains("missing"), "{e}");
 
-    let e = stderr(merge(&[&d("a2"), &d("a1")], &out));
+    let e = refused(merge(&[&d("a2"), &d("a1")], &out));
     assert!(e.contains("missing shards: 3/3"), "{e}");
 
-    let e = stderr(merge(&[&d("a1"), &d("nowhere")], &out));
+    let e = refused(merge(&[&d("a1"), &d("nowhere")], &out));
     assert!(
         e.contains("nowhere/shard.toml") && e.contains("--shard K/N"),
         "{e}"
@@ -160,7 +153,7 @@ fn bad_shards_are_refused_before_running() {
         ("two/4", "8", "1-based"),
         ("3/3", "2", "at most 2 shards"),
     ] {
-        let o = heavyhaul(&[
+        let o = heavyhaul([
             "montecarlo",
             p,
             "--runs",
@@ -171,9 +164,9 @@ fn bad_shards_are_refused_before_running() {
             "/nonexistent/x",
         ]);
         assert_eq!(o.status.code(), Some(2), "{shard}");
-        let e = String::from_utf8_lossy(&o.stderr);
+        let e = stderr(&o);
         assert!(e.contains(word) && e.contains(shard), "{shard}: {e}");
     }
-    let o = heavyhaul(&["montecarlo", p, "--runs", "4", "--shard", "1/2"]);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("needs --out"));
+    let o = heavyhaul(["montecarlo", p, "--runs", "4", "--shard", "1/2"]);
+    assert!(stderr(&o).contains("needs --out"));
 }

@@ -8,13 +8,13 @@ use heavyhaul::adhesion::{Evidence, RailCondition};
 use heavyhaul::control::adaptive::DesignSet;
 use heavyhaul::control::{ControlDesign, ControllerKind};
 use heavyhaul::experiments::adhesion_study::{run_study, worst_condition, Way};
-use heavyhaul::scenario::{self, Scenario};
+use heavyhaul::scenario::Scenario;
 use heavyhaul::sim::{run, Overrides, RunResult};
-use std::path::Path;
+
+use crate::common::load;
 
 fn changing() -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/changing-adhesion.toml");
-    scenario::load(&path).unwrap()
+    load("changing-adhesion.toml")
 }
 
 fn adaptive_run(preview: bool) -> RunResult {

@@ -5,20 +5,17 @@
 use heavyhaul::adhesion::{mu0_at, zone_at, AdhesionZone, RailCondition};
 use heavyhaul::scenario::{self, Scenario};
 use heavyhaul::sim::{run, Overrides};
-use std::path::{Path, PathBuf};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use crate::common::{paper_text, shipped};
 
 /// paper.toml with `extra` appended (and the disturbance off with `quiet`).
 fn scenario_on(extra: &str, quiet: bool) -> Result<Scenario, String> {
-    let mut base = std::fs::read_to_string(repo().join("scenarios/paper.toml")).unwrap();
+    let mut base = paper_text();
     if quiet {
         base = base.replace("kind = \"uniform\"", "kind = \"none\"");
     }
     let text = format!("{base}\n{extra}");
-    let path = repo().join("scenarios/zones-test.toml");
+    let path = shipped("zones-test.toml");
     scenario::parse(&text, &path).map_err(|e| e.to_string())
 }
 
@@ -141,7 +138,7 @@ fn bad_zones_are_named_with_key_value_and_rule() {
 
 #[test]
 fn the_shipped_zone_scenario_round_trips_and_check_lists_its_zones() {
-    let path = repo().join("scenarios/changing-adhesion.toml");
+    let path = shipped("changing-adhesion.toml");
     let s = scenario::load(&path).unwrap();
     assert_eq!(s.adhesion.zones.len(), 2);
     let again = Scenario::from_toml_str(&s.to_toml(), &s.source).unwrap();

@@ -4,20 +4,13 @@
 
 use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
-use heavyhaul::scenario::{self, Scenario};
+use heavyhaul::scenario::Scenario;
 use heavyhaul::sim::{ClosedLoop, RunResult, RunSpec};
-use std::path::Path;
 
-fn paper() -> Scenario {
-    scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"))
-        .unwrap()
-}
+use crate::common::{paper, steps_spec};
 
 fn spec(s: &Scenario, steps: usize) -> RunSpec {
-    let mut spec = RunSpec::new(s, ControllerKind::Pid, RailCondition::Dry);
-    spec.steps = steps;
-    spec.record_timing = false;
-    spec
+    steps_spec(s, ControllerKind::Pid, RailCondition::Dry, steps)
 }
 
 /// Runs `steps` steps; `leader_pa` is the leader's brake-valve setting from the start.

@@ -6,20 +6,16 @@
 use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
 use heavyhaul::metrics::{compute, Metrics};
-use heavyhaul::sim::{run, RunSpec};
+use heavyhaul::sim::run;
 use heavyhaul::solver::Backend;
-use std::path::Path;
+
+use crate::common::{paper, steps_spec};
 
 fn metrics(backend: Backend, c: ControllerKind, cond: RailCondition, rho: f64) -> Metrics {
-    let mut s = heavyhaul::scenario::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"),
-    )
-    .unwrap();
+    let mut s = paper();
     s.control.solver = backend;
-    let mut spec = RunSpec::new(&s, c, cond);
+    let mut spec = steps_spec(&s, c, cond, 400);
     spec.rho = rho;
-    spec.steps = 400;
-    spec.record_timing = false;
     compute(&run(&s, spec).unwrap(), s.metrics.steady_state_start_s)
 }
 

@@ -2,37 +2,11 @@
 
 use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
-use heavyhaul::scenario::{self, DisturbanceKind, Scenario};
+use heavyhaul::scenario::DisturbanceKind;
 use heavyhaul::sim::{self, Overrides, RunSpec};
 use proptest::prelude::*;
-use std::path::Path;
 
-fn paper() -> Scenario {
-    scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"))
-        .unwrap()
-}
-
-fn spec(
-    s: &Scenario,
-    c: ControllerKind,
-    cond: RailCondition,
-    rho: f64,
-    seed: u64,
-    steps: usize,
-) -> RunSpec {
-    let o = Overrides {
-        controller: Some(c),
-        condition: Some(cond),
-        rho: Some(rho),
-        seed: Some(seed),
-        steps: Some(steps),
-        ..Overrides::default()
-    };
-    RunSpec {
-        record_timing: false,
-        ..o.resolve(s)
-    }
-}
+use crate::common::{paper, spec};
 
 /// Checks the tube of Theorem 1 on a run: |ṽ| within its bound at every step, and the spacing
 /// error within its bound over every window of n_p steps started from a zero spacing error.

@@ -4,20 +4,13 @@
 use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
 use heavyhaul::metrics::{compute, Metrics};
-use heavyhaul::scenario::{self, Scenario};
-use heavyhaul::sim::{self, EventKind, RunResult, RunSpec};
-use std::path::Path;
+use heavyhaul::scenario::Scenario;
+use heavyhaul::sim::{self, EventKind, RunResult};
 
-fn paper() -> Scenario {
-    scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"))
-        .unwrap()
-}
+use crate::common::{paper, steps_spec};
 
 fn run(s: &Scenario, c: ControllerKind, steps: usize) -> (RunResult, Metrics) {
-    let mut spec = RunSpec::new(s, c, RailCondition::Dry);
-    spec.steps = steps;
-    spec.record_timing = false;
-    let r = sim::run(s, spec).unwrap();
+    let r = sim::run(s, steps_spec(s, c, RailCondition::Dry, steps)).unwrap();
     let m = compute(&r, s.metrics.steady_state_start_s);
     (r, m)
 }
@@ -187,9 +180,7 @@ fn delayed_messages() {
 fn sudden_adhesion_drop_below_the_design_range() {
     let mut s = paper();
     s.faults.adhesion_drop = Some((200.0, 30.0, 0.4));
-    let mut spec = RunSpec::new(&s, ControllerKind::TubeMpc, RailCondition::Snow);
-    spec.steps = 1000;
-    spec.record_timing = false;
+    let spec = steps_spec(&s, ControllerKind::TubeMpc, RailCondition::Snow, 1000);
     let r = sim::run(&s, spec).unwrap();
     let m = compute(&r, s.metrics.steady_state_start_s);
     assert_safe(&r, &m, "adhesion drop");

@@ -6,13 +6,9 @@ use heavyhaul::track::import::{
 };
 use heavyhaul::track::load::parse_track_csv;
 use heavyhaul::track::{Segment, TrackProfile};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/tracks")
-        .join(name)
-}
+use crate::common::fixture;
 
 fn import(format: TrackFormat, name: &str, options: ImportOptions) -> ImportedTrack {
     import_track(format, &fixture(name), &options).unwrap_or_else(|e| panic!("{name}: {e}"))

@@ -7,19 +7,17 @@ use heavyhaul::track::load::parse_track_csv;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 
-fn scenario_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml")
-}
+use crate::common::{paper_text, shipped};
 
-fn paper() -> String {
-    std::fs::read_to_string(scenario_path()).unwrap()
+fn scenario_path() -> PathBuf {
+    shipped("paper.toml")
 }
 
 /// Keys of paper.toml (section, key) whose value the test replaces.
 fn keys() -> Vec<(String, String)> {
     let mut out = Vec::new();
     let mut section = String::new();
-    for line in paper().lines() {
+    for line in paper_text().lines() {
         let l = line.trim();
         if l.starts_with('[') {
             section = l
@@ -124,7 +122,7 @@ proptest! {
     fn random_scenario_values_never_panic(pick in 0usize..1000, value in toml_value()) {
         let keys = keys();
         let (section, key) = &keys[pick % keys.len()];
-        let text = substitute(&paper(), section, key, &value);
+        let text = substitute(&paper_text(), section, key, &value);
         match scenario::parse(&text, &scenario_path()) {
             Ok(s) => {
                 // Whatever loads writes back to an equal scenario.
@@ -150,7 +148,7 @@ proptest! {
 
     #[test]
     fn mutated_scenario_text_never_panics(pos in 0usize..5000, byte in any::<u8>()) {
-        let mut text = paper().into_bytes();
+        let mut text = paper_text().into_bytes();
         let p = pos % text.len();
         text[p] = byte;
         if let Ok(t) = String::from_utf8(text) {

@@ -1,5 +1,8 @@
-//! The library's integration tests, as one test binary: one module per area. One binary links
-//! the library once (not once per file) and lets the harness spread every test over the cores.
+//! The library's integration tests, as one test binary: one module per area, the helpers they
+//! share in [`common`]. One binary links the library once (not once per file) and lets the
+//! harness spread every test over the cores.
+
+mod common;
 
 mod adaptive_design;
 mod adhesion_zones;

@@ -6,14 +6,12 @@ use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
 use heavyhaul::experiments::montecarlo::{run_campaign, CampaignConfig};
 use heavyhaul::sim::Overrides;
-use std::path::Path;
+
+use crate::common::paper;
 
 #[test]
 fn tube_mpc_campaign_at_rho_one_has_no_tube_or_safety_violation() {
-    let s = heavyhaul::scenario::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"),
-    )
-    .unwrap();
+    let s = paper();
     for cond in RailCondition::ALL {
         let cfg = CampaignConfig {
             runs: 24,

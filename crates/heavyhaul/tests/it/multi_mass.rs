@@ -6,18 +6,11 @@ use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
 use heavyhaul::scenario::{self, PlantModel, Scenario};
 use heavyhaul::sim::{run, RunSpec};
-use std::path::Path;
 
-fn paper() -> Scenario {
-    scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"))
-        .unwrap()
-}
+use crate::common::{paper, paper_text, shipped, steps_spec};
 
 fn spec(s: &Scenario, c: ControllerKind, steps: usize) -> RunSpec {
-    let mut spec = RunSpec::new(s, c, RailCondition::Wet);
-    spec.steps = steps;
-    spec.record_timing = false;
-    spec
+    steps_spec(s, c, RailCondition::Wet, steps)
 }
 
 /// 300 steps (150 s) of every controller: no safety violation, no fallback, forces recorded
@@ -68,15 +61,12 @@ fn rigid_rows_leave_the_coupler_columns_empty() {
 
 #[test]
 fn plant_keys_are_checked() {
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"),
-    )
-    .unwrap();
+    let text = paper_text();
     let bad = text.replace(
         "[plant]\nsubstep_s = 0.1",
         "[plant]\nsubstep_s = 0.1\nmodel = \"multimass\"\nlocked_stiffness_mn_per_m = 1.0",
     );
-    let origin = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/bad.toml");
+    let origin = shipped("bad.toml");
     let err = scenario::parse(&bad, &origin).unwrap_err().to_string();
     assert!(
         err.contains("plant.model") && err.contains("multi_mass"),

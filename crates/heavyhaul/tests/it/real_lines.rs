@@ -5,9 +5,7 @@ use heavyhaul::control::ControllerKind;
 use heavyhaul::sim::{run, Overrides, RunResult};
 use heavyhaul::{RailCondition, Scenario};
 
-fn scenario(name: &str) -> Scenario {
-    heavyhaul::scenario::load(format!("../../scenarios/{name}").as_ref()).unwrap()
-}
+use crate::common::load;
 
 fn run_one(s: &Scenario, controller: ControllerKind, condition: RailCondition) -> RunResult {
     let spec = Overrides {
@@ -32,7 +30,7 @@ fn violations(r: &RunResult) -> (usize, usize) {
 /// no gap falls below the safety spacing, whichever controller follows it.
 #[test]
 fn gap_planning_keeps_the_safety_spacing_on_harsh_under_snow() {
-    let s = scenario("harsh.toml");
+    let s = load("harsh.toml");
     assert!(s.leader.gap_planning && s.air_brake.enabled);
     for controller in ControllerKind::ALL {
         let r = run_one(&s, controller, RailCondition::Snow);
@@ -52,7 +50,7 @@ fn gap_planning_keeps_the_safety_spacing_on_harsh_under_snow() {
 /// limit throughout, without a solver fallback.
 #[test]
 fn the_heavy_haul_line_is_run_safely_by_the_predictive_controllers() {
-    let s = scenario("heavy-haul-line.toml");
+    let s = load("heavy-haul-line.toml");
     for condition in RailCondition::ALL {
         for controller in [
             ControllerKind::TubeMpc,
@@ -80,7 +78,7 @@ fn the_heavy_haul_line_is_run_safely_by_the_predictive_controllers() {
 fn other_lines_within_ten_permille_are_run_safely() {
     use heavyhaul::track::random_line::random_line;
     use heavyhaul::track::synthetic::{Preset, SyntheticSpec};
-    let base = scenario("heavy-haul-line.toml");
+    let base = load("heavy-haul-line.toml");
     let on = |track: heavyhaul::track::TrackProfile, start_m: f64, duration_s: f64| {
         let mut s = base.clone();
         s.track = track;
@@ -161,7 +159,7 @@ fn other_lines_within_ten_permille_are_run_safely() {
 /// not run into a violation no controller could avoid.
 #[test]
 fn a_train_starting_above_the_line_limit_is_a_clear_error() {
-    let mut s = scenario("heavy-haul-line.toml");
+    let mut s = load("heavy-haul-line.toml");
     s.platoon.leader_start_m = 41_000.0; // inside the 60 km/h stretch, at 68 km/h
     let spec = Overrides::default().run_spec(&s).unwrap();
     let err = run(&s, spec)

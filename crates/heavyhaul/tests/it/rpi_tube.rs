@@ -4,32 +4,17 @@
 
 use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
-use heavyhaul::scenario::{self, Scenario};
-use heavyhaul::sim::{self, Overrides, RunSpec};
+use heavyhaul::scenario::Scenario;
+use heavyhaul::sim::{self, Overrides};
 use heavyhaul::solver::{
     new_solver, Backend, HorizonProblem, HorizonSolver, SolveStatus, SolverSettings,
 };
 use proptest::prelude::*;
-use std::path::Path;
 
-fn paper() -> Scenario {
-    scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml"))
-        .unwrap()
-}
+use crate::common::{paper, spec};
 
 fn run(s: &Scenario, cond: RailCondition, rho: f64, seed: u64, steps: usize) -> sim::RunResult {
-    let o = Overrides {
-        controller: Some(ControllerKind::RpiTubeMpc),
-        condition: Some(cond),
-        rho: Some(rho),
-        seed: Some(seed),
-        steps: Some(steps),
-        ..Overrides::default()
-    };
-    let spec = RunSpec {
-        record_timing: false,
-        ..o.resolve(s)
-    };
+    let spec = spec(s, ControllerKind::RpiTubeMpc, cond, rho, seed, steps);
     sim::run(s, spec).unwrap()
 }
 

@@ -8,15 +8,8 @@ use heavyhaul::solver::Backend;
 use heavyhaul::track::load::write_track_csv;
 use heavyhaul::track::{Segment, TrackProfile};
 use proptest::prelude::*;
-use std::path::{Path, PathBuf};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn shipped(name: &str) -> PathBuf {
-    repo().join("scenarios").join(name)
-}
+use crate::common::{repo, shipped};
 
 /// Writes `s` back and reads it again from the same place.
 fn round_trip(s: &Scenario) -> Scenario {
