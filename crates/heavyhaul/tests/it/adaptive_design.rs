@@ -1,4 +1,4 @@
-//! The adaptive design with preview (issue 18) on `scenarios/changing-adhesion.toml`: followers
+//! The adaptive design with preview on `scenarios/changing-adhesion.toml`: followers
 //! switch before their locomotive enters a zone the trains ahead reported (and after it without
 //! the preview); the design set's thresholds; the preview board's rules; and the issue's
 //! targets for the Tube-MPC at ρ = 1.

@@ -1,4 +1,4 @@
-//! Rail-condition zones (issue 18): the zone a locomotive is in at its boundaries and time
+//! Rail-condition zones: the zone a locomotive is in at its boundaries and time
 //! limits, the plant's μ′ from it in a run, the file's errors for bad zones, the round trip and
 //! `check`'s list.
 

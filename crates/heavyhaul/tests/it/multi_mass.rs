@@ -1,4 +1,4 @@
-//! The closed loop on the multi-mass plant (issue 16): the paper's platoon stays safe and
+//! The closed loop on the multi-mass plant: the paper's platoon stays safe and
 //! solvable on it, its rows carry the coupler forces the rigid rows leave empty, and the
 //! `[plant]` keys are checked.
 

@@ -1,4 +1,4 @@
-//! Safety on real lines (SPEC §12, issue 14): with the air brake, the look-ahead leader, gap
+//! Safety on real lines (docs/method.md §12, issue 14): with the air brake, the look-ahead leader, gap
 //! planning and the safety filter, the platoon keeps the safety spacing (25) and the line limit.
 
 use heavyhaul::control::ControllerKind;

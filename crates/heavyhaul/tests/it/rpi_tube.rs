@@ -1,4 +1,4 @@
-//! The RPI Tube-MPC follower in the closed loop (issue 15, SPEC §13): the one-step tube error
+//! The RPI Tube-MPC follower in the closed loop (docs/method.md §13): the one-step tube error
 //! x(k) − x̄(1 | k−1) stays in Z for every bounded disturbance, leaves it for ρ = 1.5, the
 //! programs need no softening or fallback after the transient, and both backends agree on them.
 
@@ -39,7 +39,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 6, failure_persistence: None, .. ProptestConfig::default() })]
 
     /// For every disturbance within the design bound (ρ ≤ 1) the error stays in Z at every step:
-    /// W = W_η ⊕ W_m holds the plant's mismatch with the linear model (issue 15).
+    /// W = W_η ⊕ W_m holds the plant's mismatch with the linear model.
     #[test]
     fn rpi_tube_holds_for_bounded_disturbances(seed in 0u64..1_000_000, rho in 0.2f64..=1.0, cond_ix in 0usize..3) {
         let s = paper();

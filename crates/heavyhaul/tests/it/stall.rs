@@ -1,4 +1,4 @@
-//! A climb beyond the consist's means (SPEC §12, item 8): the trains stop, and the run says so
+//! A climb beyond the consist's means (docs/method.md §12, item 8): the trains stop, and the run says so
 //! as an event, with every command inside its input set and every number finite.
 
 use heavyhaul::control::ControllerKind;
