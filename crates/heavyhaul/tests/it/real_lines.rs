@@ -1,4 +1,4 @@
-//! Safety on real lines (docs/method.md §12, issue 14): with the air brake, the look-ahead leader, gap
+//! Safety on real lines (docs/method.md §12): with the air brake, the look-ahead leader, gap
 //! planning and the safety filter, the platoon keeps the safety spacing (25) and the line limit.
 
 use heavyhaul::control::ControllerKind;
@@ -70,7 +70,7 @@ fn the_heavy_haul_line_is_run_safely_by_the_predictive_controllers() {
     }
 }
 
-/// The platoon on lines nobody tuned it for (issue 14: "any other real line of grades within
+/// The platoon on lines nobody tuned it for ("any other real line of grades within
 /// ±10 ‰"): seeded random lines of the heavy-haul kind and the shipped line run the other way,
 /// each in `heavy-haul-line.toml` in place of its track. Every controller in every condition
 /// keeps the safety spacing and the line limit without a solver fallback.
