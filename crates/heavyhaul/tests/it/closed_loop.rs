@@ -302,7 +302,11 @@ fn stepping_by_hand_gives_the_same_run_as_sim_run() {
     s.faults.message_loss_rate = 0.1;
     s.faults.blackouts_s = vec![(20.0, 10.0)];
     for c in ControllerKind::ALL {
-        let spec = spec(&s, c, RailCondition::Snow, 1.0, 9, 150);
+        // With the followers' helper threads, which a loop stepped by hand keeps between steps.
+        let spec = RunSpec {
+            parallel_followers: true,
+            ..spec(&s, c, RailCondition::Snow, 1.0, 9, 150)
+        };
         let whole = sim::run(&s, spec).unwrap();
         let mut lp = sim::ClosedLoop::new(&s, spec).unwrap();
         let (mut rows, mut events) = (Vec::new(), Vec::new());
@@ -344,7 +348,11 @@ fn stepping_by_hand_gives_the_same_run_as_sim_run() {
 #[test]
 fn followers_plugged_in_by_the_caller_run_the_same_loop() {
     let s = paper();
-    let spec = spec(&s, ControllerKind::Mpc, RailCondition::Wet, 1.0, 4, 60);
+    // With the followers' helper threads, as `ClosedLoop::new` gives them by default.
+    let spec = RunSpec {
+        parallel_followers: true,
+        ..spec(&s, ControllerKind::Mpc, RailCondition::Wet, 1.0, 4, 60)
+    };
     let mut plugged = sim::ClosedLoop::with_followers(&s, spec, |phys, options| {
         heavyhaul::control::new_follower(ControllerKind::Mpc, phys.scenario, phys.design, options)
     })

@@ -41,7 +41,8 @@ pub fn fixture(name: &str) -> PathBuf {
 }
 
 /// The run of `c` on `cond` with the given ρ, seed and length, without wall-clock timing (so
-/// that two runs give byte-identical rows).
+/// that two runs give byte-identical rows) and with its followers deciding one after the other
+/// (see [`one_core`]).
 pub fn spec(
     s: &Scenario,
     c: ControllerKind,
@@ -58,18 +59,35 @@ pub fn spec(
         steps: Some(steps),
         ..Overrides::default()
     };
-    RunSpec {
+    one_core(RunSpec {
         record_timing: false,
         ..o.resolve(s)
-    }
+    })
 }
 
 /// The scenario's own run of `c` on `cond` (its ρ and seed), cut to `steps` steps, without
-/// wall-clock timing.
+/// wall-clock timing and with its followers deciding one after the other (see [`one_core`]).
 pub fn steps_spec(s: &Scenario, c: ControllerKind, cond: RailCondition, steps: usize) -> RunSpec {
-    RunSpec {
+    one_core(RunSpec {
         steps,
         record_timing: false,
         ..RunSpec::new(s, c, cond)
+    })
+}
+
+/// `spec` with the followers of a step deciding one after the other on the run's thread.
+///
+/// A run's rows, events and counters do not depend on this: the test
+/// `closed_loop::parallel_followers_give_the_same_run_as_one_core` checks the helper threads and
+/// rayon against one thread, and the tests about those paths ask for them explicitly. In the
+/// other tests the parallel followers only cost: the harness already runs two tests at a time on
+/// the two cores and the long tests run their cases in parallel, so a run's lockstep helper
+/// waits, yielding, for a core that is busy. Three heavy-haul-line runs of 4400 steps, one
+/// after the other on a 2-core machine, took 29.2 CPU-s with the helpers and 17.8 CPU-s
+/// without.
+pub fn one_core(spec: RunSpec) -> RunSpec {
+    RunSpec {
+        parallel_followers: false,
+        ..spec
     }
 }

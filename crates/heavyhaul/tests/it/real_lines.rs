@@ -1,11 +1,16 @@
 //! Safety on real lines (SPEC §12, issue 14): with the air brake, the look-ahead leader, gap
 //! planning and the safety filter, the platoon keeps the safety spacing (25) and the line limit.
+//!
+//! Every run here is a whole line (thousands of steps with the air brake, the look-ahead and the
+//! gap plan): each test runs its cases at once through rayon, one run per core, and keeps the
+//! results in the cases' order for the checks.
 
 use heavyhaul::control::ControllerKind;
 use heavyhaul::sim::{run, Overrides, RunResult};
 use heavyhaul::{RailCondition, Scenario};
+use rayon::prelude::*;
 
-use crate::common::load;
+use crate::common::{load, one_core};
 
 fn run_one(s: &Scenario, controller: ControllerKind, condition: RailCondition) -> RunResult {
     let spec = Overrides {
@@ -16,7 +21,37 @@ fn run_one(s: &Scenario, controller: ControllerKind, condition: RailCondition) -
     }
     .run_spec(s)
     .unwrap();
-    run(s, spec).unwrap()
+    // The runs are spread over the cores already: no helper threads within a run.
+    run(s, one_core(spec)).unwrap()
+}
+
+/// The runs of `cases` (scenario, controller, condition), on every core at once, returned in the
+/// cases' order. The dearest start first, so that no core is left at the end with one long run
+/// started last: the RPI Tube-MPC (two programs where its terminal set is out of reach, 13-41
+/// CPU-s a line), then the MPC, the Tube-MPC and PID, each the longest run first.
+fn run_all(cases: &[(&Scenario, ControllerKind, RailCondition)]) -> Vec<RunResult> {
+    let cost = |&(s, controller, _): &(&Scenario, ControllerKind, RailCondition)| {
+        let rank = match controller {
+            ControllerKind::RpiTubeMpc => 3,
+            ControllerKind::Mpc => 2,
+            ControllerKind::TubeMpc => 1,
+            ControllerKind::Pid => 0,
+        };
+        (rank, s.steps())
+    };
+    let mut order: Vec<usize> = (0..cases.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(cost(&cases[i])));
+    // `par_bridge` hands the cases to the cores in this order, each as a core comes free.
+    let mut runs: Vec<(usize, RunResult)> = order
+        .into_iter()
+        .par_bridge()
+        .map(|i| {
+            let (s, controller, condition) = cases[i];
+            (i, run_one(s, controller, condition))
+        })
+        .collect();
+    runs.sort_by_key(|&(i, _)| i);
+    runs.into_iter().map(|(_, r)| r).collect()
 }
 
 /// Counts of (safety-spacing violations, line-limit violations) over all rows.
@@ -32,8 +67,8 @@ fn violations(r: &RunResult) -> (usize, usize) {
 fn gap_planning_keeps_the_safety_spacing_on_harsh_under_snow() {
     let s = load("harsh.toml");
     assert!(s.leader.gap_planning && s.air_brake.enabled);
-    for controller in ControllerKind::ALL {
-        let r = run_one(&s, controller, RailCondition::Snow);
+    let cases = ControllerKind::ALL.map(|controller| (&s, controller, RailCondition::Snow));
+    for (&(_, controller, _), r) in cases.iter().zip(run_all(&cases)) {
         assert_eq!(violations(&r), (0, 0), "{controller}");
         assert!(
             r.counters.opened_gap_steps > 0,
@@ -51,22 +86,25 @@ fn gap_planning_keeps_the_safety_spacing_on_harsh_under_snow() {
 #[test]
 fn the_heavy_haul_line_is_run_safely_by_the_predictive_controllers() {
     let s = load("heavy-haul-line.toml");
+    let mut cases = Vec::new();
     for condition in RailCondition::ALL {
         for controller in [
             ControllerKind::TubeMpc,
             ControllerKind::Mpc,
             ControllerKind::RpiTubeMpc,
         ] {
-            let r = run_one(&s, controller, condition);
-            assert_eq!(violations(&r), (0, 0), "{controller} {condition}");
-            let fallbacks = r.rows.iter().filter(|w| !w.fallback.is_empty()).count();
-            assert_eq!(fallbacks, 0, "{controller} {condition}");
-            assert!(
-                r.counters.air_brake_applications >= s.platoon.trains as u64,
-                "{controller} {condition}: every train brakes with air on the descents"
-            );
-            assert!(r.rows.iter().any(|w| w.air_brake_kn > 100.0));
+            cases.push((&s, controller, condition));
         }
+    }
+    for (&(_, controller, condition), r) in cases.iter().zip(run_all(&cases)) {
+        assert_eq!(violations(&r), (0, 0), "{controller} {condition}");
+        let fallbacks = r.rows.iter().filter(|w| !w.fallback.is_empty()).count();
+        assert_eq!(fallbacks, 0, "{controller} {condition}");
+        assert!(
+            r.counters.air_brake_applications >= s.platoon.trains as u64,
+            "{controller} {condition}: every train brakes with air on the descents"
+        );
+        assert!(r.rows.iter().any(|w| w.air_brake_kn > 100.0));
     }
 }
 
@@ -116,30 +154,19 @@ fn other_lines_within_ten_permille_are_run_safely() {
         ),
         ("heavy-haul line reversed", on(reversed, 36_000.0, 1_100.0)),
     ];
-    let mut cases = Vec::new();
+    let (mut names, mut cases) = (Vec::new(), Vec::new());
     for (name, s) in &lines {
         let grades = s.track.segments();
         assert!(grades.iter().all(|g| g.gradient_permille.abs() <= 10.0));
         for condition in RailCondition::ALL {
             for controller in ControllerKind::ALL {
-                cases.push((*name, s, controller, condition));
+                names.push(*name);
+                cases.push((s, controller, condition));
             }
         }
     }
-    // The runs are independent: on every core at once.
-    use rayon::prelude::*;
-    let results: Vec<_> = cases
-        .par_iter()
-        .map(|&(name, s, controller, condition)| {
-            (
-                name,
-                controller,
-                condition,
-                run_one(s, controller, condition),
-            )
-        })
-        .collect();
-    for (name, controller, condition, r) in results {
+    let results = run_all(&cases);
+    for ((name, &(_, controller, condition)), r) in names.into_iter().zip(&cases).zip(results) {
         assert_eq!(violations(&r), (0, 0), "{name}: {controller} {condition}");
         let fallbacks = r.rows.iter().filter(|w| !w.fallback.is_empty()).count();
         assert_eq!(fallbacks, 0, "{name}: {controller} {condition}");
