@@ -8,6 +8,7 @@ use heavyhaul::control::ControllerKind;
 use heavyhaul::metrics::{compute, Metrics};
 use heavyhaul::sim::run;
 use heavyhaul::solver::Backend;
+use rayon::prelude::*;
 
 use crate::common::{paper, steps_spec};
 
@@ -42,11 +43,17 @@ fn both_backends_give_the_same_closed_loop_metrics() {
     }
     cases.push((RailCondition::Snow, ControllerKind::TubeMpc, 1.5));
     cases.push((RailCondition::Dry, ControllerKind::RpiTubeMpc, 1.0));
-    for (cond, c, rho) in cases {
-        let (a, b) = (
-            metrics(Backend::Clarabel, c, cond, rho),
-            metrics(Backend::Fast, c, cond, rho),
-        );
+    // The 16 runs (Clarabel's the long ones) are independent: on every core at once.
+    let pairs: Vec<(Metrics, Metrics)> = cases
+        .par_iter()
+        .map(|&(cond, c, rho)| {
+            rayon::join(
+                || metrics(Backend::Clarabel, c, cond, rho),
+                || metrics(Backend::Fast, c, cond, rho),
+            )
+        })
+        .collect();
+    for (&(cond, c, rho), (a, b)) in cases.iter().zip(pairs) {
         let tag = format!("{c} {cond} rho {rho}");
         for (x, y, what) in [
             (
