@@ -7,9 +7,10 @@ use heavyhaul::adhesion::preview::{PreviewBoard, Report};
 use heavyhaul::adhesion::{Evidence, RailCondition};
 use heavyhaul::control::adaptive::DesignSet;
 use heavyhaul::control::{ControlDesign, ControllerKind};
-use heavyhaul::experiments::adhesion_study::{run_study, worst_condition, Way};
+use heavyhaul::experiments::adhesion_study::{run_study, worst_condition, AdhesionStudy, Way};
 use heavyhaul::scenario::Scenario;
 use heavyhaul::sim::{run, Overrides, RunResult};
+use std::sync::OnceLock;
 
 use crate::common::load;
 
@@ -17,11 +18,39 @@ fn changing() -> Scenario {
     load("changing-adhesion.toml")
 }
 
-fn adaptive_run(preview: bool) -> RunResult {
+/// The study of the scenario (Tube-MPC, ρ = 1), run once for every test that checks it or one
+/// of its three runs (each a 1200 s run of the platoon).
+fn study() -> &'static AdhesionStudy {
+    static STUDY: OnceLock<AdhesionStudy> = OnceLock::new();
+    STUDY.get_or_init(|| run_study(&changing(), ControllerKind::TubeMpc, 1.0).unwrap())
+}
+
+/// The scenario's own run of `s` (`Overrides::default()`), taken from the study: checked to be
+/// the study's run of `way`, the same scenario under the same specification.
+fn studied_run(way: Way, s: &Scenario) -> &'static RunResult {
+    assert_eq!(
+        *s,
+        way.scenario(&changing()),
+        "{way:?}: not the study's scenario"
+    );
+    let own = Overrides::default().run_spec(s).unwrap();
+    let studied = Overrides {
+        controller: Some(ControllerKind::TubeMpc),
+        rho: Some(1.0),
+        ..Overrides::default()
+    }
+    .run_spec(s)
+    .unwrap();
+    assert_eq!(own, studied, "{way:?}: not the study's specification");
+    let (_, r, _) = study().runs.iter().find(|(w, _, _)| *w == way).unwrap();
+    r
+}
+
+/// The adaptive design's scenario, with or without the preview.
+fn adaptive(preview: bool) -> Scenario {
     let mut s = Way::AdaptivePreview.scenario(&changing());
     s.adaptation.preview = preview;
-    let spec = Overrides::default().run_spec(&s).unwrap();
-    run(&s, spec).unwrap()
+    s
 }
 
 /// The snow zone is the second; (lead s, reported ahead) of each follower's entry into it.
@@ -41,14 +70,14 @@ fn snow_entries(r: &RunResult) -> Vec<(Option<f64>, bool, f64)> {
 
 #[test]
 fn followers_switch_before_entering_a_zone_the_leader_reported() {
-    let r = adaptive_run(true);
+    let r = studied_run(Way::AdaptivePreview, &adaptive(true));
     let leader_snow = r.adaptation[0]
         .switches
         .iter()
         .find(|s| s.to == RailCondition::Snow)
         .expect("the leader meets the snow and reports it")
         .time_s;
-    for (n, (lead, reported, entry_s)) in snow_entries(&r).into_iter().enumerate() {
+    for (n, (lead, reported, entry_s)) in snow_entries(r).into_iter().enumerate() {
         let train = n + 2;
         assert!(
             entry_s > leader_snow,
@@ -77,7 +106,8 @@ fn followers_switch_before_entering_a_zone_the_leader_reported() {
 
 #[test]
 fn without_the_preview_followers_switch_only_after_entering() {
-    let r = adaptive_run(false);
+    let s = adaptive(false);
+    let r = run(&s, Overrides::default().run_spec(&s).unwrap()).unwrap();
     for (n, (lead, _, _)) in snow_entries(&r).into_iter().enumerate() {
         let lead = lead.expect("the train's own saturation switches it inside the zone");
         assert!(lead < 0.0, "train {}: lead {lead} s", n + 2);
@@ -148,7 +178,7 @@ fn the_board_falls_with_any_report_and_rises_only_with_evidence() {
 
 #[test]
 fn adaptive_preview_meets_the_issues_targets() {
-    let study = run_study(&changing(), ControllerKind::TubeMpc, 1.0).unwrap();
+    let study = study();
     let row = |w: Way| study.rows.iter().find(|r| r.way == w).unwrap();
     let adaptive = row(Way::AdaptivePreview);
     assert_eq!(adaptive.safety_violations, 0);
@@ -167,7 +197,7 @@ fn adaptive_preview_meets_the_issues_targets() {
 fn in_a_run_every_slip_leaves_the_estimate_within_its_bound() {
     // The fixed dry design slips on the snow climb: there the estimate must read the rail.
     let s = Way::FixedRunCondition.scenario(&changing());
-    let r = run(&s, Overrides::default().run_spec(&s).unwrap()).unwrap();
+    let r = studied_run(Way::FixedRunCondition, &s);
     let eps = s.adaptation.force_error_fraction;
     let mass_t = s.train.mass_kg() / 1000.0;
     let mut slips = 0;
