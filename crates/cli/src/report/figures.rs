@@ -325,9 +325,9 @@ fn tube_figures(study: &Study, scenario: &Scenario) -> Vec<Planned> {
             ] {
                 let pick = move |r: &Row| {
                     if is_s {
-                        (r.delta_s_m, r.nominal_delta_s_m)
+                        (r.controller_delta_s_m, r.nominal_delta_s_m)
                     } else {
-                        (r.delta_v_mps, r.nominal_delta_v_mps)
+                        (r.controller_delta_v_mps, r.nominal_delta_v_mps)
                     }
                 };
                 let actual = series_of(run, j, |r| (r.time_s, pick(r).0));

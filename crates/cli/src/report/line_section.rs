@@ -32,6 +32,7 @@ pub(super) fn section(o: &mut String, study: &Study, maps: &[FeasibilityMap], fi
     let rows: Vec<Vec<String>> = at_rho_one(study).map(counter_row).collect();
     md_table(o, &HEADER, &rows);
     verdict(o, study);
+    formation(o, study);
     stretches(o, maps);
     for prefix in ["line01", "line02", "line03", "line04"] {
         figs.embed(o, prefix);
@@ -63,6 +64,37 @@ fn verdict(o: &mut String, study: &Study) {
             stalled.join(", ")
         );
     }
+}
+
+/// The formation table's header.
+pub const FORMATION_HEADER: [&str; 7] = [
+    "rail",
+    "controller",
+    "max gap-plan deviation (m)",
+    "mean gap-plan deviation (m)",
+    "formation-lost steps",
+    "mean planned opening (m)",
+    "least trip distance / leader's",
+];
+
+/// The formation against its plan: the true gaps, never the errors clipped for the controllers.
+fn formation(o: &mut String, study: &Study) {
+    let _ = writeln!(o, "The formation against its plan, over the statistics window (the gap-plan deviation is |gap − planned gap| of the true gaps; formation-lost steps are follower steps with a deviation above 50 m; the planned opening is what the plan added to t_d·v₁ + S_d; the trip ratio is the least distance any train covered over the leader's):\n");
+    let rows: Vec<Vec<String>> = at_rho_one(study)
+        .map(|r| {
+            let m = &r.metrics;
+            vec![
+                r.condition.label().to_string(),
+                r.controller.label().to_string(),
+                format!("{:.1}", m.gap_plan.max_gap_plan_deviation_m),
+                format!("{:.2}", m.gap_plan.mean_gap_plan_deviation_m),
+                m.gap_plan.formation_lost_steps.to_string(),
+                format!("{:.0}", m.mean_gap_opening_m),
+                format!("{:.4}", m.trip.min_distance_ratio),
+            ]
+        })
+        .collect();
+    md_table(o, &FORMATION_HEADER, &rows);
 }
 
 /// The study's runs at ρ = 1, in the study's order (condition, then controller).

@@ -13,12 +13,12 @@ use heavyhaul_plot::{Figure, Panel, Series};
 /// The figure's file stem; `markdown` embeds it after Figs. 6–8.
 pub const ID: &str = "fig08b_rpi_tube";
 
-/// The one-step error (spacing m, speed m/s) a row records: the state against the nominal the
+/// The one-step error (spacing m, speed m/s) a row records: the controller's state against the nominal the
 /// follower reported, which for this controller is x̄(1|k−1).
 pub fn one_step_error(r: &Row) -> (f64, f64) {
     (
-        r.delta_s_m - r.nominal_delta_s_m,
-        r.delta_v_mps - r.nominal_delta_v_mps,
+        r.controller_delta_s_m - r.nominal_delta_s_m,
+        r.controller_delta_v_mps - r.nominal_delta_v_mps,
     )
 }
 

@@ -258,6 +258,17 @@ const METRICS: &[(&str, Getter)] = &[
     }),
     // Appended: a shard's values follow this order.
     ("max_tube_gauge", |m| m.max_tube_gauge),
+    ("max_gap_plan_deviation_m", |m| {
+        m.gap_plan.max_gap_plan_deviation_m
+    }),
+    ("mean_gap_plan_deviation_m", |m| {
+        m.gap_plan.mean_gap_plan_deviation_m
+    }),
+    ("formation_lost_steps", |m| {
+        m.gap_plan.formation_lost_steps as f64
+    }),
+    ("mean_gap_opening_m", |m| m.mean_gap_opening_m),
+    ("trip.min_distance_ratio", |m| m.trip.min_distance_ratio),
 ];
 
 /// The names of the metrics whose distributions a campaign reports, in its order.

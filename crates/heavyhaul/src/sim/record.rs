@@ -50,16 +50,21 @@ pub struct Row {
     /// Speed v_i, m/s.
     pub speed_mps: f64,
     /// Leader-referenced spacing error Δs_i = s_1 − s_i − d_i (eq. (7)) less any planned gap
-    /// opening, clipped to ±500 m (recovery), m.
+    /// opening: the true error against the planned place, m.
     pub delta_s_m: f64,
-    /// Leader-referenced speed error Δv_i = v_1 − v_i less the planned opening's rate, clipped
-    /// to ±5 m/s, m/s.
+    /// Leader-referenced speed error Δv_i = v_1 − v_i less the planned opening's rate: the true
+    /// error, m/s.
     pub delta_v_mps: f64,
+    /// The spacing error the controller was given: `delta_s_m` clipped to ±500 m, the place
+    /// within reach it plans towards in recovery, m.
+    pub controller_delta_s_m: f64,
+    /// The speed error the controller was given: `delta_v_mps` clipped to ±5 m/s, m/s.
+    pub controller_delta_v_mps: f64,
     /// Nominal spacing error Δs̄_i of the tube controllers, m (the measured one for the others).
     pub nominal_delta_s_m: f64,
     /// Nominal speed error Δv̄_i of the tube controllers, m/s (the measured one for the others).
     pub nominal_delta_v_mps: f64,
-    /// Spacing tube error s̃ = Δs − Δs̄, m.
+    /// Spacing tube error s̃ = Δs − Δs̄ (of the controller's errors), m.
     pub tube_error_s_m: f64,
     /// Speed tube error ṽ = Δv − Δv̄, m/s.
     pub tube_error_v_mps: f64,
@@ -94,6 +99,8 @@ pub struct Row {
     pub safety_spacing_m: f64,
     /// The desired gap to the predecessor, tail to head: t_d·v_1 + S_d + the planned opening, m.
     pub desired_spacing_m: f64,
+    /// The planned opening in that gap (desired gap − t_d·v_1 − S_d), m.
+    pub gap_opening_m: f64,
     /// Line speed limit at the head (24), m/s.
     pub speed_limit_mps: f64,
     /// Wall-clock time of this train's solve, s; machine-dependent (0 with timing off).

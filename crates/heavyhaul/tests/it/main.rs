@@ -10,6 +10,7 @@ mod air_brake;
 mod backends;
 mod closed_loop;
 mod faults;
+mod formation;
 mod import_track;
 mod loader_fuzz;
 mod montecarlo;

@@ -81,8 +81,11 @@ pub struct StepRecord<'a> {
 /// One train's values of the current step, filled phase by phase.
 #[derive(Debug, Clone, Copy, Default)]
 struct TrainStep {
-    /// Measured and nominal errors (zero for the leader).
+    /// The errors the controller was given (clipped in recovery) and its nominal errors
+    /// (zero for the leader).
     x: Vec2,
+    /// The true errors against the planned place, never clipped.
+    x_true: Vec2,
     x_bar: Vec2,
     /// The RPI controller's tube gauge (0 for the others).
     tube_gauge: f64,
@@ -97,6 +100,8 @@ struct TrainStep {
     safety_spacing_m: f64,
     /// The desired gap (tail to head) with the planned opening, m.
     desired_spacing_m: f64,
+    /// The planned opening in that gap, m.
+    gap_opening_m: f64,
     mu_actual: f64,
     u_applied: f64,
     w_mps2: f64,
@@ -512,6 +517,7 @@ impl ClosedLoop {
             t.gap_m = gap;
             t.safety_spacing_m = safe;
             t.desired_spacing_m = pl.time_headway_s * v1 + pl.standstill_spacing_m + opened;
+            t.gap_opening_m = opened;
             self.counters.opened_gap_steps += u64::from(j == 1 && opened_any(&ctx, s1));
         }
         self.scratch.trains[0].gap_m = 0.0;
@@ -544,6 +550,7 @@ impl ClosedLoop {
                 x[1].clamp(-RECOVERY_ERROR_MPS, RECOVERY_ERROR_MPS),
             ];
             self.counters.recovery_steps += u64::from(clipped != x);
+            self.scratch.trains[j].x_true = x;
             let x = clipped;
             let (leader_known, leader_age) = match self.slots[j].leader_link.receive(k) {
                 Some(m) => (m.payload.shifted(k - m.sent_step, dt), k - m.sent_step),

@@ -12,6 +12,9 @@ use crate::sim::{RunCounters, RunResult};
 use crate::solver::SolveStatus;
 use serde::Serialize;
 
+mod formation;
+pub use formation::{GapPlanDeviation, Trip, FORMATION_LOST_M};
+
 /// Minimum, maximum and mean of a set of samples (all zero when there are none).
 #[derive(Debug, Clone, Copy, Serialize, PartialEq, Default)]
 pub struct MinMaxMean {
@@ -83,6 +86,9 @@ pub struct FollowerMetrics {
     pub max_braking_kn: f64,
     /// Errors Δs_i, Δv_i against the leader over the window.
     pub leader_referenced: TrackingErrors,
+    /// Its gap against the planned gap over the window.
+    #[serde(flatten)]
+    pub gap_plan: GapPlanDeviation,
     /// Wall-clock time of this follower's solves over the whole run, s.
     pub solve_time_s: MinMaxMean,
     /// Steps of the whole run with the gap below the safety spacing (25).
@@ -136,6 +142,14 @@ pub struct Metrics {
     /// Adjacent-train errors Δs_i − Δs_{i−1}, Δv_i − Δv_{i−1}, pooled over the followers and the
     /// window.
     pub adjacent: TrackingErrors,
+    /// Every follower's gap against the planned gap, pooled over the followers and the window.
+    #[serde(flatten)]
+    pub gap_plan: GapPlanDeviation,
+    /// The planned gap opening averaged over the followers and the window, m: what the plan
+    /// gave up of the formation's capacity.
+    pub mean_gap_opening_m: f64,
+    /// How far each train got.
+    pub trip: Trip,
     /// Solve-time statistics over the whole run (Table 6).
     pub solve_time_s: SolveTimes,
     /// Smallest tail-to-head gap of any follower over the whole run, m.
@@ -321,8 +335,13 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
     };
     let has_tube = run.spec.controller.has_tube();
     let samples = s.window_len();
+    let (per_follower_gap_plan, gap_plan) = formation::gap_plan_deviation(&s);
     let followers: Vec<FollowerMetrics> = (1..s.trains)
-        .map(|j| follower_metrics(&s, j, has_tube.then_some((tube, polygon)), samples))
+        .zip(per_follower_gap_plan)
+        .map(|(j, gap_plan)| {
+            let tube = has_tube.then_some((tube, polygon));
+            follower_metrics(&s, j, tube, samples, gap_plan)
+        })
         .collect();
     let (leader_referenced, adjacent) = platoon_tracking_errors(&s);
     let counts = EventCounts::of(s.rows);
@@ -345,6 +364,9 @@ pub fn compute(run: &RunResult, steady_state_start_s: f64) -> Metrics {
         },
         leader_referenced,
         adjacent,
+        gap_plan,
+        mean_gap_opening_m: formation::mean_gap_opening_m(&s),
+        trip: formation::trip(&s),
         solve_time_s: solve_times(&s),
         min_spacing_m: f
             .iter()
@@ -395,6 +417,7 @@ fn follower_metrics(
     j: usize,
     tube: Option<(&Tube, bool)>,
     samples: usize,
+    gap_plan: GapPlanDeviation,
 ) -> FollowerMetrics {
     let rows = || (0..s.steps).map(|k| s.at(k, j));
     let solve: Vec<f64> = follower_solve_times(s, j).collect();
@@ -413,6 +436,7 @@ fn follower_metrics(
         max_traction_kn: rows().map(|r| r.traction_kn).fold(0.0, f64::max),
         max_braking_kn: rows().map(|r| r.braking_kn).fold(0.0, f64::max),
         leader_referenced: follower_tracking_errors(s, j),
+        gap_plan,
         solve_time_s: MinMaxMean::of(&solve),
         safety_violations: rows().filter(|r| r.safety_violation).count(),
         solver_fallbacks: rows().filter(|r| r.fallback.is_some()).count(),
