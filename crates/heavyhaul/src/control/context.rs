@@ -3,7 +3,10 @@
 
 use crate::adhesion::InputLimits;
 use crate::control::design::ControlDesign;
-use crate::control::leader::gap_plan::{GapPlan, OffsetTerms};
+use crate::control::leader::gap_plan::{
+    self, GapPlan, GapReference, LeaderAt, OffsetTerms, ReplicaTiming,
+};
+use crate::control::leader::leader_track::LeaderTrack;
 use crate::error::Result;
 use crate::scenario::Scenario;
 use crate::train::grade_map::GradeForceMap;
@@ -25,6 +28,9 @@ pub struct ControlContext<'a> {
     pub grade_map: Option<&'a GradeForceMap>,
     /// The planned gap openings, broadcast by the leader (none: a rigid formation).
     pub gap_plan: Option<&'a GapPlan>,
+    /// The leader's measured motion so far, broadcast with its plan: the measured replica's
+    /// reference (none before a run, where the nominal table stands in).
+    pub leader_track: Option<&'a LeaderTrack>,
 }
 
 impl<'a> ControlContext<'a> {
@@ -35,7 +41,14 @@ impl<'a> ControlContext<'a> {
             design,
             grade_map: None,
             gap_plan: None,
+            leader_track: None,
         }
+    }
+
+    /// The same context with the leader's measured motion.
+    pub fn with_leader_track(mut self, track: &'a LeaderTrack) -> Self {
+        self.leader_track = Some(track);
+        self
     }
 
     /// The same context with the leader's gap plan (`None`: a rigid formation).
@@ -44,11 +57,41 @@ impl<'a> ControlContext<'a> {
         self
     }
 
-    /// Follower `train`'s planned offset E_i and its rates with the leader at (s_1, v_1, a_1);
-    /// zero for the leader and without a plan.
-    pub fn offset_terms(&self, train: usize, s1: f64, v1: f64, a1: f64) -> OffsetTerms {
-        self.gap_plan
-            .map_or_else(OffsetTerms::default, |p| p.terms(train, s1, v1, a1))
+    /// Follower `train`'s planned offset E_i and its rates with the leader `at` a time and
+    /// state; zero for the leader and without a plan. With the measured reference and the
+    /// leader's track, the replica part repeats the leader's measured motion; otherwise the
+    /// nominal table (docs/method.md §12).
+    pub fn offset_terms(&self, train: usize, at: LeaderAt) -> OffsetTerms {
+        let Some(plan) = self.gap_plan else {
+            return OffsetTerms::default();
+        };
+        let (s1, v1, a1) = (at.position_m, at.speed_mps, at.accel_mps2);
+        match (plan.reference, self.leader_track) {
+            (GapReference::Measured, Some(track)) if train >= 2 => {
+                let pl = &self.scenario.platoon;
+                let timing = ReplicaTiming {
+                    headway_s: plan.headway_s,
+                    reference_speed_mps: pl.initial_speed_mps,
+                    time_headway_s: pl.time_headway_s,
+                    desired_gap_m: self.desired_gap(v1),
+                    // The safety spacing's floor S_m (25) plus a train: a stopped leader's followers
+                    // stop behind it at least that far apart.
+                    standstill_spacing_m: pl.safety_margin_m + pl.train_length_m,
+                };
+                let mut place = [s1, v1, a1];
+                for j in 2..=train {
+                    let opening = plan.opening_terms(j, s1, v1, a1);
+                    place = gap_plan::measured_place(track, j, at, opening, place, timing);
+                }
+                gap_plan::replica_terms(train, at, place, timing)
+            }
+            _ => plan.terms(train, s1, v1, a1),
+        }
+    }
+
+    /// The extra spacing planned between `train` and its predecessor, m: E_i − E_{i−1}.
+    pub fn pair_opening_m(&self, train: usize, at: LeaderAt) -> f64 {
+        self.offset_terms(train, at).offset_m - self.offset_terms(train - 1, at).offset_m
     }
 
     /// The same context with the precomputed gradient force of the whole train (exact, faster).

@@ -6,6 +6,7 @@ use super::lockstep::Helpers;
 use crate::control::context::ControlContext;
 use crate::control::follower::{FollowerCommand, FollowerController, FollowerObservation};
 use crate::control::leader::broadcast::{LeaderPlan, NominalTrajectory};
+use crate::control::leader::leader_track::LeaderTrack;
 use crate::error::Result;
 use crate::plant::TrainState;
 use crate::sim::world::World;
@@ -34,7 +35,7 @@ pub(crate) struct Prepared {
 
 /// A helper's share of a step: the step, its followers (moved there and back) and what they
 /// observed.
-type HelperJob = (usize, Followers, Vec<Prepared>);
+type HelperJob = (usize, Followers, Vec<Prepared>, Option<Arc<LeaderTrack>>);
 type HelperDone = (Followers, Vec<Prepared>, Vec<Result<FollowerCommand>>);
 
 /// The followers' decision path of one run.
@@ -64,8 +65,11 @@ impl FollowerPool {
             return FollowerPool::Rayon;
         }
         let world = Arc::clone(world);
-        let helpers = Helpers::start(n_helpers, move |(k, mut fs, ps): HelperJob| {
-            let ctx = world.ctx();
+        let helpers = Helpers::start(n_helpers, move |(k, mut fs, ps, track): HelperJob| {
+            let ctx = match &track {
+                Some(t) => world.ctx().with_leader_track(t),
+                None => world.ctx(),
+            };
             let r = fs
                 .iter_mut()
                 .zip(&ps)
@@ -80,10 +84,13 @@ impl FollowerPool {
         }
     }
 
-    /// The decisions of step `k` into `out`, in train order.
+    /// The decisions of step `k` into `out`, in train order; `track` is the leader's measured
+    /// motion that `ctx` holds, for the helpers.
+    #[allow(clippy::too_many_arguments)]
     pub fn decide_all(
         &self,
         ctx: &ControlContext,
+        track: Option<&Arc<LeaderTrack>>,
         k: usize,
         followers: &mut Followers,
         prepared: &mut Vec<Prepared>,
@@ -103,7 +110,9 @@ impl FollowerPool {
                     .zip(prepared.par_iter())
                     .map(|(f, p)| decide(ctx, k, f, p)),
             ),
-            FollowerPool::Lockstep(h) => decide_with_helpers(h, ctx, k, followers, prepared, out),
+            FollowerPool::Lockstep(h) => {
+                decide_with_helpers(h, ctx, track, k, followers, prepared, out)
+            }
         }
     }
 }
@@ -138,6 +147,7 @@ fn decide(
 fn decide_with_helpers(
     helpers: &Helpers<HelperJob, HelperDone>,
     ctx: &ControlContext,
+    track: Option<&Arc<LeaderTrack>>,
     k: usize,
     followers: &mut Followers,
     prepared: &mut Vec<Prepared>,
@@ -154,7 +164,7 @@ fn decide_with_helpers(
         }
         let fs: Vec<_> = followers.drain(start..).collect();
         let ps = prepared.split_off(start);
-        helpers.post(i, (k, fs, ps));
+        helpers.post(i, (k, fs, ps, track.cloned()));
         posted += 1;
         end = start;
     }

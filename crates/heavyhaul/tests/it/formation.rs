@@ -141,5 +141,8 @@ fn a_train_held_back_beyond_the_clip_reports_its_true_error() {
     assert_eq!(t.leader_distance_m, by_hand[0]);
     // The held-back train is the one that covered least (~700 m short of ~6.6 km).
     assert_eq!(t.min_distance_ratio, by_hand[1] / by_hand[0], "{t:?}");
-    assert!(t.min_distance_ratio > 0.8 && t.min_distance_ratio < 0.95, "{t:?}");
+    assert!(
+        t.min_distance_ratio > 0.8 && t.min_distance_ratio < 0.95,
+        "{t:?}"
+    );
 }

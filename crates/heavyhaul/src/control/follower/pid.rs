@@ -7,6 +7,7 @@
 use crate::control::context::ControlContext;
 use crate::control::design::tube::Tube;
 use crate::control::follower::{FollowerCommand, FollowerController, FollowerObservation};
+use crate::control::leader::gap_plan::LeaderAt;
 use crate::error::Result;
 use crate::scenario::PidGains;
 
@@ -45,7 +46,13 @@ impl FollowerController for Pid {
             obs.leader.speed_mps[0],
             obs.leader.accel_mps2[0],
         );
-        let offset = ctx.offset_terms(obs.index, s1, v1, a1);
+        let at = LeaderAt {
+            time_s: obs.leader.step as f64 * dt,
+            position_m: s1,
+            speed_mps: v1,
+            accel_mps2: a1,
+        };
+        let offset = ctx.offset_terms(obs.index, at);
         let feed_forward =
             m.continuous_affine(obs.index, ctx.scenario.platoon.time_headway_s, a1, v1, p_i)[1]
                 + m.offset_affine(&offset);

@@ -18,6 +18,7 @@ use crate::control::design::rpi::RpiDesign;
 use crate::control::design::tube::Tube;
 use crate::control::follower::artificial::centre_input;
 use crate::control::follower::FollowerObservation;
+use crate::control::leader::gap_plan::LeaderAt;
 use crate::error::Result;
 use crate::solver::algebra::{add_scaled, dot};
 use crate::solver::{HorizonProblem, StateConstraint, Vec2};
@@ -102,8 +103,14 @@ pub fn build_with(
         let s1 = lead.position_m[m];
         let a1 = if m < n { lead.accel_mps2[m] } else { 0.0 };
         let d_i = k * (pl.time_headway_s * v1 + pl.standstill_spacing_m + pl.train_length_m);
-        let own = ctx.offset_terms(i, s1, v1, a1);
-        let ahead = ctx.offset_terms(i - 1, s1, v1, a1);
+        let at = LeaderAt {
+            time_s: (lead.step + m) as f64 * ctx.delta_s(),
+            position_m: s1,
+            speed_mps: v1,
+            accel_mps2: a1,
+        };
+        let own = ctx.offset_terms(i, at);
+        let ahead = ctx.offset_terms(i - 1, at);
         // Predicted head position and speed of this follower.
         let s_i = (s1 - d_i - own.offset_m - obs.state[0]).max(sc.track.start_m());
         let v_i = (v1 - obs.state[1] - own.rate_mps).max(0.0);

@@ -74,11 +74,35 @@ impl OffsetTable {
     }
 }
 
+/// What the followers' places replicate (`[leader] gap_reference`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GapReference {
+    /// The leader's measured motion: follower i is where the leader was τ_i before.
+    Measured,
+    /// The leader's nominal run, planned once before the run (the tabulated offset).
+    #[default]
+    Nominal,
+}
+
 /// The platoon's planned gaps.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct GapPlan {
     pub table: Option<OffsetTable>,
     pub openings: Vec<Opening>,
+    /// τ: the time one rigid spacing takes at the initial speed, s (follower i trails the
+    /// leader's motion by (i − 1)·τ).
+    pub headway_s: f64,
+    pub reference: GapReference,
+}
+
+/// The leader's state where an offset is evaluated: the time and its head's motion.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LeaderAt {
+    pub time_s: f64,
+    pub position_m: f64,
+    pub speed_mps: f64,
+    pub accel_mps2: f64,
 }
 
 /// E_i and its time derivatives along the leader's motion.
@@ -92,24 +116,36 @@ pub struct OffsetTerms {
     pub accel_mps2: f64,
 }
 
-impl GapPlan {
-    /// Follower `train`'s offset terms (1-based; zero for the leader) with the leader at
-    /// (s_1, v_1, a_1).
-    pub fn terms(&self, train: usize, s1: f64, v1: f64, a1: f64) -> OffsetTerms {
-        let e = self.offset(train, s1);
+impl std::ops::Add for OffsetTerms {
+    type Output = OffsetTerms;
+    fn add(self, o: OffsetTerms) -> OffsetTerms {
         OffsetTerms {
-            offset_m: e[0],
-            rate_mps: e[1] * v1,
-            accel_mps2: e[2] * v1 * v1 + e[1] * a1,
+            offset_m: self.offset_m + o.offset_m,
+            rate_mps: self.rate_mps + o.rate_mps,
+            accel_mps2: self.accel_mps2 + o.accel_mps2,
         }
     }
+}
 
-    /// (E, dE/ds, d²E/ds²) of follower `train` at leader position s1.
-    fn offset(&self, train: usize, s1: f64) -> [f64; 3] {
+impl GapPlan {
+    /// Follower `train`'s offset terms (1-based; zero for the leader) with the leader at
+    /// (s_1, v_1, a_1): the tabulated replica and the openings.
+    pub fn terms(&self, train: usize, s1: f64, v1: f64, a1: f64) -> OffsetTerms {
+        along_leader(self.offset(train, s1, true), v1, a1)
+    }
+
+    /// The openings' terms alone (the part of E_i planned by position).
+    pub fn opening_terms(&self, train: usize, s1: f64, v1: f64, a1: f64) -> OffsetTerms {
+        along_leader(self.offset(train, s1, false), v1, a1)
+    }
+
+    /// (E, dE/ds, d²E/ds²) of follower `train` at leader position s1, with or without the table.
+    fn offset(&self, train: usize, s1: f64, with_table: bool) -> [f64; 3] {
         if train < 2 {
             return [0.0; 3];
         }
-        let mut e = self.table.as_ref().map_or([0.0; 3], |t| t.at(train, s1));
+        let table = self.table.as_ref().filter(|_| with_table);
+        let mut e = table.map_or([0.0; 3], |t| t.at(train, s1));
         for o in self.openings.iter().filter(|o| o.train <= train) {
             let x = o.at(s1);
             e = [e[0] + x[0], e[1] + x[1], e[2] + x[2]];
@@ -119,17 +155,200 @@ impl GapPlan {
 
     /// The extra spacing planned between `train` and its predecessor, m: E_i − E_{i−1}.
     pub fn pair_opening_m(&self, train: usize, s1: f64) -> f64 {
-        self.offset(train, s1)[0] - self.offset(train - 1, s1)[0]
+        self.offset(train, s1, true)[0] - self.offset(train - 1, s1, true)[0]
     }
+}
+
+/// Terms of an offset given by leader position: Ė = E'·v_1, Ë = E''·v_1² + E'·a_1.
+fn along_leader(e: [f64; 3], v1: f64, a1: f64) -> OffsetTerms {
+    OffsetTerms {
+        offset_m: e[0],
+        rate_mps: e[1] * v1,
+        accel_mps2: e[2] * v1 * v1 + e[1] * a1,
+    }
+}
+
+/// Where the measured replica places a train: position, speed and acceleration, m, m/s, m/s².
+pub type Place = [f64; 3];
+
+/// The measured replica's place for follower `train` (docs/method.md §12): where the leader was
+/// at σ = t − (i − 1)·τ − θ_i(t), p_i = s_1(σ) from the leader's measured `track`, so that it
+/// meets every place with the speed the leader really had there. The planned opening
+/// (`opening`, a distance by leader position) enters as the extra delay θ_i = E_open/v_ref.
+/// ṗ = v_1(σ)·σ', p̈ = a_1(σ)·σ'² + v_1(σ)·σ'' with σ' = 1 − θ', σ'' = −θ''. Never closer than
+/// the least spacing behind the place of the train ahead (`ahead`): a leader that stops does
+/// not draw the trains behind it onto one spot.
+pub fn measured_place(
+    track: &crate::control::leader::leader_track::LeaderTrack,
+    train: usize,
+    at: LeaderAt,
+    opening: OffsetTerms,
+    ahead: Place,
+    reference: ReplicaTiming,
+) -> Place {
+    let k = (train - 1) as f64;
+    let v_ref = reference.reference_speed_mps.max(1.0);
+    let theta = opening.offset_m / v_ref;
+    let d_sigma = 1.0 - opening.rate_mps / v_ref;
+    let dd_sigma = -opening.accel_mps2 / v_ref;
+    let sigma = at.time_s - k * reference.headway_s - theta;
+    let (p, v_back, a_back) = track.at(sigma);
+    let place = [
+        p,
+        v_back * d_sigma,
+        a_back * d_sigma * d_sigma + v_back * dd_sigma,
+    ];
+    let floor = ahead[0] - reference.standstill_spacing_m;
+    if place[0] > floor {
+        [floor, ahead[1], ahead[2]]
+    } else {
+        place
+    }
+}
+
+/// The offset terms of a replica place p_i: E_i = s_1 − p_i − (i − 1)·d(v_1), so that
+/// Δs_i − E_i = p_i − s_i; Ė_i = v_1 − ṗ_i − (i − 1)·t_d·a_1 and Ë_i = a_1 − p̈_i, the leader's
+/// jerk in d taken as zero (its plan holds the acceleration over each step).
+pub fn replica_terms(
+    train: usize,
+    at: LeaderAt,
+    place: Place,
+    reference: ReplicaTiming,
+) -> OffsetTerms {
+    let k = (train - 1) as f64;
+    OffsetTerms {
+        offset_m: at.position_m - place[0] - k * reference.desired_gap_m,
+        rate_mps: at.speed_mps - place[1] - k * reference.time_headway_s * at.accel_mps2,
+        accel_mps2: at.accel_mps2 - place[2],
+    }
+}
+
+/// The timing of the measured replica: τ, the speed that turns an opening into a delay, and
+/// the rigid spacing's terms at the leader's speed.
+#[derive(Debug, Clone, Copy)]
+pub struct ReplicaTiming {
+    /// τ, s.
+    pub headway_s: f64,
+    /// v_ref: an opening E_open delays the replica by E_open/v_ref, m/s.
+    pub reference_speed_mps: f64,
+    /// t_d, s.
+    pub time_headway_s: f64,
+    /// d(v_1) = t_d·v_1 + S_d + L, m.
+    pub desired_gap_m: f64,
+    /// The least head-to-head distance between two replica places, m.
+    pub standstill_spacing_m: f64,
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    use crate::control::leader::leader_track::LeaderTrack;
+
+    fn timing(v0: f64) -> ReplicaTiming {
+        // Paper-like spacing: t_d = 1 s, S_d = 800 m, L = 686 m, S_m = 110 m.
+        ReplicaTiming {
+            headway_s: (v0 + 800.0 + 686.0) / v0,
+            reference_speed_mps: v0,
+            time_headway_s: 1.0,
+            desired_gap_m: v0 + 800.0 + 686.0,
+            standstill_spacing_m: 110.0 + 686.0,
+        }
+    }
+
+    /// Follower `train`'s terms from the leader's track at step k, without openings.
+    fn replica_at(track: &LeaderTrack, train: usize, k: usize, t: ReplicaTiming) -> OffsetTerms {
+        let (s, v, a) = track.at(k as f64 * track.dt);
+        let at = LeaderAt {
+            time_s: k as f64 * track.dt,
+            position_m: s,
+            speed_mps: v,
+            accel_mps2: a,
+        };
+        let t = ReplicaTiming {
+            desired_gap_m: v + 800.0 + 686.0,
+            ..t
+        };
+        let mut place = [s, v, a];
+        for j in 2..=train {
+            place = measured_place(track, j, at, OffsetTerms::default(), place, t);
+        }
+        replica_terms(train, at, place, t)
+    }
+
+    /// At constant speed the measured replica is the rigid formation (E = 0); after the leader
+    /// slows, follower 2's planned place is where the leader was τ earlier, with its speed.
+    #[test]
+    fn the_measured_replica_is_where_the_leader_was() {
+        let (v0, dt) = (19.0, 0.5);
+        let t = timing(v0);
+        let mut track = LeaderTrack::new(dt, 10_000.0, v0);
+        let (mut s, mut v) = (10_000.0, v0);
+        for k in 1..=1200 {
+            // Cruise for 200 s, then slow at 0.02 m/s² to 11 m/s.
+            let a = if k > 400 && v > 11.0 { -0.02 } else { 0.0 };
+            s += v * dt + 0.5 * a * dt * dt;
+            v += a * dt;
+            track.record(k, s, v);
+        }
+        for train in 2..=4 {
+            let e = replica_at(&track, train, 200, t);
+            assert!(e.offset_m.abs() < 1e-6 && e.rate_mps.abs() < 1e-9, "{e:?}");
+        }
+        let k = 1000;
+        let e = replica_at(&track, 2, k, t);
+        let (s1, v1, a1) = track.at(k as f64 * dt);
+        let (sp, vp, _) = track.at(k as f64 * dt - t.headway_s);
+        let d = v1 + 800.0 + 686.0;
+        assert!((s1 - d - e.offset_m - sp).abs() < 1e-9, "place");
+        assert!((v1 - e.rate_mps - 1.0 * a1 - vp).abs() < 1e-9, "speed");
+        // The rates are the time derivatives of the offset (central differences).
+        for k in [450, 700, 900] {
+            let (lo, hi) = (
+                replica_at(&track, 3, k - 1, t),
+                replica_at(&track, 3, k + 1, t),
+            );
+            let mid = replica_at(&track, 3, k, t);
+            let rate = (hi.offset_m - lo.offset_m) / (2.0 * dt);
+            assert!(
+                (rate - mid.rate_mps).abs() < 0.02,
+                "{k}: {rate} vs {}",
+                mid.rate_mps
+            );
+        }
+    }
+
+    /// A leader that stops does not draw its followers onto its spot: every replica place
+    /// stays S_m + L behind the one ahead.
+    #[test]
+    fn a_stopped_leader_keeps_its_followers_apart() {
+        let (v0, dt) = (19.0, 0.5);
+        let t = timing(v0);
+        let mut track = LeaderTrack::new(dt, 10_000.0, v0);
+        let (mut s, mut v) = (10_000.0, v0);
+        for k in 1..=2000 {
+            let a = if v > 0.0 { -0.1_f64.max(-v / dt) } else { 0.0 };
+            s += v * dt + 0.5 * a * dt * dt;
+            v = (v + a * dt).max(0.0);
+            track.record(k, s, v);
+        }
+        let (s1, v1, _) = track.at(1000.0);
+        let d = v1 + 800.0 + 686.0;
+        let mut ahead = s1;
+        for train in 2..=4 {
+            let e = replica_at(&track, train, 2000, t);
+            let place = s1 - (train - 1) as f64 * d - e.offset_m;
+            assert!(ahead - place >= 110.0 + 686.0 - 1e-9, "train {train}");
+            assert!(e.rate_mps.abs() < 1e-12);
+            ahead = place;
+        }
+    }
+
     fn plan() -> GapPlan {
         GapPlan {
             table: None,
+            headway_s: 0.0,
+            reference: GapReference::Nominal,
             openings: vec![
                 Opening {
                     train: 2,

@@ -10,7 +10,7 @@
 //! along a ramp that starts before the stretch and closes after it.
 
 use crate::control::context::ControlContext;
-use crate::control::leader::gap_plan::{GapPlan, OffsetTable, Opening};
+use crate::control::leader::gap_plan::{GapPlan, GapReference, OffsetTable, Opening};
 use crate::control::leader::nominal_run::LeaderMotion;
 use crate::error::{Error, Result};
 
@@ -30,6 +30,8 @@ pub struct GapPlanner {
     pub margin_m: f64,
     /// The largest acceleration an opening may ask of a follower (Ë), m/s².
     pub opening_accel_mps2: f64,
+    /// What the followers' places replicate during the run.
+    pub reference: GapReference,
 }
 
 impl GapPlanner {
@@ -39,6 +41,8 @@ impl GapPlanner {
         let mut plan = GapPlan {
             table: Some(replica_table(ctx, motion, tau)),
             openings: Vec::new(),
+            headway_s: tau,
+            reference: self.reference,
         };
         for _ in 0..MAX_PASSES {
             let added = self.openings(ctx, motion, tau, &plan);

@@ -9,6 +9,7 @@ pub mod air_schedule;
 pub mod broadcast;
 pub mod gap_plan;
 pub(crate) mod gap_planner;
+pub mod leader_track;
 pub(crate) mod lookahead;
 pub(crate) mod nominal_run;
 

@@ -1,7 +1,8 @@
 //! `[leader]`: the leader's speed loop (docs/method.md §5), its braking curves and gap planning
 //! (docs/method.md §12). The file gives speeds in km/h, [`LeaderSettings`] in m/s.
 
-use crate::scenario::checker::{Checker, Sec};
+use crate::control::leader::gap_plan::GapReference;
+use crate::scenario::checker::{Checker, Choice, Sec};
 use crate::scenario::spelling::kmh;
 use crate::units::kmh_to_mps;
 use serde::{Deserialize, Serialize};
@@ -44,6 +45,13 @@ pub struct LeaderConfig {
     pub gap_margin_m: f64,
     /// The largest acceleration an opening or closing asks of a follower, m/s² (default 0.006).
     pub gap_opening_accel_mps2: f64,
+    /// What the followers' planned places repeat: `nominal`, the leader's nominal run planned
+    /// before the run (default), or `measured`, the leader's motion as it happened.
+    pub gap_reference: GapReference,
+}
+
+impl Choice for GapReference {
+    const NAMES: &'static [&'static str] = &["measured", "nominal"];
 }
 
 impl Default for LeaderConfig {
@@ -61,6 +69,7 @@ impl Default for LeaderConfig {
             gap_planning: false,
             gap_margin_m: 150.0,
             gap_opening_accel_mps2: 0.006,
+            gap_reference: GapReference::Nominal,
         }
     }
 }
@@ -93,6 +102,8 @@ pub struct LeaderSettings {
     pub gap_margin_m: f64,
     /// The largest acceleration an opening or closing asks of a follower, m/s².
     pub gap_opening_accel_mps2: f64,
+    /// What the followers' planned places repeat.
+    pub gap_reference: GapReference,
 }
 
 pub(in crate::scenario) fn check<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut LeaderConfig) {
@@ -118,6 +129,7 @@ pub(in crate::scenario) fn check<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut
     c.number(sec, "gap_margin_m", x, dx, (0.0, 5000.0), "m");
     let (x, dx) = (&mut s.gap_opening_accel_mps2, d.gap_opening_accel_mps2);
     c.number(sec, "gap_opening_accel_mps2", x, dx, (1e-4, 0.1), "m/s²");
+    c.choice::<GapReference>(sec, "gap_reference");
     c.finish(sec);
 }
 
@@ -135,6 +147,7 @@ pub(in crate::scenario) fn to_si(l: &LeaderConfig) -> LeaderSettings {
         gap_planning: l.gap_planning,
         gap_margin_m: l.gap_margin_m,
         gap_opening_accel_mps2: l.gap_opening_accel_mps2,
+        gap_reference: l.gap_reference,
     }
 }
 
@@ -152,5 +165,6 @@ pub(in crate::scenario) fn file_form(hint: &LeaderConfig, si: &LeaderSettings) -
         gap_planning: si.gap_planning,
         gap_margin_m: si.gap_margin_m,
         gap_opening_accel_mps2: si.gap_opening_accel_mps2,
+        gap_reference: si.gap_reference,
     }
 }

@@ -20,8 +20,9 @@ use crate::control::follower::{
     SolveRecord,
 };
 use crate::control::leader::broadcast::{LeaderPlan, NominalTrajectory};
-use crate::control::leader::gap_plan::GapPlan;
+use crate::control::leader::gap_plan::{GapPlan, LeaderAt};
 use crate::control::leader::gap_planner::GapPlanner;
+use crate::control::leader::leader_track::LeaderTrack;
 use crate::control::leader::lookahead::{formation_envelope, formation_offsets, PlannedBraking};
 use crate::control::leader::nominal_run::{nominal_run, NominalRun};
 use crate::control::leader::LeaderController;
@@ -203,6 +204,8 @@ pub struct ClosedLoop {
     adaptation: adapt::Adaptation,
     /// The multi-mass plant's chains (empty: the rigid plant).
     chains: chain::Chains,
+    /// The leader's measured motion, the followers' reference with a measured gap plan.
+    leader_track: Arc<LeaderTrack>,
 }
 
 impl ClosedLoop {
@@ -280,6 +283,11 @@ impl ClosedLoop {
         let adaptation = adapt::Adaptation::new(sc, designs, design_condition, trains, bound);
         let states = initial_states(&ctx);
         check_start_speeds(&ctx, &states)?;
+        let leader_track = Arc::new(LeaderTrack::new(
+            sc.control.sampling_time_s,
+            states[0].position_m,
+            states[0].speed_mps,
+        ));
         let chains = chain::Chains::new(sc, &states);
         let air_brakes = air_brakes(sc, trains, spec.seed);
         // PID followers decide in microseconds: a thread hand-off would cost more than it saves.
@@ -315,6 +323,7 @@ impl ClosedLoop {
             world,
             adaptation,
             chains,
+            leader_track,
         })
     }
 
@@ -360,6 +369,13 @@ impl ClosedLoop {
         }
         let started = Instant::now();
         let (rows_before, events_before) = (self.rows.len(), self.events.len());
+        let leader = self.slots[0].state;
+        // No follower holds the track between steps: recorded in place.
+        Arc::make_mut(&mut self.leader_track).record(
+            self.step,
+            leader.position_m,
+            leader.speed_mps,
+        );
         self.schedule_air_brakes()?;
         self.select_designs();
         let plan = self.plan_leader()?;
@@ -465,10 +481,11 @@ impl ClosedLoop {
     fn decide_followers(&mut self, plan: &LeaderPlan) -> Result<()> {
         self.measure_spacing();
         self.observe_followers(plan);
-        let ctx = self.world.ctx();
+        let ctx = self.world.ctx().with_leader_track(&self.leader_track);
         let s = &mut self.scratch;
         self.pool.decide_all(
             &ctx,
+            Some(&self.leader_track),
             self.step,
             &mut self.followers,
             &mut s.prepared,
@@ -493,7 +510,8 @@ impl ClosedLoop {
     /// The spacing of every follower to its predecessor, once per step (the followers see it,
     /// the monitor checks it).
     fn measure_spacing(&mut self) {
-        let ctx = self.world.ctx();
+        let ctx = self.world.ctx().with_leader_track(&self.leader_track);
+        let time_s = self.time_s(self.step);
         for j in 1..self.trains {
             let (prev, own) = (self.slots[j - 1].state, self.slots[j].state);
             let mut gap = safety::gap_m(&ctx, prev.position_m, own.position_m);
@@ -512,13 +530,20 @@ impl ClosedLoop {
                 self.slots[0].state.speed_mps,
             );
             let pl = &ctx.scenario.platoon;
-            let opened = ctx.gap_plan.map_or(0.0, |p| p.pair_opening_m(j + 1, s1));
+            let at = LeaderAt {
+                time_s,
+                position_m: s1,
+                speed_mps: v1,
+                // The opening is a place: it does not need the acceleration.
+                accel_mps2: 0.0,
+            };
+            let opened = ctx.pair_opening_m(j + 1, at);
             let t = &mut self.scratch.trains[j];
             t.gap_m = gap;
             t.safety_spacing_m = safe;
             t.desired_spacing_m = pl.time_headway_s * v1 + pl.standstill_spacing_m + opened;
             t.gap_opening_m = opened;
-            self.counters.opened_gap_steps += u64::from(j == 1 && opened_any(&ctx, s1));
+            self.counters.opened_gap_steps += u64::from(j == 1 && opened_any(&ctx, at));
         }
         self.scratch.trains[0].gap_m = 0.0;
         self.scratch.trains[0].safety_spacing_m = 0.0;
@@ -526,7 +551,7 @@ impl ClosedLoop {
 
     /// What every follower observes: its errors, the messages it has, an injected fault.
     fn observe_followers(&mut self, plan: &LeaderPlan) {
-        let ctx = self.world.ctx();
+        let ctx = self.world.ctx().with_leader_track(&self.leader_track);
         let (k, dt) = (self.step, ctx.delta_s());
         let (s1, v1) = (
             self.slots[0].state.position_m,
@@ -538,7 +563,13 @@ impl ClosedLoop {
             let j = i - 1;
             let st = self.slots[j].state;
             let d_i = (i - 1) as f64 * ctx.desired_gap(v1);
-            let e = ctx.offset_terms(i, s1, v1, a1);
+            let at = LeaderAt {
+                time_s: self.time_s(k),
+                position_m: s1,
+                speed_mps: v1,
+                accel_mps2: a1,
+            };
+            let e = ctx.offset_terms(i, at);
             let x = [
                 s1 - st.position_m - d_i - e.offset_m,
                 v1 - st.speed_mps - e.rate_mps,
@@ -792,7 +823,7 @@ impl ClosedLoop {
     /// Nominal update: the followers' models learn what happened; their trajectories go out
     /// for the next step.
     fn update_nominal(&mut self) -> Result<()> {
-        let ctx = self.world.ctx();
+        let ctx = self.world.ctx().with_leader_track(&self.leader_track);
         let dt = ctx.delta_s();
         let leader = &self.slots[0];
         let leader_accel = (leader.next_state.speed_mps - leader.state.speed_mps) / dt;
@@ -802,7 +833,13 @@ impl ClosedLoop {
             self.slots[0].state.speed_mps,
         );
         for j in 1..self.trains {
-            let offset = ctx.offset_terms(j + 1, s1, v1, leader_accel);
+            let at = LeaderAt {
+                time_s: self.time_s(self.step),
+                position_m: s1,
+                speed_mps: v1,
+                accel_mps2: leader_accel,
+            };
+            let offset = ctx.offset_terms(j + 1, at);
             let air = self.scratch.trains[j].air_brake_n / ctx.scenario.train.mass_kg();
             let path_m = (
                 self.slots[j].state.position_m,
@@ -898,10 +935,9 @@ fn draw_solver_failure(rng: &mut ChaCha8Rng, faults: &FaultSettings, step: usize
 }
 
 /// Some gap of the platoon is opened at the leader's position.
-fn opened_any(ctx: &ControlContext, s1: f64) -> bool {
+fn opened_any(ctx: &ControlContext, at: LeaderAt) -> bool {
     let trains = ctx.scenario.platoon.trains;
-    ctx.gap_plan
-        .is_some_and(|p| (2..=trains).any(|i| p.pair_opening_m(i, s1) > OPENED_GAP_M))
+    ctx.gap_plan.is_some() && (2..=trains).any(|i| ctx.pair_opening_m(i, at) > OPENED_GAP_M)
 }
 
 /// An opening counts once it exceeds this, m.

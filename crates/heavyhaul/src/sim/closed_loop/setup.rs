@@ -19,6 +19,7 @@ pub(super) fn plan_gaps(
     let planner = GapPlanner {
         margin_m: ls.gap_margin_m,
         opening_accel_mps2: ls.gap_opening_accel_mps2,
+        reference: ls.gap_reference,
     };
     let plan = planner.plan(&ctx, &nominal.motion)?;
     check_room(&ctx.with_gap_plan(Some(&plan)))?;
@@ -150,7 +151,13 @@ pub(super) fn initial_states(ctx: &ControlContext) -> Vec<TrainState> {
                     speed_mps: v1,
                 }
             } else {
-                let opened = ctx.offset_terms(j + 1, pl.leader_start_m, v1, 0.0);
+                let at = LeaderAt {
+                    time_s: 0.0,
+                    position_m: pl.leader_start_m,
+                    speed_mps: v1,
+                    accel_mps2: 0.0,
+                };
+                let opened = ctx.offset_terms(j + 1, at);
                 TrainState {
                     position_m: pl.leader_start_m
                         - j as f64 * ctx.desired_gap(v1)
