@@ -6,7 +6,7 @@ use crate::control::design::{check_report, check_report_with_designs, ControlDes
 use crate::control::ControlContext;
 use crate::error::{Error, InputError, Location, Result};
 use crate::line::line_check::{check_line, describe};
-use crate::line::{ExtraBraking, LineWarning};
+use crate::line::{trip, ExtraBraking, LineWarning, TripFeasibility};
 use crate::scenario::Scenario;
 use crate::train::grade_map::GradeForceMap;
 use serde::Serialize;
@@ -74,6 +74,8 @@ pub struct CheckReport {
     pub designs: Vec<DesignSummary>,
     /// Stretches the consist cannot climb or hold (the line check): warnings, never a refusal.
     pub line_warnings: Vec<LineWarning>,
+    /// Whether one train can carry the line per rail condition, and the climbs it stops on.
+    pub trip: Vec<TripFeasibility>,
     /// The rail-condition zones along the line, as listed in the file.
     pub zones: Vec<crate::adhesion::AdhesionZone>,
     /// The report as `heavyhaul check` prints it.
@@ -105,13 +107,15 @@ pub fn check_scenario_with_air_brake(
         .ok_or_else(|| Error::Other("no rail condition was designed".into()))?;
     let ctx = ControlContext::new(scenario, any_design).with_grade_map(&grade_map);
     let line_warnings = check_line(&ctx, air)?;
+    let trip = trip::trip_feasibility(&ctx)?;
     Ok(CheckReport {
         file: file.to_path_buf(),
         designs: designs.iter().map(DesignSummary::of).collect(),
         text: format!(
-            "{}: ok\n{report}{}{}",
+            "{}: ok\n{report}{}{}{}",
             file.display(),
             describe(&line_warnings, air.is_given()),
+            trip::describe(&trip),
             crate::adhesion::zones::describe(
                 &scenario.adhesion.zones,
                 &scenario.track,
@@ -119,6 +123,7 @@ pub fn check_scenario_with_air_brake(
             ),
         ),
         line_warnings,
+        trip,
         zones: scenario.adhesion.zones.clone(),
     })
 }

@@ -5,7 +5,9 @@
 use crate::report::feasibility_map::map_figure;
 use anyhow::{Context, Result};
 use heavyhaul::adhesion::RailCondition;
-use heavyhaul::line::{ExtraBraking, FeasibilityMap, FeasibilityOptions, InfeasibleStretch};
+use heavyhaul::line::{
+    ExtraBraking, FeasibilityMap, FeasibilityOptions, InfeasibleStretch, TripFeasibility,
+};
 use heavyhaul::output::write_atomic;
 use heavyhaul_plot::render;
 use serde::Serialize;
@@ -31,6 +33,7 @@ pub fn feasibility(
     heavyhaul::check::consistency_report(&s, path)?;
     let condition = condition.unwrap_or(s.condition);
     let map = FeasibilityMap::compute(&s, condition, &ExtraBraking::of_scenario(&s), options)?;
+    let trip = heavyhaul::line::trip::of_scenario(&s)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let csv_path = out.join("feasibility.csv");
     write_atomic(&csv_path, &csv(&map)?)
@@ -39,10 +42,11 @@ pub fn feasibility(
     let json_path = out.join("feasibility.json");
     write_atomic(
         &json_path,
-        &serde_json::to_vec_pretty(&Summary::of(&map, path))?,
+        &serde_json::to_vec_pretty(&Summary::of(&map, &trip, path))?,
     )
     .with_context(|| format!("writing {}", json_path.display()))?;
     print!("{}", summary_text(&map, path));
+    print!("{}", heavyhaul::line::trip::describe(&trip));
     println!(
         "wrote {0}/feasibility.csv, {0}/feasibility.png, {0}/feasibility.svg and {0}/feasibility.json",
         out.display()
@@ -117,6 +121,24 @@ struct Summary {
     samples: usize,
     nominal: Vec<StretchKm>,
     tube_tightened: Vec<StretchKm>,
+    /// Per rail condition: can one train carry the line, and where it stops if not.
+    trip: Vec<TripKm>,
+}
+
+#[derive(Serialize)]
+struct TripKm {
+    condition: RailCondition,
+    mu_counted: f64,
+    trip_feasible: bool,
+    stops: Vec<StopKm>,
+}
+
+#[derive(Serialize)]
+struct StopKm {
+    stop_km: f64,
+    climb_start_km: f64,
+    climb_end_km: f64,
+    entry_speed_kmh: f64,
 }
 
 #[derive(Serialize)]
@@ -128,7 +150,7 @@ struct StretchKm {
 }
 
 impl Summary {
-    fn of(map: &FeasibilityMap, path: &Path) -> Self {
+    fn of(map: &FeasibilityMap, trip: &[TripFeasibility], path: &Path) -> Self {
         let km = |list: &[InfeasibleStretch]| {
             list.iter()
                 .map(|s| StretchKm {
@@ -151,6 +173,27 @@ impl Summary {
             samples: map.samples.len(),
             nominal: km(&map.nominal_stretches),
             tube_tightened: km(&map.tightened_stretches),
+            trip: trip.iter().map(TripKm::of).collect(),
+        }
+    }
+}
+
+impl TripKm {
+    fn of(t: &TripFeasibility) -> Self {
+        TripKm {
+            condition: t.condition,
+            mu_counted: t.mu_counted,
+            trip_feasible: t.trip_feasible,
+            stops: t
+                .stops
+                .iter()
+                .map(|s| StopKm {
+                    stop_km: s.stop_m / 1000.0,
+                    climb_start_km: s.climb.start_m / 1000.0,
+                    climb_end_km: s.climb.end_m / 1000.0,
+                    entry_speed_kmh: s.entry_speed_mps * 3.6,
+                })
+                .collect(),
         }
     }
 }

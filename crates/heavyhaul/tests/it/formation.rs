@@ -146,3 +146,49 @@ fn a_train_held_back_beyond_the_clip_reports_its_true_error() {
         "{t:?}"
     );
 }
+
+/// A follower held back about 300 m by a fault (full electric brake for 57.5 s) is brought back
+/// within 30 m of its planned gap (60 m for PID), with no safety violation, in a time each
+/// controller reports. Not the paper's Tube-MPC: its ancillary law feeds no spacing error back
+/// and its nominal state is never re-set, so it keeps an offset (about 100 m here after 900 s).
+#[test]
+fn a_follower_held_back_300_m_is_brought_back_into_formation() {
+    let s = paper();
+    for (kind, band_m) in [
+        (ControllerKind::Mpc, 30.0),
+        (ControllerKind::RpiTubeMpc, 30.0),
+        (ControllerKind::Pid, 60.0),
+    ] {
+        let spec = spec(&s, kind, RailCondition::Dry, 1.0, 7, 2000);
+        let (from, to) = (20, 135);
+        let run = held_back_run(spec, from, to);
+        let pair = |r: &Row| (r.gap_m - r.desired_spacing_m).abs();
+        let held = rows_of(&run, 2).map(pair).fold(0.0, f64::max);
+        assert!((250.0..450.0).contains(&held), "{kind}: held back {held} m");
+        let released = rows_of(&run, 2).find(|r| r.step == to).unwrap().time_s;
+        // The first step from which every later step of the pair stays within the band.
+        let rows: Vec<&Row> = rows_of(&run, 2).collect();
+        let back = (0..rows.len())
+            .rev()
+            .take_while(|&k| pair(rows[k]) <= band_m)
+            .last()
+            .map(|k| rows[k].time_s);
+        let last = pair(rows[rows.len() - 1]);
+        let back = back.unwrap_or_else(|| {
+            panic!("{kind}: never back within {band_m} m ({last:.1} m at the end)")
+        });
+        assert!(back > released, "{kind}");
+        assert!(
+            back - released < 400.0,
+            "{kind}: back within {band_m} m after {} s",
+            back - released
+        );
+        eprintln!(
+            "{kind}: held back {held:.0} m, back within {band_m} m {:.0} s after the release",
+            back - released
+        );
+        assert!(run.rows.iter().all(|r| !r.safety_violation), "{kind}");
+        let m = heavyhaul::compute_metrics(&run, s.metrics.steady_state_start_s);
+        assert_eq!(m.safety_violations, 0, "{kind}");
+    }
+}

@@ -59,3 +59,81 @@ fn a_train_that_stops_on_a_climb_is_an_event_and_its_commands_stay_in_their_sets
         }
     }
 }
+
+/// Level to km 10, then a long +3 ‰ climb that a 5584 t train with one SS4B cannot hold on
+/// snowy rail (its traction is adhesion-bound there) but can on dry rail.
+fn snow_climb() -> Scenario {
+    let seg = |start_m: f64, gradient_permille: f64| Segment {
+        start_m,
+        gradient_permille,
+        curve_radius_m: None,
+        speed_limit_kmh: 80.0,
+    };
+    let track = TrackProfile::new(&[seg(0.0, 0.0), seg(10_000.0, 3.0)], 40_000.0).unwrap();
+    let mut c = ScenarioConfig::default();
+    c.platoon.trains = 2;
+    c.platoon.leader_start_m = Some(6_000.0);
+    c.scenario.duration_s = 1400.0;
+    Scenario::new(c, track, "snow-climb.toml").unwrap()
+}
+
+/// The trip check predicts the stop: `check` warns with the km under snow only, the trip is
+/// feasible on dry rail, and the run under snow stops its leader on the predicted climb, no
+/// earlier than predicted (the prediction counts on the worst actual adhesion).
+#[test]
+fn a_climb_that_cannot_be_cleared_in_snow_is_predicted_by_the_trip_check() {
+    use heavyhaul::adhesion::RailCondition;
+    let scenario = snow_climb();
+    let report = heavyhaul::check::check_scenario(&scenario, "snow-climb.toml".as_ref()).unwrap();
+    let by = |c: RailCondition| report.trip.iter().find(|t| t.condition == c).unwrap();
+    assert!(by(RailCondition::Dry).trip_feasible, "{}", report.text);
+    let snow = by(RailCondition::Snow);
+    assert!(!snow.trip_feasible, "{}", report.text);
+    let stop = &snow.stops[0];
+    assert!(
+        stop.climb.start_m >= 9_900.0 && stop.climb.start_m <= 10_700.0,
+        "{stop:?}"
+    );
+    assert!(
+        stop.stop_m > stop.climb.start_m && stop.stop_m < 40_000.0,
+        "{stop:?}"
+    );
+    assert!(
+        report.text.contains("snow: not trip-feasible"),
+        "{}",
+        report.text
+    );
+    assert!(
+        report
+            .text
+            .contains(&format!("stops at km {:.1}", stop.stop_m / 1000.0)),
+        "{}",
+        report.text
+    );
+
+    let spec = Overrides {
+        controller: Some(ControllerKind::TubeMpc),
+        condition: Some(RailCondition::Snow),
+        ..Overrides::default()
+    }
+    .run_spec(&scenario)
+    .unwrap();
+    let r = run(&scenario, spec).unwrap();
+    let stall = r
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::StallStart && e.train == 1)
+        .unwrap_or_else(|| panic!("the leader does not stop; predicted {stop:?}"));
+    let EventDetail::Stall(at) = stall.detail else {
+        panic!("a stall without its data: {:?}", stall.detail);
+    };
+    eprintln!(
+        "snow: predicted stop at {:.0} m, the run's leader stopped at {:.0} m",
+        stop.stop_m, at.position_m
+    );
+    assert!(
+        at.position_m >= stop.stop_m - 100.0 && at.position_m <= stop.climb.end_m,
+        "stopped at {} m, predicted {stop:?}",
+        at.position_m
+    );
+}
