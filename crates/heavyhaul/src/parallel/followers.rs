@@ -27,6 +27,8 @@ pub(crate) struct Prepared {
     pub gap_m: f64,
     pub safety_spacing_m: f64,
     pub inject: bool,
+    /// Its errors were clipped (recovery).
+    pub recovering: bool,
     /// Its air brake's predicted acceleration along the horizon (empty: none).
     pub air_accel_mps2: Vec<f64>,
     /// Steps since the older of its two messages was sent.
@@ -137,6 +139,7 @@ fn decide(
         gap_m: p.gap_m,
         safety_spacing_m: p.safety_spacing_m,
         inject_solver_failure: p.inject,
+        recovering: p.recovering,
         air_accel_mps2: &p.air_accel_mps2,
     };
     f.command(ctx, &obs)

@@ -287,6 +287,7 @@ fn instances() -> Vec<Instance> {
                 gap_m: 800.0,
                 safety_spacing_m: 110.0,
                 inject_solver_failure: false,
+                recovering: false,
                 air_accel_mps2: &[],
             };
             out.push(Instance {
@@ -366,6 +367,7 @@ fn built_constraints_are_the_papers_phi() {
         gap_m: 800.0,
         safety_spacing_m: 110.0,
         inject_solver_failure: false,
+        recovering: false,
         air_accel_mps2: &[],
     };
     let t = design.tube;

@@ -123,6 +123,9 @@ pub struct FollowerObservation<'a> {
     pub safety_spacing_m: f64,
     /// Fault injection: this step's solve fails.
     pub inject_solver_failure: bool,
+    /// `state` was clipped: the train is far from its planned place (stalled, held back) and
+    /// plans towards a place within reach (docs/method.md §9).
+    pub recovering: bool,
     /// The follower's own air brake, predicted along the horizon (m = 0 ..= n), m/s² (≤ 0;
     /// empty without an air brake).
     pub air_accel_mps2: &'a [f64],

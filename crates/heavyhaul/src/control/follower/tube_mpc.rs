@@ -2,6 +2,12 @@
 //! to the measured one once and then propagated by the nominal model (10); the cone program is
 //! solved from it under the tightened sets (33)–(34); the applied input adds the ancillary
 //! feedback u = ū + K_tube·(x − x̄) (31), K_tube = [0, k_tube].
+//!
+//! In recovery (the train far from its planned place, its errors clipped: stalled, held back)
+//! the tube no longer describes the state: the nominal state is set to the measured one again
+//! at every such step, as at the start (Algorithm 1, step 1), so that the nominal plan starts
+//! from where the train is. Left to itself the nominal would run on in a frame the clipped
+//! errors no longer share, and its ancillary correction could hold a stopped train at a stand.
 
 use crate::control::context::ControlContext;
 use crate::control::design::tube::Tube;
@@ -47,6 +53,9 @@ impl FollowerController for TubeMpc {
         ctx: &ControlContext,
         obs: &FollowerObservation,
     ) -> Result<FollowerCommand> {
+        if obs.recovering {
+            self.nominal = Some(obs.state);
+        }
         let x_bar = *self.nominal.get_or_insert(obs.state);
         let step = self.engine.step(ctx, obs, x_bar, &self.tube)?;
         let v_err = obs.state[1] - x_bar[1];

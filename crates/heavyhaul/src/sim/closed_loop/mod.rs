@@ -580,7 +580,8 @@ impl ClosedLoop {
                 x[0].clamp(-RECOVERY_ERROR_M, RECOVERY_ERROR_M),
                 x[1].clamp(-RECOVERY_ERROR_MPS, RECOVERY_ERROR_MPS),
             ];
-            self.counters.recovery_steps += u64::from(clipped != x);
+            let recovering = clipped != x;
+            self.counters.recovery_steps += u64::from(recovering);
             self.scratch.trains[j].x_true = x;
             let x = clipped;
             let (leader_known, leader_age) = match self.slots[j].leader_link.receive(k) {
@@ -619,6 +620,7 @@ impl ClosedLoop {
                 gap_m: t.gap_m,
                 safety_spacing_m: t.safety_spacing_m,
                 inject,
+                recovering,
                 message_age: pred_age.max(leader_age),
                 air_accel_mps2: self.scratch.air_accel.get(j).cloned().unwrap_or_default(),
             });
