@@ -74,9 +74,10 @@ impl<'a> ControlContext<'a> {
                     reference_speed_mps: pl.initial_speed_mps,
                     time_headway_s: pl.time_headway_s,
                     desired_gap_m: self.desired_gap(v1),
-                    // The safety spacing's floor S_m (25) plus a train: a stopped leader's followers
-                    // stop behind it at least that far apart.
-                    standstill_spacing_m: pl.safety_margin_m + pl.train_length_m,
+                    // At speed the safety spacing's floor S_m (25) plus a train; stopped, the
+                    // rigid formation's S_d plus a train.
+                    least_spacing_m: pl.safety_margin_m + pl.train_length_m,
+                    standstill_spacing_m: pl.standstill_spacing_m + pl.train_length_m,
                 };
                 let mut place = [s1, v1, a1];
                 for j in 2..=train {

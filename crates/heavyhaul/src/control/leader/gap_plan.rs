@@ -176,8 +176,9 @@ pub type Place = [f64; 3];
 /// meets every place with the speed the leader really had there. The planned opening
 /// (`opening`, a distance by leader position) enters as the extra delay θ_i = E_open/v_ref.
 /// ṗ = v_1(σ)·σ', p̈ = a_1(σ)·σ'² + v_1(σ)·σ'' with σ' = 1 − θ', σ'' = −θ''. Never closer than
-/// the least spacing behind the place of the train ahead (`ahead`): a leader that stops does
-/// not draw the trains behind it onto one spot.
+/// the least spacing behind the place of the train ahead (`ahead`), S_m + L at speed rising to
+/// the standstill spacing S_d + L as that place stops: a leader that stops does not draw the
+/// trains behind it onto one spot.
 pub fn measured_place(
     track: &crate::control::leader::leader_track::LeaderTrack,
     train: usize,
@@ -198,7 +199,12 @@ pub fn measured_place(
         v_back * d_sigma,
         a_back * d_sigma * d_sigma + v_back * dd_sigma,
     ];
-    let floor = ahead[0] - reference.standstill_spacing_m;
+    // The least spacing rises from the safety floor at speed to the standstill spacing as the
+    // place ahead comes to a stop: a stopped platoon stands as the rigid formation would.
+    let w = (1.0 - ahead[1] / STOPPING_SPEED_MPS).clamp(0.0, 1.0);
+    let least = reference.least_spacing_m
+        + w * (reference.standstill_spacing_m - reference.least_spacing_m).max(0.0);
+    let floor = ahead[0] - least;
     if place[0] > floor {
         [floor, ahead[1], ahead[2]]
     } else {
@@ -235,9 +241,15 @@ pub struct ReplicaTiming {
     pub time_headway_s: f64,
     /// d(v_1) = t_d·v_1 + S_d + L, m.
     pub desired_gap_m: f64,
-    /// The least head-to-head distance between two replica places, m.
+    /// The least head-to-head distance between two replica places at speed, m: S_m + L.
+    pub least_spacing_m: f64,
+    /// The head-to-head distance of two stopped places, m: S_d + L.
     pub standstill_spacing_m: f64,
 }
+
+/// Below this speed of the place ahead the least spacing of the measured replica rises towards
+/// the standstill spacing, m/s (an assumption: about 18 km/h).
+pub const STOPPING_SPEED_MPS: f64 = 5.0;
 
 #[cfg(test)]
 mod tests {
@@ -252,7 +264,8 @@ mod tests {
             reference_speed_mps: v0,
             time_headway_s: 1.0,
             desired_gap_m: v0 + 800.0 + 686.0,
-            standstill_spacing_m: 110.0 + 686.0,
+            least_spacing_m: 110.0 + 686.0,
+            standstill_spacing_m: 800.0 + 686.0,
         }
     }
 
@@ -319,7 +332,7 @@ mod tests {
     }
 
     /// A leader that stops does not draw its followers onto its spot: every replica place
-    /// stays S_m + L behind the one ahead.
+    /// stands S_d + L behind the one ahead, as the rigid formation at rest.
     #[test]
     fn a_stopped_leader_keeps_its_followers_apart() {
         let (v0, dt) = (19.0, 0.5);
@@ -338,7 +351,7 @@ mod tests {
         for train in 2..=4 {
             let e = replica_at(&track, train, 2000, t);
             let place = s1 - (train - 1) as f64 * d - e.offset_m;
-            assert!(ahead - place >= 110.0 + 686.0 - 1e-9, "train {train}");
+            assert!(ahead - place >= 800.0 + 686.0 - 1e-9, "train {train}");
             assert!(e.rate_mps.abs() < 1e-12);
             ahead = place;
         }
