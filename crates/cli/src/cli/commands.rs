@@ -272,12 +272,17 @@ fn reproduce(
         files.report.display(),
         files.figures.len()
     );
-    for r in files
-        .tables
-        .table5
-        .iter()
-        .filter(|r| r.error_type == "adjacent")
-    {
+    if crate::report::line_figures::applies(&s) {
+        print_line_summary(&study);
+    } else {
+        print_paper_summary(&files.tables);
+    }
+    Ok(())
+}
+
+/// The paper's scenario: each run's adjacent errors beside the paper's.
+fn print_paper_summary(tables: &heavyhaul::experiments::tables::Tables) {
+    for r in tables.table5.iter().filter(|r| r.error_type == "adjacent") {
         let (dv, ds) = (r.ours.max_speed_error_mps, r.ours.max_spacing_error_m);
         let (c, k) = (r.condition.name(), r.controller.name());
         if heavyhaul::ControllerKind::PAPER.contains(&r.controller) {
@@ -287,7 +292,28 @@ fn reproduce(
             println!("  {c:<5} {k:<12} adjacent: max |dv| {dv:.4} m/s, max |ds| {ds:.4} m (not in the paper)");
         }
     }
-    Ok(())
+}
+
+/// A line study (air brake, look-ahead or gap planning) is not the paper's setting: each run
+/// at ρ = 1 against its own plan and the line's limits instead.
+fn print_line_summary(study: &heavyhaul::experiments::study::Study) {
+    println!(
+        "  a line study: each run against its plan (the paper's figures are for its own line)"
+    );
+    for r in study.runs.iter().filter(|r| (r.rho - 1.0).abs() < 1e-12) {
+        let m = &r.metrics;
+        let (c, k) = (r.condition.name(), r.controller.name());
+        println!(
+            "  {c:<5} {k:<12} gap-plan deviation max {:.1} m, mean {:.2} m; stalled steps {}; trip ratio {:.4}; violations safety {} limit {} fallbacks {}",
+            m.gap_plan.max_gap_plan_deviation_m,
+            m.gap_plan.mean_gap_plan_deviation_m,
+            m.counters.stalled_steps,
+            m.trip.min_distance_ratio,
+            m.safety_violations,
+            m.speed_limit_violations,
+            m.solver_fallbacks
+        );
+    }
 }
 
 /// The study's overrides, for its second (multi-mass) pass.

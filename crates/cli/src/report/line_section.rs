@@ -1,12 +1,20 @@
 //! The report.md section of a study on a real heavy-haul line: per rail condition
 //! and controller at ρ = 1 the safety and speed-limit counts and how often each of the line's
-//! mechanisms acted (the counters of metrics.json), the infeasible stretches of the formation
+//! mechanisms acted (the counters of metrics.json), the formation against its plan (the
+//! platoon, then every pair), the trip check, the infeasible stretches of the formation
 //! feasibility map in km, and the line figures.
 
 use super::markdown::{md_table, FigureLinks};
 use heavyhaul::experiments::study::{Study, StudyRun};
-use heavyhaul::line::{FeasibilityMap, InfeasibleStretch};
+use heavyhaul::line::{FeasibilityMap, InfeasibleStretch, TripFeasibility};
 use std::fmt::Write;
+
+/// What the section shows beside the runs: per rail condition of the study, the formation
+/// feasibility map and the trip check.
+pub struct LineInputs<'a> {
+    pub maps: &'a [FeasibilityMap],
+    pub trips: &'a [TripFeasibility],
+}
 
 /// The counters table's header; the test suite finds the table by its start.
 pub const HEADER: [&str; 10] = [
@@ -23,7 +31,7 @@ pub const HEADER: [&str; 10] = [
 ];
 
 /// `## 8.`: the counters, the infeasible stretches and the line figures.
-pub(super) fn section(o: &mut String, study: &Study, maps: &[FeasibilityMap], figs: &FigureLinks) {
+pub(super) fn section(o: &mut String, study: &Study, line: &LineInputs, figs: &FigureLinks) {
     let _ = writeln!(
         o,
         "## 8. On the line: speed limit, air brake, gaps and feasibility\n"
@@ -33,7 +41,9 @@ pub(super) fn section(o: &mut String, study: &Study, maps: &[FeasibilityMap], fi
     md_table(o, &HEADER, &rows);
     verdict(o, study);
     formation(o, study);
-    stretches(o, maps);
+    pairs(o, study);
+    trips(o, line.trips);
+    stretches(o, line.maps);
     for prefix in ["line01", "line02", "line03", "line04"] {
         figs.embed(o, prefix);
     }
@@ -95,6 +105,72 @@ fn formation(o: &mut String, study: &Study) {
         })
         .collect();
     md_table(o, &FORMATION_HEADER, &rows);
+}
+
+/// The per-pair table's header.
+pub const PAIR_HEADER: [&str; 7] = [
+    "rail",
+    "controller",
+    "pair",
+    "max gap-plan deviation (m)",
+    "mean gap-plan deviation (m)",
+    "formation-lost steps",
+    "distance (km, leader's)",
+];
+
+/// Plan against reality for every pair: follower i behind train i − 1, and how far it got.
+fn pairs(o: &mut String, study: &Study) {
+    let _ = writeln!(o, "Every pair against its plan (train i behind train i − 1), and the distance each follower covered beside the leader's:\n");
+    let mut rows = Vec::new();
+    for r in at_rho_one(study) {
+        let m = &r.metrics;
+        for f in &m.followers {
+            let km = |i: usize| m.trip.distance_m.get(i).map_or(f64::NAN, |d| d / 1e3);
+            rows.push(vec![
+                r.condition.label().to_string(),
+                r.controller.label().to_string(),
+                format!("{}–{}", f.train, f.train - 1),
+                format!("{:.1}", f.gap_plan.max_gap_plan_deviation_m),
+                format!("{:.2}", f.gap_plan.mean_gap_plan_deviation_m),
+                f.gap_plan.formation_lost_steps.to_string(),
+                format!("{:.2} ({:.2})", km(f.train - 1), km(0)),
+            ]);
+        }
+    }
+    md_table(o, &PAIR_HEADER, &rows);
+}
+
+/// The trip check per rail: where one train cannot carry the line even entering each climb at
+/// the best speed the line allows, so that a stall in the tables is never a surprise.
+fn trips(o: &mut String, trips: &[TripFeasibility]) {
+    let _ = writeln!(o, "The trip check (`heavyhaul check`, `trip` of `feasibility.json`): one train on the worst actual adhesion, at the traction the plan may use, entering every climb at the best speed the line allows:\n");
+    for t in trips {
+        let verdict = if t.trip_feasible {
+            "every climb is cleared".to_string()
+        } else {
+            let stops: Vec<String> = t
+                .stops
+                .iter()
+                .map(|s| {
+                    format!(
+                        "stops at km {:.1} on the climb {} (entering at {:.0} km/h)",
+                        s.stop_m / 1e3,
+                        s.climb.km(),
+                        s.entry_speed_mps * 3.6
+                    )
+                })
+                .collect();
+            format!("not trip-feasible: {}", stops.join("; "))
+        };
+        let _ = writeln!(
+            o,
+            "- **{}** (μ {:.3}, {:.4} m/s² kept back): {verdict}.",
+            t.condition.label(),
+            t.mu_counted,
+            t.planning_margin_mps2
+        );
+    }
+    o.push('\n');
 }
 
 /// The study's runs at ρ = 1, in the study's order (condition, then controller).

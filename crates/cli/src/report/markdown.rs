@@ -7,7 +7,6 @@ use heavyhaul::adhesion::RailCondition;
 use heavyhaul::control::ControllerKind;
 use heavyhaul::experiments::study::Study;
 use heavyhaul::experiments::tables::{PaperReference, Tables};
-use heavyhaul::line::FeasibilityMap;
 use heavyhaul::metrics::TrackingErrors;
 use std::fmt::Write;
 use std::path::Path;
@@ -73,7 +72,7 @@ pub fn report(
     paper: &PaperReference,
     figs: &[FigureFile],
     dir: &Path,
-    line_maps: Option<&[FeasibilityMap]>,
+    line: Option<super::line_section::LineInputs>,
 ) -> String {
     let figs = FigureLinks { figs, dir };
     let mut o = String::new();
@@ -85,8 +84,8 @@ pub fn report(
     solve_time_section(&mut o, t, s);
     forces_section(&mut o, t);
     differences_section(&mut o);
-    if let Some(maps) = line_maps {
-        super::line_section::section(&mut o, study, maps, &figs);
+    if let Some(line) = line {
+        super::line_section::section(&mut o, study, &line, &figs);
     }
     o
 }

@@ -117,6 +117,13 @@ pub fn write_report(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Re
     std::fs::create_dir_all(dir)?;
     let tables = tables::build(study, &paper);
     let line_maps = line_figures::feasibility_maps(study, scenario)?;
+    let trips = match &line_maps {
+        Some(_) => heavyhaul::line::trip::of_scenario(scenario)?
+            .into_iter()
+            .filter(|t| study.config.conditions.contains(&t.condition))
+            .collect(),
+        None => Vec::new(),
+    };
     let mut figs = figures::write_all(study, scenario, &dir.join("figures"))?;
     if let Some(maps) = &line_maps {
         figs.extend(line_figures::write_all(
@@ -148,7 +155,10 @@ pub fn write_report(study: &Study, scenario: &Scenario, dir: &Path) -> Result<Re
         &paper,
         &figs,
         dir,
-        line_maps.as_deref(),
+        line_maps.as_deref().map(|maps| line_section::LineInputs {
+            maps,
+            trips: &trips,
+        }),
     );
     let report_path = dir.join("report.md");
     write_atomic(&report_path, md.as_bytes())?;

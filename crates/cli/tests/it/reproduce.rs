@@ -47,6 +47,8 @@ struct Reproduction {
     out: PathBuf,
     md: String,
     json: Value,
+    /// What the command printed.
+    stdout: String,
 }
 
 /// Runs `heavyhaul reproduce` on `scenarios/<scenario>` on the dry rail for `steps` steps.
@@ -76,6 +78,7 @@ fn reproduce(scenario: &str, steps: usize) -> Reproduction {
         out,
         md,
         json,
+        stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
     }
 }
 
@@ -89,6 +92,11 @@ fn reduced_reproduction_writes_a_complete_consistent_report() {
     check_csv_tables_match_json(&r);
     check_run_and_table6_counts(&r);
     check_no_line_section(&r);
+    assert!(
+        r.stdout.contains("(paper ") && !r.stdout.contains("a line study"),
+        "{}",
+        r.stdout
+    );
 }
 
 /// The paper's trains have no air brake and its leader neither looks ahead nor plans gaps: its
@@ -315,7 +323,71 @@ fn the_report_of_a_heavy_haul_line_shows_the_line() {
         assert!(fig["caption"].as_str().unwrap().contains("Look"), "{id}");
     }
     check_line_counters_match_json(&r);
+    check_line_pairs_match_json(&r);
     check_line_stretches_match_the_feasibility_command(&r);
+    check_trip_check_matches_the_feasibility_command(&r);
+    // The summary measures the line's runs against their plan, not against the paper's line.
+    assert!(
+        r.stdout.contains("a line study") && !r.stdout.contains("(paper "),
+        "{}",
+        r.stdout
+    );
+    assert_eq!(r.stdout.matches("gap-plan deviation max").count(), 4);
+}
+
+/// The per-pair table: one row per follower of every run at ρ = 1, its cells the metrics'.
+fn check_line_pairs_match_json(r: &Reproduction) {
+    let runs: Vec<&Value> = r.json["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|m| m["rho"] == 1.0)
+        .collect();
+    let rows = md_rows(&r.md, "| rail | controller | pair |");
+    let followers: Vec<&Value> = runs
+        .iter()
+        .flat_map(|m| m["followers"].as_array().unwrap())
+        .collect();
+    assert_eq!(rows.len(), followers.len());
+    // Four controllers, each with the line's three followers.
+    assert_eq!(rows.len(), 4 * 3);
+    for (row, fl) in rows.iter().zip(followers) {
+        let train = f(fl, &["train"]);
+        assert_eq!(row[2], format!("{}–{}", train, train - 1.0));
+        let dev = fl;
+        assert_eq!(
+            row[3],
+            format!("{:.1}", f(dev, &["max_gap_plan_deviation_m"]))
+        );
+        assert_eq!(
+            row[4],
+            format!("{:.2}", f(dev, &["mean_gap_plan_deviation_m"]))
+        );
+        assert_eq!(row[5], format!("{}", f(dev, &["formation_lost_steps"])));
+    }
+}
+
+/// The report's trip check of the dry rail says what `heavyhaul feasibility` says.
+fn check_trip_check_matches_the_feasibility_command(r: &Reproduction) {
+    let map: Value =
+        serde_json::from_slice(&std::fs::read(r.out.join("map").join("feasibility.json")).unwrap())
+            .unwrap();
+    let dry = map["trip"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["condition"] == "dry")
+        .unwrap();
+    let line =
+        r.md.lines()
+            .find(|l| l.starts_with("- **Dry** (μ "))
+            .unwrap_or_else(|| panic!("no dry trip-check line in the report"));
+    let feasible = dry["trip_feasible"].as_bool().unwrap();
+    assert_eq!(line.contains("every climb is cleared"), feasible, "{line}");
+    for s in dry["stops"].as_array().unwrap() {
+        let km = format!("stops at km {:.1}", f(s, &["stop_km"]));
+        assert!(line.contains(&km), "{km} not in {line}");
+    }
 }
 
 /// Every cell of the line's counters table is the metrics' value of its run (ρ = 1, in order).
