@@ -3,7 +3,7 @@
 # a virtual environment (.venv, made on first use) and tested with pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo test --release --locked
+cargo test --release --locked --workspace
 if [ ! -x .venv/bin/python ]; then
     python3 -m venv .venv
 fi
