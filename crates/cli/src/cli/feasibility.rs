@@ -26,7 +26,7 @@ pub fn feasibility(
         speed_mps: None,
     };
     options
-        .validate_as(Path::new("command line"), |f| {
+        .validate_as(&s.track, Path::new("command line"), |f| {
             format!("--{}", f.replace('_', "-"))
         })
         .map_err(anyhow::Error::new)?;

@@ -5,6 +5,7 @@ mod common;
 
 mod adhesion_study;
 mod bad_input;
+mod bounded_inputs;
 mod feasibility;
 mod import_track;
 mod overrides;

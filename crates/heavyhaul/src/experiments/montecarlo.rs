@@ -6,7 +6,7 @@ use crate::adhesion::RailCondition;
 use crate::control::ControllerKind;
 use crate::error::{Error, Result};
 use crate::metrics::{compute, FollowerMetrics, Metrics};
-use crate::parallel::{map_jobs, ProgressHandle};
+use crate::parallel::{map_range, ProgressHandle};
 use crate::scenario::Scenario;
 use crate::sim::streams::RandomStream;
 use crate::sim::{run, Overrides, RunSpec};
@@ -299,20 +299,19 @@ pub fn run_campaign(scenario: &Scenario, cfg: &CampaignConfig) -> Result<Campaig
         ),
         None => None,
     };
-    let indices: Vec<usize> = range
-        .map_or(0..cfg.runs, |r| r.first_run..r.end_run)
-        .collect();
-    let records = map_jobs(
-        &indices,
+    let indices = range.map_or(0..cfg.runs, |r| r.first_run..r.end_run);
+    // Streamed: a campaign holds the records of the runs done, never one per requested run.
+    let records = map_range(
+        indices,
         cfg.jobs,
         &cfg.progress,
-        |&index| {
+        |index| {
             let seed = run_seed(base.seed, index);
             let r = run(scenario, RunSpec { seed, ..base })?;
             let m = compute(&r, scenario.metrics.steady_state_start_s);
             Ok(RunRecord::of(index, seed, &m))
         },
-        |&index| format!("seed {}", run_seed(base.seed, index)),
+        |index| format!("seed {}", run_seed(base.seed, index)),
     )?;
     Ok(Campaign::from_records(settings, range, records))
 }

@@ -73,10 +73,12 @@ impl Shard {
                 self.count
             ));
         }
+        // In u128: index · runs overflows usize for counts and runs near its range.
+        let at = |i: usize| (i as u128 * runs as u128 / self.count as u128) as usize;
         Ok(ShardRange {
             shard: self,
-            first_run: (self.index - 1) * runs / self.count,
-            end_run: self.index * runs / self.count,
+            first_run: at(self.index - 1),
+            end_run: at(self.index),
             campaign_runs: runs,
         })
     }
@@ -269,17 +271,19 @@ fn mismatches(a_path: &Path, a: &ShardFile, b_path: &Path, b: &ShardFile) -> Vec
     out
 }
 
-/// Shards given twice and shards missing (judged against the first shard's count).
+/// Shards given twice and shards missing (judged against the first shard's count). The count
+/// comes from a file, so only the shards given are held, and the missing ones are listed up to
+/// [`MISSING_LISTED`] with their number.
 fn coverage(shards: &[(PathBuf, ShardFile)]) -> Vec<InputError> {
     let count = shards[0].1.range.shard.count;
-    let mut seen: Vec<Option<&Path>> = vec![None; count];
+    let mut seen: std::collections::BTreeMap<usize, &Path> = std::collections::BTreeMap::new();
     let mut out = Vec::new();
     for (dir, s) in shards {
         let k = s.range.shard.index;
-        let Some(slot) = seen.get_mut(k - 1) else {
+        if k > count {
             continue; // a different count, reported by `mismatches`
-        };
-        if let Some(earlier) = slot {
+        }
+        if let Some(earlier) = seen.insert(k, dir) {
             let msg = format!(
                 "shard {} is given twice (also in {}); its runs would overlap",
                 s.range.shard,
@@ -292,18 +296,27 @@ fn coverage(shards: &[(PathBuf, ShardFile)]) -> Vec<InputError> {
                 msg,
             ));
         }
-        *slot = Some(dir);
     }
-    let missing: Vec<String> = (1..=count)
-        .filter(|k| seen[k - 1].is_none())
-        .map(|k| format!("{k}/{count}"))
-        .collect();
-    if !missing.is_empty() {
-        let msg = format!("missing shards: {}", missing.join(", "));
+    let missing = count - seen.len();
+    if missing > 0 {
+        let listed: Vec<String> = (1..=count)
+            .filter(|k| !seen.contains_key(k))
+            .take(MISSING_LISTED)
+            .map(|k| format!("{k}/{count}"))
+            .collect();
+        let more = if missing > listed.len() {
+            format!(" and {} more ({missing} in all)", missing - listed.len())
+        } else {
+            String::new()
+        };
+        let msg = format!("missing shards: {}{more}", listed.join(", "));
         out.push(InputError::new("merge", Location::File, "", msg));
     }
     out
 }
+
+/// Missing shards named one by one in a merge's error; the rest are counted.
+const MISSING_LISTED: usize = 20;
 
 #[cfg(test)]
 mod tests {

@@ -35,10 +35,20 @@ impl Default for FeasibilityOptions {
     }
 }
 
+/// The most leader positions one map samples (each holds every train's intervals): 200,000,
+/// a 10,000 km line at the default step.
+pub const MAX_MAP_SAMPLES: usize = 200_000;
+
 impl FeasibilityOptions {
-    /// Refuses a step or speed that is not positive and finite, naming `source` and the keys as
+    /// Refuses a step or speed that is not positive and finite, or a step so fine that the map
+    /// of `track` would exceed [`MAX_MAP_SAMPLES`], naming `source` and the keys as
     /// `key("step_m")`, `key("speed_mps")` would be spelled there.
-    pub fn validate_as(&self, source: &Path, key: impl Fn(&str) -> String) -> Result<()> {
+    pub fn validate_as(
+        &self,
+        track: &crate::track::TrackProfile,
+        source: &Path,
+        key: impl Fn(&str) -> String,
+    ) -> Result<()> {
         let bad = |field: &str, value: f64, what: &str| {
             Error::from(InputError::new(
                 source,
@@ -49,6 +59,14 @@ impl FeasibilityOptions {
         };
         if !(self.step_m.is_finite() && self.step_m > 0.0) {
             return Err(bad("step_m", self.step_m, "a positive, finite length in m"));
+        }
+        let finest = track.length_m() / MAX_MAP_SAMPLES as f64;
+        if self.step_m < finest {
+            let what = format!(
+                "at least {finest:.4} m on this {:.1} km line: a map holds at most {MAX_MAP_SAMPLES} samples",
+                track.length_m() / 1e3
+            );
+            return Err(bad("step_m", self.step_m, &what));
         }
         match self.speed_mps {
             Some(v) if !(v.is_finite() && v > 0.0) => {
@@ -140,7 +158,11 @@ impl FeasibilityMap {
         extra: &ExtraBraking,
         options: FeasibilityOptions,
     ) -> Result<Self> {
-        options.validate_as(Path::new("feasibility options"), str::to_string)?;
+        options.validate_as(
+            &scenario.track,
+            Path::new("feasibility options"),
+            str::to_string,
+        )?;
         let grade_map = GradeForceMap::new(&scenario.train, &scenario.track)?;
         let ctx = ControlContext::new(scenario, design).with_grade_map(&grade_map);
         let v = options

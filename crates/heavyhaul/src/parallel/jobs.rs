@@ -39,6 +39,10 @@ impl fmt::Debug for ProgressHandle {
     }
 }
 
+/// Jobs a streamed map ([`map_range`]) holds at once: its memory is that of the finished runs
+/// and one chunk, never that of the requested count.
+const CHUNK: usize = 1024;
+
 /// Maps `work` over `jobs` in parallel and returns the results in job order. `threads` asks
 /// for a pool of that many worker threads (at least 1); `None` uses the current rayon pool.
 /// `label` names a finished job for the progress reporter. Fails when the pool cannot be
@@ -71,16 +75,70 @@ where
             })
             .collect()
     };
-    let results = match threads {
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build()
-            .map_err(|e| Error::Other(format!("cannot start {n} worker threads: {e}")))?
-            .install(run_all),
-        None => run_all(),
-    };
+    let results = in_pool(threads, run_all)?;
     if let Some(p) = report {
         p.finish();
     }
     results.into_iter().collect()
+}
+
+/// [`map_jobs`] over the indices of `range`, streamed: the indices are handed out a chunk of
+/// [`CHUNK`] at a time, so that a huge range costs memory only for what has run. Fails with the
+/// first error in index order; the chunk that holds it still runs to its end, later ones do not
+/// start.
+pub fn map_range<T, F, L>(
+    range: std::ops::Range<usize>,
+    threads: Option<usize>,
+    progress: &ProgressHandle,
+    work: F,
+    label: L,
+) -> Result<Vec<T>>
+where
+    T: Send,
+    F: Fn(usize) -> Result<T> + Sync,
+    L: Fn(usize) -> String + Sync,
+{
+    let report = progress.0.as_deref();
+    if let Some(p) = report {
+        p.start(range.len());
+    }
+    let run_all = || -> Result<Vec<T>> {
+        let mut out = Vec::new();
+        let mut at = range.start;
+        while at < range.end {
+            let end = at.saturating_add(CHUNK).min(range.end);
+            let chunk: Vec<Result<T>> = (at..end)
+                .into_par_iter()
+                .map(|i| {
+                    let r = work(i);
+                    if let Some(p) = report {
+                        p.job_done(&label(i));
+                    }
+                    r
+                })
+                .collect();
+            for r in chunk {
+                out.push(r?);
+            }
+            at = end;
+        }
+        Ok(out)
+    };
+    let results = in_pool(threads, run_all)?;
+    if let Some(p) = report {
+        p.finish();
+    }
+    results
+}
+
+/// Runs `f` in a pool of `threads` worker threads (at least 1), or in the current pool.
+fn in_pool<R: Send>(threads: Option<usize>, f: impl FnOnce() -> R + Send) -> Result<R> {
+    match threads {
+        Some(n) => Ok(rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| Error::Other(format!("cannot start {n} worker threads: {e}")))?
+            .install(f)),
+        None => Ok(f()),
+    }
 }

@@ -67,7 +67,7 @@ impl DisturbanceSequence {
                 }
             }
             DisturbanceKind::Replay { file } => {
-                let table = load_replay(file, trains)?;
+                let table = load_replay(file, trains, steps)?;
                 for (k, row) in w.iter_mut().enumerate() {
                     for (j, x) in row.iter_mut().enumerate() {
                         if j > 0 || leader_on {
@@ -93,8 +93,10 @@ impl DisturbanceSequence {
     }
 }
 
-/// Reads `step, train, w_mps2` (train 1 = leader) into rows per step.
-pub fn load_replay(path: &Path, trains: usize) -> Result<Vec<Vec<f64>>, InputErrors> {
+/// Reads `step, train, w_mps2` (train 1 = leader) into rows per step, for a run of `steps`
+/// steps: rows of later steps are checked but not kept (a file recorded over a longer run
+/// replays its start), so the table never outgrows the run whatever step a row names.
+pub fn load_replay(path: &Path, trains: usize, steps: usize) -> Result<Vec<Vec<f64>>, InputErrors> {
     let err = |loc, v: &str, m: String| InputError::new(path, loc, v, m);
     let text = std::fs::read(path).map_err(|e| {
         err(
@@ -151,10 +153,12 @@ pub fn load_replay(path: &Path, trains: usize) -> Result<Vec<Vec<f64>>, InputErr
         let w = get(2).parse::<f64>();
         match (step, train, w) {
             (Ok(s), Ok(t), Ok(w)) if t >= 1 && t <= trains && w.is_finite() && w.abs() < 10.0 => {
-                if out.len() <= s {
-                    out.resize(s + 1, vec![0.0; trains]);
+                if s < steps {
+                    if out.len() <= s {
+                        out.resize(s + 1, vec![0.0; trains]);
+                    }
+                    out[s][t - 1] = w;
                 }
-                out[s][t - 1] = w;
             }
             _ => errors.push(err(
                 Location::Line(line),

@@ -208,6 +208,10 @@ impl Row<'_> {
             return None;
         };
         let (pos, grad) = (pos.expect("required"), grad.expect("required"));
+        if let Some(why) = super::position_out_of_range(pos) {
+            self.error(&pos.to_string(), format!("`position_m`: {why}"));
+            return None;
+        }
         Some(Segment {
             start_m: pos,
             gradient_permille: self.gradient(grad),

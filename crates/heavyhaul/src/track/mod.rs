@@ -19,6 +19,22 @@ use serde::Serialize;
 /// Line speed limit where the profile gives none, km/h (docs/method.md §3.4).
 pub const DEFAULT_SPEED_LIMIT_KMH: f64 = 80.0;
 
+/// The farthest a line position may lie from 0, m: 10,000 km, beyond the longest railway line
+/// (the Trans-Siberian, 9,289 km). A position beyond it is a typo or another unit, and the
+/// line's grids (a sample every 10 m for the checks, the envelope and the gap table) would not
+/// fit in memory.
+pub const MAX_POSITION_M: f64 = 1.0e7;
+
+/// Why `position_m` cannot be a line position, or `None` when it can.
+pub(crate) fn position_out_of_range(position_m: f64) -> Option<String> {
+    (position_m.abs() > MAX_POSITION_M).then(|| {
+        format!(
+            "positions must lie within ±{:.0} km of 0 (longer than any railway line): is it a typo, or in another unit than metres?",
+            MAX_POSITION_M / 1e3
+        )
+    })
+}
+
 /// A track profile. Row k of the source starts segment k, which runs to row k + 1; the last row
 /// closes the profile (it marks the end position, its other values are not used). Evaluating a
 /// position outside `[start_m, end_m]` is an error, never an extrapolation.
@@ -64,6 +80,11 @@ impl TrackProfile {
             return Err(Error::Other(
                 "track positions must be finite and strictly increasing".into(),
             ));
+        }
+        for &x in [boundaries_m[0], end_m].iter() {
+            if let Some(why) = position_out_of_range(x) {
+                return Err(Error::Other(format!("track position {x} m: {why}")));
+            }
         }
         Ok(TrackProfile {
             boundaries_m,

@@ -237,9 +237,15 @@ impl Row<'_> {
             self.error(&z.to_string(), message);
             return None;
         }
+        let position_m = if km { x * 1000.0 } else { x };
+        if let Some(why) = crate::track::position_out_of_range(position_m) {
+            let column = if km { "position_km" } else { "position_m" };
+            self.error(&x.to_string(), format!("`{column}`: {why}"));
+            return None;
+        }
         Some(Point {
             line: self.line,
-            position_m: if km { x * 1000.0 } else { x },
+            position_m,
             elevation_m: z,
             radius_m: self.radius(r)?,
             limit_kmh: self.limit(v)?,
