@@ -1,7 +1,7 @@
 //! `run_batch`: many runs of one scenario in one call, the GIL released for all of them. A
 //! sweep's task is one batch, so the Python side pays its overhead once per batch.
 
-use crate::convert::{json_to_py, sim_err, to_py_err};
+use crate::convert::{json_to_py, real_arg, sim_err, to_py_err, whole_arg};
 use crate::scenario_py::{resolve_scenario, OverrideArgs, Scenario};
 use crate::ScenarioError;
 use heavyhaul::sim::RunSpec;
@@ -82,9 +82,9 @@ fn batch_run_spec(scenario: &Scenario, run: &Bound<'_, PyDict>) -> PyResult<RunS
         controller: controller.as_deref(),
         condition: condition.as_deref(),
         solver: solver.as_deref(),
-        rho: number("rho")?.map(|v| v.extract()).transpose()?,
-        seed: number("seed")?.map(|v| v.extract()).transpose()?,
-        steps: number("steps")?.map(|v| v.extract()).transpose()?,
+        rho: real_arg("rho", number("rho")?.as_ref())?,
+        seed: whole_arg("seed", number("seed")?.as_ref())?,
+        steps: whole_arg("steps", number("steps")?.as_ref())?,
     };
     let mut spec = args
         .over(scenario.overrides)?

@@ -75,6 +75,64 @@ pub fn py_to_json(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
     )))
 }
 
+/// A whole-number argument (`seed`, `steps`) from Python, or a `ScenarioError` naming it as
+/// the command line does (`--seed`) when it is not an int in the type's range: a negative or
+/// huge int would otherwise raise a bare `OverflowError`.
+pub fn whole_arg<T: TryFrom<i64> + TryFrom<u64>>(
+    name: &str,
+    v: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Option<T>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else {
+        return Ok(None);
+    };
+    let whole = v.cast::<pyo3::types::PyInt>().is_ok() && v.cast::<pyo3::types::PyBool>().is_err();
+    let value = whole
+        .then(|| {
+            v.extract::<u64>()
+                .ok()
+                .and_then(|u| T::try_from(u).ok())
+                .or_else(|| v.extract::<i64>().ok().and_then(|i| T::try_from(i).ok()))
+        })
+        .flatten();
+    value.map(Some).ok_or_else(|| {
+        let shown = v.repr().map_or_else(|_| "?".to_string(), |r| r.to_string());
+        ScenarioError::new_err(format!(
+            "invalid value `{shown}` for `--{name}`: a whole number in 0..={} is required",
+            max_of::<T>()
+        ))
+    })
+}
+
+/// The largest value of `T` a `u64` reaches (the range `whole_arg` names).
+fn max_of<T: TryFrom<u64>>() -> u64 {
+    let (mut lo, mut hi) = (0u64, u64::MAX);
+    while lo < hi {
+        let mid = lo + (hi - lo).div_ceil(2);
+        if T::try_from(mid).is_ok() {
+            lo = mid;
+        } else {
+            hi = mid - 1;
+        }
+    }
+    lo
+}
+
+/// A real-number argument (`rho`) from Python, or a `ScenarioError` naming it as the command
+/// line does when it is not an int or a float.
+pub fn real_arg(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f64>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else {
+        return Ok(None);
+    };
+    let number = v.cast::<pyo3::types::PyBool>().is_err() && v.extract::<f64>().is_ok();
+    if number {
+        return Ok(v.extract::<f64>().ok());
+    }
+    let shown = v.repr().map_or_else(|_| "?".to_string(), |r| r.to_string());
+    Err(ScenarioError::new_err(format!(
+        "invalid value `{shown}` for `--{name}`: a number is required"
+    )))
+}
+
 /// A library error as a Python exception: input problems are `ScenarioError`, with the message
 /// the command line prints.
 pub fn to_py_err(e: heavyhaul::Error) -> PyErr {

@@ -1,6 +1,6 @@
 //! `heavyhaul.ClosedLoop`: the closed loop stepped from Python, one control step at a time.
 
-use crate::convert::{json_to_py, sim_err, to_py_err};
+use crate::convert::{json_to_py, real_arg, sim_err, to_py_err, whole_arg};
 use crate::run_py::{run_spec, Run};
 use crate::scenario_py::OverrideArgs;
 use crate::SimulationError;
@@ -25,18 +25,18 @@ impl ClosedLoop {
         scenario: &Bound<'_, PyAny>,
         controller: Option<&str>,
         condition: Option<&str>,
-        rho: Option<f64>,
-        seed: Option<u64>,
-        steps: Option<usize>,
+        rho: Option<&Bound<'_, PyAny>>,
+        seed: Option<&Bound<'_, PyAny>>,
+        steps: Option<&Bound<'_, PyAny>>,
         solver: Option<&str>,
     ) -> PyResult<Self> {
         let args = OverrideArgs {
             condition,
-            rho,
-            seed,
+            rho: real_arg("rho", rho)?,
+            seed: whole_arg("seed", seed)?,
             controller,
             solver,
-            steps,
+            steps: whole_arg("steps", steps)?,
         };
         let (scenario, spec) = run_spec(scenario, &args, false)?;
         let window_start_s = scenario.metrics.steady_state_start_s;

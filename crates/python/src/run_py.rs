@@ -1,6 +1,6 @@
 //! `heavyhaul.run`: one closed-loop run, its metrics, time series and events.
 
-use crate::convert::{json_to_py, sim_err, to_py_err};
+use crate::convert::{json_to_py, real_arg, sim_err, to_py_err, whole_arg};
 use crate::scenario_py::{resolve_scenario, OverrideArgs};
 use heavyhaul::sim::record::Row;
 use heavyhaul::sim::RunSpec;
@@ -163,19 +163,19 @@ pub fn run(
     scenario: &Bound<'_, PyAny>,
     controller: Option<&str>,
     condition: Option<&str>,
-    rho: Option<f64>,
-    seed: Option<u64>,
-    steps: Option<usize>,
+    rho: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    steps: Option<&Bound<'_, PyAny>>,
     solver: Option<&str>,
     record_timing: bool,
 ) -> PyResult<Run> {
     let args = OverrideArgs {
         condition,
-        rho,
-        seed,
+        rho: real_arg("rho", rho)?,
+        seed: whole_arg("seed", seed)?,
         controller,
         solver,
-        steps,
+        steps: whole_arg("steps", steps)?,
     };
     let (scenario, spec) = run_spec(scenario, &args, record_timing)?;
     let window = scenario.metrics.steady_state_start_s;

@@ -1,7 +1,7 @@
 //! `heavyhaul.Scenario` (a checked scenario plus the overrides a run will apply) and the
 //! `adhesion` and `check` reports.
 
-use crate::convert::{json_to_py, py_to_json, sim_err, to_py_err};
+use crate::convert::{json_to_py, py_to_json, real_arg, sim_err, to_py_err, whole_arg};
 use crate::ScenarioError;
 use heavyhaul::scenario::Scenario as CoreScenario;
 use heavyhaul::sim::Overrides;
@@ -82,19 +82,19 @@ impl Scenario {
     fn with_overrides(
         &self,
         condition: Option<&str>,
-        rho: Option<f64>,
-        seed: Option<u64>,
+        rho: Option<&Bound<'_, PyAny>>,
+        seed: Option<&Bound<'_, PyAny>>,
         controller: Option<&str>,
         solver: Option<&str>,
-        steps: Option<usize>,
+        steps: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let args = OverrideArgs {
             condition,
-            rho,
-            seed,
+            rho: real_arg("rho", rho)?,
+            seed: whole_arg("seed", seed)?,
             controller,
             solver,
-            steps,
+            steps: whole_arg("steps", steps)?,
         };
         let overrides = args.over(self.overrides)?;
         overrides

@@ -60,6 +60,7 @@ def sweep(
     run again.
     ``progress``: a tqdm bar if tqdm is installed, else Dask's ``progress``.
     """
+    _require("pandas", "distributed", *(["pyarrow"] if out is not None else []))
     import pandas as pd
 
     base = scenario if isinstance(scenario, Scenario) else Scenario.from_file(scenario)
@@ -75,6 +76,18 @@ def sweep(
     table = pd.concat([frames[b["name"]] for b in batches], ignore_index=True)
     order = [i for b in batches for i in b["rows"]]
     return table.set_axis(order).sort_index().reset_index(drop=True)
+
+
+def _require(*modules: str) -> None:
+    """Raises ModuleNotFoundError naming the extra to install when an optional module is missing."""
+    import importlib.util
+
+    missing = [m for m in modules if importlib.util.find_spec(m) is None]
+    if missing:
+        raise ModuleNotFoundError(
+            f"heavyhaul.sweep needs {', '.join(missing)}: pip install 'heavyhaul[sweep]'",
+            name=missing[0],
+        )
 
 
 def plan(base: Scenario, grid: Dict[str, Sequence[Any]], seeds, controller, batch_size: int) -> List[dict]:
