@@ -110,16 +110,26 @@ fn the_heavy_haul_line_is_run_safely_by_the_predictive_controllers() {
 
 /// The platoon on lines nobody tuned it for ("any other real line of grades within
 /// ±10 ‰"): seeded random lines of the heavy-haul kind and the shipped line run the other way,
-/// each in `heavy-haul-line.toml` in place of its track. On every line every controller runs
-/// every rail (72 whole-line runs, about 7 CPU-minutes); each keeps the safety spacing and the
-/// line limit without a solver fallback.
+/// each in `heavy-haul-line.toml` in place of its track. On every line the Tube-MPC runs every
+/// rail and every controller runs snow, the hardest; each keeps the safety spacing and the line
+/// limit without a solver fallback. The whole grid is the ignored test below.
 #[test]
-fn other_lines_within_ten_permille_are_run_safely_by_every_controller_on_every_rail() {
-    other_lines();
+fn other_lines_within_ten_permille_are_run_safely() {
+    other_lines(|controller, condition| {
+        controller == ControllerKind::TubeMpc || condition == RailCondition::Snow
+    });
 }
 
-/// Every controller on every rail of every held-out line.
-fn other_lines() {
+/// Every controller on every rail of every line above (72 whole-line runs, about 8 CPU-minutes):
+/// `cargo test --release -p heavyhaul --test it -- --ignored`.
+#[test]
+#[ignore = "the whole grid of held-out lines: run it with --ignored"]
+fn other_lines_within_ten_permille_are_run_safely_by_every_controller_on_every_rail() {
+    other_lines(|_, _| true);
+}
+
+/// The held-out lines, with the (controller, condition) pairs `pick` selects.
+fn other_lines(pick: impl Fn(ControllerKind, RailCondition) -> bool) {
     use heavyhaul::track::random_line;
     use heavyhaul::track::synthetic::{Preset, SyntheticSpec};
     let base = load("heavy-haul-line.toml");
@@ -166,8 +176,10 @@ fn other_lines() {
         assert!(grades.iter().all(|g| g.gradient_permille.abs() <= 10.0));
         for condition in RailCondition::ALL {
             for controller in ControllerKind::ALL {
-                names.push(*name);
-                cases.push((s, controller, condition));
+                if pick(controller, condition) {
+                    names.push(*name);
+                    cases.push((s, controller, condition));
+                }
             }
         }
     }
