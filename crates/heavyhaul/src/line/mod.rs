@@ -20,6 +20,7 @@ pub use capability::{Capability, ExtraBraking};
 pub use envelope::SpeedEnvelope;
 pub use feasibility::{
     FeasibilityMap, FeasibilityOptions, InfeasibleStretch, MapSample, TrainSample, DEFAULT_STEP_M,
+    MAX_MAP_SAMPLES,
 };
 pub use interval::AccelInterval;
 pub use line_check::{

@@ -82,8 +82,8 @@ where
     results.into_iter().collect()
 }
 
-/// [`map_jobs`] over the indices of `range`, streamed: the indices are handed out a chunk of
-/// [`CHUNK`] at a time, so that a huge range costs memory only for what has run. Fails with the
+/// [`map_jobs`] over the indices of `range`, streamed: the indices are handed out a chunk of 1024
+/// at a time, so that a huge range costs memory only for what has run. Fails with the
 /// first error in index order; the chunk that holds it still runs to its end, later ones do not
 /// start.
 pub fn map_range<T, F, L>(
