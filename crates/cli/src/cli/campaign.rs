@@ -3,6 +3,7 @@
 
 use super::commands::{bad_arg, check_consistency, check_jobs, check_overrides, load};
 use anyhow::{Context, Result};
+use heavyhaul::experiments::journal::Journal;
 use heavyhaul::experiments::montecarlo::{campaign_table, run_campaign, Campaign, CampaignConfig};
 use heavyhaul::experiments::shard::{self, Shard, ShardFile, SHARD_FILE};
 use heavyhaul::output::write_atomic;
@@ -16,6 +17,8 @@ pub struct CampaignArgs {
     pub jobs: Option<usize>,
     pub shard: Option<Shard>,
     pub record_timing: bool,
+    /// Continue the campaign journalled in the output folder.
+    pub resume: bool,
 }
 
 pub fn montecarlo(path: &Path, args: CampaignArgs, out: Option<&Path>) -> Result<()> {
@@ -47,6 +50,8 @@ pub fn montecarlo(path: &Path, args: CampaignArgs, out: Option<&Path>) -> Result
         progress: crate::progress::terminal_bar(),
         shard: args.shard,
         record_timing: args.record_timing,
+        journal: out.map(Journal::in_folder),
+        resume: args.resume,
     };
     let c = run_campaign(&s, &cfg)?;
     print!("{}", campaign_table(&c));

@@ -39,6 +39,7 @@ pub fn dispatch(cmd: Command) -> Result<()> {
             overrides,
             jobs,
             out,
+            resume,
             shard,
             no_timing,
         } => super::campaign::montecarlo(
@@ -49,8 +50,9 @@ pub fn dispatch(cmd: Command) -> Result<()> {
                 jobs,
                 shard,
                 record_timing: !no_timing,
+                resume: resume.is_some(),
             },
-            out.as_deref(),
+            out.as_deref().or(resume.as_deref()),
         ),
         Command::AdhesionStudy {
             scenario,

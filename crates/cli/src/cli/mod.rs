@@ -121,9 +121,16 @@ pub enum Command {
         /// Parallel runs (default: one per core).
         #[arg(long)]
         jobs: Option<usize>,
-        /// Also write montecarlo.json (distributions) and runs.csv (per-run metrics) here.
-        #[arg(long)]
+        /// Also write montecarlo.json (distributions) and runs.csv (per-run metrics) here, and
+        /// each finished run's record at once (journal/), so that an interrupted campaign can be
+        /// resumed.
+        #[arg(long, conflicts_with = "resume")]
         out: Option<PathBuf>,
+        /// Continue the interrupted campaign of this --out folder: its finished runs are read,
+        /// the rest run; the other flags must be the campaign's. The files written equal those of
+        /// a campaign never interrupted.
+        #[arg(long, value_name = "DIR")]
+        resume: Option<PathBuf>,
         /// Run only shard K of N (K is 1-based: 1..=N) of the seeds, for job arrays; needs
         /// --out, where it also writes shard.toml for `heavyhaul merge`.
         #[arg(long, value_name = "K/N")]

@@ -10,4 +10,5 @@ mod feasibility;
 mod import_track;
 mod overrides;
 mod reproduce;
+mod resume;
 mod shards;

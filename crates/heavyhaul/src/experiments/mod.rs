@@ -2,6 +2,7 @@
 //! controller, with identical disturbance draws) and Monte Carlo campaigns ([`montecarlo`]).
 
 pub mod adhesion_study;
+pub mod journal;
 pub mod montecarlo;
 pub mod shard;
 pub mod study;

@@ -1,6 +1,7 @@
 //! Monte Carlo campaigns: N seeded runs in parallel, and the distribution of each metric
 //! (min, median, p95, max) with the counts of safety and tube violations.
 
+use super::journal::Journal;
 use super::shard::{Shard, ShardRange};
 use crate::adhesion::RailCondition;
 use crate::control::ControllerKind;
@@ -12,6 +13,7 @@ use crate::sim::streams::RandomStream;
 use crate::sim::{run, Overrides, RunSpec};
 use crate::solver::Backend;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// How to run a Monte Carlo campaign: its size, what every run shares, the parallelism.
 #[derive(Debug, Clone)]
@@ -29,6 +31,10 @@ pub struct CampaignConfig {
     pub shard: Option<Shard>,
     /// Record wall-clock solve times; off, the same campaign gives the same numbers every time.
     pub record_timing: bool,
+    /// Where each finished run's record is written at once ([`Journal`]); `None`: nowhere.
+    pub journal: Option<Journal>,
+    /// Continue the campaign of `journal`: its recorded runs are read, not run again.
+    pub resume: bool,
 }
 
 /// What every run of a campaign shares: the resolved overrides and the campaign's size.
@@ -300,16 +306,31 @@ pub fn run_campaign(scenario: &Scenario, cfg: &CampaignConfig) -> Result<Campaig
         None => None,
     };
     let indices = range.map_or(0..cfg.runs, |r| r.first_run..r.end_run);
+    let done = match &cfg.journal {
+        Some(j) if cfg.resume => j.resume(scenario, &settings, cfg.shard)?,
+        Some(j) => {
+            j.start(scenario, &settings, cfg.shard)?;
+            BTreeMap::new()
+        }
+        None => BTreeMap::new(),
+    };
     // Streamed: a campaign holds the records of the runs done, never one per requested run.
     let records = map_range(
         indices,
         cfg.jobs,
         &cfg.progress,
         |index| {
+            if let Some(r) = done.get(&index) {
+                return Ok(r.clone());
+            }
             let seed = run_seed(base.seed, index);
             let r = run(scenario, RunSpec { seed, ..base })?;
             let m = compute(&r, scenario.metrics.steady_state_start_s);
-            Ok(RunRecord::of(index, seed, &m))
+            let record = RunRecord::of(index, seed, &m);
+            if let Some(j) = &cfg.journal {
+                j.record(&record)?;
+            }
+            Ok(record)
         },
         |index| format!("seed {}", run_seed(base.seed, index)),
     )?;

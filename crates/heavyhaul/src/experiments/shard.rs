@@ -203,7 +203,7 @@ pub(crate) mod u64_as_text {
 }
 
 /// A 64-bit FNV-1a hash of the scenario's TOML form and its track profile, as hex.
-fn fingerprint(scenario: &Scenario) -> String {
+pub(crate) fn fingerprint(scenario: &Scenario) -> String {
     let mut track = Vec::new();
     // Writing to a Vec cannot fail.
     let _ = crate::track::load::write_track_csv(&scenario.track, &mut track);

@@ -26,6 +26,8 @@ fn tube_mpc_campaign_at_rho_one_has_no_tube_or_safety_violation() {
             progress: Default::default(),
             shard: None,
             record_timing: true,
+            journal: None,
+            resume: false,
         };
         let c = run_campaign(&s, &cfg).unwrap();
         assert_eq!(c.records.len(), 24);
