@@ -12,6 +12,7 @@ mod closed_loop;
 mod faults;
 mod formation;
 mod import_track;
+mod input_fuzz;
 mod loader_fuzz;
 mod montecarlo;
 mod multi_mass;
