@@ -205,11 +205,21 @@ fn run(path: &Path, overrides: Overrides, out: &Path, no_timing: bool) -> Result
     Ok(())
 }
 
+/// The most worker threads `--jobs` may ask for: each reserves its stack, and a typo of
+/// 100000 would otherwise spend minutes starting threads no machine has cores for.
+const MAX_JOBS: usize = 1024;
+
 pub(super) fn check_jobs(jobs: Option<usize>) -> Result<()> {
-    if jobs == Some(0) {
-        return Err(bad_arg("--jobs", "value `0` must be at least 1".into()));
+    match jobs {
+        Some(0) => Err(bad_arg("--jobs", "value `0` must be at least 1".into())),
+        Some(n) if n > MAX_JOBS => Err(bad_arg(
+            "--jobs",
+            format!(
+                "value `{n}` must be at most {MAX_JOBS} (parallel runs, one worker thread each)"
+            ),
+        )),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 fn reproduce(

@@ -195,3 +195,21 @@ fn a_campaign_of_1e11_runs_starts_within_the_memory_limit() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// `--jobs` asks for worker threads: a typo of 100000 is an error naming the bound, not minutes
+/// spent starting threads.
+#[test]
+fn a_jobs_count_beyond_the_bound_is_an_error() {
+    let paper = repo("scenarios/paper.toml");
+    for cmd in ["montecarlo", "reproduce"] {
+        let mut args = vec![cmd];
+        if cmd == "montecarlo" {
+            args.extend([paper.to_str().unwrap(), "--runs", "2"]);
+        } else {
+            args.extend(["--scenario", paper.to_str().unwrap()]);
+        }
+        args.extend(["--steps", "5", "--jobs", "100000"]);
+        let o = run_limited(&args);
+        assert_clear_error(&o, &["--jobs", "100000", "at most 1024"]);
+    }
+}
