@@ -23,6 +23,8 @@ pub struct BenchRow {
     pub condition: String,
     pub median_s: f64,
     pub p95_s: f64,
+    /// The 99th percentile (the tail an on-board controller must answer within).
+    pub p99_s: f64,
     /// Median solver iterations (0 where no single solve is timed).
     pub iterations: f64,
     pub samples: usize,
@@ -90,6 +92,7 @@ fn row(
         condition: cond.into(),
         median_s: median,
         p95_s: quantile(times, 0.95),
+        p99_s: quantile(times, 0.99),
         iterations: if iters.is_empty() {
             0.0
         } else {
@@ -222,12 +225,22 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
             &mut [],
             sc.platoon.trains,
         ));
+        let mut worst = worst_follower_steps(&r);
+        rows.push(row(
+            &format!("closed_loop_{}_steps_p99_step", r.step_times_s.len()),
+            backend,
+            "dry",
+            &mut worst,
+            &mut [],
+            0,
+        ));
         rows.push(BenchRow {
             name: format!("closed_loop_{}_steps", r.step_times_s.len()),
             backend: backend.to_string(),
             condition: "dry".into(),
             median_s: total,
             p95_s: total,
+            p99_s: total,
             iterations: 0.0,
             samples: 1,
             trains: sc.platoon.trains,
@@ -268,6 +281,7 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
             condition: "all".into(),
             median_s: total,
             p95_s: total,
+            p99_s: total,
             iterations: 0.0,
             samples: 1,
             trains: s.platoon.trains,
@@ -278,6 +292,18 @@ pub fn run_benchmarks(s: &Scenario, opts: BenchOptions) -> Result<BenchReport> {
         machine: crate::report::machine_description(),
         rows,
     })
+}
+
+/// Per control step of a run, the longest follower solve: the step's critical path when the
+/// followers solve in parallel (each on its own on-board computer).
+fn worst_follower_steps(r: &heavyhaul::sim::RunResult) -> Vec<f64> {
+    let mut worst = vec![0.0f64; r.step_times_s.len()];
+    for w in r.rows.iter().filter(|w| w.train > 1) {
+        if let Some(slot) = worst.get_mut(w.step) {
+            *slot = slot.max(w.solve_time_s);
+        }
+    }
+    worst
 }
 
 /// The fast closed loop on the multi-mass plant (its target: at most 5× the rigid
@@ -302,6 +328,7 @@ fn multi_mass_loop(s: &Scenario, opts: BenchOptions) -> Result<BenchRow> {
         condition: "dry".into(),
         median_s: median,
         p95_s: median,
+        p99_s: median,
         iterations: 0.0,
         samples: opts.loop_runs(),
         trains: sc.platoon.trains,
@@ -316,8 +343,8 @@ pub fn table(r: &BenchReport) -> String {
     let _ = writeln!(s, "machine: {}", r.machine);
     let _ = writeln!(
         s,
-        "{:<26} {:<9} {:<5} {:>12} {:>12} {:>8} {:>8} {:>13}",
-        "benchmark", "backend", "rail", "median", "p95", "iters", "samples", "per train"
+        "{:<34} {:<9} {:<5} {:>12} {:>12} {:>12} {:>8} {:>8} {:>13}",
+        "benchmark", "backend", "rail", "median", "p95", "p99", "iters", "samples", "per train"
     );
     let fmt = |x: f64| {
         if x >= 1.0 {
@@ -331,12 +358,13 @@ pub fn table(r: &BenchReport) -> String {
     for row in &r.rows {
         let _ = writeln!(
             s,
-            "{:<26} {:<9} {:<5} {:>12} {:>12} {:>8.1} {:>8} {:>13}",
+            "{:<34} {:<9} {:<5} {:>12} {:>12} {:>12} {:>8.1} {:>8} {:>13}",
             row.name,
             row.backend,
             row.condition,
             fmt(row.median_s),
             fmt(row.p95_s),
+            fmt(row.p99_s),
             row.iterations,
             row.samples,
             if row.trains > 0 && row.per_train_s > 0.0 {
@@ -344,6 +372,15 @@ pub fn table(r: &BenchReport) -> String {
             } else {
                 "-".into()
             }
+        );
+    }
+    // The tail of a step's critical path against its median.
+    for row in r.rows.iter().filter(|x| x.name.ends_with("_p99_step")) {
+        let _ = writeln!(
+            s,
+            "worst follower step, {}: p99 {:.1}× its median",
+            row.backend,
+            row.p99_s / row.median_s
         );
     }
     // Speed-ups of the fast path on the same instances.
