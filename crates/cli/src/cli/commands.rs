@@ -312,7 +312,7 @@ fn print_line_summary(study: &heavyhaul::experiments::study::Study) {
     println!(
         "  a line study: each run against its plan (the paper's figures are for its own line)"
     );
-    for r in study.runs.iter().filter(|r| (r.rho - 1.0).abs() < 1e-12) {
+    for r in crate::report::line_section::at_rho_one(study) {
         let m = &r.metrics;
         let (c, k) = (r.condition.name(), r.controller.name());
         println!(

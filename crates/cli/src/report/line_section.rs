@@ -148,18 +148,7 @@ fn trips(o: &mut String, trips: &[TripFeasibility]) {
         let verdict = if t.trip_feasible {
             "every climb is cleared".to_string()
         } else {
-            let stops: Vec<String> = t
-                .stops
-                .iter()
-                .map(|s| {
-                    format!(
-                        "stops at km {:.1} on the climb {} (entering at {:.0} km/h)",
-                        s.stop_m / 1e3,
-                        s.climb.km(),
-                        s.entry_speed_mps * 3.6
-                    )
-                })
-                .collect();
+            let stops: Vec<String> = t.stops.iter().map(ToString::to_string).collect();
             format!("not trip-feasible: {}", stops.join("; "))
         };
         let _ = writeln!(
@@ -174,7 +163,7 @@ fn trips(o: &mut String, trips: &[TripFeasibility]) {
 }
 
 /// The study's runs at ρ = 1, in the study's order (condition, then controller).
-fn at_rho_one(study: &Study) -> impl Iterator<Item = &StudyRun> {
+pub(crate) fn at_rho_one(study: &Study) -> impl Iterator<Item = &StudyRun> {
     study.runs.iter().filter(|r| (r.rho - 1.0).abs() < 1e-12)
 }
 

@@ -30,6 +30,19 @@ pub struct TripStop {
     pub entry_speed_mps: f64,
 }
 
+/// "stops at km A on the climb km B–C (entering at V km/h)", as `check` and the report say it.
+impl std::fmt::Display for TripStop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "stops at km {:.1} on the climb {} (entering at {:.0} km/h)",
+            self.stop_m / 1000.0,
+            self.climb.km(),
+            self.entry_speed_mps * 3.6
+        )
+    }
+}
+
 /// Whether one train of the scenario's consist can carry the line under one rail condition.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TripFeasibility {
@@ -159,18 +172,7 @@ pub fn describe(trips: &[TripFeasibility]) -> String {
         out.push_str("    every climb is cleared in every rail condition\n");
     }
     for t in trips.iter().filter(|t| !t.trip_feasible) {
-        let stops: Vec<String> = t
-            .stops
-            .iter()
-            .map(|s| {
-                format!(
-                    "stops at km {:.1} on the climb {} (entering at {:.0} km/h)",
-                    s.stop_m / 1000.0,
-                    s.climb.km(),
-                    s.entry_speed_mps * 3.6
-                )
-            })
-            .collect();
+        let stops: Vec<String> = t.stops.iter().map(TripStop::to_string).collect();
         let full = if t.stops_at_full_traction.is_empty() {
             "; at full traction it would clear them".to_string()
         } else {
