@@ -60,25 +60,11 @@ where
     F: Fn(&J) -> Result<T> + Sync,
     L: Fn(&J) -> String + Sync,
 {
-    let report = progress.0.as_deref();
-    if let Some(p) = report {
-        p.start(jobs.len());
-    }
-    let run_all = || -> Vec<Result<T>> {
+    let results = in_batch(jobs.len(), threads, progress, |report| {
         jobs.par_iter()
-            .map(|j| {
-                let r = work(j);
-                if let Some(p) = report {
-                    p.job_done(&label(j));
-                }
-                r
-            })
-            .collect()
-    };
-    let results = in_pool(threads, run_all)?;
-    if let Some(p) = report {
-        p.finish();
-    }
+            .map(|j| told(report, work(j), || label(j)))
+            .collect::<Vec<Result<T>>>()
+    })?;
     results.into_iter().collect()
 }
 
@@ -98,24 +84,14 @@ where
     F: Fn(usize) -> Result<T> + Sync,
     L: Fn(usize) -> String + Sync,
 {
-    let report = progress.0.as_deref();
-    if let Some(p) = report {
-        p.start(range.len());
-    }
-    let run_all = || -> Result<Vec<T>> {
+    in_batch(range.len(), threads, progress, |report| {
         let mut out = Vec::new();
         let mut at = range.start;
         while at < range.end {
             let end = at.saturating_add(CHUNK).min(range.end);
             let chunk: Vec<Result<T>> = (at..end)
                 .into_par_iter()
-                .map(|i| {
-                    let r = work(i);
-                    if let Some(p) = report {
-                        p.job_done(&label(i));
-                    }
-                    r
-                })
+                .map(|i| told(report, work(i), || label(i)))
                 .collect();
             for r in chunk {
                 out.push(r?);
@@ -123,12 +99,34 @@ where
             at = end;
         }
         Ok(out)
-    };
-    let results = in_pool(threads, run_all)?;
+    })?
+}
+
+/// Runs `body` in the pool of [`in_pool`] as one batch of `total` jobs: the reporter is told
+/// of its start and, once the pool has run it, of its end; `body` tells it of each job.
+fn in_batch<R: Send>(
+    total: usize,
+    threads: Option<usize>,
+    progress: &ProgressHandle,
+    body: impl FnOnce(Option<&dyn Progress>) -> R + Send,
+) -> Result<R> {
+    let report = progress.0.as_deref();
+    if let Some(p) = report {
+        p.start(total);
+    }
+    let results = in_pool(threads, || body(report))?;
     if let Some(p) = report {
         p.finish();
     }
-    results
+    Ok(results)
+}
+
+/// Tells the reporter that the job `label` names has ended, and passes its result on.
+fn told<T>(report: Option<&dyn Progress>, result: T, label: impl FnOnce() -> String) -> T {
+    if let Some(p) = report {
+        p.job_done(&label());
+    }
+    result
 }
 
 /// Runs `f` in a pool of `threads` worker threads (at least 1), or in the current pool.
