@@ -1,7 +1,7 @@
 //! `run_batch`: many runs of one scenario in one call, the GIL released for all of them. A
 //! sweep's task is one batch, so the Python side pays its overhead once per batch.
 
-use crate::convert::{json_to_py, real_arg, sim_err, to_py_err, whole_arg};
+use crate::convert::{json_to_py, real_arg, seed_arg, sim_err, steps_arg, to_py_err};
 use crate::scenario_py::{resolve_scenario, OverrideArgs, Scenario};
 use crate::ScenarioError;
 use heavyhaul::sim::RunSpec;
@@ -83,8 +83,8 @@ fn batch_run_spec(scenario: &Scenario, run: &Bound<'_, PyDict>) -> PyResult<RunS
         condition: condition.as_deref(),
         solver: solver.as_deref(),
         rho: real_arg("rho", number("rho")?.as_ref())?,
-        seed: whole_arg("seed", number("seed")?.as_ref())?,
-        steps: whole_arg("steps", number("steps")?.as_ref())?,
+        seed: seed_arg(number("seed")?.as_ref())?,
+        steps: steps_arg(number("steps")?.as_ref())?,
     };
     let mut spec = args
         .over(scenario.overrides)?

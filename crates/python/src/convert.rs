@@ -75,46 +75,36 @@ pub fn py_to_json(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
     )))
 }
 
-/// A whole-number argument (`seed`, `steps`) from Python, or a `ScenarioError` naming it as
-/// the command line does (`--seed`) when it is not an int in the type's range: a negative or
-/// huge int would otherwise raise a bare `OverflowError`.
-pub fn whole_arg<T: TryFrom<i64> + TryFrom<u64>>(
-    name: &str,
-    v: Option<&Bound<'_, PyAny>>,
-) -> PyResult<Option<T>> {
+/// A whole-number argument (`seed`, `steps`) from Python, at most `max`, or a `ScenarioError`
+/// naming it as the command line does (`--seed`) when it is not an int in 0..=`max`: a
+/// negative or huge int would otherwise raise a bare `OverflowError`.
+fn whole_arg(name: &str, v: Option<&Bound<'_, PyAny>>, max: u64) -> PyResult<Option<u64>> {
     let Some(v) = v.filter(|v| !v.is_none()) else {
         return Ok(None);
     };
-    let whole = v.cast::<pyo3::types::PyInt>().is_ok() && v.cast::<pyo3::types::PyBool>().is_err();
-    let value = whole
-        .then(|| {
-            v.extract::<u64>()
-                .ok()
-                .and_then(|u| T::try_from(u).ok())
-                .or_else(|| v.extract::<i64>().ok().and_then(|i| T::try_from(i).ok()))
-        })
-        .flatten();
-    value.map(Some).ok_or_else(|| {
-        let shown = v.repr().map_or_else(|_| "?".to_string(), |r| r.to_string());
-        ScenarioError::new_err(format!(
-            "invalid value `{shown}` for `--{name}`: a whole number in 0..={} is required",
-            max_of::<T>()
-        ))
-    })
+    let int = v.cast::<pyo3::types::PyInt>().is_ok() && v.cast::<pyo3::types::PyBool>().is_err();
+    match v.extract::<u64>() {
+        Ok(n) if int && n <= max => Ok(Some(n)),
+        _ => Err(ScenarioError::new_err(format!(
+            "invalid value `{}` for `--{name}`: a whole number in 0..={max} is required",
+            shown(v)
+        ))),
+    }
 }
 
-/// The largest value of `T` a `u64` reaches (the range `whole_arg` names).
-fn max_of<T: TryFrom<u64>>() -> u64 {
-    let (mut lo, mut hi) = (0u64, u64::MAX);
-    while lo < hi {
-        let mid = lo + (hi - lo).div_ceil(2);
-        if T::try_from(mid).is_ok() {
-            lo = mid;
-        } else {
-            hi = mid - 1;
-        }
-    }
-    lo
+/// The `seed` argument: any 64-bit seed.
+pub fn seed_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
+    whole_arg("seed", v, u64::MAX)
+}
+
+/// The `steps` argument: a count a `usize` holds (the cast back is lossless).
+pub fn steps_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
+    Ok(whole_arg("steps", v, usize::MAX as u64)?.map(|n| n as usize))
+}
+
+/// `repr(v)`, for messages.
+fn shown(v: &Bound<'_, PyAny>) -> String {
+    v.repr().map_or_else(|_| "?".to_string(), |r| r.to_string())
 }
 
 /// A real-number argument (`rho`) from Python, or a `ScenarioError` naming it as the command
@@ -123,14 +113,13 @@ pub fn real_arg(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f64
     let Some(v) = v.filter(|v| !v.is_none()) else {
         return Ok(None);
     };
-    let number = v.cast::<pyo3::types::PyBool>().is_err() && v.extract::<f64>().is_ok();
-    if number {
-        return Ok(v.extract::<f64>().ok());
+    match v.extract::<f64>() {
+        Ok(x) if v.cast::<pyo3::types::PyBool>().is_err() => Ok(Some(x)),
+        _ => Err(ScenarioError::new_err(format!(
+            "invalid value `{}` for `--{name}`: a number is required",
+            shown(v)
+        ))),
     }
-    let shown = v.repr().map_or_else(|_| "?".to_string(), |r| r.to_string());
-    Err(ScenarioError::new_err(format!(
-        "invalid value `{shown}` for `--{name}`: a number is required"
-    )))
 }
 
 /// A library error as a Python exception: input problems are `ScenarioError`, with the message

@@ -1,6 +1,6 @@
 //! `heavyhaul.ClosedLoop`: the closed loop stepped from Python, one control step at a time.
 
-use crate::convert::{json_to_py, real_arg, sim_err, to_py_err, whole_arg};
+use crate::convert::{json_to_py, real_arg, seed_arg, sim_err, steps_arg, to_py_err};
 use crate::run_py::{run_spec, Run};
 use crate::scenario_py::OverrideArgs;
 use crate::SimulationError;
@@ -33,10 +33,10 @@ impl ClosedLoop {
         let args = OverrideArgs {
             condition,
             rho: real_arg("rho", rho)?,
-            seed: whole_arg("seed", seed)?,
+            seed: seed_arg(seed)?,
             controller,
             solver,
-            steps: whole_arg("steps", steps)?,
+            steps: steps_arg(steps)?,
         };
         let (scenario, spec) = run_spec(scenario, &args, false)?;
         let window_start_s = scenario.metrics.steady_state_start_s;

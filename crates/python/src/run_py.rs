@@ -1,6 +1,6 @@
 //! `heavyhaul.run`: one closed-loop run, its metrics, time series and events.
 
-use crate::convert::{json_to_py, real_arg, sim_err, to_py_err, whole_arg};
+use crate::convert::{json_to_py, real_arg, seed_arg, sim_err, steps_arg, to_py_err};
 use crate::scenario_py::{resolve_scenario, OverrideArgs};
 use heavyhaul::sim::record::Row;
 use heavyhaul::sim::RunSpec;
@@ -172,10 +172,10 @@ pub fn run(
     let args = OverrideArgs {
         condition,
         rho: real_arg("rho", rho)?,
-        seed: whole_arg("seed", seed)?,
+        seed: seed_arg(seed)?,
         controller,
         solver,
-        steps: whole_arg("steps", steps)?,
+        steps: steps_arg(steps)?,
     };
     let (scenario, spec) = run_spec(scenario, &args, record_timing)?;
     let window = scenario.metrics.steady_state_start_s;

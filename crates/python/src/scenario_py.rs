@@ -1,7 +1,7 @@
 //! `heavyhaul.Scenario` (a checked scenario plus the overrides a run will apply) and the
 //! `adhesion` and `check` reports.
 
-use crate::convert::{json_to_py, py_to_json, real_arg, sim_err, to_py_err, whole_arg};
+use crate::convert::{json_to_py, py_to_json, real_arg, seed_arg, sim_err, steps_arg, to_py_err};
 use crate::ScenarioError;
 use heavyhaul::scenario::Scenario as CoreScenario;
 use heavyhaul::sim::Overrides;
@@ -91,10 +91,10 @@ impl Scenario {
         let args = OverrideArgs {
             condition,
             rho: real_arg("rho", rho)?,
-            seed: whole_arg("seed", seed)?,
+            seed: seed_arg(seed)?,
             controller,
             solver,
-            steps: whole_arg("steps", steps)?,
+            steps: steps_arg(steps)?,
         };
         let overrides = args.over(self.overrides)?;
         overrides
