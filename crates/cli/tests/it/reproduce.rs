@@ -51,6 +51,18 @@ struct Reproduction {
     stdout: String,
 }
 
+impl Reproduction {
+    /// The metrics of the runs at ρ = 1, in the study's order (results.json).
+    fn runs_at_rho_one(&self) -> Vec<&Value> {
+        self.json["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|m| m["rho"] == 1.0)
+            .collect()
+    }
+}
+
 /// Runs `heavyhaul reproduce` on `scenarios/<scenario>` on the dry rail for `steps` steps.
 fn reproduce(scenario: &str, steps: usize) -> Reproduction {
     let dir = tempdir();
@@ -337,12 +349,7 @@ fn the_report_of_a_heavy_haul_line_shows_the_line() {
 
 /// The per-pair table: one row per follower of every run at ρ = 1, its cells the metrics'.
 fn check_line_pairs_match_json(r: &Reproduction) {
-    let runs: Vec<&Value> = r.json["runs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|m| m["rho"] == 1.0)
-        .collect();
+    let runs = r.runs_at_rho_one();
     let rows = md_rows(&r.md, "| rail | controller | pair |");
     let followers: Vec<&Value> = runs
         .iter()
@@ -392,12 +399,7 @@ fn check_trip_check_matches_the_feasibility_command(r: &Reproduction) {
 
 /// Every cell of the line's counters table is the metrics' value of its run (ρ = 1, in order).
 fn check_line_counters_match_json(r: &Reproduction) {
-    let runs: Vec<&Value> = r.json["runs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|m| m["rho"] == 1.0)
-        .collect();
+    let runs = r.runs_at_rho_one();
     let rows = md_rows(&r.md, "| rail | controller | safety violations |");
     assert_eq!(rows.len(), runs.len());
     assert_eq!(runs.len(), 4);

@@ -2,20 +2,40 @@
 //! as an event, with every command inside its input set and every number finite.
 
 use heavyhaul::control::ControllerKind;
-use heavyhaul::sim::events::EventDetail;
-use heavyhaul::sim::{run, EventKind, Overrides};
+use heavyhaul::sim::events::{Event, EventDetail, Stall};
+use heavyhaul::sim::{run, EventKind, Overrides, RunResult};
 use heavyhaul::track::{Segment, TrackProfile};
 use heavyhaul::{Scenario, ScenarioConfig};
 
+/// A straight 80 km/h line to 40 km of the given (start, gradient ‰) segments.
+fn line(grades: &[(f64, f64)]) -> TrackProfile {
+    let segments: Vec<Segment> = grades
+        .iter()
+        .map(|&(start_m, gradient_permille)| Segment {
+            start_m,
+            gradient_permille,
+            curve_radius_m: None,
+            speed_limit_kmh: 80.0,
+        })
+        .collect();
+    TrackProfile::new(&segments, 40_000.0).unwrap()
+}
+
 /// Flat to 3.5 km, then 60 ‰ (no SS4B-hauled 5584 t train climbs that).
 fn steep_line() -> TrackProfile {
-    let seg = |start_m: f64, gradient_permille: f64| Segment {
-        start_m,
-        gradient_permille,
-        curve_radius_m: None,
-        speed_limit_kmh: 80.0,
-    };
-    TrackProfile::new(&[seg(0.0, 0.0), seg(3_500.0, 60.0)], 40_000.0).unwrap()
+    line(&[(0.0, 0.0), (3_500.0, 60.0)])
+}
+
+/// The leader's `stall_start` event of a run and the stall's data, if it stalled.
+fn leader_stall(r: &RunResult) -> Option<(&Event, Stall)> {
+    let e = r
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::StallStart && e.train == 1)?;
+    match e.detail {
+        EventDetail::Stall(at) => Some((e, at)),
+        _ => panic!("a stall without its data: {:?}", e.detail),
+    }
 }
 
 #[test]
@@ -32,14 +52,8 @@ fn a_train_that_stops_on_a_climb_is_an_event_and_its_commands_stay_in_their_sets
         .run_spec(&scenario)
         .unwrap();
         let r = run(&scenario, spec).unwrap();
-        let stall = r
-            .events
-            .iter()
-            .find(|e| e.kind == EventKind::StallStart && e.train == 1)
+        let (stall, at) = leader_stall(&r)
             .unwrap_or_else(|| panic!("{controller}: the leader's stall is not logged"));
-        let EventDetail::Stall(at) = stall.detail else {
-            panic!("{controller}: a stall without its data: {:?}", stall.detail);
-        };
         assert_eq!(at.gradient_permille, 60.0, "{}", stall.detail);
         // Its traction cannot hold it: it stalled, it was not braked to a stop.
         assert!(!at.braked_to_stop(), "{}", stall.detail);
@@ -63,13 +77,7 @@ fn a_train_that_stops_on_a_climb_is_an_event_and_its_commands_stay_in_their_sets
 /// Level to km 10, then a long +3 ‰ climb that a 5584 t train with one SS4B cannot hold on
 /// snowy rail (its traction is adhesion-bound there) but can on dry rail.
 fn snow_climb() -> Scenario {
-    let seg = |start_m: f64, gradient_permille: f64| Segment {
-        start_m,
-        gradient_permille,
-        curve_radius_m: None,
-        speed_limit_kmh: 80.0,
-    };
-    let track = TrackProfile::new(&[seg(0.0, 0.0), seg(10_000.0, 3.0)], 40_000.0).unwrap();
+    let track = line(&[(0.0, 0.0), (10_000.0, 3.0)]);
     let mut c = ScenarioConfig::default();
     c.platoon.trains = 2;
     c.platoon.leader_start_m = Some(6_000.0);
@@ -119,14 +127,8 @@ fn a_climb_that_cannot_be_cleared_in_snow_is_predicted_by_the_trip_check() {
     .run_spec(&scenario)
     .unwrap();
     let r = run(&scenario, spec).unwrap();
-    let stall = r
-        .events
-        .iter()
-        .find(|e| e.kind == EventKind::StallStart && e.train == 1)
-        .unwrap_or_else(|| panic!("the leader does not stop; predicted {stop:?}"));
-    let EventDetail::Stall(at) = stall.detail else {
-        panic!("a stall without its data: {:?}", stall.detail);
-    };
+    let (_, at) =
+        leader_stall(&r).unwrap_or_else(|| panic!("the leader does not stop; predicted {stop:?}"));
     eprintln!(
         "snow: predicted stop at {:.0} m, the run's leader stopped at {:.0} m",
         stop.stop_m, at.position_m

@@ -289,21 +289,32 @@ mod tests {
         replica_terms(train, at, place, t)
     }
 
+    /// The leader's start speed, m/s, and the control period, s, of the replica tests.
+    const V0: f64 = 19.0;
+    const DT: f64 = 0.5;
+
+    /// The track of a leader from km 10 at [`V0`] over `steps` steps, accelerating at
+    /// `accel(step, speed)` (its speed never below 0).
+    fn recorded(steps: usize, accel: impl Fn(usize, f64) -> f64) -> LeaderTrack {
+        let mut track = LeaderTrack::new(DT, 10_000.0, V0);
+        let (mut s, mut v) = (10_000.0, V0);
+        for k in 1..=steps {
+            let a = accel(k, v);
+            s += v * DT + 0.5 * a * DT * DT;
+            v = (v + a * DT).max(0.0);
+            track.record(k, s, v);
+        }
+        track
+    }
+
     /// At constant speed the measured replica is the rigid formation (E = 0); after the leader
     /// slows, follower 2's planned place is where the leader was τ earlier, with its speed.
     #[test]
     fn the_measured_replica_is_where_the_leader_was() {
-        let (v0, dt) = (19.0, 0.5);
+        let (v0, dt) = (V0, DT);
         let t = timing(v0);
-        let mut track = LeaderTrack::new(dt, 10_000.0, v0);
-        let (mut s, mut v) = (10_000.0, v0);
-        for k in 1..=1200 {
-            // Cruise for 200 s, then slow at 0.02 m/s² to 11 m/s.
-            let a = if k > 400 && v > 11.0 { -0.02 } else { 0.0 };
-            s += v * dt + 0.5 * a * dt * dt;
-            v += a * dt;
-            track.record(k, s, v);
-        }
+        // Cruise for 200 s, then slow at 0.02 m/s² to 11 m/s.
+        let track = recorded(1200, |k, v| if k > 400 && v > 11.0 { -0.02 } else { 0.0 });
         for train in 2..=4 {
             let e = replica_at(&track, train, 200, t);
             assert!(e.offset_m.abs() < 1e-6 && e.rate_mps.abs() < 1e-9, "{e:?}");
@@ -335,16 +346,11 @@ mod tests {
     /// stands S_d + L behind the one ahead, as the rigid formation at rest.
     #[test]
     fn a_stopped_leader_keeps_its_followers_apart() {
-        let (v0, dt) = (19.0, 0.5);
-        let t = timing(v0);
-        let mut track = LeaderTrack::new(dt, 10_000.0, v0);
-        let (mut s, mut v) = (10_000.0, v0);
-        for k in 1..=2000 {
-            let a = if v > 0.0 { -0.1_f64.max(-v / dt) } else { 0.0 };
-            s += v * dt + 0.5 * a * dt * dt;
-            v = (v + a * dt).max(0.0);
-            track.record(k, s, v);
-        }
+        let t = timing(V0);
+        let track = recorded(
+            2000,
+            |_, v| if v > 0.0 { -0.1_f64.max(-v / DT) } else { 0.0 },
+        );
         let (s1, v1, _) = track.at(1000.0);
         let d = v1 + 800.0 + 686.0;
         let mut ahead = s1;
