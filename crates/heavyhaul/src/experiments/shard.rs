@@ -66,7 +66,13 @@ pub struct ShardRange {
 
 impl Shard {
     /// Its share of `runs`: N contiguous ranges whose sizes differ by at most one, none empty.
+    /// A shard outside 1 ≤ K ≤ N (one read from a file, or built in code) is an error too.
     pub fn range(self, runs: usize) -> Result<ShardRange, String> {
+        if !(1..=self.count).contains(&self.index) {
+            return Err(format!(
+                "shard {self} is not one of N shards: expected K/N with 1 <= K <= N"
+            ));
+        }
         if self.count > runs {
             return Err(format!(
                 "{} shards of {runs} runs would leave shards without runs; use at most {runs} shards",
@@ -347,6 +353,11 @@ mod tests {
             }
         }
         assert!(Shard { index: 1, count: 5 }.range(4).is_err());
+        // Not a shard at all (a hand-edited shard file): an error, not a division by zero.
+        for (index, count) in [(0, 0), (1, 0), (0, 3), (4, 3)] {
+            assert!(Shard { index, count }.range(0).is_err());
+            assert!(Shard { index, count }.range(10).is_err());
+        }
     }
 
     #[test]
