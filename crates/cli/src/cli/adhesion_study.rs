@@ -79,6 +79,9 @@ fn csv(rows: &[WayRow]) -> Result<Vec<u8>> {
         "min_follower_lead_s",
         "unreported_entries",
         "steps_richer_than_rail",
+        "leader_steps_richer_than_rail",
+        "probes",
+        "probe_slips",
         "violations_near_zone_changes",
         "leader_distance_m",
         "min_speed_mps",
@@ -102,6 +105,9 @@ fn csv(rows: &[WayRow]) -> Result<Vec<u8>> {
                 .map_or(String::new(), |x| x.to_string()),
             r.unreported_entries.to_string(),
             r.steps_richer_than_rail.to_string(),
+            r.leader_steps_richer_than_rail.to_string(),
+            r.probes.to_string(),
+            r.probe_slips.to_string(),
             r.violations_near_zone_changes.to_string(),
             r.leader_distance_m.to_string(),
             r.min_speed_mps.to_string(),
@@ -113,8 +119,8 @@ fn csv(rows: &[WayRow]) -> Result<Vec<u8>> {
 fn markdown(study: &AdhesionStudy, path: &Path, controller: ControllerKind, rho: f64) -> String {
     let mut m = format!(
         "# Changing adhesion: {} ({}, rho = {rho})\n\n\
-         | way | design | safety viol. | speed-tube viol. | max ṽ/bound | mean \\|Δs\\| m | max \\|Δs\\| m | vs worst case | switches | softened after switch | mean \\|μ̂−μ′\\| | least lead s (reported zones) | unreported entries | steps richer than rail | viol. near zone changes | leader distance km | least speed km/h |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | way | design | safety viol. | speed-tube viol. | max ṽ/bound | mean \\|Δs\\| m | max \\|Δs\\| m | vs worst case | switches | softened after switch | mean \\|μ̂−μ′\\| | least lead s (reported zones) | unreported entries | steps richer than rail (leader) | probes (slipped) | viol. near zone changes | leader distance km | least speed km/h |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         path.display(),
         controller.label()
     );
@@ -126,7 +132,7 @@ fn markdown(study: &AdhesionStudy, path: &Path, controller: ControllerKind, rho:
         };
         let _ = writeln!(
             m,
-            "| {} | {} | {} | {} | {:.2} | {:.3} | {:.2} | {:.2} | {} | {} | {:.4} | {lead} | {} | {} | {} | {:.2} | {:.1} |",
+            "| {} | {} | {} | {} | {:.2} | {:.3} | {:.2} | {:.2} | {} | {} | {:.4} | {lead} | {} | {} ({}) | {} ({}) | {} | {:.2} | {:.1} |",
             r.way.name(),
             r.design_condition.map_or("adaptive", |c| c.name()),
             r.safety_violations,
@@ -140,6 +146,9 @@ fn markdown(study: &AdhesionStudy, path: &Path, controller: ControllerKind, rho:
             r.estimate_mean_abs_error,
             r.unreported_entries,
             r.steps_richer_than_rail,
+            r.leader_steps_richer_than_rail,
+            r.probes,
+            r.probe_slips,
             r.violations_near_zone_changes,
             r.leader_distance_m / 1000.0,
             r.min_speed_mps * 3.6,
@@ -151,7 +160,9 @@ fn markdown(study: &AdhesionStudy, path: &Path, controller: ControllerKind, rho:
          design fit for it (negative: after; never: not while in the zone), over the entries \
          into zones the trains ahead had already reported; a zone where no train reached the \
          rail's limit is never reported (unreported entries). Steps richer than rail: follower \
-         steps on a design richer than the rail under the locomotive needs.\n",
+         steps on a design richer than the rail under the locomotive needs (the leader's, which \
+         meets every stretch first, in brackets). Probes: adhesion tests of every train's \
+         probing axle, once per 50 m of line (docs/adhesion-zones.md), and how many slipped.\n",
     );
     m
 }

@@ -65,6 +65,9 @@ pub enum Evidence {
     Limit,
     /// The applied force proved at least this much.
     Floor,
+    /// A probe's test force, carried by the rail, proved at least this much (net of the
+    /// reading's error).
+    Probe,
 }
 
 /// The running estimate.
@@ -75,6 +78,8 @@ pub struct AdhesionEstimator {
     evidence: Evidence,
     /// Time since the last evidence of less adhesion, s.
     quiet_s: f64,
+    /// What the last probe proved (net of the reading's error), until a reading shows less.
+    proven_mu: f64,
 }
 
 impl AdhesionEstimator {
@@ -85,6 +90,7 @@ impl AdhesionEstimator {
             mu: initial_mu.min(settings.ceiling_mu),
             evidence: Evidence::Prior,
             quiet_s: 0.0,
+            proven_mu: 0.0,
         }
     }
 
@@ -99,6 +105,12 @@ impl AdhesionEstimator {
         e / (1.0 - e) * self.mu
     }
 
+    /// The least μ′ the train may plan on: the estimate less its uncertainty, or what the
+    /// last probe proved if that is more (a proof is net of the reading's error already).
+    pub fn lower_edge(&self) -> f64 {
+        (self.mu - self.uncertainty()).max(self.proven_mu)
+    }
+
     /// What backs the present estimate: a reading at the limit, a proven floor, or only the prior.
     pub fn evidence(&self) -> Evidence {
         self.evidence
@@ -111,9 +123,7 @@ impl AdhesionEstimator {
         let held = |limit: f64| o.applied_n.abs() < limit * (1.0 - 1e-9);
         if o.slip || (held(o.commanded_n.abs()) && held(o.other_limit_n)) {
             // A reading of the limit itself: taken as it is, whichever way it moves.
-            self.mu = applied_mu.min(s.ceiling_mu);
-            self.evidence = Evidence::Limit;
-            self.quiet_s = 0.0;
+            self.read_slip(applied_mu);
             return;
         }
         let shortfall = -o.accel_residual_mps2 * o.commanded_n.signum() - s.accel_tolerance_mps2;
@@ -133,10 +143,38 @@ impl AdhesionEstimator {
         }
     }
 
+    /// A probe proved μ′ ≥ `floor_mu`: the estimate takes it unless other evidence shows more
+    /// (a prior above it is not evidence, so the estimate drops to the proof).
+    pub fn prove(&mut self, floor_mu: f64) {
+        self.proven_mu = floor_mu.min(self.settings.ceiling_mu);
+        let shown_more = self.evidence != Evidence::Prior && self.mu >= floor_mu;
+        if !shown_more {
+            self.mu = floor_mu.min(self.settings.ceiling_mu);
+            self.evidence = Evidence::Probe;
+        }
+    }
+
+    /// A reading at the limit, of the locomotive or of a probe's slipping axle: taken as it
+    /// is, whichever way it moves; a proof above it no longer holds.
+    pub fn read_slip(&mut self, mu: f64) {
+        self.mu = mu.min(self.settings.ceiling_mu);
+        self.evidence = Evidence::Limit;
+        self.quiet_s = 0.0;
+        self.drop_proof_above_mu();
+    }
+
+    /// A reading below the last proof shows the train has left the rail it proved.
+    fn drop_proof_above_mu(&mut self) {
+        if self.mu < self.proven_mu {
+            self.proven_mu = 0.0;
+        }
+    }
+
     /// Evidence of at most `mu`: the estimate drops to it (never rises on it) and the hold starts.
     fn lower_to(&mut self, mu: f64) {
         self.mu = self.mu.min(mu);
         self.evidence = Evidence::Limit;
         self.quiet_s = 0.0;
+        self.drop_proof_above_mu();
     }
 }

@@ -133,3 +133,38 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_probes_proof_replaces_a_prior_and_holds_through_the_rise_until_a_reading_shows_less() {
+    // Told "dry" before the start: a prior, not evidence. The probe proves only 0.2326.
+    let mut est = AdhesionEstimator::new(settings(), 0.2907);
+    assert!(est.lower_edge() > 0.28);
+    est.prove(0.2326);
+    assert_eq!((est.mu(), est.evidence()), (0.2326, Evidence::Probe));
+    assert_eq!(
+        est.lower_edge(),
+        0.2326,
+        "the proof is net of the reading error"
+    );
+    // Quiet cruising: after the hold the estimate rises as a prior, the proof still stands.
+    for _ in 0..200 {
+        est.update(&observe(80_000.0, 0.27, 0.0));
+    }
+    assert!(est.mu() > 0.2326 && est.evidence() == Evidence::Prior);
+    assert!(est.lower_edge() >= 0.2326);
+    // A slip on poorer rail reads it, and the proof above it is gone.
+    est.read_slip(0.14);
+    assert_eq!((est.mu(), est.evidence()), (0.14, Evidence::Limit));
+    assert!(est.lower_edge() < 0.14);
+}
+
+#[test]
+fn a_proof_below_a_measured_value_leaves_the_measurement() {
+    let mut est = AdhesionEstimator::new(settings(), 0.2907);
+    est.update(&observe(500_000.0, 0.26, 0.0));
+    assert_eq!(est.evidence(), Evidence::Limit);
+    let measured = est.mu();
+    est.prove(0.2326);
+    assert_eq!((est.mu(), est.evidence()), (measured, Evidence::Limit));
+    assert!(est.lower_edge() >= 0.2326);
+}

@@ -9,6 +9,7 @@ pub(crate) mod disturbance_bound;
 pub(crate) mod estimator;
 pub(crate) mod limits;
 pub(crate) mod preview;
+pub(crate) mod probe;
 pub mod summary;
 pub(crate) mod zones;
 
@@ -18,6 +19,7 @@ pub use disturbance_bound::{eta, EtaSpeedRange};
 pub use estimator::{AdhesionEstimator, EstimatorSettings, Evidence, Observation};
 pub use limits::{InputLimits, Locomotive};
 pub use preview::{PreviewBoard, Report as PreviewReport, CELL_M as PREVIEW_CELL_M};
+pub use probe::{Probe, ProbeOutcome, ProbeSettings, PROBE_MARGIN};
 pub use zones::{describe as describe_zones, mu0_at, zone_at, AdhesionZone};
 
 use serde::{Deserialize, Serialize};

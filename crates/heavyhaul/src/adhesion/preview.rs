@@ -43,7 +43,8 @@ impl PreviewBoard {
         }
     }
 
-    fn cell(&self, position_m: f64) -> Option<usize> {
+    /// The cell of `position_m` (off the line: none).
+    pub fn cell(&self, position_m: f64) -> Option<usize> {
         let k = ((position_m - self.start_m) / CELL_M).floor();
         (k >= 0.0 && (k as usize) < self.cells.len()).then_some(k as usize)
     }

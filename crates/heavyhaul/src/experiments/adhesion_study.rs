@@ -123,6 +123,13 @@ pub struct WayRow {
     pub unreported_entries: usize,
     /// Follower steps on a design richer than the rail under them needs.
     pub steps_richer_than_rail: u64,
+    /// The leader's steps so (it meets every stretch first: at most a cell's travel per zone
+    /// entry with probing).
+    pub leader_steps_richer_than_rail: u64,
+    /// Adhesion tests of every train's probing axle, and how many slipped.
+    pub probes: u64,
+    /// How many of them slipped.
+    pub probe_slips: u64,
     /// Followers' safety and speed-tube violations within 60 s of a zone entry or exit.
     pub violations_near_zone_changes: usize,
     /// How far the leader got in the run, m (a design that slows the platoon costs travel).
@@ -206,6 +213,9 @@ fn row(way: Way, s: &Scenario, r: &RunResult, m: &Metrics, worst_mean_m: f64) ->
             .filter(|e| e.needed.is_some() && !e.reported_ahead)
             .count(),
         steps_richer_than_rail: followers.iter().map(|a| a.steps_richer_than_rail).sum(),
+        leader_steps_richer_than_rail: r.adaptation[0].steps_richer_than_rail,
+        probes: r.adaptation.iter().map(|a| a.probes).sum(),
+        probe_slips: r.adaptation.iter().map(|a| a.probe_slips).sum(),
         violations_near_zone_changes: followers
             .iter()
             .map(|a| {

@@ -68,6 +68,12 @@ pub struct TrainAdaptation {
     pub switches: Vec<DesignSwitch>,
     /// Steps planned on a design richer than the rail under the locomotive needs (exposure).
     pub steps_richer_than_rail: u64,
+    /// Adhesion tests its probing axle made.
+    pub probes: u64,
+    /// How many of them slipped.
+    pub probe_slips: u64,
+    /// Traction those slips lost, summed over their steps, kN·s.
+    pub probe_lost_kn_s: f64,
     /// Steps within the horizon after a switch with a non-zero slack (the softening that
     /// carries the program over the switch).
     pub softened_after_switch_steps: u64,
@@ -104,6 +110,9 @@ impl TrainAdaptation {
             steps_in_design: [0; 3],
             switches: Vec::new(),
             steps_richer_than_rail: 0,
+            probes: 0,
+            probe_slips: 0,
+            probe_lost_kn_s: 0.0,
             softened_after_switch_steps: 0,
             estimate_mean_abs_error: 0.0,
             estimate_max_overestimate: f64::NEG_INFINITY,
@@ -114,6 +123,15 @@ impl TrainAdaptation {
             error_sum: 0.0,
             samples: 0,
             pending: None,
+        }
+    }
+
+    /// Counts one adhesion test of a `dt_s` step.
+    pub fn probed(&mut self, outcome: &crate::adhesion::ProbeOutcome, dt_s: f64) {
+        self.probes += 1;
+        if let crate::adhesion::ProbeOutcome::Slipped { lost_force_n, .. } = outcome {
+            self.probe_slips += 1;
+            self.probe_lost_kn_s += lost_force_n / 1000.0 * dt_s;
         }
     }
 

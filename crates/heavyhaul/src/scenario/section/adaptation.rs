@@ -47,6 +47,16 @@ pub struct AdaptationConfig {
     pub rise_hold_s: f64,
     /// How fast the estimate rises after the hold, μ per s (default 0.002).
     pub rise_rate_per_s: f64,
+    /// Adaptive only: every train tests its rail once per preview cell with a bounded test
+    /// force on one axle, so that no design richer than the rail is used without evidence
+    /// (default true).
+    pub probe: bool,
+    /// The probing axle's share of the adhesive weight (default 0.125: one of the SS4B's
+    /// eight axles).
+    pub probe_axle_share: f64,
+    /// How long a probing axle that slips loses its uncarried force before the anti-slip
+    /// control cuts its torque and the other axles take it up, s (default 0.1, an assumption).
+    pub probe_slip_reaction_s: f64,
 }
 
 impl Default for AdaptationConfig {
@@ -60,6 +70,9 @@ impl Default for AdaptationConfig {
             accel_tolerance_mps2: 0.01,
             rise_hold_s: 30.0,
             rise_rate_per_s: 0.002,
+            probe: true,
+            probe_axle_share: 0.125,
+            probe_slip_reaction_s: 0.1,
         }
     }
 }
@@ -93,6 +106,12 @@ pub struct AdaptationSettings {
     pub rise_hold_s: f64,
     /// Rate at which the estimate rises after the hold, μ per s.
     pub rise_rate_per_s: f64,
+    /// Adaptive only: every train tests its rail with one axle once per preview cell.
+    pub probe: bool,
+    /// The probing axle's share of the adhesive weight (dimensionless).
+    pub probe_axle_share: f64,
+    /// How long a slipping probe axle loses its uncarried force, s.
+    pub probe_slip_reaction_s: f64,
 }
 
 impl AdaptationSettings {
@@ -121,6 +140,11 @@ pub(in crate::scenario) fn check<'a>(c: &mut Checker<'a>, sec: &Sec<'a>, s: &mut
     c.number(sec, "rise_hold_s", x, dx, (0.0, 1e5), "s");
     let (x, dx) = (&mut s.rise_rate_per_s, d.rise_rate_per_s);
     c.number(sec, "rise_rate_per_s", x, dx, (1e-6, 1.0), "(μ per s)");
+    c.flag(sec, "probe");
+    let (x, dx) = (&mut s.probe_axle_share, d.probe_axle_share);
+    c.number(sec, "probe_axle_share", x, dx, (0.01, 1.0), "(share)");
+    let (x, dx) = (&mut s.probe_slip_reaction_s, d.probe_slip_reaction_s);
+    c.number(sec, "probe_slip_reaction_s", x, dx, (0.0, 10.0), "s");
     c.finish(sec);
     if let (DesignMode::Adaptive, Some(cond)) = (s.design, s.design_condition) {
         let message = "applies to design = \"fixed\" only; remove it or set design = \"fixed\"";
@@ -144,6 +168,9 @@ pub(in crate::scenario) fn to_si(a: &AdaptationConfig) -> AdaptationSettings {
         accel_tolerance_mps2: a.accel_tolerance_mps2,
         rise_hold_s: a.rise_hold_s,
         rise_rate_per_s: a.rise_rate_per_s,
+        probe: a.probe,
+        probe_axle_share: a.probe_axle_share,
+        probe_slip_reaction_s: a.probe_slip_reaction_s,
     }
 }
 
@@ -157,5 +184,8 @@ pub(in crate::scenario) fn file_form(si: &AdaptationSettings) -> AdaptationConfi
         accel_tolerance_mps2: si.accel_tolerance_mps2,
         rise_hold_s: si.rise_hold_s,
         rise_rate_per_s: si.rise_rate_per_s,
+        probe: si.probe,
+        probe_axle_share: si.probe_axle_share,
+        probe_slip_reaction_s: si.probe_slip_reaction_s,
     }
 }

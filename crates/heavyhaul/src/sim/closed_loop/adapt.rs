@@ -7,7 +7,8 @@
 use super::*;
 use crate::adhesion::preview::{PreviewBoard, Report};
 use crate::adhesion::{
-    mu0_at, zone_at, AdhesionEstimator, EstimatorSettings, Observation, RailCondition,
+    mu0_at, zone_at, AdhesionEstimator, EstimatorSettings, Observation, ProbeOutcome,
+    ProbeSettings, RailCondition,
 };
 use crate::control::design::DesignSet;
 use crate::control::follower::adaptive::AdaptiveFollower;
@@ -31,6 +32,10 @@ pub(super) struct Adaptation {
     pub zone_of: Vec<Option<usize>>,
     /// Since which step each train's target has been a richer design than its current one.
     richer_since: Vec<Option<usize>>,
+    /// The axle test, with the adaptive design and `[adaptation] probe`.
+    probe: Option<ProbeSettings>,
+    /// The preview cell each train last tested.
+    probed_cell: Vec<Option<usize>>,
     pub stats: Vec<TrainAdaptation>,
 }
 
@@ -63,6 +68,7 @@ impl Adaptation {
             mass_kg: sc.train.mass_kg(),
         };
         let estimator = AdhesionEstimator::new(settings, ad.mu0(initial));
+        let probe = (designs.is_some() && a.probe).then(|| probe_settings(sc));
         Adaptation {
             designs,
             estimators: vec![estimator; trains],
@@ -71,6 +77,8 @@ impl Adaptation {
             last_switch: vec![None; trains],
             zone_of: vec![None; trains],
             richer_since: vec![None; trains],
+            probe,
+            probed_cell: vec![None; trains],
             stats: (1..=trains).map(TrainAdaptation::new).collect(),
         }
     }
@@ -80,7 +88,9 @@ impl Adaptation {
     fn target(&self, sc: &Scenario, j: usize, position_m: f64) -> Option<RailCondition> {
         let designs = self.designs.as_ref()?;
         let est = &self.estimators[j];
-        let mut mu = est.mu() - est.uncertainty();
+        // With probing the rail classes are part of the evidence (see `adhesion::probe`).
+        let lower = est.lower_edge();
+        let mut mu = self.probe.as_ref().map_or(lower, |p| p.class_floor(lower));
         let a = &sc.adaptation;
         if a.preview && j > 0 {
             let ahead = self
@@ -126,6 +136,28 @@ impl Adaptation {
             self.richer_since[j] = None;
             target
         })
+    }
+
+    /// Train `j`'s axle test, once per preview cell its locomotive enters, on rail of
+    /// available adhesion `mu_actual`; `traction_n` is the characteristic at its speed and
+    /// `dt_s` the step.
+    pub fn probe(
+        &mut self,
+        j: usize,
+        position_m: f64,
+        (traction_n, mu_actual): (f64, f64),
+        dt_s: f64,
+    ) -> Option<ProbeOutcome> {
+        let settings = self.probe.as_ref()?;
+        let cell = self.board.cell(position_m)?;
+        if self.probed_cell[j] == Some(cell) {
+            return None;
+        }
+        let test = settings.plan(traction_n)?;
+        self.probed_cell[j] = Some(cell);
+        let outcome = settings.outcome(test, mu_actual);
+        self.stats[j].probed(&outcome, dt_s);
+        Some(outcome)
     }
 
     /// The poorest design any train plans with.
@@ -200,6 +232,11 @@ impl ClosedLoop {
             let obs = observation(&ctx, st, next, t, dt)?;
             let est = &mut self.adaptation.estimators[j];
             est.update(&obs);
+            match t.probe {
+                Some(ProbeOutcome::Carried { floor_mu }) => est.prove(floor_mu),
+                Some(ProbeOutcome::Slipped { reading_mu, .. }) => est.read_slip(reading_mu),
+                None => {}
+            }
             self.adaptation.board.report(Report {
                 position_m: st.position_m,
                 mu: est.mu(),
@@ -288,15 +325,38 @@ fn observation(
     };
     let rail_limit_n = ctx.scenario.locomotive.adhesion_force_n(t.mu_actual);
     let commanded_n = t.u_commanded * mass;
-    let model = t.u_commanded + ctx.passive_accel(st.position_m, v)? - t.air_brake_n / mass;
+    // A probe's slip is read by its own axle: the locomotive's reading and the model both
+    // take its lost force as known.
+    let probe_loss_n = t.probe_loss_n();
+    let model = t.u_commanded + ctx.passive_accel(st.position_m, v)?
+        - (t.air_brake_n + probe_loss_n) / mass;
     Ok(Observation {
         commanded_n,
-        applied_n: t.force_n,
+        applied_n: t.force_n + probe_loss_n,
         other_limit_n: other_limit * mass,
         slip: commanded_n.abs() > rail_limit_n && rail_limit_n < other_limit * mass,
         accel_residual_mps2: (next.speed_mps - v) / dt - model,
         dt_s: dt,
     })
+}
+
+/// The axle test of the scenario's rail classes and locomotive.
+fn probe_settings(sc: &Scenario) -> ProbeSettings {
+    let ad = &sc.adhesion;
+    let mut classes: Vec<(RailCondition, f64)> = RailCondition::ALL
+        .into_iter()
+        .map(|c| (c, ad.mu0(c)))
+        .collect();
+    classes.sort_by(|a, b| b.1.total_cmp(&a.1));
+    ProbeSettings {
+        classes,
+        min_factor: ad.actual_min_factor,
+        force_error_fraction: sc.adaptation.force_error_fraction,
+        axle_share: sc.adaptation.probe_axle_share,
+        adhesive_weight_n: sc.locomotive.adhesion_force_n(1.0),
+        slip_share_of_step: (sc.adaptation.probe_slip_reaction_s / sc.control.sampling_time_s)
+            .min(1.0),
+    }
 }
 
 /// The three designs when the scenario asks for the adaptive design (each with the air

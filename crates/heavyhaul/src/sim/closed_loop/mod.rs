@@ -120,6 +120,18 @@ struct TrainStep {
     design: Option<crate::adhesion::RailCondition>,
     /// The step's coupler-force extremes (multi-mass plant only).
     coupler: Option<crate::plant::multi_mass::CouplerExtremes>,
+    /// The adhesion test the locomotive's probing axle made this step, if any.
+    probe: Option<crate::adhesion::ProbeOutcome>,
+}
+
+impl TrainStep {
+    /// Traction the probing axle lost this step by slipping, N.
+    fn probe_loss_n(&self) -> f64 {
+        match self.probe {
+            Some(crate::adhesion::ProbeOutcome::Slipped { lost_force_n, .. }) => lost_force_n,
+            _ => 0.0,
+        }
+    }
 }
 
 /// The platoon's conditions logged on their edges (each train's are in its [`TrainSlot`]).
@@ -719,6 +731,10 @@ impl ClosedLoop {
             let actual = ctx.limits(t.mu_actual, speed);
             let nominal = ctx.nominal_limits(speed);
             t.u_applied = actual.saturate(t.u_commanded);
+            let traction_n = ctx.scenario.locomotive.traction.force_at(speed);
+            let rail = (traction_n, t.mu_actual);
+            t.probe = self.adaptation.probe(j, position, rail, ctx.delta_s());
+            t.u_applied -= t.probe_loss_n() / mass;
             t.w_mps2 = self.disturbance.w_mps2[k][j];
             t.w_mu_mps2 = t.u_applied - nominal.saturate(t.u_commanded);
             t.force_n = t.u_applied * mass;
