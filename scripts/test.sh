@@ -1,9 +1,17 @@
 #!/usr/bin/env bash
-# Every test of the project: the Rust workspace, then the Python package, built by maturin into
+# Every test of the project: the Rust workspace (its input property tests under a memory limit),
+# then the Python package, built by maturin into
 # a virtual environment (.venv, made on first use) and tested with pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo test --release --locked --workspace
+cargo test --release --locked --workspace -- --skip _fuzz::
+# The input property tests (every file kind, mutated at random) apart: under a 4 GiB
+# address-space limit, where an allocation in proportion to a number in a file aborts the test
+# binary, and with 6x their cases (about 20 s on 2 cores).
+(
+    ulimit -v 4194304
+    HEAVYHAUL_FUZZ_SCALE=6 cargo test --release --locked -p heavyhaul --test it -- _fuzz::
+)
 if [ ! -x .venv/bin/python ]; then
     python3 -m venv .venv
 fi

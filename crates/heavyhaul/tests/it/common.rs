@@ -91,3 +91,14 @@ pub fn one_core(spec: RunSpec) -> RunSpec {
         ..spec
     }
 }
+
+/// Cases of an input property test: `n` times `HEAVYHAUL_FUZZ_SCALE` (default 1; the test
+/// command's fuzz step, under an address-space limit, runs more).
+pub fn fuzz_cases(n: u32) -> u32 {
+    let scale = std::env::var("HEAVYHAUL_FUZZ_SCALE")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+        .unwrap_or(1)
+        .clamp(1, 1000);
+    n.saturating_mul(scale)
+}

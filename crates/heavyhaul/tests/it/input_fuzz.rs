@@ -1,6 +1,6 @@
 //! Property tests over the file kinds beside the scenario and the track CSV (those are in
-//! `loader_fuzz`): elevation CSV, TTOBench JSON and railML imports, replay CSVs and shard files,
-//! each a valid file mutated at random (bytes replaced, cut, or a number swapped for an extreme
+//! `loader_fuzz`): elevation CSV, TTOBench JSON and railML imports, replay CSVs, shard files and
+//! campaign journals, each a valid file mutated at random (bytes replaced, cut, or a number swapped for an extreme
 //! one). Every case gives `Ok` or a clean error, never a panic, and nothing it reads makes an
 //! allocation in proportion to a number in the file (the test binary would abort).
 
@@ -183,7 +183,7 @@ fn shard_text() -> &'static str {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 1000, failure_persistence: None, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: crate::common::fuzz_cases(1000), failure_persistence: None, .. ProptestConfig::default() })]
 
     #[test]
     fn mutated_elevation_files_never_panic(m in prop::collection::vec(mutation(), 1..4)) {
@@ -209,13 +209,65 @@ proptest! {
 
 proptest! {
     // Each case runs a scenario's first steps: fewer cases.
-    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: crate::common::fuzz_cases(48), failure_persistence: None, .. ProptestConfig::default() })]
 
     #[test]
     fn mutated_replay_files_never_panic(m in prop::collection::vec(mutation(), 1..4)) {
         let valid = b"step,train,w_mps2\n0,2,0.001\n1,3,-0.002\n2,4,0.0005\n";
         replay_run(&apply(valid, &m));
     }
+
+    #[test]
+    fn mutated_campaign_journals_never_panic(
+        m in prop::collection::vec(mutation(), 1..4),
+        file in 0usize..7,
+        rename in prop::option::of(prop::sample::select(vec![
+            "run-18446744073709551615.json", "run-99999999999999999999.json", "run-6.json",
+            "run--1.json", "run-0.json",
+        ])),
+    ) {
+        journal_resume(&m, file, rename);
+    }
+}
+
+/// A six-run campaign of 3-step runs with its journal in `out`; with `resume`, continued from
+/// the journal there.
+fn journal_campaign(out: &Path, resume: bool) -> heavyhaul::Result<()> {
+    use heavyhaul::experiments::journal::Journal;
+    use heavyhaul::experiments::montecarlo::{run_campaign, CampaignConfig};
+    let cfg = CampaignConfig {
+        runs: 6,
+        overrides: Overrides {
+            steps: Some(3),
+            ..Overrides::default()
+        },
+        jobs: Some(1),
+        progress: Default::default(),
+        shard: None,
+        record_timing: false,
+        journal: Some(Journal::in_folder(out)),
+        resume,
+    };
+    run_campaign(&crate::common::paper(), &cfg).map(|_| ())
+}
+
+/// A finished campaign's journal with one of its files mutated (the header, or run `k`'s record,
+/// which is also renamed to `rename` when given), resumed.
+fn journal_resume(mutations: &[Mutation], file: usize, rename: Option<&str>) {
+    let dir = tempfile::tempdir().unwrap();
+    journal_campaign(dir.path(), false).unwrap();
+    let journal = dir.path().join("journal");
+    let name = match file {
+        0 => "campaign.json".to_string(),
+        k => format!("run-{}.json", k - 1),
+    };
+    let path = journal.join(&name);
+    let text = apply(&std::fs::read(&path).unwrap(), mutations);
+    std::fs::write(&path, text).unwrap();
+    if let (Some(to), true) = (rename, file > 0) {
+        std::fs::rename(&path, journal.join(to)).unwrap();
+    }
+    let _ = journal_campaign(dir.path(), true);
 }
 
 /// The mutations reach what they aim at: numbers are found and swapped, and the unmutated

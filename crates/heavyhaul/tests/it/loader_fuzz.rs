@@ -89,7 +89,7 @@ fn substitute(text: &str, section: &str, key: &str, value: &str) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, failure_persistence: None, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: crate::common::fuzz_cases(300), failure_persistence: None, .. ProptestConfig::default() })]
 
     #[test]
     fn random_csv_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
