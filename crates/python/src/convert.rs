@@ -102,6 +102,11 @@ pub fn steps_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
     Ok(whole_arg("steps", v, usize::MAX as u64)?.map(|n| n as usize))
 }
 
+/// A count argument of at most `max` (≤ `usize::MAX`, so the cast is lossless).
+pub fn count_arg(name: &str, v: Option<&Bound<'_, PyAny>>, max: u64) -> PyResult<Option<usize>> {
+    Ok(whole_arg(name, v, max)?.map(|n| n as usize))
+}
+
 /// `repr(v)`, for messages.
 fn shown(v: &Bound<'_, PyAny>) -> String {
     v.repr().map_or_else(|_| "?".to_string(), |r| r.to_string())

@@ -5,6 +5,7 @@
 mod batch_py;
 mod convert;
 mod loop_py;
+mod risk_py;
 mod run_py;
 mod scenario_py;
 
@@ -36,5 +37,7 @@ fn _heavyhaul(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch_py::run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_py::adhesion, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_py::check, m)?)?;
+    m.add_function(wrap_pyfunction!(risk_py::risk, m)?)?;
+    m.add_function(wrap_pyfunction!(risk_py::merge_risk, m)?)?;
     Ok(())
 }

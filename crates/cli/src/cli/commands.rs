@@ -61,6 +61,28 @@ pub fn dispatch(cmd: Command) -> Result<()> {
             out,
         } => super::adhesion_study::adhesion_study(&scenario, controller.into(), rho, &out),
         Command::Merge { dirs, out } => super::campaign::merge(&dirs, &out),
+        Command::Risk {
+            scenario,
+            event,
+            overrides,
+            runs,
+            per_level,
+            jobs,
+            shard,
+            out,
+        } => super::risk::risk(
+            &scenario,
+            super::risk::RiskArgs {
+                event,
+                overrides: (&overrides).into(),
+                runs,
+                per_level,
+                jobs,
+                shard,
+            },
+            &out,
+        ),
+        Command::MergeRisk { dirs, out } => super::risk::merge(&dirs, &out),
         Command::Bench {
             scenario,
             json,

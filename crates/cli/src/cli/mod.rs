@@ -5,6 +5,7 @@ mod campaign;
 mod commands;
 mod feasibility;
 mod import_track;
+mod risk;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use heavyhaul::adhesion::RailCondition;
@@ -141,6 +142,42 @@ pub enum Command {
     },
     /// Combine the --out folders of `montecarlo --shard K/N` (K = 1..N) into the montecarlo.json and runs.csv of the whole campaign.
     Merge {
+        /// The shard folders, in any order.
+        #[arg(required = true, value_name = "DIR")]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Estimate the probability of a rare event per train-km (subset simulation over the disturbance draws): risk.json.
+    Risk {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// safety (a gap below the safety spacing), speed (above the line limit) or coupler (a
+        /// coupler force over the multi-mass plant's limit).
+        #[arg(long)]
+        event: heavyhaul::experiments::risk::RiskEvent,
+        #[command(flatten)]
+        overrides: OverrideArgs,
+        /// The most runs it may take.
+        #[arg(long, default_value_t = 20_000)]
+        runs: usize,
+        /// Runs per level of the subset simulation (a multiple of 10).
+        #[arg(long, default_value_t = 500)]
+        per_level: usize,
+        /// Parallel runs (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Shard K of N (1-based): an independent estimate with a seed of its own, for
+        /// `heavyhaul merge-risk`.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<heavyhaul::experiments::shard::Shard>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Combine the --out folders of `risk --shard K/N` (K = 1..N) into one estimate.
+    MergeRisk {
         /// The shard folders, in any order.
         #[arg(required = true, value_name = "DIR")]
         dirs: Vec<PathBuf>,

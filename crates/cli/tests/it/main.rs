@@ -11,4 +11,5 @@ mod import_track;
 mod overrides;
 mod reproduce;
 mod resume;
+mod risk;
 mod shards;

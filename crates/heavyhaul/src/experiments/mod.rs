@@ -4,6 +4,7 @@
 pub mod adhesion_study;
 pub mod journal;
 pub mod montecarlo;
+pub mod risk;
 pub mod shard;
 pub mod study;
 pub mod tables;

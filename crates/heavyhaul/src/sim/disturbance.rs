@@ -34,16 +34,35 @@ impl DisturbanceSequence {
         steps: usize,
         trains: usize,
     ) -> Result<Self, InputErrors> {
+        let stream = match &s.disturbance.kind {
+            DisturbanceKind::Adhesion { .. } => RandomStream::AdhesionWander { condition },
+            _ => RandomStream::UniformDisturbance { condition },
+        };
+        let mut rng = stream.rng(seed);
+        let mut draw = || rng.random_range(-1.0..=1.0);
+        Self::from_innovations(s, eta, rho, steps, trains, &mut draw)
+    }
+
+    /// The sequence of the scenario's disturbance model from given innovations ξ ∈ [−1, 1]
+    /// (uniform, one per step and train, step by step, leader first): `next` yields them in
+    /// that order. Seeded runs draw them from their stream; a rare-event campaign chooses them.
+    pub fn from_innovations(
+        s: &Scenario,
+        eta: f64,
+        rho: f64,
+        steps: usize,
+        trains: usize,
+        next: &mut dyn FnMut() -> f64,
+    ) -> Result<Self, InputErrors> {
         let mut w = vec![vec![0.0; trains]; steps];
         let mut mu = vec![vec![1.0; trains]; steps];
         let leader_on = s.disturbance.disturb_leader;
         match &s.disturbance.kind {
             DisturbanceKind::None => {}
             DisturbanceKind::Uniform => {
-                let mut rng = RandomStream::UniformDisturbance { condition }.rng(seed);
                 for row in w.iter_mut() {
                     for (j, x) in row.iter_mut().enumerate() {
-                        let xi: f64 = rng.random_range(-1.0..=1.0);
+                        let xi = next();
                         if j > 0 || leader_on {
                             *x = rho * eta * xi;
                         }
@@ -51,13 +70,12 @@ impl DisturbanceSequence {
                 }
             }
             DisturbanceKind::Adhesion { correlation_s } => {
-                let mut rng = RandomStream::AdhesionWander { condition }.rng(seed);
                 let phi = (-s.control.sampling_time_s / correlation_s).exp();
                 let spread = (rho * (1.0 - s.adhesion.actual_min_factor)).min(1.0);
                 let mut z = vec![0.0f64; trains];
                 for row in mu.iter_mut() {
                     for (j, f) in row.iter_mut().enumerate() {
-                        let xi: f64 = rng.random_range(-1.0..=1.0) * 3f64.sqrt();
+                        let xi = next() * 3f64.sqrt();
                         z[j] = phi * z[j] + (1.0 - phi * phi).sqrt() * xi;
                         if j > 0 || leader_on {
                             let logistic = 1.0 / (1.0 + (-1.5 * z[j]).exp());
@@ -90,6 +108,14 @@ impl DisturbanceSequence {
             w_mps2: w,
             mu_factor: mu,
         })
+    }
+
+    /// How many innovations a run of the scenario's model takes (0: none is random).
+    pub fn innovations(s: &Scenario, steps: usize, trains: usize) -> usize {
+        match s.disturbance.kind {
+            DisturbanceKind::Uniform | DisturbanceKind::Adhesion { .. } => steps * trains,
+            DisturbanceKind::None | DisturbanceKind::Replay { .. } => 0,
+        }
     }
 }
 

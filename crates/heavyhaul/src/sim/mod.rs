@@ -147,6 +147,17 @@ pub fn run(scenario: &Scenario, spec: RunSpec) -> Result<RunResult> {
     Ok(sim.finish())
 }
 
+/// [`run`] with the disturbance from the innovations `xi` (see
+/// [`ClosedLoop::use_innovations`]) instead of the seeded stream.
+pub fn run_with_innovations(scenario: &Scenario, spec: RunSpec, xi: &[f64]) -> Result<RunResult> {
+    let mut sim = ClosedLoop::new(scenario, spec)?;
+    sim.use_innovations(xi)?;
+    while !sim.is_done() {
+        sim.step()?;
+    }
+    Ok(sim.finish())
+}
+
 /// The name of a solve status in the rows and events.
 pub fn status_name(s: crate::solver::SolveStatus) -> &'static str {
     use crate::solver::SolveStatus::*;

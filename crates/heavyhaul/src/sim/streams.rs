@@ -22,6 +22,8 @@ pub enum RandomStream {
     AirBrakeSpread,
     /// The seed of a Monte Carlo campaign's run `k` (from the campaign's base seed).
     CampaignRun(usize),
+    /// A rare-event campaign's draws at `level` for sample or chain `chain` (from its seed).
+    RiskChain { level: u32, chain: u32 },
 }
 
 impl RandomStream {
@@ -35,6 +37,9 @@ impl RandomStream {
             RandomStream::SolverFailure => 4,
             RandomStream::AirBrakeSpread => 5,
             RandomStream::CampaignRun(k) => 1000 + k as u64,
+            RandomStream::RiskChain { level, chain } => {
+                (1 << 62) | (u64::from(level) << 32) | u64::from(chain)
+            }
         }
     }
 

@@ -17,6 +17,7 @@ mod loader_fuzz;
 mod montecarlo;
 mod multi_mass;
 mod real_lines;
+mod risk;
 mod rpi_tube;
 mod scenario_config;
 mod stall;

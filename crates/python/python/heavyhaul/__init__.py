@@ -18,8 +18,11 @@ from ._heavyhaul import (
     __version__,
     adhesion,
     check,
+    merge_risk,
+    risk,
     run,
 )
+from ._risk import risk_on_dask
 from ._sweep import sweep
 
 # The exceptions are made in the extension module; naming them by the package lets them be
@@ -36,6 +39,9 @@ __all__ = [
     "__version__",
     "adhesion",
     "check",
+    "merge_risk",
+    "risk",
+    "risk_on_dask",
     "run",
     "sweep",
 ]

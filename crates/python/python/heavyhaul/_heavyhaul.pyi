@@ -110,6 +110,24 @@ def run_batch(scenario: Union[Scenario, _Path], runs: List[Dict[str, Any]]) -> L
 def adhesion(scenario: Optional[Union[Scenario, _Path]] = None) -> List[Dict[str, Any]]:
     """Per rail condition: peak creep speed, mu0, adhesion force limit, U_max/U_min at cruise, eta."""
 
+def risk(
+    scenario: Union[Scenario, _Path],
+    event: str,
+    controller: Optional[str] = None,
+    condition: Optional[str] = None,
+    rho: Optional[float] = None,
+    seed: Optional[int] = None,
+    steps: Optional[int] = None,
+    runs: Optional[int] = None,
+    per_level: Optional[int] = None,
+    shard: Optional[str] = None,
+) -> Dict[str, Any]:
+    """`heavyhaul risk`: P(event) per train-km by subset simulation, the content of risk.json
+    (`probability_per_train_km`, `ci95_low`, `ci95_high`, `runs`, ...); GIL released."""
+
+def merge_risk(parts: List[Dict[str, Any]]) -> Dict[str, Any]:
+    """`heavyhaul merge-risk`: the estimates of shards 1/N..N/N as one."""
+
 def check(path: _Path) -> Dict[str, Any]:
     """What `heavyhaul check` finds: `file`, `designs` (one per rail condition), `line_warnings`
     (stretches a train cannot climb or hold: `condition`, `kind`, `start_m`, `end_m`,

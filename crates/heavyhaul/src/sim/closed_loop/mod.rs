@@ -349,6 +349,34 @@ impl ClosedLoop {
         self.step
     }
 
+    /// Before the first step: the run's disturbance from the innovations `xi` instead of its
+    /// seeded stream (one per step and train, step by step, leader first;
+    /// [`DisturbanceSequence::innovations`] of them).
+    pub fn use_innovations(&mut self, xi: &[f64]) -> Result<()> {
+        let sc = &self.world.scenario;
+        let want = DisturbanceSequence::innovations(sc, self.spec.steps, self.trains);
+        if self.step > 0 || xi.len() != want {
+            return Err(Error::Inconsistent(format!(
+                "innovations: {} given at step {}, the run takes {want} before its first step",
+                xi.len(),
+                self.step
+            )));
+        }
+        let mut it = xi.iter().map(|x| x.clamp(-1.0, 1.0));
+        let mut next = || it.next().unwrap_or(0.0);
+        let eta = self.world.design.eta_mps2;
+        self.disturbance = DisturbanceSequence::from_innovations(
+            sc,
+            eta,
+            self.spec.rho,
+            self.spec.steps,
+            self.trains,
+            &mut next,
+        )
+        .map_err(Error::Input)?;
+        Ok(())
+    }
+
     /// All of the spec's steps have run: [`ClosedLoop::step`] would fail.
     pub fn is_done(&self) -> bool {
         self.step >= self.spec.steps
