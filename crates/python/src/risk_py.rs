@@ -66,7 +66,14 @@ pub fn risk(
         seed: spec.seed,
     };
     let report = py
-        .detach(|| lib::estimate(&scenario, spec, event, &settings, (shard, None)))
+        .detach(|| {
+            let cfg = lib::RiskConfig {
+                settings,
+                shard,
+                ..lib::RiskConfig::default()
+            };
+            lib::estimate(&scenario, spec, event, &cfg)
+        })
         .map_err(to_py_err)?;
     to_dict(py, &report)
 }

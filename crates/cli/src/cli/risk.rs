@@ -45,7 +45,13 @@ pub fn risk(path: &Path, args: RiskArgs, out: &Path) -> Result<()> {
         );
         return Err(bad_arg("--runs", msg));
     }
-    let r = risk::estimate(&s, spec, args.event, &settings, (args.shard, args.jobs))?;
+    let cfg = risk::RiskConfig {
+        settings,
+        shard: args.shard,
+        jobs: args.jobs,
+        progress: crate::progress::terminal_bar(),
+    };
+    let r = risk::estimate(&s, spec, args.event, &cfg)?;
     print!("{}", table(&r));
     write(out, &r)
 }

@@ -4,7 +4,7 @@
 //! simulation's unit tests.
 
 use heavyhaul::control::ControllerKind;
-use heavyhaul::experiments::risk::{self, RiskEvent, SubsetSettings};
+use heavyhaul::experiments::risk::{self, RiskConfig, RiskEvent, SubsetSettings};
 use heavyhaul::sim::{run, Overrides, RunSpec};
 use rayon::prelude::*;
 
@@ -20,6 +20,13 @@ fn frequent() -> RunSpec {
     }
     .run_spec(&paper())
     .unwrap()
+}
+
+fn config(settings: SubsetSettings) -> RiskConfig {
+    RiskConfig {
+        settings,
+        ..RiskConfig::default()
+    }
 }
 
 #[test]
@@ -84,7 +91,7 @@ fn subset_simulation_agrees_with_crude_monte_carlo_where_the_event_is_frequent()
         max_evaluations: 2_000,
         seed: 11,
     };
-    let r = risk::estimate(&s, base, RiskEvent::Safety, &settings, (None, None)).unwrap();
+    let r = risk::estimate(&s, base, RiskEvent::Safety, &config(settings)).unwrap();
     assert!(r.reached);
     let p = r.probability_per_run;
     let se = p * r.cov;
@@ -107,11 +114,11 @@ fn a_scenario_without_randomness_and_a_rigid_coupler_event_are_refused_by_name()
         max_evaluations: 100,
         seed: 1,
     };
-    let coupler = risk::estimate(&s, spec, RiskEvent::Coupler, &settings, (None, None));
+    let coupler = risk::estimate(&s, spec, RiskEvent::Coupler, &config(settings));
     let msg = coupler.unwrap_err().to_string();
     assert!(msg.contains("multi-mass"), "{msg}");
     s.disturbance.kind = heavyhaul::scenario::DisturbanceKind::None;
-    let none = risk::estimate(&s, spec, RiskEvent::Safety, &settings, (None, None));
+    let none = risk::estimate(&s, spec, RiskEvent::Safety, &config(settings));
     let msg = none.unwrap_err().to_string();
     assert!(msg.contains("nothing is random"), "{msg}");
 }

@@ -9,6 +9,7 @@ pub mod subset;
 use crate::control::ControllerKind;
 use crate::error::{Error, Result};
 use crate::experiments::shard::{fingerprint, Shard};
+use crate::parallel::ProgressHandle;
 use crate::scenario::Scenario;
 use crate::sim::disturbance::DisturbanceSequence;
 use crate::sim::safety::SPEED_TOLERANCE_MPS;
@@ -150,32 +151,51 @@ pub struct RiskReport {
 /// Layout name of `risk.json`.
 pub const FORMAT: &str = "heavyhaul-risk/1";
 
-/// Estimates the probability of `event` in runs of `spec` of scenario `s`, on `jobs` threads
-/// (default: one per core; the estimate does not depend on it).
+/// How a risk campaign runs.
+#[derive(Debug, Clone, Default)]
+pub struct RiskConfig {
+    /// The subset simulation's settings (a shard derives its own seed from theirs).
+    pub settings: SubsetSettings,
+    /// Shard K of N: an independent estimate for [`merge`].
+    pub shard: Option<Shard>,
+    /// Threads (default: one per core); the estimate does not depend on it.
+    pub jobs: Option<usize>,
+    /// Told of every run, against the budget of runs.
+    pub progress: ProgressHandle,
+}
+
+/// Estimates the probability of `event` in runs of `spec` of scenario `s`.
 pub fn estimate(
     s: &Scenario,
     spec: RunSpec,
     event: RiskEvent,
-    settings: &SubsetSettings,
-    (shard, jobs): (Option<Shard>, Option<usize>),
+    cfg: &RiskConfig,
 ) -> Result<RiskReport> {
-    match jobs {
+    let p = cfg.progress.0.as_deref();
+    if let Some(p) = p {
+        p.start(cfg.settings.max_evaluations);
+    }
+    let r = match cfg.jobs {
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
             .map_err(|e| Error::Other(format!("cannot start {n} threads: {e}")))?
-            .install(|| estimate_here(s, spec, event, settings, shard)),
-        None => estimate_here(s, spec, event, settings, shard),
+            .install(|| estimate_here(s, spec, event, cfg)),
+        None => estimate_here(s, spec, event, cfg),
+    };
+    if let Some(p) = p {
+        p.finish();
     }
+    r
 }
 
 fn estimate_here(
     s: &Scenario,
     spec: RunSpec,
     event: RiskEvent,
-    settings: &SubsetSettings,
-    shard: Option<Shard>,
+    cfg: &RiskConfig,
 ) -> Result<RiskReport> {
+    let (settings, shard) = (&cfg.settings, cfg.shard);
     let dim = DisturbanceSequence::innovations(s, spec.steps, s.platoon.trains);
     if dim == 0 {
         return Err(Error::Inconsistent(
@@ -193,8 +213,13 @@ fn estimate_here(
     if let Some(sh) = shard {
         settings.seed = shard_seed(settings.seed, sh);
     }
+    let told = cfg.progress.0.as_deref();
     let g = |xi: &[f64]| -> Result<Evaluation> {
-        let r = run_with_innovations(s, spec, xi)?;
+        let r = run_with_innovations(s, spec, xi);
+        if let Some(p) = told {
+            p.job_done("risk run");
+        }
+        let r = r?;
         Ok(Evaluation {
             margin: event.margin(&r)?,
             exposure: train_km(&r),

@@ -24,6 +24,7 @@ pub const MAX_STORED_VALUES: usize = 50_000_000;
 const STALL_LEVELS: usize = 3;
 
 /// How a subset simulation runs.
+/// The default: N = 500 per level, p0 = 0.1, at most 20,000 runs, seed 0.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SubsetSettings {
     /// Samples per level N (a multiple of 1 / `level_probability`).
@@ -34,6 +35,17 @@ pub struct SubsetSettings {
     pub max_evaluations: usize,
     /// Seed of every draw.
     pub seed: u64,
+}
+
+impl Default for SubsetSettings {
+    fn default() -> Self {
+        SubsetSettings {
+            samples_per_level: 500,
+            level_probability: 0.1,
+            max_evaluations: 20_000,
+            seed: 0,
+        }
+    }
 }
 
 /// One level of a finished estimate.
