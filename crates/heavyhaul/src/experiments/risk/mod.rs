@@ -205,13 +205,16 @@ fn estimate_here(
         ));
     }
     // Solve times are the machine's, not the run's: off, so that the estimate is reproducible.
-    let spec = RunSpec {
+    // A shard's own seed also draws the runs' other randomness (message loss, solver faults,
+    // the air brake's spread), so merged shards average over them too.
+    let mut spec = RunSpec {
         record_timing: false,
         ..spec
     };
     let mut settings = *settings;
     if let Some(sh) = shard {
         settings.seed = shard_seed(settings.seed, sh);
+        spec.seed = shard_seed(spec.seed, sh);
     }
     let told = cfg.progress.0.as_deref();
     let g = |xi: &[f64]| -> Result<Evaluation> {
@@ -229,7 +232,7 @@ fn estimate_here(
     Ok(report(s, spec, event, settings, shard, e))
 }
 
-/// Each shard is an independent estimate with a seed of its own.
+/// Each shard is an independent estimate with seeds of its own.
 fn shard_seed(seed: u64, shard: Shard) -> u64 {
     crate::sim::streams::RandomStream::CampaignRun(shard.index).seed(seed)
 }
