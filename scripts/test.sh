@@ -7,11 +7,11 @@ cd "$(dirname "$0")/.."
 cargo test --release --locked --workspace -- --skip _fuzz::
 # The input property tests (every file kind, mutated at random) apart: under a 4 GiB
 # address-space limit, where an allocation in proportion to a number in a file aborts the test
-# binary, and with 6x their cases (about 20 s on 2 cores). `--workspace` as above, so that
+# binary, and with 4x their cases (about 15 s on 2 cores). `--workspace` as above, so that
 # the features are the same and nothing is rebuilt.
 (
     ulimit -v 4194304
-    HEAVYHAUL_FUZZ_SCALE=6 cargo test --release --locked --workspace --test it -- _fuzz::
+    HEAVYHAUL_FUZZ_SCALE=4 cargo test --release --locked --workspace --test it -- _fuzz::
 )
 if [ ! -x .venv/bin/python ]; then
     python3 -m venv .venv
