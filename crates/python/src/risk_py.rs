@@ -6,7 +6,7 @@ use crate::run_py::run_spec;
 use crate::scenario_py::OverrideArgs;
 use crate::ScenarioError;
 use heavyhaul::experiments::risk as lib;
-use heavyhaul::experiments::risk::{RiskEvent, RiskReport, SubsetSettings};
+use heavyhaul::experiments::risk::{RiskEvent, RiskReport, SettingsKey, SubsetSettings};
 use heavyhaul::experiments::shard::Shard;
 use pyo3::prelude::*;
 
@@ -48,23 +48,20 @@ pub fn risk(
     let (scenario, spec) = run_spec(scenario, &args, false)?;
     let per_level = count_arg("per_level", per_level, 10_000_000)?.unwrap_or(500);
     let runs = count_arg("runs", runs, 1_000_000_000)?.unwrap_or(20_000);
-    if per_level < 20 || !per_level.is_multiple_of(10) {
-        let msg = format!(
-            "argument `per_level`: value `{per_level}` must be a multiple of 10, at least 20"
-        );
-        return Err(ScenarioError::new_err(msg));
-    }
-    if runs < per_level {
-        let msg =
-            format!("argument `runs`: value `{runs}` must be at least per_level ({per_level})");
-        return Err(ScenarioError::new_err(msg));
-    }
     let settings = SubsetSettings {
         samples_per_level: per_level,
-        level_probability: 0.1,
         max_evaluations: runs,
         seed: spec.seed,
+        ..SubsetSettings::default()
     };
+    if let Some((key, msg)) = settings.problem() {
+        let name = match key {
+            SettingsKey::SamplesPerLevel => "per_level",
+            SettingsKey::MaxEvaluations => "runs",
+            SettingsKey::LevelProbability => "level_probability",
+        };
+        return Err(ScenarioError::new_err(format!("argument `{name}`: {msg}")));
+    }
     let report = py
         .detach(|| {
             let cfg = lib::RiskConfig {

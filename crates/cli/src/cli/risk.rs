@@ -3,7 +3,7 @@
 
 use super::commands::{bad_arg, check_consistency, check_jobs, check_overrides, load};
 use anyhow::{Context, Result};
-use heavyhaul::experiments::risk::{self, RiskEvent, RiskReport, SubsetSettings};
+use heavyhaul::experiments::risk::{self, RiskEvent, RiskReport, SettingsKey, SubsetSettings};
 use heavyhaul::experiments::shard::Shard;
 use heavyhaul::output::write_atomic;
 use heavyhaul::sim::Overrides;
@@ -27,23 +27,17 @@ pub fn risk(path: &Path, args: RiskArgs, out: &Path) -> Result<()> {
     let spec = args.overrides.run_spec(&s)?;
     let settings = SubsetSettings {
         samples_per_level: args.per_level,
-        level_probability: 0.1,
         max_evaluations: args.runs,
         seed: spec.seed,
+        ..SubsetSettings::default()
     };
-    if args.per_level < 20 || !args.per_level.is_multiple_of(10) {
-        let msg = format!(
-            "value `{}`: must be a multiple of 10, at least 20",
-            args.per_level
-        );
-        return Err(bad_arg("--per-level", msg));
-    }
-    if args.runs < args.per_level {
-        let msg = format!(
-            "value `{}`: at least --per-level ({}), the first level's runs",
-            args.runs, args.per_level
-        );
-        return Err(bad_arg("--runs", msg));
+    if let Some((key, msg)) = settings.problem() {
+        let flag = match key {
+            SettingsKey::SamplesPerLevel => "--per-level",
+            SettingsKey::MaxEvaluations => "--runs",
+            SettingsKey::LevelProbability => "level probability",
+        };
+        return Err(bad_arg(flag, msg));
     }
     let cfg = risk::RiskConfig {
         settings,

@@ -104,7 +104,7 @@ where
 
 /// Runs `body` in the pool of [`in_pool`] as one batch of `total` jobs: the reporter is told
 /// of its start and, once the pool has run it, of its end; `body` tells it of each job.
-fn in_batch<R: Send>(
+pub(crate) fn in_batch<R: Send>(
     total: usize,
     threads: Option<usize>,
     progress: &ProgressHandle,
@@ -122,7 +122,11 @@ fn in_batch<R: Send>(
 }
 
 /// Tells the reporter that the job `label` names has ended, and passes its result on.
-fn told<T>(report: Option<&dyn Progress>, result: T, label: impl FnOnce() -> String) -> T {
+pub(crate) fn told<T>(
+    report: Option<&dyn Progress>,
+    result: T,
+    label: impl FnOnce() -> String,
+) -> T {
     if let Some(p) = report {
         p.job_done(&label());
     }

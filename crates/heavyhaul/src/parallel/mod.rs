@@ -15,4 +15,5 @@ pub(crate) mod followers;
 pub mod jobs;
 mod lockstep;
 
+pub(crate) use jobs::{in_batch, told};
 pub use jobs::{map_jobs, map_range, Progress, ProgressHandle};

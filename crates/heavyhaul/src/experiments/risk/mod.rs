@@ -9,7 +9,7 @@ pub mod subset;
 use crate::control::ControllerKind;
 use crate::error::{Error, Result};
 use crate::experiments::shard::{fingerprint, Shard};
-use crate::parallel::ProgressHandle;
+use crate::parallel::{in_batch, told, Progress, ProgressHandle};
 use crate::scenario::Scenario;
 use crate::sim::disturbance::DisturbanceSequence;
 use crate::sim::safety::SPEED_TOLERANCE_MPS;
@@ -17,7 +17,7 @@ use crate::sim::{run_with_innovations, RunResult, RunSpec};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
-pub use subset::{Evaluation, Level, SubsetEstimate, SubsetSettings};
+pub use subset::{Evaluation, Level, SettingsKey, SubsetEstimate, SubsetSettings};
 
 /// The event a risk campaign estimates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -171,22 +171,10 @@ pub fn estimate(
     event: RiskEvent,
     cfg: &RiskConfig,
 ) -> Result<RiskReport> {
-    let p = cfg.progress.0.as_deref();
-    if let Some(p) = p {
-        p.start(cfg.settings.max_evaluations);
-    }
-    let r = match cfg.jobs {
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| Error::Other(format!("cannot start {n} threads: {e}")))?
-            .install(|| estimate_here(s, spec, event, cfg)),
-        None => estimate_here(s, spec, event, cfg),
-    };
-    if let Some(p) = p {
-        p.finish();
-    }
-    r
+    let budget = cfg.settings.max_evaluations;
+    in_batch(budget, cfg.jobs, &cfg.progress, |report| {
+        estimate_here(s, spec, event, cfg, report)
+    })?
 }
 
 fn estimate_here(
@@ -194,6 +182,7 @@ fn estimate_here(
     spec: RunSpec,
     event: RiskEvent,
     cfg: &RiskConfig,
+    report: Option<&dyn Progress>,
 ) -> Result<RiskReport> {
     let (settings, shard) = (&cfg.settings, cfg.shard);
     let dim = DisturbanceSequence::innovations(s, spec.steps, s.platoon.trains);
@@ -216,20 +205,17 @@ fn estimate_here(
         settings.seed = shard_seed(settings.seed, sh);
         spec.seed = shard_seed(spec.seed, sh);
     }
-    let told = cfg.progress.0.as_deref();
     let g = |xi: &[f64]| -> Result<Evaluation> {
-        let r = run_with_innovations(s, spec, xi);
-        if let Some(p) = told {
-            p.job_done("risk run");
-        }
-        let r = r?;
+        let r = told(report, run_with_innovations(s, spec, xi), || {
+            "risk run".into()
+        })?;
         Ok(Evaluation {
             margin: event.margin(&r)?,
             exposure: train_km(&r),
         })
     };
     let e = subset::estimate(dim, &settings, &g)?;
-    Ok(report(s, spec, event, settings, shard, e))
+    Ok(to_report(s, spec, event, settings, shard, e))
 }
 
 /// Each shard is an independent estimate with seeds of its own.
@@ -237,7 +223,7 @@ fn shard_seed(seed: u64, shard: Shard) -> u64 {
     crate::sim::streams::RandomStream::CampaignRun(shard.index).seed(seed)
 }
 
-fn report(
+fn to_report(
     s: &Scenario,
     spec: RunSpec,
     event: RiskEvent,

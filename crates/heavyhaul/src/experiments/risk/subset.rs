@@ -99,33 +99,59 @@ struct Sample {
     margin: f64,
 }
 
+/// A setting [`SubsetSettings::problem`] refuses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SettingsKey {
+    /// `samples_per_level` (the command line's `--per-level`).
+    SamplesPerLevel,
+    /// `level_probability`.
+    LevelProbability,
+    /// `max_evaluations` (the command line's `--runs`).
+    MaxEvaluations,
+}
+
+impl SubsetSettings {
+    /// What is wrong with the settings, if anything: the setting and a message that starts
+    /// with its value.
+    pub fn problem(&self) -> Option<(SettingsKey, String)> {
+        let (n, p0) = (self.samples_per_level, self.level_probability);
+        if !(p0 > 0.0 && p0 <= 0.5) {
+            let msg = format!("value `{p0}`: must lie in (0, 0.5]");
+            return Some((SettingsKey::LevelProbability, msg));
+        }
+        let len = (1.0 / p0).round() as usize;
+        if n < 2 * len || !n.is_multiple_of(len) {
+            let msg = format!(
+                "value `{n}`: must be a multiple of {len} (1/p0) and at least {} (N·p0 ≥ 2 \
+                 chains of 1/p0 samples each, p0 = {p0})",
+                2 * len
+            );
+            return Some((SettingsKey::SamplesPerLevel, msg));
+        }
+        if self.max_evaluations < n {
+            let msg = format!(
+                "value `{}`: at least the {n} runs of the first level",
+                self.max_evaluations
+            );
+            return Some((SettingsKey::MaxEvaluations, msg));
+        }
+        None
+    }
+}
+
 /// Checks the settings against the dimension `dim`; the number of chains per level.
 fn chains(settings: &SubsetSettings, dim: usize) -> Result<usize> {
-    let (n, p0) = (settings.samples_per_level, settings.level_probability);
-    let bad = |m: String| Err(Error::Inconsistent(m));
-    if !(p0 > 0.0 && p0 <= 0.5) {
-        return bad(format!("level probability {p0}: must lie in (0, 0.5]"));
+    if let Some((key, msg)) = settings.problem() {
+        return Err(Error::Inconsistent(format!("{key:?}: {msg}")));
     }
-    let nc = (n as f64 * p0).round() as usize;
-    if nc < 2 || nc * ((1.0 / p0).round() as usize) != n {
-        return bad(format!(
-            "{n} samples per level at level probability {p0}: need N·p0 ≥ 2 chains of 1/p0 \
-             samples each (e.g. N = 1000 at p0 = 0.1)"
-        ));
-    }
+    let n = settings.samples_per_level;
     if n.saturating_mul(dim.max(1)) > MAX_STORED_VALUES {
-        return bad(format!(
+        return Err(Error::Inconsistent(format!(
             "{n} samples per level of {dim} innovations each: more than the {MAX_STORED_VALUES} \
              values kept in memory; take fewer samples per level or shorter runs"
-        ));
+        )));
     }
-    if settings.max_evaluations < n {
-        return bad(format!(
-            "a budget of {} runs: at least one level of {n} samples is needed",
-            settings.max_evaluations
-        ));
-    }
-    Ok(nc)
+    Ok(n / (1.0 / settings.level_probability).round() as usize)
 }
 
 fn rng(seed: u64, level: usize, chain: usize) -> ChaCha8Rng {
