@@ -123,7 +123,7 @@ impl AdhesionEstimator {
         let held = |limit: f64| o.applied_n.abs() < limit * (1.0 - 1e-9);
         if o.slip || (held(o.commanded_n.abs()) && held(o.other_limit_n)) {
             // A reading of the limit itself: taken as it is, whichever way it moves.
-            self.read_slip(applied_mu);
+            self.read_limit(applied_mu);
             return;
         }
         let shortfall = -o.accel_residual_mps2 * o.commanded_n.signum() - s.accel_tolerance_mps2;
@@ -156,7 +156,7 @@ impl AdhesionEstimator {
 
     /// A reading at the limit, of the locomotive or of a probe's slipping axle: taken as it
     /// is, whichever way it moves; a proof above it no longer holds.
-    pub fn read_slip(&mut self, mu: f64) {
+    pub fn read_limit(&mut self, mu: f64) {
         self.mu = mu.min(self.settings.ceiling_mu);
         self.evidence = Evidence::Limit;
         self.quiet_s = 0.0;

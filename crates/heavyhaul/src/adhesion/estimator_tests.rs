@@ -153,7 +153,7 @@ fn a_probes_proof_replaces_a_prior_and_holds_through_the_rise_until_a_reading_sh
     assert!(est.mu() > 0.2326 && est.evidence() == Evidence::Prior);
     assert!(est.lower_edge() >= 0.2326);
     // A slip on poorer rail reads it, and the proof above it is gone.
-    est.read_slip(0.14);
+    est.read_limit(0.14);
     assert_eq!((est.mu(), est.evidence()), (0.14, Evidence::Limit));
     assert!(est.lower_edge() < 0.14);
 }

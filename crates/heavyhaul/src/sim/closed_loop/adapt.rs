@@ -138,14 +138,13 @@ impl Adaptation {
         })
     }
 
-    /// Train `j`'s axle test, once per preview cell its locomotive enters, on rail of
-    /// available adhesion `mu_actual`; `traction_n` is the characteristic at its speed and
-    /// `dt_s` the step.
+    /// Train `j`'s axle test, once per preview cell its locomotive `loco` enters at
+    /// `speed_mps`, on rail of available adhesion `mu_actual`; `dt_s` is the step.
     pub fn probe(
         &mut self,
-        j: usize,
+        (j, loco): (usize, &crate::adhesion::Locomotive),
         position_m: f64,
-        (traction_n, mu_actual): (f64, f64),
+        (speed_mps, mu_actual): (f64, f64),
         dt_s: f64,
     ) -> Option<ProbeOutcome> {
         let settings = self.probe.as_ref()?;
@@ -153,7 +152,7 @@ impl Adaptation {
         if self.probed_cell[j] == Some(cell) {
             return None;
         }
-        let test = settings.plan(traction_n)?;
+        let test = settings.plan(loco.traction.force_at(speed_mps))?;
         self.probed_cell[j] = Some(cell);
         let outcome = settings.outcome(test, mu_actual);
         self.stats[j].probed(&outcome, dt_s);
@@ -234,7 +233,7 @@ impl ClosedLoop {
             est.update(&obs);
             match t.probe {
                 Some(ProbeOutcome::Carried { floor_mu }) => est.prove(floor_mu),
-                Some(ProbeOutcome::Slipped { reading_mu, .. }) => est.read_slip(reading_mu),
+                Some(ProbeOutcome::Slipped { reading_mu, .. }) => est.read_limit(reading_mu),
                 None => {}
             }
             self.adaptation.board.report(Report {

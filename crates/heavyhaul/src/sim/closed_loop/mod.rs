@@ -759,9 +759,9 @@ impl ClosedLoop {
             let actual = ctx.limits(t.mu_actual, speed);
             let nominal = ctx.nominal_limits(speed);
             t.u_applied = actual.saturate(t.u_commanded);
-            let traction_n = ctx.scenario.locomotive.traction.force_at(speed);
-            let rail = (traction_n, t.mu_actual);
-            t.probe = self.adaptation.probe(j, position, rail, ctx.delta_s());
+            let train = (j, &ctx.scenario.locomotive);
+            let rail = (speed, t.mu_actual);
+            t.probe = self.adaptation.probe(train, position, rail, ctx.delta_s());
             t.u_applied -= t.probe_loss_n() / mass;
             t.w_mps2 = self.disturbance.w_mps2[k][j];
             t.w_mu_mps2 = t.u_applied - nominal.saturate(t.u_commanded);
