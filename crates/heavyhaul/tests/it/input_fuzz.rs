@@ -4,6 +4,8 @@
 //! one). Every case gives `Ok` or a clean error, never a panic, and nothing it reads makes an
 //! allocation in proportion to a number in the file (the test binary would abort).
 
+use heavyhaul::experiments::journal::Journal;
+use heavyhaul::experiments::montecarlo::{run_campaign, CampaignConfig};
 use heavyhaul::experiments::shard::ShardFile;
 use heavyhaul::sim::{run, Overrides};
 use heavyhaul::track::import::{import_bytes, ImportOptions, TrackFormat};
@@ -158,26 +160,30 @@ fn shard_read(mutations: &[Mutation]) {
     }
 }
 
-/// The shard file `montecarlo --shard 1/3` writes for a six-run campaign of 3-step runs.
+/// The six-run campaign of 3-step runs the shard and journal files come from: one shard of it,
+/// or all of it with its journal in `out` (continued from there with `resume`).
+fn small_campaign(shard: Option<&str>, journal: Option<&Path>, resume: bool) -> CampaignConfig {
+    CampaignConfig {
+        runs: 6,
+        overrides: Overrides {
+            steps: Some(3),
+            ..Overrides::default()
+        },
+        jobs: Some(1),
+        progress: Default::default(),
+        shard: shard.map(|k| k.parse().unwrap()),
+        record_timing: false,
+        journal: journal.map(Journal::in_folder),
+        resume,
+    }
+}
+
+/// The shard file `montecarlo --shard 1/3` writes for the small campaign.
 fn shard_text() -> &'static str {
     static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     TEXT.get_or_init(|| {
-        use heavyhaul::experiments::montecarlo::{run_campaign, CampaignConfig};
         let s = crate::common::paper();
-        let cfg = CampaignConfig {
-            runs: 6,
-            overrides: Overrides {
-                steps: Some(3),
-                ..Overrides::default()
-            },
-            jobs: Some(1),
-            progress: Default::default(),
-            shard: Some("1/3".parse().unwrap()),
-            record_timing: false,
-            journal: None,
-            resume: false,
-        };
-        let c = run_campaign(&s, &cfg).unwrap();
+        let c = run_campaign(&s, &small_campaign(Some("1/3"), None, false)).unwrap();
         ShardFile::of(&s, &c).unwrap().to_toml().unwrap()
     })
 }
@@ -230,44 +236,49 @@ proptest! {
     }
 }
 
-/// A six-run campaign of 3-step runs with its journal in `out`; with `resume`, continued from
-/// the journal there.
-fn journal_campaign(out: &Path, resume: bool) -> heavyhaul::Result<()> {
-    use heavyhaul::experiments::journal::Journal;
-    use heavyhaul::experiments::montecarlo::{run_campaign, CampaignConfig};
-    let cfg = CampaignConfig {
-        runs: 6,
-        overrides: Overrides {
-            steps: Some(3),
-            ..Overrides::default()
-        },
-        jobs: Some(1),
-        progress: Default::default(),
-        shard: None,
-        record_timing: false,
-        journal: Some(Journal::in_folder(out)),
-        resume,
-    };
-    run_campaign(&crate::common::paper(), &cfg).map(|_| ())
+/// The journal files (name, content) of the small campaign, finished.
+fn journal_files() -> &'static [(String, Vec<u8>)] {
+    static FILES: std::sync::OnceLock<Vec<(String, Vec<u8>)>> = std::sync::OnceLock::new();
+    FILES.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = small_campaign(None, Some(dir.path()), false);
+        run_campaign(&crate::common::paper(), &cfg).unwrap();
+        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.path().join("journal"))
+            .unwrap()
+            .map(|e| {
+                let path = e.unwrap().path();
+                let name = path.file_name().unwrap().to_string_lossy().into_owned();
+                (name, std::fs::read(&path).unwrap())
+            })
+            .collect();
+        files.sort();
+        files
+    })
 }
 
-/// A finished campaign's journal with one of its files mutated (the header, or run `k`'s record,
-/// which is also renamed to `rename` when given), resumed.
+/// The finished small campaign's journal with one of its files mutated (the header, or run
+/// `k`'s record, which is also renamed to `rename` when given), resumed.
 fn journal_resume(mutations: &[Mutation], file: usize, rename: Option<&str>) {
     let dir = tempfile::tempdir().unwrap();
-    journal_campaign(dir.path(), false).unwrap();
     let journal = dir.path().join("journal");
-    let name = match file {
+    std::fs::create_dir(&journal).unwrap();
+    let target = match file {
         0 => "campaign.json".to_string(),
         k => format!("run-{}.json", k - 1),
     };
-    let path = journal.join(&name);
-    let text = apply(&std::fs::read(&path).unwrap(), mutations);
-    std::fs::write(&path, text).unwrap();
-    if let (Some(to), true) = (rename, file > 0) {
-        std::fs::rename(&path, journal.join(to)).unwrap();
+    for (name, text) in journal_files() {
+        let (text, name) = if *name == target {
+            let to = rename.filter(|_| file > 0).unwrap_or(name);
+            (apply(text, mutations), to)
+        } else {
+            (text.clone(), name.as_str())
+        };
+        std::fs::write(journal.join(name), text).unwrap();
     }
-    let _ = journal_campaign(dir.path(), true);
+    let _ = run_campaign(
+        &crate::common::paper(),
+        &small_campaign(None, Some(dir.path()), true),
+    );
 }
 
 /// The mutations reach what they aim at: numbers are found and swapped, and the unmutated

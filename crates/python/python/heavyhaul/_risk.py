@@ -3,12 +3,11 @@ a seed of its own) as Dask tasks, merged into one estimate as ``heavyhaul merge-
 
 from __future__ import annotations
 
-import os
 from typing import Optional
 
 from . import _heavyhaul
 from ._heavyhaul import Scenario, ScenarioError
-from ._sweep import _require
+from ._sweep import _require, cluster
 
 
 def risk_on_dask(scenario, event: str, shards: int, client=None, **kwargs) -> dict:
@@ -22,23 +21,12 @@ def risk_on_dask(scenario, event: str, shards: int, client=None, **kwargs) -> di
         raise ScenarioError("argument `shard`: risk_on_dask makes the shards itself")
     base = scenario if isinstance(scenario, Scenario) else Scenario.from_file(scenario)
     plain = base.to_dict()
-    from distributed import Client, LocalCluster
-
-    own = None
-    if client is None:
-        workers = min(os.cpu_count() or 1, shards)
-        own = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
-        client = Client(own)
-    try:
+    with cluster(client, shards) as client:
         futures = [
             client.submit(_shard, plain, event, f"{k}/{shards}", kwargs, pure=False)
             for k in range(1, shards + 1)
         ]
         parts = client.gather(futures)
-    finally:
-        if own is not None:
-            client.close()
-            own.close()
     return parts[0] if shards == 1 else _heavyhaul.merge_risk(parts)
 
 

@@ -10,6 +10,7 @@ content (scenario, runs, parameters), so a rerun finds the batches already done 
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import difflib
 import hashlib
@@ -269,16 +270,28 @@ def _read_parquet(path: pathlib.Path):
     return pq.read_table(path).to_pandas()
 
 
-def _compute(batches: List[dict], folder, client, progress: bool, total: int) -> Dict[str, Any]:
-    """Runs the batches on the client's cluster (or a local one, closed afterwards)."""
+@contextlib.contextmanager
+def cluster(client, tasks: int):
+    """``client``, or a local cluster's (one worker process per core, at most one per task: no
+    idle processes for a small job) closed afterwards."""
+    if client is not None:
+        yield client
+        return
     from distributed import Client, LocalCluster
 
-    own = None
-    if client is None:
-        workers = min(os.cpu_count() or 1, len(batches))  # no idle processes for a small sweep
-        own = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
-        client = Client(own)
+    workers = min(os.cpu_count() or 1, tasks)
+    own = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+    client = Client(own)
     try:
+        yield client
+    finally:
+        client.close()
+        own.close()
+
+
+def _compute(batches: List[dict], folder, client, progress: bool, total: int) -> Dict[str, Any]:
+    """Runs the batches on the client's cluster (or a local one, closed afterwards)."""
+    with cluster(client, len(batches)) as client:
         paths = [None if folder is None else str(folder / b["name"]) for b in batches]
         futures = [
             client.submit(run_batch, b["scenario"], b["runs"], b["params"], path)
@@ -287,10 +300,6 @@ def _compute(batches: List[dict], folder, client, progress: bool, total: int) ->
         if progress:
             _show_progress(futures, total)
         results = client.gather(futures)
-    finally:
-        if own is not None:
-            client.close()
-            own.close()
     return {b["name"]: r for b, r in zip(batches, results)}
 
 
